@@ -38,7 +38,7 @@ def paper_base_functions() -> list[Function]:
 UNIVERSAL_DOC = (
     "FDA of any 3-PPS, either actuated joint: the octic in t2 over the invariants "
     "c_k = u_i.u_j, p_k = u_i.(P_i - P_j), q_k = u_j.(P_i - P_j), e_k = |P_i - P_j|^2 - d_k^2 "
-    "of the sides (i, j) = (1, 2), (2, 3), (3, 1)."
+    "of the sides (i, j) = (1, 2), (2, 3), (3, 1), and n_i = u_i.u_i."
 )
 
 
@@ -46,17 +46,17 @@ def universal_functions() -> list[Function]:
     """``Res_t3(Res_t1(f1, f3), f2)`` and the polynomials of its back substitution."""
     u = derive_universal()
     inv = INVARIANTS
-    t1_in_f1 = sp.Poly(u.conic1, T1).all_coeffs()  # [1, a, b]
+    t1_in_f1 = sp.Poly(u.conic1, T1).all_coeffs()  # [n1, a, b]
     t3_in_f2 = sp.Poly(u.conic2, T3).all_coeffs()
     return [
         Function("octic_coefficients", inv, u.octic,
                  f"a0..a8 of the octic in t2 (ascending); expanded it has {u.octic_expanded_terms} terms."),
-        Function("conic2_in_t3", (T2, *inv), tuple(t3_in_f2[1:]),
-                 "(b, c) with f2(t2, t3) = t3^2 + b t3 + c: the two branches of t3."),
+        Function("conic2_in_t3", (T2, *inv), tuple(t3_in_f2),
+                 "(n3, b, c) with f2(t2, t3) = n3 t3^2 + b t3 + c: the two branches of t3."),
         Function("eliminant", (T2, T3, *inv), (u.eliminant,),
                  "R(t2, t3) = Res_t1(f1, f3): zero on the branch of t3 that belongs to t2."),
-        Function("conic1_in_t1", (T2, *inv), tuple(t1_in_f1[1:]),
-                 "(a, b) with f1(t1, t2) = t1^2 + a t1 + b: the two branches of t1."),
+        Function("conic1_in_t1", (T2, *inv), tuple(t1_in_f1),
+                 "(n1, a, b) with f1(t1, t2) = n1 t1^2 + a t1 + b: the two branches of t1."),
         Function("conic3", (T3, T1, *inv), (u.conic3,),
                  "f3(t3, t1) = |B3 - B1|^2 - d3^2: zero on the branch of t1 that belongs to (t2, t3)."),
     ]

@@ -1,19 +1,25 @@
 """The universal octic: any base, either actuated joint (distance equations).
 
-With ``B_i = P_i + t_i u_i`` (a point running on a line, ``|u_i| = 1``) the three
-distance equations (paper Eqs. 23, 29, 30) are conics whose coefficients are
+With ``B_i = P_i + t_i u_i`` (a point running on a line) the three distance
+equations (paper Eqs. 23, 29, 30) are conics whose coefficients are
 coordinate-invariant.  For the side ``k`` joining limbs ``(i, j)``, ``(1, 2), (2, 3), (3, 1)``:
 
-    f_k(t_i, t_j) = t_i^2 + t_j^2 - 2 c_k t_i t_j + 2 p_k t_i - 2 q_k t_j + e_k
+    f_k(t_i, t_j) = n_i t_i^2 + n_j t_j^2 - 2 c_k t_i t_j + 2 p_k t_i - 2 q_k t_j + e_k
     c_k = u_i . u_j,  p_k = u_i . (P_i - P_j),  q_k = u_j . (P_i - P_j),
-    e_k = |P_i - P_j|^2 - d_k^2.
+    e_k = |P_i - P_j|^2 - d_k^2,  n_i = u_i . u_i.
 
-``t1`` is eliminated between ``f1`` and ``f3`` (both monic in ``t1``), then ``t3``
-between that eliminant and ``f2`` (monic in ``t3``).  Each resultant has a closed
-form: for monic quadratics ``x^2 + a x + b`` and ``x^2 + a' x + b'`` it is
-``(b - b')^2 - (a - a')(a' b - a b')``; for a monic quadratic ``x^2 + b x + c`` and a
-polynomial whose remainder modulo it is ``alpha x + beta`` it is
-``beta^2 - b alpha beta + c alpha^2``.  The last product is kept unexpanded, as
+``n_i = 1`` for unit axes; it is kept because a unit axis rounded to floats is not of
+unit length, and the exact path (``ppsfda_fast.certify``) solves the floats' lines
+exactly: at axes 1e-9 rad apart, ``u_i . u_j`` rounds to 1 and only ``n_i`` tells the
+lines apart.
+
+``t1`` is eliminated between ``f1`` and ``f3`` (both of leading coefficient ``n1`` in
+``t1``), then ``t3`` between that eliminant and ``f2`` (leading coefficient ``n3`` in
+``t3``).  Each resultant has a closed form: for ``n x^2 + a x + b`` and
+``n x^2 + a' x + b'`` it is ``n^2 (b - b')^2 - n (a - a')(a' b - a b')``; for
+``n x^2 + b x + c`` and a polynomial ``r`` of degree ``D`` whose pseudo-remainder
+``n^(D-1) r`` modulo it is ``alpha x + beta`` it is, up to a power of ``n``,
+``n beta^2 - b alpha beta + c alpha^2``.  The last product is kept unexpanded, as
 convolutions of coefficient lists in ``t2``, so that shared subexpressions stay
 shared: that is what keeps the operation count small.
 """
@@ -31,16 +37,20 @@ C = sp.symbols("c1:4")
 P = sp.symbols("p1:4")
 Q = sp.symbols("q1:4")
 E = sp.symbols("e1:4")
+N = sp.symbols("n1:4")
 #: argument order of every generated function of the universal octic
-INVARIANTS: tuple[sp.Symbol, ...] = (*C, *P, *Q, *E)
+INVARIANTS: tuple[sp.Symbol, ...] = (*C, *P, *Q, *E, *N)
+#: the limbs (i, j) of the sides k = 1, 2, 3
+SIDES = ((0, 1), (1, 2), (2, 0))
 
 _RING, _t2, _t3, _t1, *_inv = ring((T2, T3, T1, *INVARIANTS), QQ)
-_c, _p, _q, _e = _inv[0:3], _inv[3:6], _inv[6:9], _inv[9:12]
+_c, _p, _q, _e, _n = _inv[0:3], _inv[3:6], _inv[6:9], _inv[9:12], _inv[12:15]
 
 
 def conic(k: int, ti: PolyElement, tj: PolyElement) -> PolyElement:
     """``f_k(t_i, t_j)``: ``|B_i - B_j|^2 - d_k^2`` in the invariants of side ``k``."""
-    return ti**2 + tj**2 - 2 * _c[k] * ti * tj + 2 * _p[k] * ti - 2 * _q[k] * tj + _e[k]
+    i, j = SIDES[k]
+    return _n[i] * ti**2 + _n[j] * tj**2 - 2 * _c[k] * ti * tj + 2 * _p[k] * ti - 2 * _q[k] * tj + _e[k]
 
 
 def _coefficients(f: PolyElement, var: int) -> list[PolyElement]:
@@ -54,30 +64,35 @@ def _coefficients(f: PolyElement, var: int) -> list[PolyElement]:
     return out
 
 
-def _monic_quadratic(f: PolyElement, var: int) -> tuple[PolyElement, PolyElement]:
-    """``(a, b)`` with ``f = x^2 + a x + b`` in generator ``var``."""
+def _quadratic(f: PolyElement, var: int) -> tuple[PolyElement, PolyElement, PolyElement]:
+    """``(n, a, b)`` with ``f = n x^2 + a x + b`` in generator ``var``."""
     b, a, lead = _coefficients(f, var)
-    if lead != 1:
-        raise ValueError("not monic")
-    return a, b
+    return lead, a, b
 
 
 def eliminant_t1() -> PolyElement:
-    """``R(t2, t3) = Res_t1(f1(t1, t2), f3(t3, t1))``: both monic quadratics in ``t1``."""
-    a, b = _monic_quadratic(conic(0, _t1, _t2), 2)
-    a2, b2 = _monic_quadratic(conic(2, _t3, _t1), 2)
-    return (b - b2) ** 2 - (a - a2) * (a2 * b - a * b2)
+    """``R(t2, t3) = Res_t1(f1(t1, t2), f3(t3, t1))``: both quadratics in ``t1`` of leading
+    coefficient ``n1``."""
+    n, a, b = _quadratic(conic(0, _t1, _t2), 2)
+    n3, a2, b2 = _quadratic(conic(2, _t3, _t1), 2)
+    if n != n3:
+        raise ValueError("f1 and f3 differ in their leading coefficient in t1")
+    return n**2 * (b - b2) ** 2 - n * (a - a2) * (a2 * b - a * b2)
 
 
 def remainder_mod_f2(r: PolyElement) -> tuple[PolyElement, PolyElement]:
-    """``(alpha, beta)`` with ``r = alpha t3 + beta`` modulo ``f2(t2, t3)``, monic in ``t3``."""
-    b, c = _monic_quadratic(conic(1, _t2, _t3), 1)
-    alpha, beta = _RING.zero, _RING.zero
-    power = (_RING.one, _RING.zero)  # t3^k = power[0] + power[1] t3 modulo f2
-    for coef in _coefficients(r, 1):
-        beta += coef * power[0]
-        alpha += coef * power[1]
-        power = (-power[1] * c, power[0] - power[1] * b)
+    """``(alpha, beta)`` with ``n3^(D-1) r = alpha t3 + beta`` modulo ``f2(t2, t3) = n3 t3^2 +
+    b t3 + c`` (``D``: the degree of ``r`` in ``t3``): ``n3^(k-1) t3^k = A_k t3 + B_k`` with
+    ``(A_1, B_1) = (1, 0)`` and ``(A_(k+1), B_(k+1)) = (n3 B_k - b A_k, -c A_k)``."""
+    n, b, c = _quadratic(conic(1, _t2, _t3), 1)
+    coefficients = _coefficients(r, 1)
+    top = len(coefficients) - 1
+    alpha, beta = _RING.zero, coefficients[0] * n ** (top - 1)
+    power = (_RING.one, _RING.zero)
+    for k, coef in enumerate(coefficients[1:], start=1):
+        alpha += coef * n ** (top - k) * power[0]
+        beta += coef * n ** (top - k) * power[1]
+        power = (n * power[1] - b * power[0], -c * power[0])
     return alpha, beta
 
 
@@ -114,13 +129,14 @@ class UniversalDerivation:
 
 
 def derive_universal() -> UniversalDerivation:
-    """``Res_t3(Res_t1(f1, f3), f2)``, the octic in ``t2`` for every 3-PPS."""
+    """``Res_t3(Res_t1(f1, f3), f2)`` (times a power of ``n3``), the octic in ``t2`` for every 3-PPS."""
     r = eliminant_t1()
     alpha, beta = remainder_mod_f2(r)
-    b, c = _monic_quadratic(conic(1, _t2, _t3), 1)
-    expanded = beta**2 - b * alpha * beta + c * alpha**2
+    n, b, c = _quadratic(conic(1, _t2, _t3), 1)
+    expanded = n * beta**2 - b * alpha * beta + c * alpha**2
     A, B, bb, cc = _in_t2(alpha), _in_t2(beta), _in_t2(b), _in_t2(c)
-    octic = _combine(_multiply(B, B), [-x for x in _multiply(bb, _multiply(A, B))], _multiply(cc, _multiply(A, A)))
+    nB = [n.as_expr() * x for x in B]
+    octic = _combine(_multiply(nB, B), [-x for x in _multiply(bb, _multiply(A, B))], _multiply(cc, _multiply(A, A)))
     if len(octic) != 9:
         raise ValueError("the eliminant is not an octic in t2")
     return UniversalDerivation(

@@ -5,5 +5,5 @@
 
 - ``paper_base``: FDA of the 3-PPS on the paper's base (all A_i = 0, z_i = e_i, cyclic limb frames), derived by the CGA construction of Huang, Ma, Su (2019), Sec. 4.
 
-- ``universal``: FDA of any 3-PPS, either actuated joint: the octic in t2 over the invariants c_k = u_i.u_j, p_k = u_i.(P_i - P_j), q_k = u_j.(P_i - P_j), e_k = |P_i - P_j|^2 - d_k^2 of the sides (i, j) = (1, 2), (2, 3), (3, 1).
+- ``universal``: FDA of any 3-PPS, either actuated joint: the octic in t2 over the invariants c_k = u_i.u_j, p_k = u_i.(P_i - P_j), q_k = u_j.(P_i - P_j), e_k = |P_i - P_j|^2 - d_k^2 of the sides (i, j) = (1, 2), (2, 3), (3, 1), and n_i = u_i.u_i.
 """

@@ -1,74 +1,233 @@
-"""Certified root classification with python-flint (exact rationals, ball arithmetic).
+"""The exact path: every real assembly mode of one problem, proved with python-flint.
 
-The mechanism's floats are exact binary rationals.  From them the invariants of
-the universal octic (``ppsfda_fast.universal``) are computed exactly, its
-coefficients too (the generated code has integer constants only, so it runs on
-``flint.fmpq``), and the real roots of the exact octic are isolated by FLINT/Arb
-(squarefree factorisation, then ``complex_roots``, whose real roots come as real
-balls): the number of real roots and their multiplicities are certified for the
-problem as stored in floating point.
+The mechanism's floats are exact binary rationals, and so are the preconditioned lines
+(:mod:`ppsfda_fast.precondition`, redone here in exact arithmetic).  From them:
+
+1. the universal octic (``ppsfda_fast.generated.universal``; integer constants only, so
+   it runs on ``flint.fmpq``) is formed exactly.  Its degree ``D`` is exact: ``8 - D``
+   roots are at infinity.  An octic that vanishes identically is a machine with
+   infinitely many solutions.
+2. Its squarefree factors are isolated by FLINT/Arb (``complex_roots``): every root
+   is a ball, real roots exactly real, each with its multiplicity ``m``.
+3. The octic is ``prod f3(t3, t1)`` over the two branches of ``t1`` (``f1 = 0``) and of
+   ``t3`` (``f2 = 0``), since ``f1`` and ``f2`` are monic (Eq. 37 as resultants), so every
+   solution with a real ``t2`` lies over a real root and on one of its four branch
+   combinations.  Over a real root, a combination whose branch is provably not real
+   (a negative discriminant) or whose ``f3`` ball excludes 0 holds no real solution.
+4. Every other combination is proved to hold exactly one real solution by Krawczyk's
+   operator on a box that contains the combination's enclosure.  When one
+   combination is left over a root whose branches are all real, it is the solution
+   itself (some combination vanishes at an exact root): of multiplicity ``m``, a
+   singular configuration when ``m >= 2``.
+5. Where a root is not resolved, the precision doubles (64 to 4096 bits).
+
+``certified`` is true when every real root is resolved: the reported modes are then
+all the real solutions, each proved to exist.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import itertools
+from dataclasses import dataclass, field
 
+import flint
 import numpy as np
 
 from ppsfda_fast.generated import universal as generated
+from ppsfda_fast.polish import SIDES, polish_travels
+from ppsfda_fast.precondition import precondition
 from ppsfda_fast.universal import invariants
 
-try:
-    import flint
-except ImportError:  # certification is optional
-    flint = None
-
-AVAILABLE = flint is not None
-#: exact octics with larger coefficients are not certified: root isolation would take
-#: minutes (data spanning hundreds of orders of magnitude, such as 1e-300 beside 1)
-MAX_BITS = 4096
+#: the precisions (bits) tried in turn until every real root is resolved
+PRECISIONS = (64, 128, 256, 512, 1024, 2048, 4096)
+#: inflations of a Krawczyk box tried at one precision
+INFLATIONS = (4.0, 64.0, 1024.0)
 
 
 @dataclass(frozen=True)
-class CertifiedRoots:
-    """The exact octic's real roots (midpoints, radii, multiplicities) and its degree."""
+class Resolved:
+    """One problem after the exact path: the real modes sorted by ``t2``."""
 
-    real: list[tuple[float, float, int]]
-    degree: int
-
-    @property
-    def n_real(self) -> int:
-        """Real roots counted with multiplicity."""
-        return sum(m for _, _, m in self.real)
-
-
-def exact_invariants(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """The 12 invariants of :func:`ppsfda_fast.universal.invariants`, exactly: every
-    float as the binary rational it is (``flint.fmpq``)."""
-
-    def exact(a: np.ndarray) -> np.ndarray:
-        return np.vectorize(lambda x: flint.fmpq(*float(x).as_integer_ratio()), otypes=[object])(a)
-
-    return invariants(exact(P), exact(u), exact(d))
+    roots: np.ndarray  # (8,) real modes' t2 first, then the other roots; inf at infinity
+    travels: np.ndarray  # (k, 3)
+    residual_raw: np.ndarray  # (k,)
+    residual: np.ndarray  # (k,)
+    certified: bool  # every real root resolved: these are all the real modes, each proved
+    singular: bool  # a real mode is a multiple solution (proved)
+    at_infinity: int  # 8 - degree of the exact octic
+    infinite: bool = False  # the octic vanishes identically: infinitely many solutions
+    notes: list[str] = field(default_factory=list)
 
 
-def certify_roots(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> CertifiedRoots | None:
-    """Isolate the real roots of the exact universal octic of one problem; None when its
-    coefficients exceed ``MAX_BITS`` bits."""
-    if flint is None:
-        raise RuntimeError("certification needs python-flint (pip install python-flint)")
-    coefficients = [flint.fmpq(c) for c in generated.octic_coefficients(*exact_invariants(P, u, d))]
-    poly = flint.fmpq_poly(coefficients)
-    if poly.degree() < 1:
-        return CertifiedRoots(real=[], degree=max(poly.degree(), 0))
-    numerator = poly.numer()
-    if max(int(abs(c)).bit_length() for c in numerator.coeffs()) > MAX_BITS:
+def _fmpq(a: np.ndarray) -> np.ndarray:
+    return np.vectorize(lambda x: flint.fmpq(*float(x).as_integer_ratio()), otypes=[object])(a)
+
+
+def exact_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, object]:
+    """The preconditioned problem ``(Q, u, d)`` in exact rationals (object arrays), the
+    shift ``s`` (3,) and the factor: ``t_i = factor tau_i + s_i`` exactly."""
+    pre = precondition(P[None], u[None], d[None])
+    v = pre.origin[0]
+    s, factor = _fmpq(pre.shift[0]), _fmpq(pre.factor[0:1])[0]
+    Px, ux, dx, vx = _fmpq(P), _fmpq(u), _fmpq(d), _fmpq(v)
+    Q = (Px + s[:, None] * ux - vx[None, :]) / factor
+    return Q, ux, dx / factor, s, factor
+
+
+def _distances(Q, u, d, t):
+    """``f`` (3 arb) and the Jacobian (arb_mat) of the distance equations at ``t`` (3 arb)."""
+    B = [[Q[i][c] + t[i] * u[i][c] for c in range(3)] for i in range(3)]
+    f, jac = [], [[flint.arb(0)] * 3 for _ in range(3)]
+    for k, (i, j) in enumerate(SIDES):
+        diff = [B[i][c] - B[j][c] for c in range(3)]
+        f.append(sum(x * x for x in diff) - d[k] * d[k])
+        jac[k][i] = 2 * sum(diff[c] * u[i][c] for c in range(3))
+        jac[k][j] = -2 * sum(diff[c] * u[j][c] for c in range(3))
+    return f, flint.arb_mat(jac)
+
+
+def _krawczyk(Q, u, d, center: list, enclosure: list) -> list | None:
+    """A box (3 arb) around ``center`` that contains ``enclosure`` and holds exactly one
+    real zero of the distance equations, with that zero's Krawczyk enclosure; None."""
+    for _ in range(2):  # Newton on the midpoint
+        f, jac = _distances(Q, u, d, center)
+        try:
+            Y = flint.arb_mat(jac.mid()).inv().mid()
+        except (ZeroDivisionError, ValueError):
+            return None
+        step = Y * flint.arb_mat([[x] for x in f])
+        center = [flint.arb((center[c] - step[c, 0]).mid()) for c in range(3)]
+    f, jac = _distances(Q, u, d, center)
+    try:
+        Y = flint.arb_mat(jac.mid()).inv().mid()
+    except (ZeroDivisionError, ValueError):
         return None
+    fc = Y * flint.arb_mat([[x] for x in f])
+    base = [max(abs(float(fc[c, 0].mid())), float(fc[c, 0].rad()), 2.0 ** (8 - flint.ctx.prec)
+                * (1 + abs(float(center[c].mid()))), 1e-290) for c in range(3)]
+    need = [float(abs(enclosure[c] - center[c]).upper()) for c in range(3)]
+    eye = flint.arb_mat([[1 if i == j else 0 for j in range(3)] for i in range(3)])
+    for inflate in INFLATIONS:
+        radius = [max(inflate * base[c], 2 * need[c]) for c in range(3)]
+        X = [center[c] + flint.arb(0, radius[c]) for c in range(3)]
+        _, JX = _distances(Q, u, d, X)
+        offset = flint.arb_mat([[X[c] - center[c]] for c in range(3)])
+        K = (eye - Y * JX) * offset
+        image = [center[c] - fc[c, 0] + K[c, 0] for c in range(3)]
+        if all(X[c].contains_interior(image[c]) for c in range(3)):
+            return [X, image]
+    return None
+
+
+def _arb(x) -> flint.arb:
+    """An arb from a generated function's output (a 0-d object array or a scalar)."""
+    return flint.arb(np.asarray(x, dtype=object).item())
+
+
+def _branches(n, b, c) -> tuple[list, bool]:
+    """Real-ball enclosures of the real roots of ``n x^2 + b x + c`` (``n > 0``) and whether
+    both are provably real (no enclosure when they are provably not real)."""
+    disc = b * b - 4 * n * c
+    if disc > 0:
+        root = disc.sqrt()
+        return [(-b + root) / (2 * n), (-b - root) / (2 * n)], True
+    if disc < 0:
+        return [], False
+    half = flint.arb(0, float(abs(disc).upper()) ** 0.5 * (1 + 1e-9) + 1e-300) / (2 * n)
+    return [-b / (2 * n) + half], False
+
+
+def _fibre(Q, u, d, inv, t2, multiplicity: int) -> tuple[list | None, bool]:
+    """The real solutions over the real root ``t2`` (an arb ball): a list of points (3 arb)
+    and whether the root is singular; None when this precision does not resolve it."""
+    t1s, real1 = _branches(*(_arb(x) for x in generated.conic1_in_t1(t2, *inv)))
+    t3s, real3 = _branches(*(_arb(x) for x in generated.conic2_in_t3(t2, *inv)))
+    standing = []
+    for t1, t3 in itertools.product(t1s, t3s):
+        f3 = _arb(generated.conic3(t3, t1, *inv))
+        if f3.contains(0):
+            standing.append([t1, t2, t3])
+    if not standing:
+        return [], False
+    proved, boxes = [], []
+    for enclosure in standing:
+        center = [flint.arb(x.mid()) for x in enclosure]
+        found = _krawczyk(Q, u, d, center, enclosure)
+        if found is None:
+            break
+        boxes.append(found)
+    else:
+        for k, (X, image) in enumerate(boxes):  # distinct unless one's zero lies in another's box
+            same = [j for j in range(k) if all(boxes[j][0][c].contains(image[c]) for c in range(3))]
+            overlap = [j for j in range(k) if all(boxes[j][1][c].overlaps(image[c]) for c in range(3))]
+            if set(overlap) - set(same):
+                return None, False
+            if not same:
+                proved.append(image)
+        return proved, False
+    if len(standing) == 1 and real1 and real3:  # the only combination left is the solution
+        return [standing[0]], multiplicity >= 2
+    return None, False
+
+
+def _roots_of(numerator) -> list:
+    """``(root, multiplicity)`` of an integer polynomial at the current precision."""
     _, factors = numerator.factor_squarefree()
-    real = []
-    for factor, multiplicity in factors:
-        for root, _ in factor.complex_roots():
-            if isinstance(root, flint.arb) or root.imag == 0:
-                ball = flint.arb(root.real) if isinstance(root, flint.acb) else root
-                real.append((float(ball.mid()), float(ball.rad()), int(multiplicity)))
-    return CertifiedRoots(real=sorted(real), degree=poly.degree())
+    return [(root, int(m)) for g, m in factors for root, _ in g.complex_roots()]
+
+
+def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
+    """Every real mode of one problem ``B_i = P_i + t_i u_i``, ``|B_i - B_j| = d_k``
+    (``P``, ``u`` (3, 3), ``d`` (3,), floats taken as the rationals they are)."""
+    Q, ux, dx, s, factor = exact_problem(P, u, d)
+    inv = invariants(Q, ux, dx)
+    poly = flint.fmpq_poly([flint.fmpq(c) for c in generated.octic_coefficients(*inv)])
+    if poly.is_zero():
+        return Resolved(roots=np.full(8, np.nan + 0j), travels=np.empty((0, 3)), residual_raw=np.empty(0),
+                        residual=np.empty(0), certified=True, singular=False, at_infinity=0, infinite=True)
+    degree = poly.degree()
+    numerator = poly.numer()
+    saved = flint.ctx.prec
+    points, singular, certified, roots = [], False, False, []
+    try:
+        for prec in PRECISIONS:
+            flint.ctx.prec = prec
+            roots = _roots_of(numerator) if degree > 0 else []
+            Qa = [[flint.arb(x) for x in row] for row in Q]
+            ua = [[flint.arb(x) for x in row] for row in ux]
+            da = [flint.arb(x) for x in dx]
+            points, singular, resolved = [], False, True
+            for root, m in roots:
+                if root.imag != 0:
+                    continue
+                found, multiple = _fibre(Qa, ua, da, inv, flint.arb(root.real), m)
+                if found is None:
+                    resolved = False
+                    break
+                points += found
+                singular |= multiple
+            if resolved:
+                certified = True
+                break
+        notes = [] if certified else [f"the exact path could not resolve every real root of the octic at "
+                                      f"{PRECISIONS[-1]} bits: real modes may be missing"]
+        sx, fx = [flint.arb(x) for x in s], flint.arb(factor)
+        travels = np.array([[float((p[c] * fx + sx[c]).mid()) for c in range(3)] for p in points]).reshape(-1, 3)
+        numeric = [complex(float((r.real * fx + sx[1]).mid()), float((r.imag * fx).mid())) for r, m in roots
+                   for _ in range(m)]
+    finally:
+        flint.ctx.prec = saved
+    order = np.argsort(travels[:, 1], kind="stable")
+    travels = travels[order]
+    k = len(travels)
+    t, before, after = polish_travels(np.broadcast_to(P, (k, 3, 3)), np.broadcast_to(u, (k, 3, 3)),
+                                      np.broadcast_to(d, (k, 3)), travels)
+    rest = list(numeric)
+    for mode in travels:  # each mode takes the root nearest its t2
+        if rest:
+            rest.pop(int(np.argmin([abs(r - mode[1]) for r in rest])))
+    rest.sort(key=lambda r: (r.real, r.imag))
+    all_roots = np.concatenate([travels[:, 1].astype(complex), np.array(rest, dtype=complex),
+                                np.full(8 - degree, np.inf + 0j)])[:8]
+    return Resolved(roots=all_roots, travels=t, residual_raw=before, residual=after, certified=certified,
+                    singular=bool(singular), at_infinity=8 - degree, notes=notes)

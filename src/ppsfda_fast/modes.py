@@ -1,23 +1,44 @@
-"""Assembly modes of many inputs at once: coefficients -> roots -> back substitution -> checks.
+"""Assembly modes of many inputs at once: precondition -> octic -> roots -> branches ->
+verified zeros -> real modes; the rows that floating point cannot decide go to the exact path.
 
-Every array has a leading batch axis ``N``; there is no Python loop per row.
+Every array has a leading batch axis ``N``; the NumPy path has no Python loop per row
+except for the rare rows that need every branch or the exact path.
+
+1. Each problem is preconditioned (:mod:`ppsfda_fast.precondition`): line origins near
+   the platform, unit size.
+2. The octic of Eq. 37 (the generated CGA octic on the paper base, the universal
+   octic elsewhere) gives the 8 roots in ``t2``; companion eigenvalues.
+3. At each root, ``t3`` from ``f2`` and ``t1`` from ``f1`` (both branches each, over the
+   complex numbers); the combination with the smallest ``|f3|`` starts Newton on the
+   three distance equations.
+4. The 8 zeros are verified by Kantorovich's theorem (:mod:`ppsfda_fast.verify`): 8
+   distinct verified zeros are every solution; each is real or not by its ball.
+5. A row not decided so (two roots of the octic that are one ``t2`` of two modes, a
+   cluster) starts Newton from all four combinations at every root, 32 starts, and
+   keeps the distinct verified zeros.
+6. A row still not decided (a fold, a double mode, roots at infinity, near-parallel
+   axes) is solved by the exact path (:mod:`ppsfda_fast.certify`).
+
+Real modes are polished by Newton on the user's lines, and reported in the user's
+parametrisation.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from ppsfda_fast import paper_base, universal
-from ppsfda_fast.doubtful import LOOSE_TOL, in_doubt, poses_fail, resolve_row
-from ppsfda_fast.polish import polish_travels
-from ppsfda_fast.roots import batched_roots, effective_degree
+from ppsfda_fast import paper_base, universal, verify
+from ppsfda_fast.certify import certify_problem
+from ppsfda_fast.polish import polish_travels, side_error
+from ppsfda_fast.precondition import Preconditioned, precondition
+from ppsfda_fast.roots import batched_roots
 
-#: a root is real when ``|Im| <= REAL_TOL * scale`` (``scale``: the problem's length)
-REAL_TOL = 1e-7
-#: two line directions with ``|u_i . u_j|`` above this are parallel
-PARALLEL_TOL = 1e-12
+#: two line directions whose cross product is at most this are parallel to rounding
+PARALLEL_TOL = 4 * float(np.finfo(float).eps)
+#: how a row was decided (:attr:`Modes.path`)
+PATH_DIRECT, PATH_BRANCHES, PATH_EXACT = 0, 1, 2
 #: reason codes of :attr:`Modes.degenerate`; rows with code 1 are still solved
 DEGENERATE = {
     0: "",
@@ -34,159 +55,242 @@ DEGENERATE_FIELDS = {1: "Z, X, gamma", 2: "A, Z, X, gamma, d, inputs (too large?
 class Modes:
     """All roots and the real assembly modes of ``N`` problems.
 
-    Slots are ordered real modes first (by ``t2``), then the complex roots."""
+    Slots are ordered real modes first (by ``t2``), then the other roots."""
 
-    roots: np.ndarray  # (N, 8) complex roots t2 of the octic
+    roots: np.ndarray  # (N, 8) complex roots t2 of the octic; inf at infinity
     real: np.ndarray  # (N, 8) bool: the slot is a real assembly mode
     travels: np.ndarray  # (N, 8, 3) passive travels, polished; NaN where not real
     residual: np.ndarray  # (N, 8) largest | |Bi - Bj| - d | after polishing; NaN where not real
-    residual_raw: np.ndarray  # (N, 8) the same before polishing
+    residual_raw: np.ndarray  # (N, 8) the same at the back-substituted root, before Newton
     degenerate: np.ndarray  # (N,) int: a key of DEGENERATE, 0 when the row is regular
-    method: np.ndarray  # (N,) str: "cga" or "universal"
-    certified: np.ndarray  # (N,) bool: the real roots were isolated exactly (python-flint)
-    singular: np.ndarray  # (N,) bool: two modes coincide (a singular configuration)
+    method: np.ndarray  # (N,) str: the octic that served, "cga" or "universal"
+    certified: np.ndarray  # (N,) bool: the exact path proved every real mode (python-flint)
+    singular: np.ndarray  # (N,) bool: a real mode is a multiple solution (proved)
+    path: np.ndarray  # (N,) int8: PATH_DIRECT, PATH_BRANCHES or PATH_EXACT
+    undecided: np.ndarray  # (N,) bool: not even the exact path resolved every real root
+    at_infinity: np.ndarray  # (N,) int: roots at infinity (decided exactly)
 
     @property
     def n_real(self) -> np.ndarray:
         return self.real.sum(axis=-1)
 
 
-def problem_scale(P: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """Length scale per row: the largest side or line-point coordinate."""
-    return np.maximum(np.maximum(np.abs(d).max(axis=-1), np.abs(P).max(axis=(-2, -1))), 1e-300)
-
-
-def _roots(coefficients: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Roots (``inf`` at infinity, NaN for unusable rows) and the degenerate code per row."""
-    finite = np.isfinite(coefficients).all(axis=-1)
-    roots = np.full((coefficients.shape[0], coefficients.shape[1] - 1), np.nan + 0j)
-    degree = np.zeros(coefficients.shape[0], dtype=int)
-    degree[finite] = effective_degree(coefficients[finite], scale[finite])
-    usable = finite & (degree > 0)
-    roots[usable] = batched_roots(coefficients[usable], degree[usable])
-    degenerate = np.where(~usable, 2, np.where(degree < coefficients.shape[1] - 1, 1, 0))
-    return roots, degenerate
+def problem_scale(P: np.ndarray, d: np.ndarray, travels: np.ndarray | None = None) -> np.ndarray:
+    """Length scale per row: the largest side, line-point coordinate or finite travel."""
+    scale = np.maximum(np.abs(d).max(axis=-1), np.abs(P).max(axis=(-2, -1)))
+    if travels is not None:
+        with np.errstate(invalid="ignore"):
+            scale = np.maximum(scale, np.nanmax(np.where(np.isfinite(travels), np.abs(travels), 0.0),
+                                                axis=tuple(range(1, travels.ndim))))
+    return np.maximum(scale, 1e-300)
 
 
 def parallel_axes(u: np.ndarray) -> np.ndarray:
-    """Rows (N, 3, 3) whose three line directions are all parallel."""
-    cosines = np.abs(np.einsum("nic,nic->ni", u, np.roll(u, -1, axis=1)))
-    return (cosines >= 1 - PARALLEL_TOL).all(axis=-1)
+    """Rows (N, 3, 3) whose three line directions are parallel to rounding."""
+    sine = np.abs(np.cross(u, np.roll(u, -1, axis=1))).max(axis=-1)
+    return (sine <= PARALLEL_TOL).all(axis=-1)
 
 
-#: entries of the CGA path's arguments (d1..d3, c, s, l1..l3) that are lengths
-_PARAM_LENGTHS = np.array([1, 1, 1, 0, 0, 0, 0, 0, 0, 1, 1, 1], dtype=bool)
+def branch_starts(t2: np.ndarray, inv: np.ndarray) -> np.ndarray:
+    """Every ``(t1, t2, t3)`` (K, M, 4, 3) from both roots of ``f1`` in ``t1`` and of ``f2`` in
+    ``t3`` at the roots ``t2`` (K, M), complex; ``inv`` (15, K).  Roots of each quadratic
+    ``n x^2 + b x + c`` by the stable pair ``q / n``, ``c / q``."""
+    args = inv[:, :, None]
+
+    def pair(n: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+        r = np.sqrt(b * b - 4 * n * c + 0j)
+        q = -(b + np.where((np.conj(b) * r).real >= 0, r, -r)) / 2
+        return np.stack([q / n, np.where(q != 0, c / np.where(q != 0, q, 1), q)], axis=-1)
+
+    t1 = pair(*universal.generated.conic1_in_t1(t2, *args))
+    t3 = pair(*universal.generated.conic2_in_t3(t2, *args))
+    t1c = np.repeat(t1, 2, axis=-1)  # combinations (t1 a, t3 b): a = k // 2, b = k % 2
+    t3c = np.tile(t3, 2)
+    return np.stack([t1c, np.broadcast_to(t2[..., None], t1c.shape), t3c], axis=-1)
 
 
-def in_unit_size(P: np.ndarray, d: np.ndarray, paper_params: np.ndarray | None):
-    """The problems divided by a power of two near their size (exact in binary, so the
-    certified octic is that of the same rationals), and that factor per row: the
-    octic's coefficients span ``size^8``, which would overflow or underflow for a
-    machine in tiny or huge units."""
-    size = problem_scale(P, d)
-    factor = np.exp2(np.round(np.log2(size)))
-    params = None
-    if paper_params is not None:
-        params = np.where(_PARAM_LENGTHS[:, None], paper_params / factor, paper_params)
-    return P / factor[:, None, None], d / factor[:, None], params, factor
+def best_start(starts: np.ndarray, inv: np.ndarray) -> np.ndarray:
+    """Of the four combinations (K, M, 4, 3), the one with the smallest ``|f3|`` (K, M, 3)."""
+    f3 = universal.generated.conic3(starts[..., 2], starts[..., 0], *inv[:, :, None, None])
+    k = np.argmin(np.where(np.isfinite(f3), np.abs(f3), np.inf), axis=-1)
+    return np.take_along_axis(starts, k[..., None, None], axis=-2)[..., 0, :]
 
 
-def in_units(modes: Modes, factor: np.ndarray) -> Modes:
-    """``modes`` of problems solved in unit size, back in the problems' units."""
-    return replace(modes, roots=modes.roots * factor[:, None], travels=modes.travels * factor[:, None, None],
-                   residual=modes.residual * factor[:, None], residual_raw=modes.residual_raw * factor[:, None])
+@dataclass
+class _Zeros:
+    """Verified zeros of the rows the floating-point path decided."""
+
+    rows: np.ndarray  # (K,) indices into the batch
+    x: np.ndarray  # (K, 8, 3) complex zeros in the preconditioned problem
+    real: np.ndarray  # (K, 8) bool
+    start: np.ndarray  # (K, 8, 3) the back-substituted start of each zero
+    path: np.ndarray  # (K,) PATH_DIRECT or PATH_BRANCHES
 
 
-def find_modes(
-    P: np.ndarray, u: np.ndarray, d: np.ndarray, paper_params: np.ndarray | None = None, certify_all: bool = False
-) -> Modes:
-    """Modes of the problems ``B_i = P_i + t_i u_i``, ``|B_i - B_j| = d_k``: see
-    :func:`_find_modes`, run on the problems in unit size (:func:`in_unit_size`).
-    Overflow and invalid values are not warned about: every result is checked for
-    them (non-finite coefficients are degenerate code 2)."""
-    with np.errstate(all="ignore"):
-        P1, d1, params, factor = in_unit_size(P, d, paper_params)
-        return in_units(_find_modes(P1, u, d1, params, certify_all), factor)
+def _octic_roots(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Roots (K, 8) in ``t2`` of the preconditioned rows whose octic has degree 8 in floating
+    point, those rows, and the rows whose coefficients are not finite."""
+    Q, d = pre.Q[rows], pre.d[rows]
+    if cga:
+        params = paper_base.parameters_from_lines(Q, d)
+        coefficients = paper_base.coefficients(params)
+    else:
+        coefficients = universal.coefficients(universal.invariants(Q, pre.u[rows], d))
+    finite = np.isfinite(coefficients).all(axis=-1)
+    full = finite & (coefficients[:, 8] != 0)
+    roots = batched_roots(coefficients[full])
+    if cga:  # the CGA octic's t2 is B2's second coordinate: the line's point has Q2[1] ~ 0 there
+        roots = roots - Q[full, 1, 1, None]
+    return roots, rows[full], rows[~finite]
 
 
-def _find_modes(
-    P: np.ndarray, u: np.ndarray, d: np.ndarray, paper_params: np.ndarray | None, certify_all: bool
-) -> Modes:
+def _collect(x: np.ndarray, ok: np.ndarray, r_exist: np.ndarray, r_unique: np.ndarray) -> np.ndarray | None:
+    """Indices of 8 distinct verified zeros among candidates ``x`` (M, 3), or None."""
+    kept: list[int] = []
+    for k in np.argsort(np.where(ok, r_exist, np.inf)):
+        if not ok[k]:
+            break
+        gaps = [float(np.abs(x[k] - x[j]).max()) for j in kept]
+        if any(g + r_exist[k] < r_unique[j] for g, j in zip(gaps, kept)):
+            continue  # the zero of an earlier candidate
+        if not all(g > r_exist[k] + r_exist[j] for g, j in zip(gaps, kept)):
+            return None
+        kept.append(int(k))
+    return np.array(kept) if len(kept) == 8 else None
+
+
+def _float_path(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[_Zeros, np.ndarray]:
+    """The rows decided in floating point, and the rows with non-finite coefficients."""
+    roots, rows, not_finite = _octic_roots(pre, rows, cga)
+    Q, u, d = pre.Q[rows], pre.u[rows], pre.d[rows]
+    inv = universal.invariants(Q, u, d)
+    q_error = 4 * verify.EPS * (np.abs(pre.origin[rows]).max(axis=-1) + np.abs(pre.shift[rows]).max(axis=-1)
+                                + np.abs(Q).max(axis=(-2, -1)) * pre.factor[rows]) / pre.factor[rows]
+    k, m = roots.shape
+
+    def verified(starts: np.ndarray, per_row: int):
+        flat = starts.reshape(-1, 3)
+        rep = np.repeat(np.arange(k), per_row)
+        x = verify.newton(Q[rep], u[rep], d[rep], flat)
+        ok, r_exist, r_unique = verify.kantorovich(Q[rep], u[rep], d[rep], x, q_error[rep])
+        return (x.reshape(k, per_row, 3), ok.reshape(k, per_row), r_exist.reshape(k, per_row),
+                r_unique.reshape(k, per_row))
+
+    starts = branch_starts(roots, inv)  # (K, 8, 4, 3)
+    first = best_start(starts, inv)
+    x, ok, r_exist, r_unique = verified(first, m)
+    real, classified = verify.classify(x, r_exist, r_unique)
+    decided = ok.all(axis=1) & verify.distinct(x, r_exist) & classified.all(axis=1) & (m == 8)
+    path = np.full(k, PATH_DIRECT, dtype=np.int8)
+    start = first.copy()
+    again = np.flatnonzero(~decided)
+    if again.size:
+        every = starts[again].reshape(again.size, -1, 3)
+        rep = np.repeat(again, every.shape[1])
+        xa = verify.newton(Q[rep], u[rep], d[rep], every.reshape(-1, 3))
+        oka, rea, rua = verify.kantorovich(Q[rep], u[rep], d[rep], xa, q_error[rep])
+        shape = (again.size, every.shape[1])
+        xa, oka, rea, rua = xa.reshape(*shape, 3), oka.reshape(shape), rea.reshape(shape), rua.reshape(shape)
+        for i, row in enumerate(again):
+            kept = _collect(xa[i], oka[i], rea[i], rua[i])
+            if kept is None:
+                continue
+            re, cl = verify.classify(xa[i, kept], rea[i, kept], rua[i, kept])
+            if not cl.all():
+                continue
+            x[row], real[row], start[row] = xa[i, kept], re, every[i, kept]
+            decided[row], path[row] = True, PATH_BRANCHES
+    keep = np.flatnonzero(decided)
+    zeros = _Zeros(rows=rows[keep], x=x[keep], real=real[keep], start=start[keep], path=path[keep])
+    return zeros, not_finite
+
+
+def _empty(n: int) -> dict[str, np.ndarray]:
+    return {
+        "roots": np.full((n, 8), np.nan + 0j), "real": np.zeros((n, 8), dtype=bool),
+        "travels": np.full((n, 8, 3), np.nan), "residual": np.full((n, 8), np.nan),
+        "residual_raw": np.full((n, 8), np.nan), "degenerate": np.zeros(n, dtype=int),
+        "method": np.full(n, "universal", dtype=object), "certified": np.zeros(n, dtype=bool),
+        "singular": np.zeros(n, dtype=bool), "path": np.full(n, PATH_EXACT, dtype=np.int8),
+        "undecided": np.zeros(n, dtype=bool), "at_infinity": np.zeros(n, dtype=int),
+    }
+
+
+def _store_zeros(out: dict, zeros: _Zeros, P, u, d, pre: Preconditioned, cga: bool) -> None:
+    """Real zeros polished on the user's lines; every zero's ``t2`` as the row's roots."""
+    rows = zeros.rows
+    sub = Preconditioned(Q=pre.Q[rows], u=pre.u[rows], d=pre.d[rows], shift=pre.shift[rows],
+                         factor=pre.factor[rows], origin=pre.origin[rows])
+    roots = sub.t2_back(zeros.x[..., 1])
+    raw = np.full(zeros.real.shape, np.nan)
+    travels = np.full((*zeros.real.shape, 3), np.nan)
+    r, s = np.nonzero(zeros.real)
+    if r.size:
+        start = zeros.start[r, s].real
+        f_start = side_error(sub.Q[r], sub.u[r], sub.d[r], start) * sub.factor[r]
+        t = sub.travels_back(zeros.x[r, s].real[:, None, :])[:, 0]
+        t, _, after = polish_travels(P[rows[r]], u[rows[r]], d[rows[r]], t)
+        travels[r, s] = t
+        raw[r, s] = f_start
+        out["residual"][rows[r], s] = after
+        roots[r, s] = t[:, 1]
+    out["roots"][rows] = roots
+    out["real"][rows] = zeros.real
+    out["travels"][rows] = travels
+    out["residual_raw"][rows] = raw
+    out["path"][rows] = zeros.path
+    out["method"][rows] = "cga" if cga else "universal"
+
+
+def _store_exact(out: dict, row: int, P, u, d) -> None:
+    res = certify_problem(P, u, d)
+    k = len(res.travels)
+    out["roots"][row] = res.roots
+    out["real"][row] = np.arange(8) < k
+    out["travels"][row, :k] = res.travels
+    out["residual_raw"][row, :k], out["residual"][row, :k] = res.residual_raw, res.residual
+    out["certified"][row], out["singular"][row] = res.certified, res.singular
+    out["undecided"][row] = not res.certified
+    out["at_infinity"][row] = res.at_infinity
+    out["degenerate"][row] = 3 if res.infinite else (1 if res.at_infinity else 0)
+    out["path"][row], out["method"][row] = PATH_EXACT, "universal"
+
+
+def _order(out: dict) -> None:
+    """Real modes first by ``t2``, then the other roots by (re, im)."""
+    roots = out["roots"]
+    order = np.lexsort((roots.imag, roots.real, ~out["real"]), axis=-1)
+    for key in ("roots", "real", "residual", "residual_raw"):
+        out[key] = np.take_along_axis(out[key], order, axis=-1)
+    out["travels"] = np.take_along_axis(out["travels"], order[..., None], axis=-2)
+
+
+def find_modes(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool = False, certify_all: bool = False,
+               exact_rows: np.ndarray | None = None) -> Modes:
     """Modes of the problems ``B_i = P_i + t_i u_i``, ``|B_i - B_j| = d_k``.
 
-    ``P``, ``u``: (N, 3, 3); ``d``: (N, 3).  With ``paper_params`` (12, N), rows use the
-    CGA octic of the paper base; a row where its back substitution fails, or which
-    it cannot serve (``sin gamma_3 = 0``), is solved by the universal octic.
-    Only roots that are real (to ``REAL_TOL``) are back-substituted and polished.
-    Rows whose classification is in doubt (:mod:`ppsfda_fast.doubtful`), or every
-    row with ``certify_all``, are resolved from the certified exact octic."""
+    ``P``, ``u``: (N, 3, 3); ``d``: (N, 3).  ``cga``: the rows are on the paper base and
+    their octic is the generated CGA octic of Eq. 37 (else the universal octic).
+    ``certify_all``: every row by the exact path.  ``exact_rows``: rows known to need
+    the exact path (the compiled path's undecided rows), sent there directly."""
     n = P.shape[0]
-    scale = problem_scale(P, d)
-    tol = REAL_TOL * scale
-    # t1, t3 (or B3) are taken as real to a looser tolerance: a real mode whose t1 or t3
-    # is a double root of its conic has a discriminant that rounding in t2 pushes below
-    # zero by far more than REAL_TOL; a candidate that is not real fails the distance
-    # check after Newton, and its row is resolved from the exact octic
-    loose = LOOSE_TOL * scale
-    roots = np.full((n, 8), np.nan + 0j)
-    degenerate = np.zeros(n, dtype=int)
-    travels = np.full((n, 8, 3), np.nan)
-    real = np.zeros((n, 8), dtype=bool)
-    method = np.full(n, "universal", dtype=object)
-
-    def substitute(rows: np.ndarray, coefficients: np.ndarray, back, args: np.ndarray) -> np.ndarray:
-        """Roots of ``rows``; back substitution of their real roots; returns the rows where it failed."""
-        r, deg = _roots(coefficients, scale[rows])
-        roots[rows], degenerate[rows] = r, deg
-        cand_row, cand_slot = np.nonzero(np.isfinite(r) & (np.abs(r.imag) <= tol[rows, None]))
-        tr, ok = back(r[cand_row, cand_slot].real, args[:, cand_row], loose[rows][cand_row])
-        failed = np.unique(cand_row[~np.isfinite(tr).all(axis=-1)])
-        ok &= ~np.isin(cand_row, failed)
-        real[rows[cand_row[ok]], cand_slot[ok]] = True
-        travels[rows[cand_row[ok]], cand_slot[ok]] = tr[ok]
-        return rows[failed]
-
-    rest = np.arange(n)
-    if paper_params is not None:
-        cga = np.flatnonzero(~paper_base.unusable(paper_params))
-        params = paper_params[:, cga]
-        failed = substitute(cga, paper_base.coefficients(params), paper_base.back_substitute, params)
-        served = np.setdiff1d(cga, failed)
-        method[served] = "cga"
-        rest = np.setdiff1d(rest, served)
-        real[rest], travels[rest] = False, np.nan
-    parallel = np.flatnonzero(parallel_axes(u))
-    degenerate[parallel] = 3
-    rest = np.setdiff1d(rest, parallel)
-    if rest.size:
-        inv = universal.invariants(P[rest], u[rest], d[rest])
-        substitute(rest, universal.coefficients(inv), universal.back_substitute, inv)
-
-    order = np.lexsort((roots.imag, roots.real, ~real), axis=-1)
-    roots = np.take_along_axis(roots, order, axis=-1)
-    real = np.take_along_axis(real, order, axis=-1)
-    travels = np.take_along_axis(travels, order[..., None], axis=-2)
-
-    row, slot = np.nonzero(real)
-    Pr, ur, dr = P[row], u[row], d[row]
-    residual_raw = np.full((n, 8), np.nan)
-    residual = np.full((n, 8), np.nan)
-    travels[row, slot], residual_raw[row, slot], residual[row, slot] = polish_travels(Pr, ur, dr, travels[row, slot])
-    roots[row, slot] = travels[row, slot, 1]  # a real mode's root is its polished t2
-
-    certified = np.zeros(n, dtype=bool)
-    singular = np.zeros(n, dtype=bool)
-    solvable = degenerate <= 1
-    doubt = solvable & (True if certify_all else
-                        in_doubt(roots, scale, REAL_TOL) | poses_fail(travels, residual, real, scale))
-    for r in np.flatnonzero(doubt):  # rare rows: resolved one by one
-        res = resolve_row(P[r], u[r], d[r], roots[r], float(scale[r]))
-        k = len(res.travels)
-        roots[r], real[r], travels[r] = res.roots, np.arange(8) < k, np.nan
-        travels[r, :k] = res.travels
-        residual_raw[r], residual[r] = np.nan, np.nan
-        residual_raw[r, :k], residual[r, :k] = res.residual_raw, res.residual
-        certified[r], singular[r] = res.certified, res.singular
-        method[r] = "universal"
-    return Modes(roots=roots, real=real, travels=travels, residual=residual, residual_raw=residual_raw,
-                 degenerate=degenerate, method=method, certified=certified, singular=singular)
+    d = np.broadcast_to(d, (n, 3))
+    out = _empty(n)
+    with np.errstate(all="ignore"):
+        parallel = parallel_axes(u)
+        out["degenerate"][parallel] = 3
+        pre = precondition(P, u, d)
+        rest = np.flatnonzero(~parallel)
+        exact = rest
+        if not certify_all:
+            if exact_rows is None:
+                zeros, not_finite = _float_path(pre, rest, cga)
+                _store_zeros(out, zeros, P, u, d, pre, cga)
+                out["degenerate"][not_finite] = 2
+                exact = np.setdiff1d(rest, np.concatenate([zeros.rows, not_finite]))
+            else:
+                exact = np.intersect1d(rest, exact_rows)
+        for row in exact:  # rare rows, one by one
+            _store_exact(out, int(row), P[row], u[row], d[row])
+        _order(out)
+    return Modes(**out)

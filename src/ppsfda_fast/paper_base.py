@@ -14,8 +14,6 @@ from ppsfda_fast.generated import paper_base as generated
 from ppsfda_fast.mechanism import Mechanism, MechanismError
 
 _CYCLIC_FRAMES = np.array([[np.eye(3)[(k + j) % 3] for j in (1, 2, 0)] for k in range(3)])
-#: ``|sin gamma_1|`` or ``|sin gamma_3|`` below this: the CGA back substitution degenerates
-SIN_TOL = 1e-9
 
 
 def is_paper_base(mech: Mechanism, tol: float = 1e-12) -> bool:
@@ -32,37 +30,33 @@ def is_paper_base(mech: Mechanism, tol: float = 1e-12) -> bool:
 METHODS = ("auto", "cga", "universal")
 
 
-def parameters_for(mech: Mechanism, method: str, inputs: np.ndarray) -> np.ndarray | None:
-    """The CGA path's arguments (12, N) for inputs (N, 3) when ``method`` asks for the
-    CGA octic and ``mech`` allows it; None when the universal octic is to serve."""
+def uses_cga(mech: Mechanism, method: str) -> bool:
+    """Whether ``method`` asks for the CGA octic and ``mech`` allows it (the paper base)."""
     if method not in METHODS:
         raise MechanismError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
     on_paper_base = is_paper_base(mech)
     if method == "cga" and not on_paper_base:
         raise MechanismError("method: 'cga' needs the paper base (A = 0, z_i = e_i, cyclic frames, l actuated)")
-    return design_parameters(mech, inputs) if on_paper_base and method != "universal" else None
+    return on_paper_base and method != "universal"
 
 
-def design_parameters(mech: Mechanism, inputs: np.ndarray) -> np.ndarray:
-    """``(d1, d2, d3, c1, c2, c3, s1, s2, s3, l1, l2, l3)`` per row, shape (12, N): the
-    generated functions' arguments, for inputs ``l`` of shape (N, 3)."""
-    n = inputs.shape[0]
-    design = np.concatenate([mech.d, np.cos(mech.gamma), np.sin(mech.gamma)])
-    return np.concatenate([np.repeat(design[:, None], n, axis=1), inputs.T])
+def parameters_from_lines(Q: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """``(d1, d2, d3, c1, c2, c3, s1, s2, s3, l1, l2, l3)`` (12, N), the generated functions'
+    arguments, of lines on the paper base's axes ``u_i = e_i`` through the points ``Q``
+    (N, 3, 3), translated anywhere: line ``i`` meets the plane ``x_i = 0`` at
+    ``l_i (cos gamma_i x_i + sin gamma_i y_i)`` with ``x_i = e_(i+1)``, ``y_i = e_(i+2)``
+    (so a preconditioned paper-base problem is a paper-base problem with new ``l``, ``gamma``)."""
+    x = np.stack([Q[:, k, (k + 1) % 3] for k in range(3)], axis=-1)  # l_i cos gamma_i
+    y = np.stack([Q[:, k, (k + 2) % 3] for k in range(3)], axis=-1)  # l_i sin gamma_i
+    length = np.hypot(x, y)
+    safe = np.where(length > 0, length, 1.0)
+    c, s = np.where(length > 0, x / safe, 1.0), np.where(length > 0, y / safe, 0.0)
+    return np.concatenate([d, c, s, length], axis=-1).T
 
 
 def coefficients(params: np.ndarray) -> np.ndarray:
     """``a0..a8`` of Eq. 37 per row, shape (N, 9)."""
     return np.asarray(generated.octic_coefficients(*params), dtype=float).T
-
-
-def unusable(params: np.ndarray) -> np.ndarray:
-    """Rows where the CGA back substitution degenerates (the octic itself stays valid):
-    ``sin gamma_3 = 0`` makes the planes of Eqs. 24-25 parallel and Eq. 27 divides
-    by it; ``sin gamma_1 = 0`` does the same to the planes of Eqs. 31-32, and every
-    coefficient of Eq. 35 vanishes, so the sign of ``k3`` cannot be chosen.  Both
-    are the content ``s1^4 s3^8`` that Eq. 37 divides out."""
-    return (np.abs(params[6]) < SIN_TOL) | (np.abs(params[8]) < SIN_TOL)
 
 
 def back_substitute(t2: np.ndarray, params: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

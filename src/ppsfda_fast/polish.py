@@ -52,6 +52,11 @@ def _side_error(f: np.ndarray, d: np.ndarray) -> np.ndarray:
     return np.max(np.abs(f) / (np.sqrt(np.maximum(f + d**2, 0.0)) + d), axis=-1)
 
 
+def side_error(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``max_k | |B_i - B_j| - d_k |`` at travels ``t`` (..., 3)."""
+    return _side_error(distance_equations(P, u, d, t)[0], d)
+
+
 def polish_travels(
     P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, steps: int = 8
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

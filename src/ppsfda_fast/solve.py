@@ -17,6 +17,7 @@ from ppsfda_fast.modes import DEGENERATE, DEGENERATE_FIELDS, find_modes
 from ppsfda_fast.polish import cross
 from ppsfda_fast.roots import DegenerateError
 
+
 @dataclass(frozen=True)
 class Pose:
     """One assembly mode.
@@ -70,21 +71,17 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
     if inputs is not None:
         mech = mech.with_inputs(inputs)
     P, u = mech.lines()
-    params = paper_base.parameters_for(mech, method, mech.inputs[None])
+    cga = paper_base.uses_cga(mech, method)
     if compiled.AVAILABLE and not certify:
-        modes = compiled.find_modes_compiled(P[None], u[None], mech.d[None], params)
+        modes = compiled.find_modes_compiled(P[None], u[None], mech.d[None], cga)
     else:
-        modes = find_modes(P[None], u[None], mech.d[None], params, certify_all=certify)
+        modes = find_modes(P[None], u[None], mech.d[None], cga, certify_all=certify)
     code = int(modes.degenerate[0])
     if code > 1:
         raise DegenerateError(f"{DEGENERATE_FIELDS[code]}: {DEGENERATE[code]}")
-    notes = [DEGENERATE[code]] if code else []
-    if method == "cga" and modes.method[0] != "cga" and not modes.certified[0]:
-        raise DegenerateError("method: the CGA back substitution degenerates here "
-                              "(sin gamma_1 = 0, sin gamma_3 = 0 or l2 sin gamma_2 = l3 cos gamma_3)")
-    if params is not None and modes.method[0] != "cga" and not modes.certified[0]:
-        notes.append("the CGA back substitution degenerates here (sin gamma_1 = 0, sin gamma_3 = 0 or "
-                     "l2 sin gamma_2 = l3 cos gamma_3); solved by the universal octic")
+    notes = []
+    if code:
+        notes.append(f"{DEGENERATE[code]} ({int(modes.at_infinity[0])} of 8)")
     real = np.flatnonzero(modes.real[0])
     passive = modes.travels[0, real]
     B = P + passive[:, :, None] * u
@@ -98,7 +95,10 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
     if modes.singular[0]:
         notes.append("two assembly modes coincide: the machine is at a singular configuration")
     if modes.certified[0]:
-        notes.append("real roots certified with python-flint (the exact universal octic, ball arithmetic)")
+        notes.append("every real mode proved by the exact path (python-flint: the exact octic, Krawczyk's test)")
+    elif modes.undecided[0]:
+        notes.append("undecided: the exact path could not resolve every real root of the octic; "
+                     "real modes may be missing")
     if not poses:
         notes.append("no real assembly mode at these inputs")
     return Solution(roots=modes.roots[0], poses=poses, method=str(modes.method[0]),

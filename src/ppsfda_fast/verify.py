@@ -1,0 +1,119 @@
+"""Zeros of the distance equations verified in floating point (Kantorovich's theorem).
+
+The octic in ``t2`` (Eq. 37) is a projection: several modes may share one ``t2``, and
+its roots are only as good as its conditioning.  So every candidate is refined and
+judged in the full space ``(t1, t2, t3)`` of the three distance equations
+``f_k = |B_i - B_j|^2 - d_k^2`` (Eqs. 23, 29, 30), over the complex numbers.
+
+For a candidate ``x`` with ``K >= ||J(x)^-1||`` and ``beta >= ||J(x)^-1 f(x)||``
+(infinity norms, rounding of ``f`` included), and ``L = 8``, a Lipschitz constant of
+``J`` (each row of ``J`` holds ``2 (B_i - B_j) . u_i`` and ``-2 (B_i - B_j) . u_j``, whose
+derivatives are bounded by ``4 (1 + |u_i . u_j|) <= 8``): if ``h = K L beta <= 1/2`` the
+equations have a zero within ``r_exist = (1 - sqrt(1 - 2h)) / (K L)`` of ``x``, and no
+other zero within ``r_unique = (1 + sqrt(1 - 2h)) / (K L)``.
+
+From these balls a row is decided without tolerances:
+
+- two candidates are distinct zeros when their balls of existence are disjoint, the
+  same zero when one's existence ball lies in the other's uniqueness ball;
+- 8 distinct verified zeros are all the solutions (Bezout: three quadrics have at most
+  8 isolated ones), so none is missed and none is at infinity;
+- a zero is real when its mirror image ``conj x`` (a zero too: the equations are real)
+  falls in its own uniqueness ball, and not real when ``|Im x| > r_exist``.
+
+Rows this cannot decide (a double zero, a fold, a degree drop) go to the exact path
+(:mod:`ppsfda_fast.certify`).  The same test runs in ``src/fastmodes/fastmodes.c``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ppsfda_fast.polish import cross, distance_equations
+
+EPS = float(np.finfo(float).eps)
+#: Lipschitz constant of the Jacobian of the distance equations (infinity norm)
+LIPSCHITZ = 8.0
+#: the largest ``h = K L beta`` accepted (Kantorovich: 1/2)
+H_MAX = 0.5
+#: Newton steps on a candidate
+NEWTON_STEPS = 6
+
+
+def _inverse(jac: np.ndarray) -> np.ndarray:
+    """``J^-1`` (..., 3, 3) by the adjugate; inf/NaN where ``det J = 0``."""
+    r0, r1, r2 = jac[..., 0, :], jac[..., 1, :], jac[..., 2, :]
+    adj = np.stack([cross(r1, r2), cross(r2, r0), cross(r0, r1)], axis=-1)  # columns
+    det = np.einsum("...c,...c->...", r0, adj[..., :, 0])
+    return adj / det[..., None, None]
+
+
+def newton(Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, steps: int = NEWTON_STEPS) -> np.ndarray:
+    """Newton steps on candidates ``x`` (K, 3), complex, of problems ``Q, u`` (K, 3, 3),
+    ``d`` (K, 3); a step is kept only while it lowers ``max |f_k|``."""
+    x = np.array(x, dtype=complex, copy=True)
+    f, jac = distance_equations(Q, u, d, x)
+    size = np.abs(f).max(axis=-1)
+    active = np.flatnonzero(np.isfinite(size))
+    for _ in range(steps):
+        if not active.size:
+            break
+        trial = x[active] - np.einsum("kij,kj->ki", _inverse(jac[active]), f[active])
+        f_t, jac_t = distance_equations(Q[active], u[active], d[active], trial)
+        size_t = np.abs(f_t).max(axis=-1)
+        better = size_t < size[active]
+        kept = active[better]
+        x[kept], f[kept], jac[kept], size[kept] = trial[better], f_t[better], jac_t[better], size_t[better]
+        active = kept[size_t[better] > 0]
+    return x
+
+
+def kantorovich(
+    Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(verified, r_exist, r_unique)`` per candidate ``x`` (K, 3) of problems ``Q, u``
+    (K, 3, 3), ``d`` (K, 3).  ``q_error`` (K,) bounds the error of each coordinate of
+    ``Q`` (the rounding of the preconditioning), so a verified zero is one of the
+    problem as given, not only of its rounded image."""
+    B = Q + x[..., :, None] * u
+    diff = B[..., [0, 1, 2], :] - B[..., [1, 2, 0], :]
+    f, jac = distance_equations(Q, u, d, x)
+    # rounding of f_k (diff from |Q| + |x| per coordinate, its square, d_k^2), and the
+    # perturbation of f_k by an error of q_error in each coordinate of Q_i and Q_j
+    reach = np.abs(Q).sum(axis=-1) + np.abs(x)  # (K, 3): a bound on each |B_i| (1-norm)
+    span = reach[..., [0, 1, 2]] + reach[..., [1, 2, 0]]
+    f_error = 16 * EPS * (span**2 + d**2) + 4 * np.abs(diff).sum(axis=-1) * q_error[..., None]
+    Y = _inverse(jac)
+    eye = np.eye(3)
+    # ||J^-1|| <= ||Y|| / (1 - delta) with delta >= ||I - Y J||, rounding of the product included
+    norm_y = np.abs(Y).sum(axis=-1).max(axis=-1)
+    norm_j = np.abs(jac).sum(axis=-1).max(axis=-1)
+    delta = np.abs(eye - Y @ jac).sum(axis=-1).max(axis=-1) + 8 * EPS * norm_y * norm_j
+    K = norm_y / (1 - delta)
+    step = np.abs(np.einsum("kij,kj->ki", Y, f)).max(axis=-1)
+    beta = (step + norm_y * (np.abs(f_error).max(axis=-1) + 4 * EPS * np.abs(f).max(axis=-1))) / (1 - delta)
+    beta = beta * (1 + 8 * EPS) + EPS * np.abs(x).max(axis=-1) * 4  # the candidate's own rounding
+    h = K * LIPSCHITZ * beta
+    verified = (delta < 0.5) & (h <= H_MAX) & np.isfinite(h)
+    root = np.sqrt(np.maximum(1 - 2 * h, 0.0))
+    kl = K * LIPSCHITZ
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r_exist = np.where(verified, 2 * beta / (1 + root), np.inf)  # (1 - root) / kl, without cancellation
+        r_unique = np.where(verified, (1 + root) / kl, 0.0)
+    return verified, r_exist, r_unique
+
+
+def classify(x: np.ndarray, r_exist: np.ndarray, r_unique: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(real, decided)`` of verified zeros ``x`` (..., 3): real when ``conj x`` lies in
+    the uniqueness ball, not real when ``|Im x| > r_exist``."""
+    im = np.abs(x.imag).max(axis=-1)
+    real = 2 * im + r_exist < r_unique
+    return real, real | (im > r_exist)
+
+
+def distinct(x: np.ndarray, r_exist: np.ndarray) -> np.ndarray:
+    """Rows (N, M) of zeros ``x`` (N, M, 3) whose existence balls are pairwise disjoint."""
+    gap = np.abs(x[:, :, None, :] - x[:, None, :, :]).max(axis=-1)
+    apart = gap > r_exist[:, :, None] + r_exist[:, None, :]
+    apart |= np.eye(x.shape[1], dtype=bool)
+    return apart.all(axis=(1, 2))
