@@ -14,7 +14,7 @@ setup(
             include_dirs=["generated"],
             # complex products and quotients without the overflow guards of Annex G:
             # the moduli here are far from the limits of double
-            extra_compile_args=["-O2", "-std=c99", "-fcx-limited-range", "-fno-math-errno"],
+            extra_compile_args=["-O3", "-std=c99", "-fcx-limited-range", "-fno-math-errno"],
             optional=True,
         )
     ]

@@ -30,6 +30,9 @@ class Function:
     args: tuple[sp.Symbol, ...]
     outputs: tuple[sp.Expr, ...]
     doc: str
+    #: arguments that may be complex: the C header also gets ``<name>_complex``, in
+    #: ``double complex`` for these arguments, the temporaries and the outputs
+    complex_args: tuple[sp.Symbol, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -83,11 +86,13 @@ def _context(module: str, doc: str, functions: Sequence[Function], printer: obje
         "command": COMMAND,
         "sympy_version": sp.__version__,
         "operations": sum(f.operations for f in lowered),
+        "has_complex": any(f.function.complex_args for f in lowered),
         "functions": [
             {
                 "name": f.function.name,
                 "doc": f.function.doc,
                 "args": [str(a) for a in f.function.args],
+                "complex_args": [str(a) for a in f.function.complex_args],
                 "operations": f.operations,
                 "temporaries": [(str(s), printer.doprint(e)) for s, e in f.temporaries],
                 "results": [printer.doprint(e) for e in f.results],

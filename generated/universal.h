@@ -4,13 +4,15 @@
  *
  * FDA of any 3-PPS, either actuated joint: the octic in t2 over the invariants c_k = u_i.u_j, p_k = u_i.(P_i - P_j), q_k = u_j.(P_i - P_j), e_k = |P_i - P_j|^2 - d_k^2 of the sides (i, j) = (1, 2), (2, 3), (3, 1), and n_i = u_i.u_i.
  *
- * C99, static inline, needs only <math.h>.  Each function writes its
- * results to `out`, in the order of the NumPy module's outputs.
+ * C99, static inline, needs only <math.h> and <complex.h>.  Each function writes its
+ * results to `out`, in the order of the NumPy module's outputs; a `_complex`
+ * variant takes the unknowns, and returns its results, in `double complex`.
  */
 #ifndef PPSFDA_UNIVERSAL_H
 #define PPSFDA_UNIVERSAL_H
 
 #include <math.h>
+#include <complex.h>
 
 /* a0..a8 of the octic in t2 (ascending); expanded it has 4960 terms.
  * Operations: 764; out[9]. */
@@ -144,6 +146,15 @@ static inline void ppsfda_universal_conic2_in_t3(double t2, double c1, double c2
     out[2] = e2 + n2*(t2*t2) + p2*x0;
 }
 
+/* conic2_in_t3 with t2 complex. */
+static inline void ppsfda_universal_conic2_in_t3_complex(double complex t2, double c1, double c2, double c3, double p1, double p2, double p3, double q1, double q2, double q3, double e1, double e2, double e3, double n1, double n2, double n3, double complex *out)
+{
+    const double complex x0 = 2*t2;
+    out[0] = n3;
+    out[1] = -c2*x0 - 2*q2;
+    out[2] = e2 + n2*(t2*t2) + p2*x0;
+}
+
 /* R(t2, t3) = Res_t1(f1, f3): zero on the branch of t3 that belongs to t2.
  * Operations: 204; out[1]. */
 static inline void ppsfda_universal_eliminant(double t2, double t3, double c1, double c2, double c3, double p1, double p2, double p3, double q1, double q2, double q3, double e1, double e2, double e3, double n1, double n2, double n3, double *out)
@@ -209,11 +220,27 @@ static inline void ppsfda_universal_conic1_in_t1(double t2, double c1, double c2
     out[2] = e1 + n2*(t2*t2) - q1*x0;
 }
 
+/* conic1_in_t1 with t2 complex. */
+static inline void ppsfda_universal_conic1_in_t1_complex(double complex t2, double c1, double c2, double c3, double p1, double p2, double p3, double q1, double q2, double q3, double e1, double e2, double e3, double n1, double n2, double n3, double complex *out)
+{
+    const double complex x0 = 2*t2;
+    out[0] = n1;
+    out[1] = -c1*x0 + 2*p1;
+    out[2] = e1 + n2*(t2*t2) - q1*x0;
+}
+
 /* f3(t3, t1) = |B3 - B1|^2 - d3^2: zero on the branch of t1 that belongs to (t2, t3).
  * Operations: 15; out[1]. */
 static inline void ppsfda_universal_conic3(double t3, double t1, double c1, double c2, double c3, double p1, double p2, double p3, double q1, double q2, double q3, double e1, double e2, double e3, double n1, double n2, double n3, double *out)
 {
     const double x0 = 2*t1;
+    out[0] = -c3*t3*x0 + e3 + n1*(t1*t1) + n3*(t3*t3) + 2*p3*t3 - q3*x0;
+}
+
+/* conic3 with t3, t1 complex. */
+static inline void ppsfda_universal_conic3_complex(double complex t3, double complex t1, double c1, double c2, double c3, double p1, double p2, double p3, double q1, double q2, double q3, double e1, double e2, double e3, double n1, double n2, double n3, double complex *out)
+{
+    const double complex x0 = 2*t1;
     out[0] = -c3*t3*x0 + e3 + n1*(t1*t1) + n3*(t3*t3) + 2*p3*t3 - q3*x0;
 }
 

@@ -1,13 +1,16 @@
-/* Compiled assembly modes: the generated octics and back substitutions
- * (generated/universal.h, generated/paper_base.h) with an Aberth-Ehrlich root
- * finder for degree 8 and Newton on the distance equations, row by row.
+/* Compiled assembly modes, row by row: the algorithm of ppsfda_fast/modes.py in C.
  *
- * The Python side (ppsfda_fast/compiled.py) allocates every array and passes
- * buffers.  A row's status is ROW_OK, ROW_NOT_FINITE (the octic's coefficients
- * are not finite), or one that sends the row back to the NumPy path:
- * ROW_AT_INFINITY (a vanishing leading coefficient), ROW_NOT_CONVERGED (Aberth's
- * iteration) or ROW_IN_DOUBT (near-real or near-double roots, or poses that
- * Newton could not bring to the distances or that coincide).
+ * precondition (ppsfda_fast/precondition.py) -> the generated octic
+ * (generated/paper_base.h or generated/universal.h) -> Aberth-Ehrlich roots ->
+ * both branches of t1 and t3 at each root (the generated conics, complex
+ * variants) -> Newton on the distance equations over C^3 -> Kantorovich's test
+ * (ppsfda_fast/verify.py) -> 8 distinct verified zeros, each real or not by its
+ * ball; failing that, all 32 branch starts; failing that, the row goes to the
+ * exact path in Python (ROW_EXACT).  Real zeros are polished by Newton on the
+ * user's lines.
+ *
+ * The Python side (ppsfda_fast/compiled.py) allocates every array; the sizes of
+ * the buffers are checked here.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -20,35 +23,20 @@
 #include "paper_base.h"
 
 #define DEG 8
-/* the tolerances of ppsfda_fast/modes.py, roots.py and doubtful.py */
-#define REAL_TOL 1e-7
-#define LOOSE_TOL 1e-4
-#define ACCEPT_TOL 1e-9
-#define SAME_POSE_TOL 1e-7
-#define LEADING_TOL 1e-15
 #define MAX_ITER 500
+/* the constants of ppsfda_fast/verify.py, precondition.py and modes.py */
+#define LIPSCHITZ 8.0
+#define H_MAX 0.5
+#define NEWTON_STEPS 6
+#define CENTROID_WEIGHT 1e-10
+#define PARALLEL_TOL (4 * DBL_EPSILON)
+#define EPS DBL_EPSILON
+#define NSTART (4 * DEG)
 
-/* the values are those of ppsfda_fast/compiled.py */
-enum { ROW_OK = 0, ROW_AT_INFINITY = 1, ROW_NOT_FINITE = 2, ROW_NOT_CONVERGED = 3, ROW_IN_DOUBT = 4 };
-
-/* Near-real but not real, or two near-real roots close together (doubtful.in_doubt). */
-static int in_doubt(const double complex *z, double scale)
-{
-    double loose = LOOSE_TOL * scale, tol = REAL_TOL * scale;
-    for (int i = 0; i < DEG; ++i) {
-        double im = fabs(cimag(z[i]));
-        if (im > loose) continue;
-        if (im > tol) return 1;
-        for (int j = 0; j < DEG; ++j)
-            if (j != i && fabs(cimag(z[j])) <= loose && cabs(z[i] - z[j]) <= loose) return 1;
-    }
-    return 0;
-}
-
-typedef struct {
-    double P[3][3], u[3][3], d[3];
-    double scale, tol;
-} Problem;
+/* row statuses, read by ppsfda_fast/compiled.py */
+enum { ROW_OK = 0, ROW_EXACT = 1, ROW_NOT_FINITE = 2, ROW_PARALLEL = 3 };
+/* how a row was decided: ppsfda_fast.modes.PATH_DIRECT, PATH_BRANCHES */
+enum { PATH_DIRECT = 0, PATH_BRANCHES = 1 };
 
 /* p(z), p'(z) of the monic octic m[0..7] (m[8] = 1) in real arithmetic: the
  * remainder of p by (X - z)(X - conj z) = X^2 - r X + q (Horner-Goertzel), and
@@ -159,40 +147,327 @@ static int aberth(const double *m, double complex *z)
     return 1;
 }
 
-/* Status of an octic a0..a8: ROW_OK, ROW_AT_INFINITY or ROW_NOT_FINITE; fills the monic form. */
-static int monic(const double *a, double scale, double *m)
-{
-    double weighted_max = 0.0, power = 1.0, lead = 0.0;
-    for (int k = 0; k <= DEG; ++k) {
-        if (!isfinite(a[k])) return ROW_NOT_FINITE;
-        double w = fabs(a[k]) * power;
-        if (w > weighted_max) weighted_max = w;
-        if (k == DEG) lead = w;
-        power *= scale;
-    }
-    if (!isfinite(weighted_max)) return ROW_NOT_FINITE;
-    if (lead <= LEADING_TOL * weighted_max) return ROW_AT_INFINITY;
-    for (int k = 0; k < DEG; ++k) m[k] = a[k] / a[DEG];
-    return ROW_OK;
-}
-
 static const int SIDE_I[3] = {0, 1, 2}, SIDE_J[3] = {1, 2, 0};
+
+/* the larger of a and b, NaN when either is: a NaN never hides in a bound */
+static inline double maxp(double a, double b) { return (a > b || a != a) ? a : b; }
+
+/* |z| <= |Re z| + |Im z| and |z| >= max(|Re z|, |Im z|): bounds without hypot
+ * (ppsfda_fast.verify.upper, lower) */
+static inline double abs_hi(double complex z) { return fabs(creal(z)) + fabs(cimag(z)); }
+static inline double abs_lo(double complex z) { return maxp(fabs(creal(z)), fabs(cimag(z))); }
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-static void invariants(const Problem *pr, double *inv)
+typedef struct {
+    double P[3][3], u[3][3], d[3];  /* the user's problem */
+    double Q[3][3], dq[3];          /* preconditioned: near the origin, unit size */
+    double shift[3], factor, qerr;  /* t = factor tau + shift; error bound of Q */
+    double inv[15];                 /* invariants of the preconditioned problem */
+} Problem;
+
+#define INV(v) v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11], v[12], v[13], v[14]
+#define PARAMS(v) v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11]
+
+static int parallel_axes(const Problem *pr)
 {
-    for (int k = 0; k < 3; ++k) {
+    for (int i = 0; i < 3; ++i) {
+        const double *a = pr->u[i], *b = pr->u[(i + 1) % 3];
+        double cx = a[1] * b[2] - a[2] * b[1], cy = a[2] * b[0] - a[0] * b[2], cz = a[0] * b[1] - a[1] * b[0];
+        if (maxp(fabs(cx), maxp(fabs(cy), fabs(cz))) > PARALLEL_TOL) return 0;
+    }
+    return 1;
+}
+
+/* precondition.precondition: the regularised least-squares point v nearest the lines,
+ * each line's origin moved to the foot of v, the problem translated by -v and
+ * divided by a power of two near its size. */
+static void precondition(Problem *pr)
+{
+    double lam = CENTROID_WEIGHT * 6.0, M[3][3], rhs[3], v[3];
+    for (int r = 0; r < 3; ++r) {
+        rhs[r] = 0.0;
+        for (int c = 0; c < 3; ++c) M[r][c] = r == c ? lam : 0.0;
+    }
+    for (int i = 0; i < 3; ++i) {
+        const double *u = pr->u[i], *P = pr->P[i];
+        double along = dot3(u, P);
+        for (int r = 0; r < 3; ++r) {
+            for (int c = 0; c < 3; ++c) M[r][c] += (r == c) - u[r] * u[c];
+            rhs[r] += P[r] - u[r] * along + lam * P[r] / 3.0;
+        }
+    }
+    double a[3][3];  /* adjugate (M symmetric) */
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+            int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
+            a[c][r] = M[r1][c1] * M[r2][c2] - M[r1][c2] * M[r2][c1];
+        }
+    double det = M[0][0] * a[0][0] + M[0][1] * a[1][0] + M[0][2] * a[2][0];
+    for (int r = 0; r < 3; ++r) v[r] = (a[r][0] * rhs[0] + a[r][1] * rhs[1] + a[r][2] * rhs[2]) / det;
+    double size = 0.0, top_v = 0.0, top_s = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        double diff[3] = {v[0] - pr->P[i][0], v[1] - pr->P[i][1], v[2] - pr->P[i][2]};
+        pr->shift[i] = dot3(diff, pr->u[i]);
+        top_s = maxp(top_s, fabs(pr->shift[i]));
+        top_v = maxp(top_v, fabs(v[i]));
+        size = maxp(size, fabs(pr->d[i]));
+        for (int c = 0; c < 3; ++c) {
+            pr->Q[i][c] = pr->P[i][c] + pr->shift[i] * pr->u[i][c] - v[c];
+            size = maxp(size, fabs(pr->Q[i][c]));
+        }
+    }
+    pr->factor = exp2(nearbyint(log2(maxp(size, 1e-300))));
+    double top_q = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        pr->dq[i] = pr->d[i] / pr->factor;
+        for (int c = 0; c < 3; ++c) {
+            pr->Q[i][c] /= pr->factor;
+            top_q = maxp(top_q, fabs(pr->Q[i][c]));
+        }
+    }
+    pr->qerr = 4 * EPS * (top_v + top_s + top_q * pr->factor) / pr->factor;
+    for (int k = 0; k < 3; ++k) {  /* universal.invariants */
         int i = SIDE_I[k], j = SIDE_J[k];
-        double diff[3] = {pr->P[i][0] - pr->P[j][0], pr->P[i][1] - pr->P[j][1], pr->P[i][2] - pr->P[j][2]};
-        inv[k] = dot3(pr->u[i], pr->u[j]);
-        inv[3 + k] = dot3(pr->u[i], diff);
-        inv[6 + k] = dot3(pr->u[j], diff);
-        inv[9 + k] = dot3(diff, diff) - pr->d[k] * pr->d[k];
+        double diff[3] = {pr->Q[i][0] - pr->Q[j][0], pr->Q[i][1] - pr->Q[j][1], pr->Q[i][2] - pr->Q[j][2]};
+        pr->inv[k] = dot3(pr->u[i], pr->u[j]);
+        pr->inv[3 + k] = dot3(pr->u[i], diff);
+        pr->inv[6 + k] = dot3(pr->u[j], diff);
+        pr->inv[9 + k] = dot3(diff, diff) - pr->dq[k] * pr->dq[k];
+        pr->inv[12 + k] = dot3(pr->u[k], pr->u[k]);
     }
 }
 
-/* f_k = |B_i - B_j|^2 - d_k^2 and its Jacobian rows. */
+/* paper_base.parameters_from_lines on the preconditioned lines */
+static void paper_parameters(const Problem *pr, double *p)
+{
+    for (int k = 0; k < 3; ++k) {
+        double x = pr->Q[k][(k + 1) % 3], y = pr->Q[k][(k + 2) % 3], len = hypot(x, y);
+        p[k] = pr->dq[k];
+        p[3 + k] = len > 0 ? x / len : 1.0;
+        p[6 + k] = len > 0 ? y / len : 0.0;
+        p[9 + k] = len;
+    }
+}
+
+/* f_k = |B_i - B_j|^2 - d_k^2 and its Jacobian over C^3, on the preconditioned problem */
+static void distances_c(const Problem *pr, const double complex *t, double complex *f, double complex jac[3][3],
+                        double complex diff[3][3])
+{
+    double complex B[3][3];
+    for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c) B[i][c] = pr->Q[i][c] + t[i] * pr->u[i][c];
+    for (int k = 0; k < 3; ++k) {
+        int i = SIDE_I[k], j = SIDE_J[k];
+        double complex s = 0, di = 0, dj = 0;
+        for (int c = 0; c < 3; ++c) {
+            diff[k][c] = B[i][c] - B[j][c];
+            s += diff[k][c] * diff[k][c];
+            di += diff[k][c] * pr->u[i][c];
+            dj += diff[k][c] * pr->u[j][c];
+        }
+        f[k] = s - pr->dq[k] * pr->dq[k];
+        jac[k][0] = jac[k][1] = jac[k][2] = 0;
+        jac[k][i] = 2 * di;
+        jac[k][j] = -2 * dj;
+    }
+}
+
+/* inverse of a 3x3 complex matrix by the adjugate; 0 when singular */
+static int inverse_c(double complex m[3][3], double complex out[3][3])
+{
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+            int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
+            out[c][r] = m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1];
+        }
+    double complex det = m[0][0] * out[0][0] + m[0][1] * out[1][0] + m[0][2] * out[2][0];
+    if (det == 0 || !isfinite(creal(det)) || !isfinite(cimag(det))) return 0;
+    double complex scale = 1.0 / det;
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) out[r][c] *= scale;
+    return isfinite(abs_hi(scale));
+}
+
+
+typedef struct { double complex x[3], start[3]; double r_exist, r_unique; int ok; } Zero;
+
+/* verify.kantorovich at z->x from f, J and Y = J^-1 there; returns the part of beta
+ * that is rounding (inf when the test cannot be made) */
+static double kantorovich(const Problem *pr, Zero *z, const double complex *f, double complex jac[3][3],
+                          double complex diff[3][3], double complex Y[3][3])
+{
+    z->ok = 0;
+    z->r_exist = INFINITY;
+    z->r_unique = 0.0;
+    double reach[3], ferr = 0.0, norm_y = 0.0, norm_j = 0.0, delta = 0.0, step = 0.0, fmaxv = 0.0, xmax = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        reach[i] = fabs(pr->Q[i][0]) + fabs(pr->Q[i][1]) + fabs(pr->Q[i][2]) + abs_hi(z->x[i]);
+        xmax = maxp(xmax, abs_hi(z->x[i]));
+    }
+    for (int k = 0; k < 3; ++k) {
+        double span = reach[SIDE_I[k]] + reach[SIDE_J[k]];
+        double l1 = abs_hi(diff[k][0]) + abs_hi(diff[k][1]) + abs_hi(diff[k][2]);
+        ferr = maxp(ferr, 16 * EPS * (span * span + pr->dq[k] * pr->dq[k]) + 4 * l1 * pr->qerr);
+        fmaxv = maxp(fmaxv, abs_hi(f[k]));
+    }
+    for (int r = 0; r < 3; ++r) {
+        double ry = 0.0, rj = 0.0, re = 0.0;
+        double complex yf = 0;
+        for (int c = 0; c < 3; ++c) {
+            ry += abs_hi(Y[r][c]);
+            rj += abs_hi(jac[r][c]);
+            double complex e = (r == c) - (Y[r][0] * jac[0][c] + Y[r][1] * jac[1][c] + Y[r][2] * jac[2][c]);
+            re += abs_hi(e);
+            yf += Y[r][c] * f[c];
+        }
+        norm_y = maxp(norm_y, ry);
+        norm_j = maxp(norm_j, rj);
+        delta = maxp(delta, re);
+        step = maxp(step, abs_hi(yf));
+    }
+    delta += 8 * EPS * norm_y * norm_j;
+    if (!(delta < 0.5)) return INFINITY;
+    double K = norm_y / (1 - delta);
+    double noise = norm_y * (ferr + 4 * EPS * fmaxv) / (1 - delta) + EPS * xmax * 4;
+    double beta = (step / (1 - delta) + noise) * (1 + 8 * EPS);
+    double h = K * LIPSCHITZ * beta;
+    if (!(h <= H_MAX) || !isfinite(h)) return noise;
+    double root = sqrt(maxp(1 - 2 * h, 0.0));
+    z->ok = 1;
+    z->r_exist = 2 * beta / (1 + root);
+    z->r_unique = (1 + root) / (K * LIPSCHITZ);
+    return noise;
+}
+
+/* verify.newton and verify.kantorovich together: Newton steps from z->x until the
+ * test passes with the step at the level of rounding, at most NEWTON_STEPS; the
+ * test is made at the final point */
+static void refine(const Problem *pr, Zero *z)
+{
+    double complex f[3], jac[3][3], diff[3][3], Y[3][3];
+    z->ok = 0;
+    z->r_exist = INFINITY;
+    z->r_unique = 0.0;
+    for (int step = 0; step <= NEWTON_STEPS; ++step) {
+        distances_c(pr, z->x, f, jac, diff);
+        if (!inverse_c(jac, Y)) return;
+        double complex dx[3];
+        double size = 0.0;
+        for (int r = 0; r < 3; ++r) {
+            dx[r] = Y[r][0] * f[0] + Y[r][1] * f[1] + Y[r][2] * f[2];
+            size = maxp(size, abs_hi(dx[r]));
+        }
+        double noise = kantorovich(pr, z, f, jac, diff, Y);
+        if (z->ok && (size <= noise || step == NEWTON_STEPS)) return;
+        if (!isfinite(size) || step == NEWTON_STEPS) { z->ok = 0; return; }
+        for (int r = 0; r < 3; ++r) z->x[r] -= dx[r];
+    }
+}
+
+/* bounds of max_c |a_c - b_c| */
+static double gap_hi(const double complex *a, const double complex *b)
+{
+    return maxp(abs_hi(a[0] - b[0]), maxp(abs_hi(a[1] - b[1]), abs_hi(a[2] - b[2])));
+}
+
+static double gap_lo(const double complex *a, const double complex *b)
+{
+    return maxp(abs_lo(a[0] - b[0]), maxp(abs_lo(a[1] - b[1]), abs_lo(a[2] - b[2])));
+}
+
+static double imag_size(const double complex *x) { return maxp(fabs(cimag(x[0])), maxp(fabs(cimag(x[1])), fabs(cimag(x[2])))); }
+
+/* verify.classify: 1 real, 0 not real, -1 undecided */
+static int classify(const Zero *z)
+{
+    double im = imag_size(z->x);
+    if (2 * im + z->r_exist < z->r_unique) return 1;
+    return im > z->r_exist ? 0 : -1;
+}
+
+/* both roots of n x^2 + b x + c (the stable pair q / n, c / q) */
+static void pair_c(const double complex *nbc, double complex *out)
+{
+    double complex n = nbc[0], b = nbc[1], c = nbc[2], r = csqrt(b * b - 4 * n * c);
+    if (creal(conj(b) * r) < 0) r = -r;
+    double complex q = -(b + r) / 2;
+    out[0] = q / n;
+    out[1] = q != 0 ? c / q : q;
+}
+
+/* modes.branch_starts at one root: the four (t1, t2, t3), combination k = 2 a + b */
+static void branch_starts(const Problem *pr, double complex t2, double complex starts[4][3], double *f3abs)
+{
+    double complex q1[3], q3[3], t1[2], t3[2], f3;
+    ppsfda_universal_conic1_in_t1_complex(t2, INV(pr->inv), q1);
+    ppsfda_universal_conic2_in_t3_complex(t2, INV(pr->inv), q3);
+    pair_c(q1, t1);
+    pair_c(q3, t3);
+    for (int k = 0; k < 4; ++k) {
+        starts[k][0] = t1[k / 2];
+        starts[k][1] = t2;
+        starts[k][2] = t3[k % 2];
+        ppsfda_universal_conic3_complex(starts[k][2], starts[k][0], INV(pr->inv), &f3);
+        f3abs[k] = isfinite(abs_hi(f3)) ? abs_hi(f3) : INFINITY;
+    }
+}
+
+static int distinct_all(const Zero *z, int n)
+{
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < i; ++j)
+            if (!(gap_lo(z[i].x, z[j].x) > z[i].r_exist + z[j].r_exist)) return 0;
+    return 1;
+}
+
+/* modes._collect: 8 distinct verified zeros among the candidates, into out; 0 if not */
+static int collect(Zero *cand, int n, Zero *out)
+{
+    int order[NSTART], kept = 0;
+    for (int k = 0; k < n; ++k) order[k] = k;
+    for (int k = 1; k < n; ++k)  /* by r_exist, unverified last */
+        for (int j = k; j > 0; --j) {
+            double a = cand[order[j]].ok ? cand[order[j]].r_exist : INFINITY;
+            double b = cand[order[j - 1]].ok ? cand[order[j - 1]].r_exist : INFINITY;
+            if (!(a < b)) break;
+            int tmp = order[j]; order[j] = order[j - 1]; order[j - 1] = tmp;
+        }
+    for (int o = 0; o < n; ++o) {
+        Zero *z = &cand[order[o]];
+        if (!z->ok) break;
+        int same = 0, apart = 1;
+        for (int j = 0; j < kept; ++j) {
+            if (gap_hi(z->x, out[j].x) + z->r_exist < out[j].r_unique) same = 1;
+            if (!(gap_lo(z->x, out[j].x) > z->r_exist + out[j].r_exist)) apart = 0;
+        }
+        if (same) continue;
+        if (!apart || kept == DEG) return 0;
+        out[kept++] = *z;
+    }
+    return kept == DEG;
+}
+
+/* side error max | |B_i - B_j| - d_k | of real travels on the user's problem
+ * (or, with pre, on the preconditioned one) */
+static double side_error(const Problem *pr, const double *t, int pre)
+{
+    double worst = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        int i = SIDE_I[k], j = SIDE_J[k];
+        double s = 0.0, dk = pre ? pr->dq[k] : pr->d[k];
+        for (int c = 0; c < 3; ++c) {
+            double bi = (pre ? pr->Q[i][c] : pr->P[i][c]) + t[i] * pr->u[i][c];
+            double bj = (pre ? pr->Q[j][c] : pr->P[j][c]) + t[j] * pr->u[j][c];
+            s += (bi - bj) * (bi - bj);
+        }
+        double f = s - dk * dk, e = fabs(f) / (sqrt(maxp(f + dk * dk, 0.0)) + dk);
+        if (e > worst) worst = e;
+    }
+    return worst;
+}
+
+/* f_k and the Jacobian rows on the user's problem, real travels */
 static void distances(const Problem *pr, const double *t, double *f, double jac[3][3])
 {
     double B[3][3];
@@ -208,25 +483,13 @@ static void distances(const Problem *pr, const double *t, double *f, double jac[
     }
 }
 
-static double side_error(const Problem *pr, const double *f)
-{
-    double worst = 0.0;
-    for (int k = 0; k < 3; ++k) {
-        double dk = pr->d[k], len = sqrt(fmax(f[k] + dk * dk, 0.0));
-        double e = fabs(f[k]) / (len + dk);
-        if (e > worst) worst = e;
-    }
-    return worst;
-}
+static double max_abs3(const double *f) { return maxp(fabs(f[0]), maxp(fabs(f[1]), fabs(f[2]))); }
 
-static double max_abs3(const double *f) { return fmax(fabs(f[0]), fmax(fabs(f[1]), fabs(f[2]))); }
-
-/* Newton on the distance equations (while a step helps, at most eight). */
-static void polish(const Problem *pr, double *t, double *before, double *after)
+/* polish.polish_travels: Newton on the user's lines while a step helps, at most eight */
+static double polish(const Problem *pr, double *t)
 {
     double f[3], jac[3][3];
     distances(pr, t, f, jac);
-    *before = side_error(pr, f);
     double size = max_abs3(f);
     for (int step = 0; step < 8; ++step) {
         double c12[3], c20[3], c01[3];
@@ -246,124 +509,78 @@ static void polish(const Problem *pr, double *t, double *before, double *after)
         memcpy(jac, jt, sizeof jt);
         size = size_trial;
     }
-    *after = side_error(pr, f);
-}
-
-/* The root of x^2 + b x + c with the smaller |score|; 0 when the roots are not real. */
-typedef double (*Score)(double x, const double *ctx);
-
-static int branch(double b, double c, double tol, Score score, const double *ctx, double *root)
-{
-    double disc = b * b - 4 * c;
-    if (disc < -4 * tol * tol) return 0;
-    double r = sqrt(fmax(disc, 0.0)), plus = (-b + r) / 2, minus = (-b - r) / 2;
-    *root = fabs(score(plus, ctx)) <= fabs(score(minus, ctx)) ? plus : minus;
-    return 1;
-}
-
-#define INV(v) v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11]
-
-/* ctx: t2, then the invariants; scores t3 by the eliminant R(t2, t3). */
-static double score_t3(double t3, const double *ctx)
-{
-    double out;
-    ppsfda_universal_eliminant(ctx[0], t3, INV((ctx + 1)), &out);
-    return out;
-}
-
-/* ctx: t3, then the invariants; scores t1 by f3(t3, t1). */
-static double score_t1(double t1, const double *ctx)
-{
-    double out;
-    ppsfda_universal_conic3(ctx[0], t1, INV((ctx + 1)), &out);
-    return out;
-}
-
-static int universal_travels(const double *inv, double t2, double tol, double *t)
-{
-    double ctx[13], bc[2];
-    memcpy(ctx + 1, inv, 12 * sizeof(double));
-    ctx[0] = t2;
-    ppsfda_universal_conic2_in_t3(t2, INV(inv), bc);
-    if (!branch(bc[0], bc[1], tol, score_t3, ctx, &t[2])) return 0;
-    ctx[0] = t[2];
-    ppsfda_universal_conic1_in_t1(t2, INV(inv), bc);
-    if (!branch(bc[0], bc[1], tol, score_t1, ctx, &t[0])) return 0;
-    t[1] = t2;
-    return 1;
-}
-
-/* Back substitution of Sec. 4.6 on the paper base; -1 when it divides by zero. */
-static int cga_travels(const double *p, double t2, double tol, double *t)
-{
-    double q, e[3], b1[3], b3[3];
-    ppsfda_paper_base_k3_squared(t2, INV(p), &q);
-    if (q < -(tol * p[8]) * (tol * p[8])) return 0;
-    double k = sqrt(fmax(q, 0.0));
-    ppsfda_paper_base_eq35(t2, INV(p), e);
-    double plus = e[0] * k * k + e[1] * k + e[2], minus = e[0] * k * k - e[1] * k + e[2];
-    double k3 = fabs(plus) <= fabs(minus) ? k : -k;
-    ppsfda_paper_base_point_b1(t2, k3, INV(p), b1);
-    ppsfda_paper_base_point_b3(t2, k3, INV(p), b3);
-    t[0] = b1[0];
-    t[1] = t2;
-    t[2] = b3[2];
-    return isfinite(t[0]) && isfinite(t[2]) ? 1 : -1;
+    return side_error(pr, t, 0);
 }
 
 typedef struct {
     double complex roots[DEG];
     int real[DEG];
     double travels[DEG][3], residual[DEG], residual_raw[DEG];
+    int path;
 } RowResult;
 
-/* Solve one row: ROW_OK, else a status; *used_cga says which octic served. */
-static int solve_row(const Problem *pr, const double *params, RowResult *out, int *used_cga)
+/* One row: ROW_OK with out filled, or another status. */
+static int solve_row(Problem *pr, int cga, RowResult *out)
 {
-    double a[DEG + 1], m[DEG], inv[12];
-    /* paper_base.unusable: sin gamma_1 = 0 or sin gamma_3 = 0 degenerates the CGA back substitution */
-    int cga = params != NULL && fabs(params[6]) >= 1e-9 && fabs(params[8]) >= 1e-9;
-    invariants(pr, inv);
-    for (;;) {
-        if (cga) ppsfda_paper_base_octic_coefficients(INV(params), a);
-        else ppsfda_universal_octic_coefficients(INV(inv), a);
-        int status = monic(a, pr->scale, m);
-        if (status != ROW_OK) return status;
-        if (aberth(m, out->roots)) return ROW_NOT_CONVERGED;
-        if (in_doubt(out->roots, pr->scale)) return ROW_IN_DOUBT;
-        int failed = 0;
-        for (int k = 0; k < DEG; ++k) {
-            out->real[k] = 0;
-            if (fabs(cimag(out->roots[k])) > pr->tol) continue;
-            double t2 = creal(out->roots[k]);
-            /* t1, t3 real to LOOSE_TOL (modes.py): a candidate that is not real fails
-             * the distances after Newton, and poses_hold sends the row to Python */
-            double loose = LOOSE_TOL * pr->scale;
-            int r = cga ? cga_travels(params, t2, loose, out->travels[k]) : universal_travels(inv, t2, loose, out->travels[k]);
-            if (r < 0) { failed = 1; break; }
-            out->real[k] = r;
-        }
-        if (failed) { cga = 0; continue; }  /* the CGA back substitution divided by zero */
-        *used_cga = cga;
-        return ROW_OK;
+    if (parallel_axes(pr)) return ROW_PARALLEL;
+    precondition(pr);
+    double a[DEG + 1], m[DEG];
+    double complex z[DEG];
+    if (cga) {
+        double p[12];
+        paper_parameters(pr, p);
+        ppsfda_paper_base_octic_coefficients(PARAMS(p), a);
+    } else {
+        ppsfda_universal_octic_coefficients(INV(pr->inv), a);
     }
-}
-
-/* Every polished pose meets the distances (doubtful.ACCEPT_TOL) and no two coincide
- * (doubtful.SAME_POSE_TOL). */
-static int poses_hold(const Problem *pr, const RowResult *r)
-{
+    for (int k = 0; k <= DEG; ++k)
+        if (!isfinite(a[k])) return ROW_NOT_FINITE;
+    if (a[DEG] == 0.0) return ROW_EXACT;
+    for (int k = 0; k < DEG; ++k) m[k] = a[k] / a[DEG];
+    if (aberth(m, z)) return ROW_EXACT;
+    if (cga)  /* the CGA octic's t2 is B2's second coordinate */
+        for (int k = 0; k < DEG; ++k) z[k] -= pr->Q[1][1];
+    Zero zeros[DEG], cand[NSTART];
+    double complex starts[DEG][4][3];
+    int decided = 1;
     for (int k = 0; k < DEG; ++k) {
-        if (!r->real[k]) continue;
-        if (!(r->residual[k] <= ACCEPT_TOL * pr->scale)) return 0;
-        for (int j = 0; j < k; ++j) {
-            if (!r->real[j]) continue;
-            double gap = 0.0;
-            for (int c = 0; c < 3; ++c) gap = fmax(gap, fabs(r->travels[k][c] - r->travels[j][c]));
-            if (gap <= SAME_POSE_TOL * pr->scale) return 0;
-        }
+        double f3[4];
+        branch_starts(pr, z[k], starts[k], f3);
+        int best = 0;
+        for (int b = 1; b < 4; ++b)
+            if (f3[b] < f3[best]) best = b;
+        memcpy(zeros[k].start, starts[k][best], sizeof zeros[k].start);
+        memcpy(zeros[k].x, starts[k][best], sizeof zeros[k].x);
+        refine(pr, &zeros[k]);
+        decided &= zeros[k].ok && classify(&zeros[k]) >= 0;
     }
-    return 1;
+    decided = decided && distinct_all(zeros, DEG);
+    out->path = PATH_DIRECT;
+    if (!decided) {
+        for (int k = 0; k < DEG; ++k)
+            for (int b = 0; b < 4; ++b) {
+                Zero *c = &cand[4 * k + b];
+                memcpy(c->start, starts[k][b], sizeof c->start);
+                memcpy(c->x, starts[k][b], sizeof c->x);
+                refine(pr, c);
+            }
+        if (!collect(cand, NSTART, zeros)) return ROW_EXACT;
+        for (int k = 0; k < DEG; ++k)
+            if (classify(&zeros[k]) < 0) return ROW_EXACT;
+        out->path = PATH_BRANCHES;
+    }
+    for (int k = 0; k < DEG; ++k) {
+        Zero *zk = &zeros[k];
+        out->real[k] = classify(zk) == 1;
+        out->roots[k] = creal(zk->x[1]) * pr->factor + pr->shift[1] + I * (cimag(zk->x[1]) * pr->factor);
+        if (!out->real[k]) continue;
+        double start[3] = {creal(zk->start[0]), creal(zk->start[1]), creal(zk->start[2])};
+        out->residual_raw[k] = side_error(pr, start, 1) * pr->factor;
+        for (int c = 0; c < 3; ++c) out->travels[k][c] = creal(zk->x[c]) * pr->factor + pr->shift[c];
+        out->residual[k] = polish(pr, out->travels[k]);
+        out->roots[k] = out->travels[k][1];  /* a real mode's root is its polished t2 */
+    }
+    return ROW_OK;
 }
 
 /* Order: real modes first by t2, then complex roots by (re, im). */
@@ -375,69 +592,73 @@ static int before(const RowResult *r, int a, int b)
     return cimag(r->roots[a]) < cimag(r->roots[b]);
 }
 
+static int check_size(Py_buffer *b, Py_ssize_t n, Py_ssize_t per_row, Py_ssize_t item, const char *name)
+{
+    if (b->len != n * per_row * item) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %zd bytes, got %zd", name, n * per_row * item, b->len);
+        return 0;
+    }
+    return 1;
+}
+
 static PyObject *solve_rows(PyObject *self, PyObject *args)
 {
-    Py_buffer P, u, d, params, roots, real, travels, residual, residual_raw, status, used;
-    int have_params;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*pw*w*w*w*w*w*w*", &P, &u, &d, &params, &have_params, &roots, &real,
-                          &travels, &residual, &residual_raw, &status, &used))
+    Py_buffer P, u, d, roots, real, travels, residual, residual_raw, status, path;
+    int cga;
+    if (!PyArg_ParseTuple(args, "y*y*y*pw*w*w*w*w*w*w*", &P, &u, &d, &cga, &roots, &real, &travels, &residual,
+                          &residual_raw, &status, &path))
         return NULL;
     Py_ssize_t n = d.len / (3 * (Py_ssize_t)sizeof(double));
-    const double *Pd = P.buf, *ud = u.buf, *dd = d.buf, *pd = params.buf;
-    double *ro = roots.buf, *tr = travels.buf, *res = residual.buf, *raw = residual_raw.buf;
-    signed char *re = real.buf, *us = used.buf;
-    int *st = status.buf;
-    Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t row = 0; row < n; ++row) {
-        Problem pr;
-        memcpy(pr.P, Pd + 9 * row, sizeof pr.P);
-        memcpy(pr.u, ud + 9 * row, sizeof pr.u);
-        memcpy(pr.d, dd + 3 * row, sizeof pr.d);
-        pr.scale = 1e-300;
-        for (int k = 0; k < 3; ++k) pr.scale = fmax(pr.scale, fabs(pr.d[k]));
-        for (int k = 0; k < 9; ++k) pr.scale = fmax(pr.scale, fabs(Pd[9 * row + k]));
-        pr.tol = REAL_TOL * pr.scale;
-        RowResult r;
-        int used_cga = 0;
-        st[row] = solve_row(&pr, have_params ? pd + 12 * row : NULL, &r, &used_cga);
-        us[row] = (signed char)used_cga;
-        int order[DEG];
-        for (int k = 0; k < DEG; ++k) order[k] = k;
-        if (st[row] == ROW_OK) {
-            for (int k = 0; k < DEG; ++k)
-                if (r.real[k]) {
-                    polish(&pr, r.travels[k], &r.residual_raw[k], &r.residual[k]);
-                    r.roots[k] = r.travels[k][1];  /* a real mode's root is its polished t2 */
-                }
-            if (!poses_hold(&pr, &r)) st[row] = ROW_IN_DOUBT;
+    int ok = check_size(&P, n, 9, sizeof(double), "P") && check_size(&u, n, 9, sizeof(double), "u")
+             && check_size(&d, n, 3, sizeof(double), "d") && check_size(&roots, n, 16, sizeof(double), "roots")
+             && check_size(&real, n, DEG, 1, "real") && check_size(&travels, n, 24, sizeof(double), "travels")
+             && check_size(&residual, n, DEG, sizeof(double), "residual")
+             && check_size(&residual_raw, n, DEG, sizeof(double), "residual_raw")
+             && check_size(&status, n, 1, sizeof(int), "status") && check_size(&path, n, 1, 1, "path");
+    if (ok) {
+        const double *Pd = P.buf, *ud = u.buf, *dd = d.buf;
+        double *ro = roots.buf, *tr = travels.buf, *res = residual.buf, *raw = residual_raw.buf;
+        signed char *re = real.buf, *pa = path.buf;
+        int *st = status.buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t row = 0; row < n; ++row) {
+            Problem pr;
+            memcpy(pr.P, Pd + 9 * row, sizeof pr.P);
+            memcpy(pr.u, ud + 9 * row, sizeof pr.u);
+            memcpy(pr.d, dd + 3 * row, sizeof pr.d);
+            RowResult r;
+            st[row] = solve_row(&pr, cga, &r);
+            int done = st[row] == ROW_OK;
+            pa[row] = (signed char)(done ? r.path : 0);
+            int order[DEG];
+            for (int k = 0; k < DEG; ++k) order[k] = k;
+            if (done)
+                for (int k = 1; k < DEG; ++k)  /* insertion sort of 8 slots */
+                    for (int j = k; j > 0 && before(&r, order[j], order[j - 1]); --j) {
+                        int tmp = order[j]; order[j] = order[j - 1]; order[j - 1] = tmp;
+                    }
+            for (int k = 0; k < DEG; ++k) {
+                int s = order[k], is_real = done && r.real[s];
+                ro[16 * row + 2 * k] = done ? creal(r.roots[s]) : NAN;
+                ro[16 * row + 2 * k + 1] = done ? cimag(r.roots[s]) : NAN;
+                re[8 * row + k] = (signed char)is_real;
+                for (int c = 0; c < 3; ++c) tr[24 * row + 3 * k + c] = is_real ? r.travels[s][c] : NAN;
+                res[8 * row + k] = is_real ? r.residual[s] : NAN;
+                raw[8 * row + k] = is_real ? r.residual_raw[s] : NAN;
+            }
         }
-        if (st[row] == ROW_OK) {
-            for (int k = 1; k < DEG; ++k)  /* insertion sort of 8 slots */
-                for (int j = k; j > 0 && before(&r, order[j], order[j - 1]); --j) {
-                    int tmp = order[j]; order[j] = order[j - 1]; order[j - 1] = tmp;
-                }
-        }
-        for (int k = 0; k < DEG; ++k) {
-            int s = order[k];
-            int ok = st[row] == ROW_OK;
-            ro[16 * row + 2 * k] = ok ? creal(r.roots[s]) : NAN;
-            ro[16 * row + 2 * k + 1] = ok ? cimag(r.roots[s]) : NAN;
-            re[8 * row + k] = (signed char)(ok && r.real[s]);
-            for (int c = 0; c < 3; ++c) tr[24 * row + 3 * k + c] = ok && r.real[s] ? r.travels[s][c] : NAN;
-            res[8 * row + k] = ok && r.real[s] ? r.residual[s] : NAN;
-            raw[8 * row + k] = ok && r.real[s] ? r.residual_raw[s] : NAN;
-        }
+        Py_END_ALLOW_THREADS
     }
-    Py_END_ALLOW_THREADS
-    PyBuffer_Release(&P); PyBuffer_Release(&u); PyBuffer_Release(&d); PyBuffer_Release(&params);
+    PyBuffer_Release(&P); PyBuffer_Release(&u); PyBuffer_Release(&d);
     PyBuffer_Release(&roots); PyBuffer_Release(&real); PyBuffer_Release(&travels); PyBuffer_Release(&residual);
-    PyBuffer_Release(&residual_raw); PyBuffer_Release(&status); PyBuffer_Release(&used);
+    PyBuffer_Release(&residual_raw); PyBuffer_Release(&status); PyBuffer_Release(&path);
+    if (!ok) return NULL;
     Py_RETURN_NONE;
 }
 
 static PyMethodDef methods[] = {
     {"solve_rows", solve_rows, METH_VARARGS,
-     "solve_rows(P, u, d, params, have_params, roots, real, travels, residual, residual_raw, status, used_cga)"},
+     "solve_rows(P, u, d, cga, roots, real, travels, residual, residual_raw, status, path)"},
     {NULL, NULL, 0, NULL},
 };
 

@@ -68,13 +68,13 @@ def iter_batch(
     """Solve ``inputs`` (N, 3) chunk by chunk, yielding ``(rows, result of those rows)``."""
     inputs = as_inputs(inputs)
     solver = compiled.find_modes_compiled if engine_in_use(engine) == "compiled" else find_modes
-    paper_base.parameters_for(mech, method, inputs[:0])  # refuses a method that cannot serve
+    cga = paper_base.uses_cga(mech, method)  # refuses a method that cannot serve
     for start in range(0, inputs.shape[0], chunk):
         rows = slice(start, min(start + chunk, inputs.shape[0]))
         values = inputs[rows]
         P, u = mech.lines(values)
         d = np.broadcast_to(mech.d, (P.shape[0], 3))
-        modes = solver(P, u, d, paper_base.parameters_for(mech, method, values))
+        modes = solver(P, u, d, cga)
         t, l = mech.joints(modes.travels, values[:, None, :])
         yield rows, BatchResult(
             roots=modes.roots,

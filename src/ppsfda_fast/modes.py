@@ -112,7 +112,8 @@ def branch_starts(t2: np.ndarray, inv: np.ndarray) -> np.ndarray:
 def best_start(starts: np.ndarray, inv: np.ndarray) -> np.ndarray:
     """Of the four combinations (K, M, 4, 3), the one with the smallest ``|f3|`` (K, M, 3)."""
     f3 = universal.generated.conic3(starts[..., 2], starts[..., 0], *inv[:, :, None, None])
-    k = np.argmin(np.where(np.isfinite(f3), np.abs(f3), np.inf), axis=-1)
+    size = verify.upper(f3)
+    k = np.argmin(np.where(np.isfinite(size), size, np.inf), axis=-1)
     return np.take_along_axis(starts, k[..., None, None], axis=-2)[..., 0, :]
 
 
@@ -150,10 +151,9 @@ def _collect(x: np.ndarray, ok: np.ndarray, r_exist: np.ndarray, r_unique: np.nd
     for k in np.argsort(np.where(ok, r_exist, np.inf)):
         if not ok[k]:
             break
-        gaps = [float(np.abs(x[k] - x[j]).max()) for j in kept]
-        if any(g + r_exist[k] < r_unique[j] for g, j in zip(gaps, kept)):
+        if any(float(verify.upper(x[k] - x[j]).max()) + r_exist[k] < r_unique[j] for j in kept):
             continue  # the zero of an earlier candidate
-        if not all(g > r_exist[k] + r_exist[j] for g, j in zip(gaps, kept)):
+        if not all(float(verify.lower(x[k] - x[j]).max()) > r_exist[k] + r_exist[j] for j in kept):
             return None
         kept.append(int(k))
     return np.array(kept) if len(kept) == 8 else None
@@ -171,8 +171,7 @@ def _float_path(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[_Zero
     def verified(starts: np.ndarray, per_row: int):
         flat = starts.reshape(-1, 3)
         rep = np.repeat(np.arange(k), per_row)
-        x = verify.newton(Q[rep], u[rep], d[rep], flat)
-        ok, r_exist, r_unique = verify.kantorovich(Q[rep], u[rep], d[rep], x, q_error[rep])
+        x, ok, r_exist, r_unique = verify.refine(Q[rep], u[rep], d[rep], flat, q_error[rep])
         return (x.reshape(k, per_row, 3), ok.reshape(k, per_row), r_exist.reshape(k, per_row),
                 r_unique.reshape(k, per_row))
 
@@ -187,8 +186,7 @@ def _float_path(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[_Zero
     if again.size:
         every = starts[again].reshape(again.size, -1, 3)
         rep = np.repeat(again, every.shape[1])
-        xa = verify.newton(Q[rep], u[rep], d[rep], every.reshape(-1, 3))
-        oka, rea, rua = verify.kantorovich(Q[rep], u[rep], d[rep], xa, q_error[rep])
+        xa, oka, rea, rua = verify.refine(Q[rep], u[rep], d[rep], every.reshape(-1, 3), q_error[rep])
         shape = (again.size, every.shape[1])
         xa, oka, rea, rua = xa.reshape(*shape, 3), oka.reshape(shape), rea.reshape(shape), rua.reshape(shape)
         for i, row in enumerate(again):
@@ -228,7 +226,7 @@ def _store_zeros(out: dict, zeros: _Zeros, P, u, d, pre: Preconditioned, cga: bo
     if r.size:
         start = zeros.start[r, s].real
         f_start = side_error(sub.Q[r], sub.u[r], sub.d[r], start) * sub.factor[r]
-        t = sub.travels_back(zeros.x[r, s].real[:, None, :])[:, 0]
+        t = zeros.x[r, s].real * sub.factor[r, None] + sub.shift[r]
         t, _, after = polish_travels(P[rows[r]], u[rows[r]], d[rows[r]], t)
         travels[r, s] = t
         raw[r, s] = f_start

@@ -41,12 +41,6 @@ class Preconditioned:
     factor: np.ndarray  # (N,) the power of two the problem was divided by
     origin: np.ndarray  # (N, 3) v, the point the problem was translated to the origin
 
-    def travels_back(self, tau: np.ndarray) -> np.ndarray:
-        """Travels ``t`` (N, ..., 3) in the user's parametrisation from ``tau`` of the same shape."""
-        extra = (1,) * (tau.ndim - 2)
-        f = self.factor.reshape(-1, *extra, 1)
-        return tau * f + self.shift.reshape(-1, *extra, 3)
-
     def t2_back(self, roots: np.ndarray) -> np.ndarray:
         """Roots in ``t2`` (N, 8) in the user's parametrisation."""
         return roots * self.factor[:, None] + self.shift[:, 1, None]

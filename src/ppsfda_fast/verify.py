@@ -36,8 +36,18 @@ EPS = float(np.finfo(float).eps)
 LIPSCHITZ = 8.0
 #: the largest ``h = K L beta`` accepted (Kantorovich: 1/2)
 H_MAX = 0.5
-#: Newton steps on a candidate
+#: the most Newton steps on a candidate
 NEWTON_STEPS = 6
+
+
+def upper(z: np.ndarray) -> np.ndarray:
+    """``|Re z| + |Im z| >= |z|``: a bound without ``hypot`` (the C path's too)."""
+    return np.abs(z.real) + np.abs(z.imag)
+
+
+def lower(z: np.ndarray) -> np.ndarray:
+    """``max(|Re z|, |Im z|) <= |z|``."""
+    return np.maximum(np.abs(z.real), np.abs(z.imag))
 
 
 def _inverse(jac: np.ndarray) -> np.ndarray:
@@ -48,59 +58,64 @@ def _inverse(jac: np.ndarray) -> np.ndarray:
     return adj / det[..., None, None]
 
 
-def newton(Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, steps: int = NEWTON_STEPS) -> np.ndarray:
-    """Newton steps on candidates ``x`` (K, 3), complex, of problems ``Q, u`` (K, 3, 3),
-    ``d`` (K, 3); a step is kept only while it lowers ``max |f_k|``."""
-    x = np.array(x, dtype=complex, copy=True)
-    f, jac = distance_equations(Q, u, d, x)
-    size = np.abs(f).max(axis=-1)
-    active = np.flatnonzero(np.isfinite(size))
-    for _ in range(steps):
-        if not active.size:
-            break
-        trial = x[active] - np.einsum("kij,kj->ki", _inverse(jac[active]), f[active])
-        f_t, jac_t = distance_equations(Q[active], u[active], d[active], trial)
-        size_t = np.abs(f_t).max(axis=-1)
-        better = size_t < size[active]
-        kept = active[better]
-        x[kept], f[kept], jac[kept], size[kept] = trial[better], f_t[better], jac_t[better], size_t[better]
-        active = kept[size_t[better] > 0]
-    return x
-
-
-def kantorovich(
+def _test(
     Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(verified, r_exist, r_unique)`` per candidate ``x`` (K, 3) of problems ``Q, u``
-    (K, 3, 3), ``d`` (K, 3).  ``q_error`` (K,) bounds the error of each coordinate of
-    ``Q`` (the rounding of the preconditioning), so a verified zero is one of the
-    problem as given, not only of its rounded image."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Kantorovich's test at ``x``: ``(verified, r_exist, r_unique, newton_step, noise)``,
+    with ``noise`` the part of ``beta`` that is rounding."""
     B = Q + x[..., :, None] * u
     diff = B[..., [0, 1, 2], :] - B[..., [1, 2, 0], :]
     f, jac = distance_equations(Q, u, d, x)
     # rounding of f_k (diff from |Q| + |x| per coordinate, its square, d_k^2), and the
     # perturbation of f_k by an error of q_error in each coordinate of Q_i and Q_j
-    reach = np.abs(Q).sum(axis=-1) + np.abs(x)  # (K, 3): a bound on each |B_i| (1-norm)
+    reach = np.abs(Q).sum(axis=-1) + upper(x)  # (K, 3): a bound on each |B_i| (1-norm)
     span = reach[..., [0, 1, 2]] + reach[..., [1, 2, 0]]
-    f_error = 16 * EPS * (span**2 + d**2) + 4 * np.abs(diff).sum(axis=-1) * q_error[..., None]
+    f_error = 16 * EPS * (span**2 + d**2) + 4 * upper(diff).sum(axis=-1) * q_error[..., None]
     Y = _inverse(jac)
     eye = np.eye(3)
     # ||J^-1|| <= ||Y|| / (1 - delta) with delta >= ||I - Y J||, rounding of the product included
-    norm_y = np.abs(Y).sum(axis=-1).max(axis=-1)
-    norm_j = np.abs(jac).sum(axis=-1).max(axis=-1)
-    delta = np.abs(eye - Y @ jac).sum(axis=-1).max(axis=-1) + 8 * EPS * norm_y * norm_j
+    norm_y = upper(Y).sum(axis=-1).max(axis=-1)
+    norm_j = upper(jac).sum(axis=-1).max(axis=-1)
+    delta = upper(eye - Y @ jac).sum(axis=-1).max(axis=-1) + 8 * EPS * norm_y * norm_j
     K = norm_y / (1 - delta)
-    step = np.abs(np.einsum("kij,kj->ki", Y, f)).max(axis=-1)
-    beta = (step + norm_y * (np.abs(f_error).max(axis=-1) + 4 * EPS * np.abs(f).max(axis=-1))) / (1 - delta)
-    beta = beta * (1 + 8 * EPS) + EPS * np.abs(x).max(axis=-1) * 4  # the candidate's own rounding
+    step = np.einsum("kij,kj->ki", Y, f)
+    size = upper(step).max(axis=-1)
+    noise = norm_y * (f_error.max(axis=-1) + 4 * EPS * upper(f).max(axis=-1)) / (1 - delta) \
+        + 4 * EPS * upper(x).max(axis=-1)
+    beta = (size / (1 - delta) + noise) * (1 + 8 * EPS)
     h = K * LIPSCHITZ * beta
     verified = (delta < 0.5) & (h <= H_MAX) & np.isfinite(h)
     root = np.sqrt(np.maximum(1 - 2 * h, 0.0))
-    kl = K * LIPSCHITZ
-    with np.errstate(invalid="ignore", divide="ignore"):
-        r_exist = np.where(verified, 2 * beta / (1 + root), np.inf)  # (1 - root) / kl, without cancellation
-        r_unique = np.where(verified, (1 + root) / kl, 0.0)
-    return verified, r_exist, r_unique
+    r_exist = np.where(verified, 2 * beta / (1 + root), np.inf)  # (1 - root) / (K L), without cancellation
+    r_unique = np.where(verified, (1 + root) / (K * LIPSCHITZ), 0.0)
+    return verified, r_exist, r_unique, step, noise
+
+
+def refine(
+    Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Newton steps from candidates ``x`` (K, 3), complex, of problems ``Q, u`` (K, 3, 3),
+    ``d`` (K, 3), until Kantorovich's test passes with the step at the level of
+    rounding (at most ``NEWTON_STEPS``); ``(x, verified, r_exist, r_unique)`` at the
+    final points.  ``q_error`` (K,) bounds the error of each coordinate of ``Q`` (the
+    rounding of the preconditioning), so a verified zero is one of the problem as
+    given, not only of its rounded image."""
+    x = np.array(x, dtype=complex, copy=True)
+    k = x.shape[0]
+    ok, r_exist, r_unique = np.zeros(k, dtype=bool), np.full(k, np.inf), np.zeros(k)
+    active = np.arange(k)
+    for step in range(NEWTON_STEPS + 1):
+        if not active.size:
+            break
+        a_ok, a_re, a_ru, dx, noise = _test(Q[active], u[active], d[active], x[active], q_error[active])
+        ok[active], r_exist[active], r_unique[active] = a_ok, a_re, a_ru
+        size = upper(dx).max(axis=-1)
+        done = (a_ok & (size <= noise)) | ~np.isfinite(size) | (step == NEWTON_STEPS)
+        ok[active[~np.isfinite(size)]] = False
+        move = ~done
+        x[active[move]] -= dx[move]
+        active = active[move]
+    return x, ok, r_exist, r_unique
 
 
 def classify(x: np.ndarray, r_exist: np.ndarray, r_unique: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -113,7 +128,7 @@ def classify(x: np.ndarray, r_exist: np.ndarray, r_unique: np.ndarray) -> tuple[
 
 def distinct(x: np.ndarray, r_exist: np.ndarray) -> np.ndarray:
     """Rows (N, M) of zeros ``x`` (N, M, 3) whose existence balls are pairwise disjoint."""
-    gap = np.abs(x[:, :, None, :] - x[:, None, :, :]).max(axis=-1)
+    gap = lower(x[:, :, None, :] - x[:, None, :, :]).max(axis=-1)
     apart = gap > r_exist[:, :, None] + r_exist[:, None, :]
     apart |= np.eye(x.shape[1], dtype=bool)
     return apart.all(axis=(1, 2))
