@@ -28,12 +28,12 @@ from typing import TYPE_CHECKING, TypeVar
 import click
 import numpy as np
 
-from ppsfda_fast import compiled, universal
+from ppsfda_fast import compiled, universal, verify
 from ppsfda_fast.batch import CHUNK, BatchResult, solve_batch
-from ppsfda_fast.doubtful import in_doubt
 from ppsfda_fast.mechanism import Mechanism, load_mechanism
-from ppsfda_fast.modes import REAL_TOL, find_modes, problem_scale
+from ppsfda_fast.modes import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, best_start, branch_starts, find_modes
 from ppsfda_fast.polish import SIDES, distance_equations, polish_travels
+from ppsfda_fast.precondition import precondition
 from ppsfda_fast.roots import batched_roots
 from ppsfda_fast.solve import solve
 
@@ -304,44 +304,47 @@ def run_benchmarks(sizes: Sizes = FULL, seed: int = SEED,
 
 def time_split(sizes: Sizes = FULL, seed: int = SEED) -> list[Stage]:
     """Where the time of each batch engine goes, per pose, on one chunk of the same
-    random inputs (up to ``batch.CHUNK`` rows).
+    random inputs (up to ``batch.CHUNK`` rows), and what the rows that leave the
+    direct path cost.
 
-    NumPy: the lines, the invariants, the generated coefficients, the companion
-    eigenvalues, the back substitution of the real roots, the Newton polish, the
-    rest of ``find_modes`` (selection, sorting, the doubt test), the rows in doubt
-    (:mod:`ppsfda_fast.doubtful`, resolved one by one) and the batch wrapper
-    (joints, ``B``, concatenation).  Compiled: the lines, the C call, the rows in
-    doubt (which it hands to the NumPy path) and the wrapper.  The rows in doubt
-    cost the difference between ``find_modes`` on all rows and on the others
-    (scaled to all rows).  The ``numpy.roots`` loop (on ``sizes.loop`` of the
-    rows): its four stages.  Every piece is timed by :func:`best_of_each`, so the
-    differences compare times taken in the same rounds."""
+    NumPy: the lines, the preconditioning, the invariants and generated coefficients,
+    the companion eigenvalues, the branch starts, Newton with Kantorovich's test on
+    the 8 candidates of every row, the rest of ``find_modes`` (classification,
+    polishing on the user's lines, sorting), the rows that need every branch or the
+    exact path, and the batch wrapper (joints, ``B``, concatenation).  Compiled: the
+    lines, the C call on the rows it decides, the rows it hands to the exact path,
+    and the wrapper.  The numpy.roots loop (on ``sizes.loop`` of the rows): its four
+    stages.  Every piece is timed by :func:`best_of_each`, so the differences compare
+    times taken in the same rounds."""
     mech = load_mechanism(MECHANISM)
     x = random_inputs(mech, min(sizes.numpy, CHUNK), seed)
     n = x.shape[0]
     P, u = mech.lines(x)
     d = np.broadcast_to(mech.d, (n, 3))
-    scale = problem_scale(P, d)
-    tol = REAL_TOL * scale
-    inv = universal.invariants(P, u, d)
+    pre = precondition(P, u, d)
+    inv = universal.invariants(pre.Q, u, pre.d)
     a = universal.coefficients(inv)
     roots = batched_roots(a)
-    row, slot = np.nonzero(np.abs(roots.imag) <= tol[:, None])
-    travels, _ = universal.back_substitute(roots[row, slot].real, inv[:, row], tol[row])
-    clean = np.flatnonzero(~in_doubt(roots, scale, REAL_TOL))
-    doubt = f"rows in doubt ({n - clean.size} of {n}), resolved one by one"
+    starts = branch_starts(roots, inv)
+    first = best_start(starts, inv).reshape(-1, 3)
+    rep = np.repeat(np.arange(n), 8)
+    q_error = np.zeros(n * 8)
+    numpy_modes = find_modes(P, u, d)
+    direct = np.flatnonzero(numpy_modes.path == PATH_DIRECT)
+    others = f"rows off the direct path ({n - direct.size} of {n}: every branch or the exact path)"
 
     loop = x[: sizes.loop]
     loop_lines = [mech.lines(r[None]) for r in loop]
     loop_inv = [universal.invariants(Pr, ur, d[:1]) for Pr, ur in loop_lines]
     loop_a = [universal.coefficients(i)[0, ::-1] for i in loop_inv]
     numpy_stages = {
-        "invariants": lambda: universal.invariants(P, u, d),
-        "octic coefficients (generated)": lambda: universal.coefficients(inv),
+        "preconditioning": lambda: precondition(P, u, d),
+        "invariants, octic coefficients (generated)": lambda: universal.coefficients(
+            universal.invariants(pre.Q, u, pre.d)),
         "roots (companion eigenvalues)": lambda: batched_roots(a),
-        "back substitution of the real roots": lambda: universal.back_substitute(roots[row, slot].real, inv[:, row],
-                                                                                 tol[row]),
-        "Newton polish": lambda: polish_travels(P[row], u[row], d[row], travels),
+        "branch starts (generated conics, complex)": lambda: best_start(branch_starts(roots, inv), inv),
+        "Newton and Kantorovich's test, 8 candidates": lambda: verify.refine(pre.Q[rep], u[rep], pre.d[rep], first,
+                                                                             q_error),
     }
     loop_stages = {
         "lines P, u": lambda: [mech.lines(r[None]) for r in loop],
@@ -353,30 +356,35 @@ def time_split(sizes: Sizes = FULL, seed: int = SEED) -> list[Stage]:
         "lines": lambda: mech.lines(x),
         **{("numpy", name): run for name, run in numpy_stages.items()},
         "modes": lambda: find_modes(P, u, d),
-        "modes clean": lambda: find_modes(P[clean], u[clean], d[clean]),
+        "modes direct": lambda: find_modes(P[direct], u[direct], d[direct]),
         "total": lambda: solve_batch(mech, x, engine="numpy"),
         "loop": lambda: _roots_loop(mech, loop),
         **{("loop", name): run for name, run in loop_stages.items()},
     }
     if compiled.AVAILABLE:
+        compiled_modes = compiled.find_modes_compiled(P, u, d)
+        c_exact = np.flatnonzero(compiled_modes.path == PATH_EXACT)
         runs |= {"c call": lambda: compiled.find_modes_compiled(P, u, d),
-                 "c clean": lambda: compiled.find_modes_compiled(P[clean], u[clean], d[clean]),
+                 "c exact": lambda: find_modes(P[c_exact], u[c_exact], d[c_exact], exact_rows=np.arange(c_exact.size)),
                  "c total": lambda: solve_batch(mech, x, engine="compiled")}
     t = {key: seconds for key, (seconds, _) in best_of_each(runs, sizes.repeats).items()}
 
     stages = sum(t["numpy", name] for name in numpy_stages)
-    modes_clean = t["modes clean"] * n / clean.size
+    modes_direct = t["modes direct"] * n / max(direct.size, 1)
     split = [("lines P, u", t["lines"]), *((name, t["numpy", name]) for name in numpy_stages),
-             ("rest of find_modes (selection, sorting, doubt test)", modes_clean - stages),
-             (doubt, t["modes"] - modes_clean),
+             ("rest of find_modes (classification, polish on the user's lines, order)", modes_direct - stages),
+             (others, t["modes"] - modes_direct),
              ("batch wrapper (joints, B, concatenation)", t["total"] - t["modes"] - t["lines"])]
     # stages found by subtraction can come out below zero in the noise: shown as zero
     out = [Stage("numpy", stage, max(s, 0.0) / n, max(s, 0.0) / t["total"]) for stage, s in split]
     if compiled.AVAILABLE:
-        c_clean = t["c clean"] * n / clean.size
+        exact = t["c exact"] if c_exact.size else 0.0
+        each = f", {_duration(exact / c_exact.size)} each" if c_exact.size else ""
+        branches = int(np.sum(compiled_modes.path == PATH_BRANCHES))
         for stage, s in (("lines P, u", t["lines"]),
-                         ("C call (coefficients, Aberth roots, back substitution, polish)", c_clean),
-                         (doubt + " by the NumPy path", t["c call"] - c_clean),
+                         (f"C call (precondition, octic, Aberth, branches, Newton, Kantorovich, polish; "
+                          f"{branches} of {n} rows by every branch)", t["c call"] - exact),
+                         (f"rows sent to the exact path ({c_exact.size} of {n}{each})", exact),
                          ("batch wrapper (joints, B, concatenation)", t["c total"] - t["c call"] - t["lines"])):
             out.append(Stage("compiled", stage, max(s, 0.0) / n, max(s, 0.0) / t["c total"]))
     out += [Stage("numpy.roots loop", name, t["loop", name] / len(loop), t["loop", name] / t["loop"])

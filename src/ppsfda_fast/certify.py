@@ -124,9 +124,42 @@ def _arb(x) -> flint.arb:
     return flint.arb(np.asarray(x, dtype=object).item())
 
 
-def _branches(n, b, c) -> tuple[list, bool]:
+def _in_t2(function, inv) -> list:
+    """The outputs of a generated function of ``t2`` (each of degree at most 2 in ``t2``)
+    as exact polynomials, interpolated from the values at ``t2 = 0, 1, 2``."""
+    values = [[flint.fmpq(np.asarray(v, dtype=object).item()) for v in function(flint.fmpq(x), *inv)]
+              for x in range(3)]
+    x = flint.fmpq_poly([0, 1])
+    basis = [(x - 1) * (x - 2) / 2, -x * (x - 2), x * (x - 1) / 2]
+    return [sum((values[k][j] * basis[k] for k in range(3)), flint.fmpq_poly([])) for j in range(len(values[0]))]
+
+
+def _discriminant(function, inv):
+    """``b^2 - 4 n c`` of a generated quadratic ``(n, b, c)`` in one unknown, as an exact
+    integer polynomial in ``t2`` (its roots are where the two branches meet)."""
+    n, b, c = _in_t2(function, inv)
+    return (b * b - 4 * n * c).numer()
+
+
+def _vanishes_at(factor, discriminant, root) -> bool | None:
+    """Whether ``discriminant`` vanishes exactly at ``root``, a root of the squarefree
+    integer polynomial ``factor``: True, False, or None when the precision cannot tell."""
+    if discriminant.is_zero():
+        return True
+    common = factor.gcd(discriminant)
+    if common.degree() < 1:
+        return False
+    if not common(root).contains(0):
+        return False
+    return True if not (factor // common)(root).contains(0) else None
+
+
+def _branches(n, b, c, exact_zero: bool) -> tuple[list, bool]:
     """Real-ball enclosures of the real roots of ``n x^2 + b x + c`` (``n > 0``) and whether
-    both are provably real (no enclosure when they are provably not real)."""
+    both are provably real (no enclosure when they are provably not real).
+    ``exact_zero``: the discriminant is known to vanish (a double real root)."""
+    if exact_zero:
+        return [-b / (2 * n)], True
     disc = b * b - 4 * n * c
     if disc > 0:
         root = disc.sqrt()
@@ -137,11 +170,15 @@ def _branches(n, b, c) -> tuple[list, bool]:
     return [-b / (2 * n) + half], False
 
 
-def _fibre(Q, u, d, inv, t2, multiplicity: int) -> tuple[list | None, bool]:
+def _fibre(Q, u, d, inv, t2, multiplicity: int, double: tuple, others: list) -> tuple[list | None, bool]:
     """The real solutions over the real root ``t2`` (an arb ball): a list of points (3 arb)
-    and whether the root is singular; None when this precision does not resolve it."""
-    t1s, real1 = _branches(*(_arb(x) for x in generated.conic1_in_t1(t2, *inv)))
-    t3s, real3 = _branches(*(_arb(x) for x in generated.conic2_in_t3(t2, *inv)))
+    and whether the root is singular; None when this precision does not resolve it.
+    ``double``: whether the branches of ``t1`` and of ``t3`` meet exactly there;
+    ``others``: the other real roots (a zero's ``t2`` is one of the real roots)."""
+    if None in double:
+        return None, False
+    t1s, real1 = _branches(*(_arb(x) for x in generated.conic1_in_t1(t2, *inv)), double[0])
+    t3s, real3 = _branches(*(_arb(x) for x in generated.conic2_in_t3(t2, *inv)), double[1])
     standing = []
     for t1, t3 in itertools.product(t1s, t3s):
         f3 = _arb(generated.conic3(t3, t1, *inv))
@@ -155,6 +192,10 @@ def _fibre(Q, u, d, inv, t2, multiplicity: int) -> tuple[list | None, bool]:
         found = _krawczyk(Q, u, d, center, enclosure)
         if found is None:
             break
+        if not found[1][1].overlaps(t2):  # the box's one zero lies over another root: none here
+            continue
+        if any(found[1][1].overlaps(other) for other in others):  # over this root or another one
+            return None, False
         boxes.append(found)
     else:
         for k, (X, image) in enumerate(boxes):  # distinct unless one's zero lies in another's box
@@ -171,9 +212,9 @@ def _fibre(Q, u, d, inv, t2, multiplicity: int) -> tuple[list | None, bool]:
 
 
 def _roots_of(numerator) -> list:
-    """``(root, multiplicity)`` of an integer polynomial at the current precision."""
+    """``(root, multiplicity, squarefree factor)`` of an integer polynomial at the current precision."""
     _, factors = numerator.factor_squarefree()
-    return [(root, int(m)) for g, m in factors for root, _ in g.complex_roots()]
+    return [(root, int(m), g) for g, m in factors for root, _ in g.complex_roots()]
 
 
 def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
@@ -187,6 +228,7 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
                         residual=np.empty(0), certified=True, singular=False, at_infinity=0, infinite=True)
     degree = poly.degree()
     numerator = poly.numer()
+    discriminants = [_discriminant(generated.conic1_in_t1, inv), _discriminant(generated.conic2_in_t3, inv)]
     saved = flint.ctx.prec
     points, singular, certified, roots = [], False, False, []
     try:
@@ -197,10 +239,11 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
             ua = [[flint.arb(x) for x in row] for row in ux]
             da = [flint.arb(x) for x in dx]
             points, singular, resolved = [], False, True
-            for root, m in roots:
-                if root.imag != 0:
-                    continue
-                found, multiple = _fibre(Qa, ua, da, inv, flint.arb(root.real), m)
+            real = [(flint.arb(root.real), m, g) for root, m, g in roots if root.imag == 0]
+            for k, (t2, m, squarefree) in enumerate(real):
+                double = tuple(_vanishes_at(squarefree, disc, t2) for disc in discriminants)
+                others = [r for j, (r, _, _) in enumerate(real) if j != k]
+                found, multiple = _fibre(Qa, ua, da, inv, t2, m, double, others)
                 if found is None:
                     resolved = False
                     break
@@ -209,11 +252,13 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
             if resolved:
                 certified = True
                 break
+        if len(points) > degree:  # never: a bug, not an answer
+            points, certified = [], False
         notes = [] if certified else [f"the exact path could not resolve every real root of the octic at "
                                       f"{PRECISIONS[-1]} bits: real modes may be missing"]
         sx, fx = [flint.arb(x) for x in s], flint.arb(factor)
         travels = np.array([[float((p[c] * fx + sx[c]).mid()) for c in range(3)] for p in points]).reshape(-1, 3)
-        numeric = [complex(float((r.real * fx + sx[1]).mid()), float((r.imag * fx).mid())) for r, m in roots
+        numeric = [complex(float((r.real * fx + sx[1]).mid()), float((r.imag * fx).mid())) for r, m, _ in roots
                    for _ in range(m)]
     finally:
         flint.ctx.prec = saved

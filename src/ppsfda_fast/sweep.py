@@ -153,16 +153,12 @@ def solve_rows(draws: Draws, P: np.ndarray, u: np.ndarray, d: np.ndarray, engine
     parameters, the others by the universal octic (``solve(method="auto")``'s choice)."""
     solver = compiled.find_modes_compiled if engine == "compiled" else find_modes
     on_base = np.zeros(len(draws.rows), dtype=bool)
-    params = []
     for k in np.flatnonzero(np.all(draws.A == 0, axis=(1, 2))):  # only these can be on the paper base
-        row_params = paper_base.parameters_for(draws.mechanism(k, d[k]), "auto", draws.inputs[k, None])
-        if row_params is not None:
-            on_base[k] = True
-            params.append(row_params)
+        on_base[k] = paper_base.uses_cga(draws.mechanism(k, d[k]), "auto")
     parts = []
     cga = np.flatnonzero(on_base)
     if cga.size:
-        parts.append((cga, solver(P[cga], u[cga], d[cga], np.concatenate(params, axis=1))))
+        parts.append((cga, solver(P[cga], u[cga], d[cga], True)))
     rest = np.flatnonzero(~on_base)
     if rest.size:
         parts.append((rest, solver(P[rest], u[rest], d[rest])))
