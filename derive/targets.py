@@ -54,8 +54,6 @@ def universal_functions() -> list[Function]:
         Function("conic2_in_t3", (T2, *inv), tuple(t3_in_f2),
                  "(n3, b, c) with f2(t2, t3) = n3 t3^2 + b t3 + c: the two branches of t3.",
                  complex_args=(T2,)),
-        Function("eliminant", (T2, T3, *inv), (u.eliminant,),
-                 "R(t2, t3) = Res_t1(f1, f3): zero on the branch of t3 that belongs to t2."),
         Function("conic1_in_t1", (T2, *inv), tuple(t1_in_f1),
                  "(n1, a, b) with f1(t1, t2) = n1 t1^2 + a t1 + b: the two branches of t1.",
                  complex_args=(T2,)),

@@ -122,7 +122,6 @@ class UniversalDerivation:
 
     octic: tuple[sp.Expr, ...]  # a0..a8, unexpanded, in t2
     octic_expanded_terms: int  # number of terms of the expanded octic
-    eliminant: sp.Expr  # R(t2, t3), picks the branch of t3
     conic1: sp.Expr  # f1(t1, t2): t1 from it
     conic2: sp.Expr  # f2(t2, t3): t3 from it
     conic3: sp.Expr  # f3(t3, t1): picks the branch of t1
@@ -142,7 +141,6 @@ def derive_universal() -> UniversalDerivation:
     return UniversalDerivation(
         octic=tuple(octic),
         octic_expanded_terms=len(expanded.terms()),
-        eliminant=r.as_expr(),
         conic1=conic(0, _t1, _t2).as_expr(),
         conic2=conic(1, _t2, _t3).as_expr(),
         conic3=conic(2, _t3, _t1).as_expr(),

@@ -71,14 +71,18 @@ def test_paper_base_octics_agree_up_to_a_factor():
 
 @pytest.mark.parametrize("value", [0.0, 1e-13])
 def test_gamma3_zero_on_paper_base_is_solved(value):
-    """sin(gamma_3) = 0: the CGA back substitution divides by it, the octic stays valid."""
+    """sin(gamma_3) = 0: the CGA back substitution of Eq. 27 divides by it, the octic stays
+    valid; the runtime's back substitution (the conics) does not divide, so the CGA octic
+    serves, and the modes are those the exact path proves."""
     from ppsfda_fast import solve
 
     mech = load_mechanism("example2")
     m = Mechanism(A=mech.A, Z=mech.Z, X=mech.X, gamma=np.array([0.7, 0.9, value]), d=mech.d, inputs=mech.inputs)
     solution = solve(m)
-    assert solution.method == "universal" and solution.notes
-    assert len(solution.poses) >= 2
+    assert solution.method == "cga"
+    exact = solve(m, certify=True)
+    assert exact.certified and len(solution.poses) == len(exact.poses) >= 2
+    np.testing.assert_allclose([p.t for p in solution.poses], [p.t for p in exact.poses], atol=1e-9)
     assert all(p.residual < 1e-9 for p in solution.poses)
     # the CGA octic (content removed) is still the right one there
     P, u = m.lines()

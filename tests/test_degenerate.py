@@ -66,12 +66,17 @@ def test_no_real_mode_is_an_empty_list_and_a_message():
 
 def test_gamma3_zero_keeps_our_octic_monic_where_the_papers_vanishes():
     """The paper's normalisation a8 = -s3^4 vanishes at gamma_3 = 0 (all its a_k carry s3^4);
-    ours divides that content out, so a8 = 1 and no root goes to infinity."""
+    ours divides that content out, so a8 = 1, no root goes to infinity, and the CGA octic
+    serves there (its back substitution is by the conics, which do not divide by s3)."""
     a = cga_generated.octic_coefficients(8, 10, 10, 0.7, 0.7, 1.0, 0.7, 0.7, 0.0, 10, 8, 10)
     assert a[8] == 1
-    solution = solve(paper_base([0.8, 0.8, 0.0], [8, 10, 10], [10, 8, 10]))
+    mech = paper_base([0.8, 0.8, 0.0], [8, 10, 10], [10, 8, 10])
+    solution = solve(mech)
     assert np.all(np.isfinite(solution.roots))
-    assert any("universal" in n for n in solution.notes)  # the CGA back substitution divides by s3
+    assert solution.method == "cga"
+    exact = solve(mech, certify=True)
+    assert exact.certified and len(exact.poses) == len(solution.poses) >= 2
+    np.testing.assert_allclose([p.t for p in solution.poses], [p.t for p in exact.poses], atol=1e-9)
 
 
 @pytest.mark.parametrize("engine_solve", ["solve", "batch"])

@@ -1,32 +1,17 @@
 """Root finding for the octic in ``t2`` (paper Eq. 37), many rows at once.
 
-``numpy.roots`` silently drops leading zeros and so loses roots at infinity;
-here the degree of each row is decided first, relative to the problem's scale,
-and the roots at infinity are kept as ``inf``.
+Companion eigenvalues, batched: what ``numpy.roots`` does for one polynomial.  The
+roots only start Newton in the full space (:mod:`ppsfda_fast.verify`); a row whose
+degree is in doubt is decided exactly (:mod:`ppsfda_fast.certify`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-#: a coefficient below this, relative to the largest (each ``a_k`` weighed by
-#: ``scale^k``), is zero to rounding
-LEADING_TOL = 1e-15
-
 
 class DegenerateError(ValueError):
     """The mechanism or input is degenerate; the message says how."""
-
-
-def effective_degree(coefficients: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """Degree of each row ``a0..a8`` (N, 9) once coefficients that vanish relative to
-    the others (each ``a_k`` weighed by ``scale^k``) are dropped."""
-    a = np.abs(np.asarray(coefficients, dtype=float))
-    weighted = a * np.asarray(scale, dtype=float)[:, None] ** np.arange(a.shape[-1])
-    top = weighted.max(axis=-1)
-    significant = weighted > LEADING_TOL * top[:, None]
-    degree = a.shape[-1] - 1 - np.argmax(significant[:, ::-1], axis=-1)
-    return np.where(top > 0, degree, 0)
 
 
 def batched_roots(coefficients: np.ndarray, degree: np.ndarray | None = None) -> np.ndarray:
