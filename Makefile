@@ -42,9 +42,11 @@ reproduction: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/ppsfda bench
 
-## 10^5 random mechanisms around known poses: missed modes, false modes, largest residual.
+## 10^5 random mechanisms around known poses, then 2000 of each hard family, on both engines:
+## missed modes, false modes, count mismatches with the exact path, largest residual, cost.
 sweep: $(STAMP)
-	$(VENV)/bin/ppsfda sweep --n 100000
+	$(VENV)/bin/ppsfda sweep --n 100000 --engine both
+	$(VENV)/bin/ppsfda sweep --n 2000 --family all --engine both
 
 test: $(STAMP)
 	$(PY) -m pytest -q

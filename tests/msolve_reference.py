@@ -317,8 +317,12 @@ def _interpret(data, text: str):
     if not isinstance(reals, list) or not reals or reals[0] != len(reals) - 1:
         raise MsolveError(f"unexpected msolve real-root block: {str(reals)[:300]!r}")
     boxes = [box for block in reals[1:] for box in block]
+    # msolve may add a variable of its own (a linear form, named e.g. "A") at the end of
+    # the list when no coordinate separates the solutions; its boxes then omit it
+    extra = [n for n in names if n not in VARIABLES]
+    width = nvars - len(extra) if extra and list(names[-len(extra):]) == extra else nvars
     for box in boxes:
-        if len(box) != nvars or any(len(iv) != 2 or iv[0] > iv[1] for iv in box):
+        if len(box) not in (nvars, width) or any(len(iv) != 2 or iv[0] > iv[1] for iv in box):
             raise MsolveError(f"malformed isolating box {box!r}")
     return int(degree), int(elim_degree), list(names), boxes
 

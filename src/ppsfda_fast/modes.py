@@ -79,9 +79,8 @@ def problem_scale(P: np.ndarray, d: np.ndarray, travels: np.ndarray | None = Non
     """Length scale per row: the largest side, line-point coordinate or finite travel."""
     scale = np.maximum(np.abs(d).max(axis=-1), np.abs(P).max(axis=(-2, -1)))
     if travels is not None:
-        with np.errstate(invalid="ignore"):
-            scale = np.maximum(scale, np.nanmax(np.where(np.isfinite(travels), np.abs(travels), 0.0),
-                                                axis=tuple(range(1, travels.ndim))))
+        finite = np.where(np.isfinite(travels), np.abs(travels), 0.0).reshape(scale.shape[0], -1)
+        scale = np.maximum(scale, finite.max(axis=1, initial=0.0))
     return np.maximum(scale, 1e-300)
 
 

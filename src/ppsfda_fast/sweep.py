@@ -20,17 +20,20 @@ the batched core (the compiled extension when built), then checked:
 - the largest residual of a reported mode relative to the row's scale
   (``max(|d|, |P|)``, :func:`ppsfda_fast.modes.problem_scale`), after and
   before polishing;
-- on a subsample (every row with ``exact``), on the rows resolved as doubtful
-  and on those with an odd number of real modes at degree 8, the number of real
-  modes against the number of real roots of the exact octic
-  (:func:`ppsfda_fast.certify.certify_roots`), for the rows whose real roots are simple.
+- on a subsample (every row with ``exact``), on the rows that left the direct path
+  and on those with an odd number of real modes, the number of real modes against
+  the number the exact path proves (:func:`ppsfda_fast.certify.certify_problem`).
+
+Besides the random designs, ``FAMILIES`` draws the hard ones: symmetric designs and
+inputs, long rails, mixed scale, near-parallel and mirror-symmetric near-parallel
+axes, coplanar and near-coplanar axes (with either joint actuated) and folds.
 """
 
 from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 
 import click
 import numpy as np
@@ -39,13 +42,13 @@ from ppsfda_fast import certify, compiled, paper_base
 from ppsfda_fast.batch import CHUNK, ENGINES, engine_in_use
 from ppsfda_fast.cli_support import refusals
 from ppsfda_fast.mechanism import Mechanism, MechanismError
-from ppsfda_fast.modes import Modes, find_modes, problem_scale
+from ppsfda_fast.modes import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, Modes, find_modes, problem_scale
 
 #: the known pose is found when a reported mode is within this, relative to the scale
 MISS_TOL = 1e-7
 #: a reported mode with a residual above this, relative to the scale, is false
 RESIDUAL_TOL = 1e-9
-#: two reported modes closer than this, relative to the scale, are one pose reported twice
+#: two reported modes closer than this, relative to the platform's largest side, are one pose reported twice
 SAME_POSE_TOL = 1e-7
 #: the issue's goal for the largest relative residual
 RESIDUAL_GOAL = 1e-12
@@ -82,6 +85,7 @@ class Draws:
     actuated: np.ndarray  # (K,) "l" or "t"
     inputs: np.ndarray  # (K, 3)
     passive: np.ndarray  # (K, 3) the known pose's passive joints
+    side_shift: np.ndarray | None = None  # (K,) d1 *= 1 + side_shift: the known pose moved off (folds)
 
     def mechanism(self, k: int, d: np.ndarray) -> Mechanism:
         """Row ``k`` as a :class:`Mechanism` with sides ``d``."""
@@ -130,11 +134,142 @@ def decode(rows: np.ndarray, w: np.ndarray) -> Draws:
 
 def problems(draws: Draws) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Lines ``P, u`` (K, 3, 3) of every row (:meth:`Mechanism.lines`) and the sides ``d``
-    (K, 3) of the known pose ``B_i = P_i + lambda_i u_i``."""
+    (K, 3) of the known pose ``B_i = P_i + lambda_i u_i`` (``d1`` then moved by ``side_shift``)."""
     lines = [draws.mechanism(k, np.ones(3)).lines() for k in range(len(draws.rows))]
     P, u = np.array([p for p, _ in lines]), np.array([v for _, v in lines])
     B = P + draws.passive[..., None] * u
-    return P, u, np.linalg.norm(B - np.roll(B, -1, axis=1), axis=-1)
+    d = np.linalg.norm(B - np.roll(B, -1, axis=1), axis=-1)
+    if draws.side_shift is not None:
+        d[:, 0] *= 1 + draws.side_shift
+    return P, u, d
+
+
+def _frames_w(draws: Draws) -> tuple[np.ndarray, np.ndarray]:
+    """Axes ``z_i`` and ``w_i = cos gamma_i x_i + sin gamma_i y_i`` (K, 3, 3) of every row."""
+    frames = np.array([draws.mechanism(k, np.ones(3)).frames for k in range(len(draws.rows))])
+    w = np.cos(draws.gamma)[..., None] * frames[:, :, 0] + np.sin(draws.gamma)[..., None] * frames[:, :, 1]
+    return frames[:, :, 2], w
+
+
+def _passive_axes(draws: Draws) -> np.ndarray:
+    """The axis (K, 3, 3) along which each limb's passive joint runs."""
+    z, w = _frames_w(draws)
+    return np.where((draws.actuated == "l")[:, None, None], z, w)
+
+
+def _general(draws: Draws) -> Draws:
+    """No row on the paper base (the hard families below are built on general designs)."""
+    paper = np.all(draws.A == 0, axis=(1, 2)) & np.all(draws.Z == np.eye(3), axis=(1, 2))
+    A = draws.A.copy()
+    A[paper] = 1e-3  # off the paper base: the design is general
+    return replace(draws, A=A)
+
+
+def family_symmetric(rows: np.ndarray, w: np.ndarray) -> Draws:
+    """The paper base with gamma, l and the known pose's joints equal in every limb: the
+    platform is equilateral and several modes share one t2 (fourfold roots)."""
+    draws = decode(rows, w)
+    k = len(rows)
+    paper = np.ones(k, dtype=bool)
+    Z, X = np.broadcast_to(np.eye(3), (k, 3, 3)).copy(), np.broadcast_to(_PAPER_X, (k, 3, 3)).copy()
+    scale = 10.0 ** (DECADES * (2 * w[:, 0] - 1))
+    half = np.round(SPAN * (2 * w[:, 25] - 1) * 2) / 2  # inputs on a grid of 0.5, times the scale
+    return replace(draws, A=np.zeros((k, 3, 3)), Z=Z, X=X, explicit=paper, actuated=np.full(k, "l"),
+                   gamma=np.repeat(draws.gamma[:, :1], 3, axis=1), inputs=np.repeat((half * scale)[:, None], 3, axis=1),
+                   passive=np.repeat(draws.passive[:, :1], 3, axis=1))
+
+
+def family_long_rails(rows: np.ndarray, w: np.ndarray) -> Draws:
+    """Each line's point 10 to 1000 spans back along the passive axis: travels that dwarf the platform."""
+    draws = _general(decode(rows, w))
+    span = SPAN * 10.0 ** (DECADES * (2 * w[:, 0] - 1))
+    rail = span * 10.0 ** (1 + 2 * w[:, 1])
+    axis = _passive_axes(draws)
+    return replace(draws, A=draws.A - rail[:, None, None] * axis, passive=draws.passive + rail[:, None])
+
+
+def family_mixed_scale(rows: np.ndarray, w: np.ndarray) -> Draws:
+    """A base about 1e3 spans wide, a platform about 1e-2 spans: lines through B_i = c + 1e-2 r_i."""
+    draws = _general(decode(rows, w))
+    span = SPAN * 10.0 ** (DECADES * (2 * w[:, 0] - 1))
+    z, wv = _frames_w(draws)
+    moving, passive_axis = np.where((draws.actuated == "l")[:, None, None], wv, z), _passive_axes(draws)
+    centre = 1e3 * span[:, None] * (2 * w[:, 4:7] - 1)
+    B = centre[:, None, :] + 1e-2 * span[:, None, None] * (2 * w[:, 7:16].reshape(-1, 3, 3) - 1)
+    inputs, passive = 1e2 * draws.inputs, 1e2 * draws.passive
+    A = B - passive[..., None] * passive_axis - inputs[..., None] * moving
+    return replace(draws, A=A, inputs=inputs, passive=passive)
+
+
+def family_near_parallel(rows: np.ndarray, w: np.ndarray) -> Draws:
+    """All three axes within 1e-3 ... 1e-9 rad of one direction."""
+    draws = _general(decode(rows, w))
+    tilt = 10.0 ** -(3 + 6 * w[:, 1])
+    common = draws.Z[:, :1]
+    Z = _unit(common + tilt[:, None, None] * (2 * w[:, 4:13].reshape(-1, 3, 3) - 1))
+    return replace(draws, Z=Z, explicit=np.zeros(len(rows), dtype=bool))
+
+
+_MIRROR = np.diag([-1.0, 1.0, 1.0])
+
+
+def family_mirror(rows: np.ndarray, w: np.ndarray) -> Draws:
+    """Near-parallel axes mirrored in the plane x = 0 (limb 1 on it, limbs 2 and 3 images of
+    each other): complex pairs with tiny imaginary parts, which must not be reported."""
+    draws = decode(rows, w)
+    k = len(rows)
+    span = (SPAN * 10.0 ** (DECADES * (2 * w[:, 0] - 1)))[:, None]
+    tilt = 10.0 ** -(3 + 6 * w[:, 1])
+    e1, e3 = np.eye(3)[0], np.eye(3)[2]
+    z2 = _unit(e3 + tilt[:, None] * (2 * w[:, 4:7] - 1))
+    Z = np.stack([np.broadcast_to(e3, (k, 3)), z2, z2 @ _MIRROR], axis=1)
+    x2 = _unit(np.cross(z2, np.broadcast_to(np.eye(3)[1], (k, 3))))
+    X = np.stack([np.broadcast_to(e1, (k, 3)), x2, x2 @ _MIRROR], axis=1)
+    a2 = span * (2 * w[:, 7:10] - 1)
+    a1 = span * (2 * w[:, 10:13] - 1) * np.array([0.0, 1, 1])
+    A = np.stack([a1, a2, a2 @ _MIRROR], axis=1)
+    g2 = np.pi * (2 * w[:, 22] - 1)
+    gamma = np.stack([np.full(k, np.pi / 2), g2, -g2], axis=1)
+    inputs = np.repeat(draws.inputs[:, 1:2], 3, axis=1)
+    passive = np.repeat(draws.passive[:, 1:2], 3, axis=1)
+    return replace(draws, A=A, Z=Z, X=X, explicit=np.ones(k, dtype=bool), gamma=gamma,
+                   actuated=np.full(k, "l"), inputs=inputs, passive=passive)
+
+
+def family_coplanar(rows: np.ndarray, w: np.ndarray) -> Draws:
+    """Axes in the plane z = 0 (exactly: roots at infinity) one row in two, else lifted out
+    of it by 1e-3 ... 1e-12."""
+    draws = _general(decode(rows, w))
+    phi = 2 * np.pi * w[:, 13:16]
+    lift = np.where(w[:, 1] < 0.5, 0.0, 10.0 ** -(3 + 9 * w[:, 2]))
+    Z = _unit(np.stack([np.cos(phi), np.sin(phi), lift[:, None] * np.array([-1.0, 0, 1])], axis=-1))
+    return replace(draws, Z=Z, explicit=np.zeros(len(rows), dtype=bool))
+
+
+def family_folds(rows: np.ndarray, w: np.ndarray) -> Draws:
+    """The paper base with gamma = 0 at a pose where side 1 is the distance of lines 1 and 2
+    (t1 = 0, t2 = l1: a double mode), d1 then moved by +-1e-3 ... 1e-12 (relative): a fold
+    approached from either side.  The known pose is off the design: not checked."""
+    draws = family_symmetric(rows, w)
+    k = len(rows)
+    inputs, passive = np.abs(draws.inputs) + 0.5 * np.abs(draws.passive[:, 1:2]) + 1e-3, draws.passive.copy()
+    inputs[:, 1:] = inputs[:, 1:] * (1 + w[:, 26:28])
+    passive[:, 0], passive[:, 1] = 0.0, inputs[:, 0]
+    shift = np.where(w[:, 1] < 0.5, -1.0, 1.0) * 10.0 ** -(3 + 9 * w[:, 2])
+    return replace(draws, gamma=np.zeros((k, 3)), inputs=inputs, passive=passive, side_shift=shift)
+
+
+#: the sweep's families: how the rows' designs are drawn
+FAMILIES = {
+    "random": decode,
+    "symmetric": family_symmetric,
+    "long-rails": family_long_rails,
+    "mixed-scale": family_mixed_scale,
+    "near-parallel": family_near_parallel,
+    "mirror": family_mirror,
+    "coplanar": family_coplanar,
+    "folds": family_folds,
+}
 
 
 def _merge(n: int, parts: list[tuple[np.ndarray, Modes]]) -> Modes:
@@ -175,18 +310,20 @@ class Checks:
     residual_raw: np.ndarray  # (K,) the same before polishing
 
 
-def check(modes: Modes, passive: np.ndarray, P: np.ndarray, d: np.ndarray) -> Checks:
-    """Missed and false modes and relative residuals of every row."""
-    scale = problem_scale(P, d)
+def check(modes: Modes, passive: np.ndarray, P: np.ndarray, d: np.ndarray, known: bool = True) -> Checks:
+    """Missed and false modes and relative residuals of every row (relative to a scale that
+    includes the travels).  ``known``: the known pose is a mode (not for the folds)."""
+    scale = problem_scale(P, d, np.where(modes.real[..., None], modes.travels, np.nan))
     real = modes.real
     with np.errstate(invalid="ignore"):
         gap = np.where(real, np.max(np.abs(modes.travels - passive[:, None]), axis=-1), np.inf)
-        missed = ~(gap.min(axis=1) <= MISS_TOL * scale)
+        missed = ~(gap.min(axis=1) <= MISS_TOL * scale) & known
         relative = modes.residual / scale[:, None]
         relative_raw = modes.residual_raw / scale[:, None]
         bad = real & ~(relative <= RESIDUAL_TOL)
         pair = np.max(np.abs(modes.travels[:, :, None] - modes.travels[:, None, :]), axis=-1)
-    same = (pair <= SAME_POSE_TOL * scale[:, None, None]) & real[:, :, None] & real[:, None, :]
+    platform = d.max(axis=1)  # two modes are one pose when closer than a fraction of the platform
+    same = (pair <= SAME_POSE_TOL * platform[:, None, None]) & real[:, :, None] & real[:, None, :]
     repeated = (same & np.triu(np.ones((8, 8), dtype=bool), k=1)[None]).any(axis=1)  # mode j repeats an earlier k
     finite = real & np.isfinite(relative)
     return Checks(missed=missed, false=(bad | repeated).sum(axis=1),
@@ -201,18 +338,20 @@ class SweepReport:
     n: int
     seed: int
     engine: str  # "compiled" or "numpy"
+    family: str  # a key of FAMILIES
+    off_direct: dict[str, int]  # rows decided by every branch, or sent to the exact path
     missed: int  # rows whose known pose is not among the reported modes
     false_modes: int  # reported modes that are not real assembly modes, or repeat another
     max_residual: float  # largest residual of a reported mode, relative to the row's scale
     max_residual_raw: float  # the same before polishing
     modes: dict[int, int]  # rows by their number of real modes
     degenerate: dict[int, int]  # rows by code of ppsfda_fast.modes.DEGENERATE (regular rows: 0)
-    certified: int  # rows resolved from the certified exact octic
+    certified: int  # rows proved by the exact path
     singular: int  # rows flagged singular (two modes coincide)
     cga: int  # rows solved by the CGA octic (paper base)
-    exact_checked: int  # rows compared with the certified count (subsample, doubtful, odd counts)
-    exact_mismatches: int  # of those, rows with simple real roots whose count of real modes differs
-    exact_skipped: int  # of those, rows with a multiple real root, singular or too large (not compared)
+    exact_checked: int  # rows compared with the exact path (subsample, off the direct path, odd counts)
+    exact_mismatches: int  # of those, rows whose count of real modes differs from the proved one
+    exact_skipped: int  # of those, rows the exact path could not prove (counted, not compared)
     seconds: dict[str, float]  # build, solve, check, exact, total
     examples: dict[str, list[dict]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
@@ -262,6 +401,7 @@ class _Tally:
     degenerate: dict[int, int] = field(default_factory=dict)
     max_residual: float = 0.0
     max_residual_raw: float = 0.0
+    off_direct: dict[str, int] = field(default_factory=lambda: {"branches": 0, "exact": 0})
     examples: dict[str, list[dict]] = field(default_factory=lambda: {
         "missed": [], "false": [], "count mismatch": [], "largest residual": []})
 
@@ -272,6 +412,8 @@ class _Tally:
                             ("certified", modes.certified.sum()), ("singular", modes.singular.sum()),
                             ("cga", np.sum(modes.method == "cga"))):
             self.counts[name] += int(value)
+        self.off_direct["branches"] += int(np.sum(modes.path == PATH_BRANCHES))
+        self.off_direct["exact"] += int(np.sum(modes.path == PATH_EXACT))
         for histogram, values in ((self.modes, modes.n_real), (self.degenerate, modes.degenerate)):
             for key, value in zip(*np.unique(values, return_counts=True)):
                 histogram[int(key)] = histogram.get(int(key), 0) + int(value)
@@ -285,19 +427,17 @@ class _Tally:
         self.max_residual_raw = max(self.max_residual_raw, float(verdict.residual_raw.max()))
 
     def compare_certified(self, chunk: Chunk, rows: np.ndarray) -> None:
-        """Compare the real modes of ``rows`` (not degenerate beyond roots at infinity)
-        with the certified count of real roots.  Rows with a multiple real root are
-        counted, not compared: there a real ``t2`` may carry complex poses, or
-        coinciding ones (singular rows); so are rows too large to certify."""
+        """Compare the real modes of ``rows`` (not refused as parallel) with those the exact
+        path proves (:func:`ppsfda_fast.certify.certify_problem`): every row counts,
+        multiple roots, clusters and singular rows included."""
         modes = chunk.modes
         for k in rows[modes.degenerate[rows] <= 1]:
             self.counts["exact_checked"] += 1
-            certified = certify.certify_roots(chunk.P[k], chunk.u[k], chunk.d[k])
-            if (certified is None or modes.singular[k]
-                    or any(multiplicity > 1 for _, _, multiplicity in certified.real)):
+            proved = certify.certify_problem(chunk.P[k], chunk.u[k], chunk.d[k])
+            if not proved.certified:
                 self.counts["exact_skipped"] += 1
                 continue
-            count = certified.n_real
+            count = len(proved.travels)
             if count != modes.n_real[k]:
                 self.counts["exact_mismatches"] += 1
                 if len(self.examples["count mismatch"]) < EXAMPLES:
@@ -306,45 +446,46 @@ class _Tally:
 
 
 def run_sweep(n: int, seed: int, engine: str = "auto", chunk: int = CHUNK, subsample: int = SUBSAMPLE,
-              exact: bool = False) -> SweepReport:
-    """Solve ``n`` random mechanisms built around known poses, ``chunk`` rows at a time.
+              exact: bool = False, family: str = "random") -> SweepReport:
+    """Solve ``n`` mechanisms of ``family`` (a key of ``FAMILIES``) built around known
+    poses, ``chunk`` rows at a time.
 
     ``engine``: ``"compiled"``, ``"numpy"`` or ``"auto"`` (compiled when built).
     About ``subsample`` rows, spread evenly (every row with ``exact``), are compared
-    with the certified count of real roots (python-flint), and so are the rows
-    whose classification was in doubt (resolved from the exact octic) and those
-    with an odd number of real modes but no root at infinity."""
+    with the modes the exact path proves, and so are the rows the floating-point path
+    did not decide and those with an odd number of real modes."""
+    if family not in FAMILIES:
+        raise MechanismError(f"family: must be one of {', '.join(FAMILIES)}, got {family!r}")
     if n < 1 or chunk < 1 or subsample < 0:
         raise MechanismError(f"n, chunk, subsample: need n >= 1, chunk >= 1, subsample >= 0, "
                              f"got {n}, {chunk}, {subsample}")
     used = engine_in_use(engine)
     rng = np.random.default_rng(seed)
     stride = 1 if exact else max(1, n // max(subsample, 1))
-    compare = (exact or subsample > 0) and certify.AVAILABLE
+    compare = exact or subsample > 0
     tally = _Tally()
     seconds = dict.fromkeys(("build", "solve", "check", "exact"), 0.0)
     start = time.perf_counter()
     for first in range(0, n, chunk):
         tick = time.perf_counter()
-        draws = decode(np.arange(first, min(first + chunk, n)), rng.random((min(chunk, n - first), DRAWS)))
+        draws = FAMILIES[family](np.arange(first, min(first + chunk, n)), rng.random((min(chunk, n - first), DRAWS)))
         P, u, d = problems(draws)
         seconds["build"] += time.perf_counter() - tick
         tick = time.perf_counter()
         part = Chunk(draws, P, u, d, solve_rows(draws, P, u, d, used))
         seconds["solve"] += time.perf_counter() - tick
         tick = time.perf_counter()
-        tally.add(part, check(part.modes, draws.passive, P, d))
+        tally.add(part, check(part.modes, draws.passive, P, d, known=draws.side_shift is None))
         seconds["check"] += time.perf_counter() - tick
         tick = time.perf_counter()
         if compare:
             modes = part.modes
-            suspect = modes.certified | ((modes.n_real % 2 == 1) & (modes.degenerate == 0))
+            suspect = (modes.path != PATH_DIRECT) | (modes.n_real % 2 == 1)
             tally.compare_certified(part, np.flatnonzero((draws.rows % stride == 0) | suspect))
         seconds["exact"] += time.perf_counter() - tick
     seconds["total"] = time.perf_counter() - start
-    notes = [] if compare or (subsample == 0 and not exact) else [
-        "python-flint is not installed: no comparison with the certified count"]
-    return SweepReport(n=n, seed=seed, engine=used, max_residual=tally.max_residual,
+    notes: list[str] = []
+    return SweepReport(n=n, seed=seed, engine=used, family=family, off_direct=tally.off_direct, max_residual=tally.max_residual,
                        max_residual_raw=tally.max_residual_raw, modes=dict(sorted(tally.modes.items())),
                        degenerate=dict(sorted(tally.degenerate.items())), seconds=seconds,
                        examples={k: v for k, v in tally.examples.items() if v}, notes=notes, **tally.counts)
@@ -356,19 +497,22 @@ def format_report(report: SweepReport) -> str:
     degenerate = ", ".join(f"{code}: {count}" for code, count in report.degenerate.items() if code) or "none"
     s = report.seconds
     lines = [
-        f"sweep: {report.n} random mechanisms around known poses, seed {report.seed}, engine {report.engine}",
+        f"sweep: {report.n} mechanisms of family {report.family} around known poses, seed {report.seed}, "
+        f"engine {report.engine}",
         f"  missed modes                  {report.missed}",
         f"  false modes                   {report.false_modes}",
         f"  largest residual / scale      {report.max_residual:.3g}  (goal < {RESIDUAL_GOAL:g}: {goal})",
-        f"  the same before polishing     {report.max_residual_raw:.3g}",
+        f"  the same before Newton        {report.max_residual_raw:.3g}",
         f"  rows by real modes            {', '.join(f'{k}: {v}' for k, v in report.modes.items())}",
         f"  degenerate rows (code: rows)  {degenerate}",
+        (f"  off the direct path           {report.off_direct['branches']} by every branch, "
+         f"{report.off_direct['exact']} by the exact path"),
         f"  certified / singular rows     {report.certified} / {report.singular}",
         f"  rows solved by the CGA octic  {report.cga}",
-        (f"  certified-count check         {report.exact_checked} rows, {report.exact_mismatches} mismatch(es), "
-         f"{report.exact_skipped} not compared (multiple root)"),
-        (f"  time                          {s['total']:.1f} s (build {s['build']:.1f}, solve {s['solve']:.1f}, "
-         f"check {s['check']:.1f}, certified count {s['exact']:.1f})"),
+        (f"  exact-path count check        {report.exact_checked} rows, {report.exact_mismatches} mismatch(es), "
+         f"{report.exact_skipped} not proved by the exact path"),
+        (f"  time                          {s['total']:.1f} s (build {s['build']:.1f}, solve {s['solve']:.1f} = "
+         f"{1e6 * s['solve'] / report.n:.3g} us per pose, check {s['check']:.1f}, exact count {s['exact']:.1f})"),
     ]
     failing = [kind for kind in report.examples if kind != "largest residual"]
     if failing:
@@ -378,22 +522,45 @@ def format_report(report: SweepReport) -> str:
     return "\n".join(lines)
 
 
+def format_summary(reports: list[SweepReport]) -> str:
+    """One line per family and engine: the figures the issue asks for."""
+    lines = ["| family | engine | rows | missed | false | count mismatches | largest residual / scale | "
+             "us per pose | every branch | exact path |", "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in reports:
+        lines.append(f"| {r.family} | {r.engine} | {r.n} | {r.missed} | {r.false_modes} | {r.exact_mismatches} | "
+                     f"{r.max_residual:.2g} | {1e6 * r.seconds['solve'] / r.n:.3g} | {r.off_direct['branches']} | "
+                     f"{r.off_direct['exact']} |")
+    return "\n".join(lines)
+
+
 @click.command("sweep")
-@click.option("--n", "n", type=click.IntRange(1), default=100_000, show_default=True, help="Random mechanisms.")
+@click.option("--n", "n", type=click.IntRange(1), default=100_000, show_default=True, help="Mechanisms per family.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random designs.")
-@click.option("--engine", type=click.Choice(ENGINES), default="auto", show_default=True,
-              help="compiled: the C extension; numpy: the vectorised NumPy path.")
+@click.option("--family", type=click.Choice([*FAMILIES, "all"]), default="random", show_default=True,
+              help="How the designs are drawn; all: every family in turn.")
+@click.option("--engine", type=click.Choice([*ENGINES, "both"]), default="auto", show_default=True,
+              help="compiled: the C extension; numpy: the vectorised NumPy path; both: one, then the other.")
 @click.option("--chunk", type=click.IntRange(1), default=CHUNK, show_default=True, help="Rows solved together.")
 @click.option("--subsample", type=click.IntRange(0), default=SUBSAMPLE, show_default=True,
-              help="Rows compared with the certified count of real roots (python-flint).")
-@click.option("--exact", is_flag=True, help="Compare every row with the certified count (slow: about 1 ms a row).")
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON object, with reproducers of failing rows.")
-def sweep_command(n: int, seed: int, engine: str, chunk: int, subsample: int, exact: bool, as_json: bool) -> None:
-    """Solve N random mechanisms built around known real poses and report missed modes,
-    false modes, the largest relative residual and mismatches with the certified count
-    of real roots.  Exit code 1 when a figure misses its goal."""
+              help="Rows compared with the modes the exact path proves.")
+@click.option("--exact", is_flag=True, help="Compare every row with the exact path (slow: a few ms a row).")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON (a list with several families or engines), "
+              "with reproducers of failing rows.")
+def sweep_command(n: int, seed: int, family: str, engine: str, chunk: int, subsample: int, exact: bool,
+                  as_json: bool) -> None:
+    """Solve N mechanisms built around known real poses and report missed modes, false
+    modes, the largest relative residual and mismatches with the modes the exact path
+    proves.  Exit code 1 when a figure misses its goal."""
+    families = list(FAMILIES) if family == "all" else [family]
+    engines = [e for e in ("compiled", "numpy") if e == "numpy" or compiled.AVAILABLE] if engine == "both" else [engine]
     with refusals():
-        report = run_sweep(n, seed, engine, chunk, subsample, exact)
-    click.echo(json.dumps(report.to_json(), indent=2) if as_json else format_report(report))
-    if not report.passed:
+        reports = [run_sweep(n, seed, e, chunk, subsample, exact, f) for f in families for e in engines]
+    if as_json:
+        payload = [r.to_json() for r in reports]
+        click.echo(json.dumps(payload[0] if len(payload) == 1 else payload, indent=2))
+    else:
+        click.echo("\n\n".join(format_report(r) for r in reports))
+        if len(reports) > 1:
+            click.echo("\n" + format_summary(reports))
+    if not all(r.passed for r in reports):
         raise SystemExit(1)
