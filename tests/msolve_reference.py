@@ -54,6 +54,8 @@ from numbers import Rational
 
 import numpy as np
 
+sys.set_int_max_str_digits(0)  # msolve prints rationals of thousands of digits for large inputs
+
 __all__ = [
     "MSOLVE",
     "MsolveError",

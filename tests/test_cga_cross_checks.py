@@ -89,3 +89,19 @@ def test_gamma3_zero_on_paper_base_is_solved(value):
     ours = np.asarray(cga_generated.octic_coefficients(*m.d, *np.cos(m.gamma), *np.sin(m.gamma), *m.inputs), dtype=float)
     ref = np.asarray(universal_generated.octic_coefficients(*invariants(P, u, m.d)), dtype=float)
     np.testing.assert_allclose(ours / ours[8], ref / ref[8], rtol=1e-9, atol=1e-9 * np.max(np.abs(ref / ref[8])))
+
+
+def test_paper_back_substitution_gives_the_modes():
+    """The paper's back substitution (Eqs. 27, 28, 33, 35: B3 from the point pair, B1 from
+    the 4-blade) at each real mode's t2 of Example 2 gives that mode's t1 and t3."""
+    from ppsfda_fast import paper_base, solve
+
+    mech = load_mechanism("example2")
+    P, _ = mech.lines()
+    solution = solve(mech)
+    assert len(solution.poses) == 8
+    t2 = np.array([p.t[1] for p in solution.poses])
+    params = np.repeat(paper_base.parameters_from_lines(P[None], mech.d[None]), len(t2), axis=1)
+    travels, real = paper_base.back_substitute(t2, params, np.full(len(t2), 1e-9))
+    assert real.all()
+    np.testing.assert_allclose(travels, [p.t for p in solution.poses], atol=1e-8)

@@ -84,7 +84,9 @@ def around_pose(A, Z, gamma, inputs, passive, actuated: str = "l") -> Mechanism:
     return replace(mech, d=d)
 
 
-unit_floats = st.floats(-1, 1, allow_nan=False)
+#: data as an engineer types it (9 decimals): no subnormal noise, whose exact rationals have
+#: thousands of bits (the exact path refuses octics beyond certify.MAX_BITS as undecided)
+unit_floats = st.floats(-1, 1, allow_nan=False).map(lambda x: round(x, 9))
 vectors = st.tuples(unit_floats, unit_floats, unit_floats).filter(lambda v: np.linalg.norm(v) > 0.2)
 
 
@@ -95,8 +97,8 @@ def _spread(z) -> bool:
 
 
 axes = st.tuples(vectors, vectors, vectors).filter(_spread)
-angles = st.floats(-np.pi, np.pi, allow_nan=False)
-small = st.floats(-10, 10, allow_nan=False)
+angles = st.floats(-np.pi, np.pi, allow_nan=False).map(lambda x: round(x, 9))
+small = st.floats(-10, 10, allow_nan=False).map(lambda x: round(x, 9))
 
 
 # --- symmetric designs and inputs ---------------------------------------------------------

@@ -42,6 +42,9 @@ from ppsfda_fast.universal import invariants
 PRECISIONS = (64, 128, 256, 512, 1024, 2048, 4096)
 #: inflations of a Krawczyk box tried at one precision
 INFLATIONS = (4.0, 64.0, 1024.0)
+#: exact octics with larger integer coefficients are not isolated (data spanning hundreds
+#: of orders of magnitude, such as 1e-300 beside 1, would take minutes): undecided
+MAX_BITS = 16384
 
 
 @dataclass(frozen=True)
@@ -228,6 +231,11 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
                         residual=np.empty(0), certified=True, singular=False, at_infinity=0, infinite=True)
     degree = poly.degree()
     numerator = poly.numer()
+    bits = max(int(abs(c)).bit_length() for c in numerator.coeffs())
+    if bits > MAX_BITS:
+        return Resolved(roots=np.full(8, np.nan + 0j), travels=np.empty((0, 3)), residual_raw=np.empty(0),
+                        residual=np.empty(0), certified=False, singular=False, at_infinity=8 - degree,
+                        notes=[f"the exact octic has {bits}-bit coefficients (more than {MAX_BITS}): not isolated"])
     discriminants = [_discriminant(generated.conic1_in_t1, inv), _discriminant(generated.conic2_in_t3, inv)]
     saved = flint.ctx.prec
     points, singular, certified, roots = [], False, False, []
