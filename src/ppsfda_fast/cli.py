@@ -30,7 +30,7 @@ def solution_to_json(solution: Solution) -> dict:
     return {
         "method": solution.method,
         "roots": [[float(r.real), float(r.imag)] if np.isfinite(r) else None for r in solution.roots],
-        "roots_at_infinity": int(np.sum(~np.isfinite(solution.roots))),
+        "roots_at_infinity": solution.at_infinity,
         "certified": solution.certified,
         "singular": solution.singular,
         "solutions": [

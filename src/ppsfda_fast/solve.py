@@ -42,9 +42,10 @@ class Solution:
     roots: np.ndarray  # (8,) complex, real modes first; inf for a root at infinity
     poses: list[Pose]
     method: str
-    certified: bool = False  # the real roots were isolated exactly (python-flint)
-    singular: bool = False  # two assembly modes coincide
+    certified: bool = False  # the exact path proved every real mode (python-flint)
+    singular: bool = False  # two assembly modes coincide (proved)
     notes: list[str] = field(default_factory=list)
+    at_infinity: int = 0  # roots of the octic at infinity (decided exactly)
 
 
 def platform_frames(B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -102,4 +103,5 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
     if not poses:
         notes.append("no real assembly mode at these inputs")
     return Solution(roots=modes.roots[0], poses=poses, method=str(modes.method[0]),
-                    certified=bool(modes.certified[0]), singular=bool(modes.singular[0]), notes=notes)
+                    certified=bool(modes.certified[0]), singular=bool(modes.singular[0]), notes=notes,
+                    at_infinity=int(modes.at_infinity[0]))
