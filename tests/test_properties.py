@@ -138,7 +138,7 @@ def modes_of(mech: Mechanism, engine: str):
 
 @needs_msolve
 @pytest.mark.parametrize("engine", ENGINES)
-@SETTINGS
+@settings(max_examples=60, deadline=None, derandomize=True, database=None)
 @given(known_pose_mechanisms())
 def test_real_modes_match_the_reference_count(engine: str, case: tuple[Mechanism, np.ndarray]) -> None:
     """No excuse: multiple roots, clusters and singular rows are counted too."""

@@ -32,6 +32,7 @@
 #define PARALLEL_TOL (4 * DBL_EPSILON)
 #define EPS DBL_EPSILON
 #define NSTART (4 * DEG)
+#define GRID_BITS 30
 
 /* row statuses, read by ppsfda_fast/compiled.py */
 enum { ROW_OK = 0, ROW_EXACT = 1, ROW_NOT_FINITE = 2, ROW_PARALLEL = 3 };
@@ -152,6 +153,8 @@ static const int SIDE_I[3] = {0, 1, 2}, SIDE_J[3] = {1, 2, 0};
 /* the larger of a and b, NaN when either is: a NaN never hides in a bound */
 static inline double maxp(double a, double b) { return (a > b || a != a) ? a : b; }
 
+static inline double floor_log2(double x) { return floor(log2(x)); }
+
 /* |z| <= |Re z| + |Im z| and |z| >= max(|Re z|, |Im z|): bounds without hypot
  * (ppsfda_fast.verify.upper, lower) */
 static inline double abs_hi(double complex z) { return fabs(creal(z)) + fabs(cimag(z)); }
@@ -179,6 +182,14 @@ static int parallel_axes(const Problem *pr)
     return 1;
 }
 
+/* precondition.on_grid: x[0..2] rounded to a multiple of 2^-GRID_BITS times max(|x|, floor) */
+static void on_grid(double *x, double floor)
+{
+    double size = maxp(floor, maxp(fabs(x[0]), maxp(fabs(x[1]), fabs(x[2]))));
+    double step = exp2(floor_log2(maxp(size, 1e-300)) - GRID_BITS);
+    for (int c = 0; c < 3; ++c) x[c] = nearbyint(x[c] / step) * step;
+}
+
 /* precondition.precondition: the regularised least-squares point v nearest the lines,
  * each line's origin moved to the foot of v, the problem translated by -v and
  * divided by a power of two near its size. */
@@ -204,11 +215,16 @@ static void precondition(Problem *pr)
             a[c][r] = M[r1][c1] * M[r2][c2] - M[r1][c2] * M[r2][c1];
         }
     double det = M[0][0] * a[0][0] + M[0][1] * a[1][0] + M[0][2] * a[2][0];
+    double top_d = maxp(fabs(pr->d[0]), maxp(fabs(pr->d[1]), fabs(pr->d[2])));
     for (int r = 0; r < 3; ++r) v[r] = (a[r][0] * rhs[0] + a[r][1] * rhs[1] + a[r][2] * rhs[2]) / det;
+    on_grid(v, top_d);
     double size = 0.0, top_v = 0.0, top_s = 0.0;
     for (int i = 0; i < 3; ++i) {
         double diff[3] = {v[0] - pr->P[i][0], v[1] - pr->P[i][1], v[2] - pr->P[i][2]};
         pr->shift[i] = dot3(diff, pr->u[i]);
+    }
+    on_grid(pr->shift, top_d);
+    for (int i = 0; i < 3; ++i) {
         top_s = maxp(top_s, fabs(pr->shift[i]));
         top_v = maxp(top_v, fabs(v[i]));
         size = maxp(size, fabs(pr->d[i]));

@@ -22,7 +22,9 @@ The mechanism's floats are exact binary rationals, and so are the preconditioned
 5. Where a root is not resolved, the precision doubles (64 to 4096 bits).
 
 ``certified`` is true when every real root is resolved: the reported modes are then
-all the real solutions, each proved to exist.
+all the real solutions, each proved to exist.  A row that floating point already
+decided (8 verified zeros) is proved faster by :func:`certify_zeros`: Krawczyk's
+operator over ``C^3`` on each of the 8 zeros.
 """
 
 from __future__ import annotations
@@ -45,6 +47,9 @@ INFLATIONS = (4.0, 64.0, 1024.0)
 #: exact octics with larger integer coefficients are not isolated (data spanning hundreds
 #: of orders of magnitude, such as 1e-300 beside 1, would take minutes): undecided
 MAX_BITS = 16384
+#: roots of the exact octic that may lie closer than 2^-SEPARATION_BITS (Mahler's bound from
+#: the discriminant) are not isolated: Arb's isolation would take minutes (undecided)
+SEPARATION_BITS = 1024
 
 
 @dataclass(frozen=True)
@@ -77,16 +82,100 @@ def exact_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> tuple[np.ndarr
     return Q, ux, dx / factor, s, factor
 
 
-def _distances(Q, u, d, t):
-    """``f`` (3 arb) and the Jacobian (arb_mat) of the distance equations at ``t`` (3 arb)."""
+def _distances(Q, u, d, t, ball=flint.arb, matrix=flint.arb_mat):
+    """``f`` (3 balls) and the Jacobian (a ball matrix) of the distance equations at ``t``
+    (3 balls: ``arb``, or ``acb`` with ``ball=acb, matrix=acb_mat``)."""
     B = [[Q[i][c] + t[i] * u[i][c] for c in range(3)] for i in range(3)]
-    f, jac = [], [[flint.arb(0)] * 3 for _ in range(3)]
+    f, jac = [], [[ball(0)] * 3 for _ in range(3)]
     for k, (i, j) in enumerate(SIDES):
         diff = [B[i][c] - B[j][c] for c in range(3)]
         f.append(sum(x * x for x in diff) - d[k] * d[k])
         jac[k][i] = 2 * sum(diff[c] * u[i][c] for c in range(3))
         jac[k][j] = -2 * sum(diff[c] * u[j][c] for c in range(3))
-    return f, flint.arb_mat(jac)
+    return f, matrix(jac)
+
+
+def _krawczyk_complex(Q, u, d, x: np.ndarray, real: bool) -> list | None:
+    """The Krawczyk enclosure (3 acb) of the one zero of the distance equations in a box
+    around the complex point ``x`` (3,), or None.  ``real``: the box is symmetric about
+    the real space, so its one zero, whose mirror image is a zero in the same box, is
+    real; otherwise the box must miss the real space, so its zero is not real."""
+    center = [flint.acb(float(v.real), 0.0 if real else float(v.imag)) for v in x]
+    eye = flint.acb_mat([[1 if i == j else 0 for j in range(3)] for i in range(3)])
+    for _ in range(2):  # Newton on the centre, in ball arithmetic
+        f, jac = _distances(Q, u, d, center, flint.acb, flint.acb_mat)
+        try:
+            Y = jac.mid().inv().mid()
+        except (ZeroDivisionError, ValueError):
+            return None
+        step = Y * flint.acb_mat([[v] for v in f])
+        center = [flint.acb(flint.arb((center[c] - step[c, 0]).real.mid()),
+                            0 if real else flint.arb((center[c] - step[c, 0]).imag.mid())) for c in range(3)]
+    f, jac = _distances(Q, u, d, center, flint.acb, flint.acb_mat)
+    try:
+        Y = jac.mid().inv().mid()
+    except (ZeroDivisionError, ValueError):
+        return None
+    fc = Y * flint.acb_mat([[v] for v in f])
+    base = [max(float(abs(fc[c, 0]).upper()), 2.0 ** (8 - flint.ctx.prec) * (1 + abs(complex(x[c]))), 1e-290)
+            for c in range(3)]
+    for inflate in INFLATIONS:
+        radius = [inflate * b for b in base]
+        if not real and all(radius[c] >= abs(float(center[c].imag.mid())) for c in range(3)):
+            return None  # a box that misses the real space cannot be made this wide
+        X = [center[c] + flint.acb(flint.arb(0, radius[c]), flint.arb(0, radius[c])) for c in range(3)]
+        _, JX = _distances(Q, u, d, X, flint.acb, flint.acb_mat)
+        K = (eye - Y * JX) * flint.acb_mat([[X[c] - center[c]] for c in range(3)])
+        image = [center[c] - fc[c, 0] + K[c, 0] for c in range(3)]
+        if not all(X[c].contains_interior(image[c]) for c in range(3)):
+            continue
+        if not real and not any(not image[c].imag.contains(0) for c in range(3)):
+            continue
+        return image
+    return None
+
+
+def certify_zeros(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, real: np.ndarray) -> Resolved | None:
+    """Prove the 8 zeros that floating point verified (``t`` (8, 3), complex, in the user's
+    parametrisation; ``real`` (8,) their classes) with Krawczyk's operator over ``C^3``
+    (python-flint's ``acb``): 8 pairwise disjoint boxes, each holding exactly one zero,
+    are every solution (Bezout), and each is real (a box symmetric about the real space)
+    or not (a box that misses it).  None when a box fails: the exact octic decides."""
+    Q, ux, dx, s, factor = exact_problem(P, u, d)
+    saved = flint.ctx.prec
+    try:
+        for prec in PRECISIONS[1:3]:
+            flint.ctx.prec = prec
+            Qa = [[flint.acb(x) for x in row] for row in Q]
+            ua = [[flint.acb(x) for x in row] for row in ux]
+            da = [flint.acb(x) for x in dx]
+            sx, fx = [float(v) for v in s], float(factor)
+            tau = (t - np.array(sx)) / fx
+            boxes = []
+            for k in range(len(t)):
+                image = _krawczyk_complex(Qa, ua, da, tau[k], bool(real[k]))
+                if image is None:
+                    break
+                boxes.append(image)
+            if len(boxes) == 8 and all(any(not boxes[a][c].overlaps(boxes[b][c]) for c in range(3))
+                                       for a in range(8) for b in range(a)):
+                break
+        else:
+            return None
+        sa, fa = [flint.arb(v) for v in s], flint.arb(factor)
+        zeros = [[complex(float((box[c].real * fa + sa[c]).mid()), float((box[c].imag * fa).mid()))
+                  for c in range(3)] for box in boxes]
+    finally:
+        flint.ctx.prec = saved
+    points = np.array([[z.real for z in zero] for zero, r in zip(zeros, real) if r]).reshape(-1, 3)
+    order = np.argsort(points[:, 1], kind="stable")
+    k = len(points)
+    travels, before, after = polish_travels(np.broadcast_to(P, (k, 3, 3)), np.broadcast_to(u, (k, 3, 3)),
+                                            np.broadcast_to(d, (k, 3)), points[order])
+    others = sorted((zero[1] for zero, r in zip(zeros, real) if not r), key=lambda z: (z.real, z.imag))
+    roots = np.concatenate([travels[:, 1].astype(complex), np.array(others, dtype=complex)])
+    return Resolved(roots=roots, travels=travels, residual_raw=before, residual=after, certified=True,
+                    singular=False, at_infinity=0)
 
 
 def _krawczyk(Q, u, d, center: list, enclosure: list) -> list | None:
@@ -214,6 +303,22 @@ def _fibre(Q, u, d, inv, t2, multiplicity: int, double: tuple, others: list) -> 
     return None, False
 
 
+def _separation_bits(numerator) -> float:
+    """A lower bound on ``-log2`` of the distance between two roots of the squarefree part
+    of ``numerator`` (Mahler: ``sep >= sqrt(3 |disc|) n^-(n+2)/2 ||g||_2^-(n-1)``)."""
+    worst = 0.0
+    _, factors = numerator.factor_squarefree()
+    for g, _ in factors:
+        n = g.degree()
+        if n < 2:
+            continue
+        disc = int(abs(g.discriminant()))
+        norm = max(int(abs(c)).bit_length() for c in g.coeffs()) + 0.5 * np.log2(n + 1)
+        bound = 0.5 * (np.log2(3) + disc.bit_length() - 1) - (n + 2) / 2 * np.log2(n) - (n - 1) * norm
+        worst = max(worst, -bound)
+    return worst
+
+
 def _roots_of(numerator) -> list:
     """``(root, multiplicity, squarefree factor)`` of an integer polynomial at the current precision."""
     _, factors = numerator.factor_squarefree()
@@ -232,10 +337,13 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
     degree = poly.degree()
     numerator = poly.numer()
     bits = max(int(abs(c)).bit_length() for c in numerator.coeffs())
-    if bits > MAX_BITS:
+    separation = _separation_bits(numerator) if bits <= MAX_BITS else 0.0
+    if bits > MAX_BITS or separation > SEPARATION_BITS:
+        why = (f"{bits}-bit coefficients (more than {MAX_BITS})" if bits > MAX_BITS else
+               f"roots that may lie within 2^-{separation:.0f} of each other")
         return Resolved(roots=np.full(8, np.nan + 0j), travels=np.empty((0, 3)), residual_raw=np.empty(0),
                         residual=np.empty(0), certified=False, singular=False, at_infinity=8 - degree,
-                        notes=[f"the exact octic has {bits}-bit coefficients (more than {MAX_BITS}): not isolated"])
+                        notes=[f"the exact octic has {why}: not isolated"])
     discriminants = [_discriminant(generated.conic1_in_t1, inv), _discriminant(generated.conic2_in_t3, inv)]
     saved = flint.ctx.prec
     points, singular, certified, roots = [], False, False, []

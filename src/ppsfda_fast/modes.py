@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ppsfda_fast import paper_base, universal, verify
-from ppsfda_fast.certify import certify_problem
+from ppsfda_fast.certify import Resolved, certify_problem, certify_zeros
 from ppsfda_fast.polish import polish_travels, side_error
 from ppsfda_fast.precondition import Preconditioned, precondition
 from ppsfda_fast.roots import batched_roots
@@ -239,17 +239,36 @@ def _store_zeros(out: dict, zeros: _Zeros, P, u, d, pre: Preconditioned, cga: bo
     out["method"][rows] = "cga" if cga else "universal"
 
 
-def _store_exact(out: dict, row: int, P, u, d) -> None:
-    res = certify_problem(P, u, d)
+def _prove_zeros(out: dict, zeros: _Zeros, P, u, d, pre: Preconditioned) -> np.ndarray:
+    """Prove the verified zeros of each row (:func:`ppsfda_fast.certify.certify_zeros`);
+    returns the rows where that failed."""
+    failed = []
+    for k, row in enumerate(zeros.rows):
+        t = zeros.x[k] * pre.factor[row] + pre.shift[row]
+        res = certify_zeros(P[row], u[row], d[row], t, zeros.real[k])
+        if res is None:
+            failed.append(row)
+        else:
+            _store_resolved(out, int(row), res)
+    return np.array(failed, dtype=int)
+
+
+def _store_resolved(out: dict, row: int, res: Resolved) -> None:
     k = len(res.travels)
     out["roots"][row] = res.roots
     out["real"][row] = np.arange(8) < k
+    out["travels"][row] = np.nan
     out["travels"][row, :k] = res.travels
+    out["residual_raw"][row], out["residual"][row] = np.nan, np.nan
     out["residual_raw"][row, :k], out["residual"][row, :k] = res.residual_raw, res.residual
     out["certified"][row], out["singular"][row] = res.certified, res.singular
     out["undecided"][row] = not res.certified
     out["at_infinity"][row] = res.at_infinity
     out["degenerate"][row] = 3 if res.infinite else (1 if res.at_infinity else 0)
+
+
+def _store_exact(out: dict, row: int, P, u, d) -> None:
+    _store_resolved(out, row, certify_problem(P, u, d))
     out["path"][row], out["method"][row] = PATH_EXACT, "universal"
 
 
@@ -268,7 +287,8 @@ def find_modes(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool = False, c
 
     ``P``, ``u``: (N, 3, 3); ``d``: (N, 3).  ``cga``: the rows are on the paper base and
     their octic is the generated CGA octic of Eq. 37 (else the universal octic).
-    ``certify_all``: every row by the exact path.  ``exact_rows``: rows known to need
+    ``certify_all``: every row proved (python-flint): the zeros floating point verified by
+    Krawczyk's operator, the other rows by the exact octic.  ``exact_rows``: rows known to need
     the exact path (the compiled path's undecided rows), sent there directly."""
     n = P.shape[0]
     d = np.broadcast_to(d, (n, 3))
@@ -279,14 +299,15 @@ def find_modes(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool = False, c
         pre = precondition(P, u, d)
         rest = np.flatnonzero(~parallel)
         exact = rest
-        if not certify_all:
-            if exact_rows is None:
-                zeros, not_finite = _float_path(pre, rest, cga)
-                _store_zeros(out, zeros, P, u, d, pre, cga)
-                out["degenerate"][not_finite] = 2
-                exact = np.setdiff1d(rest, np.concatenate([zeros.rows, not_finite]))
-            else:
-                exact = np.intersect1d(rest, exact_rows)
+        if exact_rows is None:
+            zeros, not_finite = _float_path(pre, rest, cga)
+            _store_zeros(out, zeros, P, u, d, pre, cga)
+            out["degenerate"][not_finite] = 2
+            exact = np.setdiff1d(rest, np.concatenate([zeros.rows, not_finite]))
+            if certify_all:  # the decided rows too: their 8 zeros proved, else the exact octic
+                exact = np.union1d(exact, _prove_zeros(out, zeros, P, u, d, pre))
+        else:
+            exact = np.intersect1d(rest, exact_rows)
         for row in exact:  # rare rows, one by one
             _store_exact(out, int(row), P[row], u[row], d[row])
         _order(out)

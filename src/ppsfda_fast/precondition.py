@@ -10,7 +10,9 @@ large and clustered, and rounding spreads them.  So, before any octic is formed:
    ``lam`` (relative to the matrix, toward the centroid ``c`` of the ``P_i``) keeps
    ``v`` finite when the axes are nearly parallel, where it is ill-defined.
 2. Each line's origin moves along its axis to the foot of ``v``:
-   ``s_i = (v - P_i) . u_i``, and the problem is translated by ``-v``:
+   ``s_i = (v - P_i) . u_i``, and the problem is translated by ``-v``  (``v`` and ``s_i``
+   rounded to 30 bits below their size: any origin serves, and short ones keep the
+   exact problem of :mod:`ppsfda_fast.certify` as short as the user's):
    ``Q_i = P_i + s_i u_i - v``.  The distances are unchanged, the new travels are
    ``tau_i = t_i - s_i``.
 3. The problem is divided by a power of two near its size ``max(d, |Q|)`` (exact in
@@ -28,6 +30,8 @@ import numpy as np
 
 #: Tikhonov weight of the centroid in the least-squares point, relative to ``trace M = 6``
 CENTROID_WEIGHT = 1e-10
+#: the origin and the shifts are rounded to this many bits below their size (:func:`on_grid`)
+GRID_BITS = 30
 
 
 @dataclass(frozen=True)
@@ -56,10 +60,21 @@ def nearest_point(P: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.linalg.solve(M, rhs[..., None])[..., 0]
 
 
+def on_grid(x: np.ndarray, size: np.ndarray) -> np.ndarray:
+    """``x`` (N, k) rounded to a multiple of the power of two ``2^-GRID_BITS`` times each
+    row's ``size`` (N,): any origin serves, and one with few bits keeps the exact
+    rationals of the preconditioned problem as short as the user's own (a shift of
+    ``1e-300`` beside ``1`` would give every coordinate a 1000-bit denominator)."""
+    step = np.exp2(np.floor(np.log2(np.maximum(size, 1e-300))) - GRID_BITS)[:, None]
+    return np.round(x / step) * step
+
+
 def precondition(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Preconditioned:
     """``P``, ``u`` (N, 3, 3), ``d`` (N, 3) moved near the origin and to unit size."""
     v = nearest_point(P, u)
+    v = on_grid(v, np.maximum(np.abs(v).max(axis=-1), np.abs(d).max(axis=-1)))
     shift = np.einsum("nic,nic->ni", v[:, None, :] - P, u)
+    shift = on_grid(shift, np.maximum(np.abs(shift).max(axis=-1), np.abs(d).max(axis=-1)))
     Q = P + shift[..., None] * u - v[:, None, :]
     size = np.maximum(np.abs(d).max(axis=-1), np.abs(Q).max(axis=(-2, -1)))
     factor = np.exp2(np.round(np.log2(np.maximum(size, 1e-300))))
