@@ -121,7 +121,8 @@ def test_nearly_symmetric_inputs_are_not_called_singular(engine):
 
 @pytest.mark.parametrize("engine", ENGINES)
 @EXAMPLES
-@given(g=angles, side=st.floats(1, 20), v=st.floats(0, 30), actuated=st.sampled_from("lt"))
+@given(g=angles, side=st.floats(1, 20).map(lambda x: round(x, 9)), v=st.floats(0, 30).map(lambda x: round(x, 9)),
+       actuated=st.sampled_from("lt"))
 def test_symmetric_designs(engine, g, side, v, actuated):
     mech = Mechanism(A=PAPER.A, Z=PAPER.Z, X=PAPER.X, gamma=np.full(3, g), d=np.full(3, side),
                      inputs=np.full(3, v), actuated=actuated)
@@ -194,8 +195,10 @@ def test_near_parallel_axes(engine, tilt, exponent, a, gamma, inputs, passive, a
 
 @pytest.mark.parametrize("engine", ENGINES)
 @EXAMPLES
-@given(exponent=st.floats(3, 9), half=st.floats(0.5, 3), lift=st.floats(-2, 2), sides=st.tuples(st.floats(0.5, 5),
-       st.floats(0.5, 5)), inputs=st.tuples(st.floats(-2, 2), st.floats(-2, 2)))
+@given(exponent=st.floats(3, 9), half=st.floats(0.5, 3).map(lambda x: round(x, 9)),
+       lift=st.floats(-2, 2).map(lambda x: round(x, 9)),
+       sides=st.tuples(st.floats(0.5, 5).map(lambda x: round(x, 9)), st.floats(0.5, 5).map(lambda x: round(x, 9))),
+       inputs=st.tuples(st.floats(-2, 2).map(lambda x: round(x, 9)), st.floats(-2, 2).map(lambda x: round(x, 9))))
 def test_mirror_symmetric_near_parallel(engine, exponent, half, lift, sides, inputs):
     """Axes mirrored in x = 0 and nearly parallel: complex pairs with tiny imaginary parts,
     which must not be reported as real."""

@@ -374,6 +374,11 @@ static void refine(const Problem *pr, Zero *z)
             dx[r] = Y[r][0] * f[0] + Y[r][1] * f[1] + Y[r][2] * f[2];
             size = maxp(size, abs_hi(dx[r]));
         }
+        if (step == 0) {  /* a first plain step: a root of the octic is never final */
+            if (isfinite(size))
+                for (int r = 0; r < 3; ++r) z->x[r] -= dx[r];
+            continue;
+        }
         double noise = kantorovich(pr, z, f, jac, diff, Y);
         if (z->ok && (size <= noise || step == NEWTON_STEPS)) return;
         if (!isfinite(size) || step == NEWTON_STEPS) { z->ok = 0; return; }

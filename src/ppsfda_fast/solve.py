@@ -62,13 +62,14 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
     """All 8 roots of the octic in ``t2`` and every real assembly mode of ``mech``.
 
     ``inputs`` (the actuated ``l_i``, or ``t_i``) override the mechanism's.
-    ``method``: ``"cga"``, the generated CGA octic of Eq. 37 and its back
-    substitution (paper base, ``l`` actuated); ``"universal"``, the generated
-    invariant octic (any 3-PPS); ``"auto"``, the CGA octic where it applies.
-    ``certify``: isolate the real roots exactly (python-flint) whether or not
-    their classification is in doubt.  The compiled extension serves when it is
-    built (rows it cannot finish go to the NumPy path).  Degenerate machines raise
-    :class:`DegenerateError`, except roots at infinity, which are noted."""
+    ``method``: ``"cga"``, the generated CGA octic of Eq. 37 (paper base, ``l``
+    actuated); ``"universal"``, the generated invariant octic (any 3-PPS); ``"auto"``,
+    the CGA octic where it applies.  Every mode is a verified zero of the distance
+    equations (:mod:`ppsfda_fast.modes`); rows floating point cannot decide are proved
+    by the exact path.  ``certify``: prove every real mode (python-flint) whether or
+    not floating point decided the row.  The compiled extension serves when it is
+    built.  Degenerate machines raise :class:`DegenerateError`, except roots at
+    infinity, which are noted."""
     if inputs is not None:
         mech = mech.with_inputs(inputs)
     P, u = mech.lines()

@@ -103,8 +103,11 @@ def refine(
     x = np.array(x, dtype=complex, copy=True)
     k = x.shape[0]
     ok, r_exist, r_unique = np.zeros(k, dtype=bool), np.full(k, np.inf), np.zeros(k)
+    f, jac = distance_equations(Q, u, d, x)  # a first plain step: a root of the octic is never final
+    dx = np.einsum("kij,kj->ki", _inverse(jac), f)
+    x = np.where(np.isfinite(dx).all(axis=-1, keepdims=True), x - dx, x)
     active = np.arange(k)
-    for step in range(NEWTON_STEPS + 1):
+    for step in range(1, NEWTON_STEPS + 1):
         if not active.size:
             break
         a_ok, a_re, a_ru, dx, noise = _test(Q[active], u[active], d[active], x[active], q_error[active])
