@@ -242,7 +242,7 @@ static void precondition(Problem *pr)
             top_q = maxp(top_q, fabs(pr->Q[i][c]));
         }
     }
-    pr->qerr = 4 * EPS * (top_v + top_s + top_q * pr->factor) / pr->factor;
+    pr->qerr = 8 * EPS * (top_v + top_s + top_q * pr->factor) / pr->factor;
     for (int k = 0; k < 3; ++k) {  /* universal.invariants */
         int i = SIDE_I[k], j = SIDE_J[k];
         double diff[3] = {pr->Q[i][0] - pr->Q[j][0], pr->Q[i][1] - pr->Q[j][1], pr->Q[i][2] - pr->Q[j][2]};
@@ -342,7 +342,7 @@ static double kantorovich(const Problem *pr, Zero *z, const double complex *f, d
         delta = maxp(delta, re);
         step = maxp(step, abs_hi(yf));
     }
-    delta += 8 * EPS * norm_y * norm_j;
+    delta += 8 * EPS * norm_y * norm_j + 16 * norm_y * pr->qerr;  /* rounding of YJ, error of Q in J */
     if (!(delta < 0.5)) return INFINITY;
     double K = norm_y / (1 - delta);
     double noise = norm_y * (ferr + 4 * EPS * fmaxv) / (1 - delta) + EPS * xmax * 4;

@@ -163,7 +163,7 @@ def _float_path(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[_Zero
     roots, rows, not_finite = _octic_roots(pre, rows, cga)
     Q, u, d = pre.Q[rows], pre.u[rows], pre.d[rows]
     inv = universal.invariants(Q, u, d)
-    q_error = 4 * verify.EPS * (np.abs(pre.origin[rows]).max(axis=-1) + np.abs(pre.shift[rows]).max(axis=-1)
+    q_error = 8 * verify.EPS * (np.abs(pre.origin[rows]).max(axis=-1) + np.abs(pre.shift[rows]).max(axis=-1)
                                 + np.abs(Q).max(axis=(-2, -1)) * pre.factor[rows]) / pre.factor[rows]
     k, m = roots.shape
 

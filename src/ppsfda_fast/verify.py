@@ -76,7 +76,9 @@ def _test(
     # ||J^-1|| <= ||Y|| / (1 - delta) with delta >= ||I - Y J||, rounding of the product included
     norm_y = upper(Y).sum(axis=-1).max(axis=-1)
     norm_j = upper(jac).sum(axis=-1).max(axis=-1)
-    delta = upper(eye - Y @ jac).sum(axis=-1).max(axis=-1) + 8 * EPS * norm_y * norm_j
+    # ... and the perturbation of J by an error of q_error in Q (each entry 2 (B_i - B_j) . u
+    # moves by at most 4 sqrt(3) q_error; two entries a row)
+    delta = upper(eye - Y @ jac).sum(axis=-1).max(axis=-1) + 8 * EPS * norm_y * norm_j + 16 * norm_y * q_error
     K = norm_y / (1 - delta)
     step = np.einsum("kij,kj->ki", Y, f)
     size = upper(step).max(axis=-1)
