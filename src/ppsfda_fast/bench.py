@@ -30,8 +30,10 @@ import numpy as np
 
 from ppsfda_fast import compiled, universal, verify
 from ppsfda_fast.batch import CHUNK, BatchResult, solve_batch
+from ppsfda_fast.certify import certify_problem
 from ppsfda_fast.mechanism import Mechanism, load_mechanism
-from ppsfda_fast.modes import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, best_start, branch_starts, find_modes
+from ppsfda_fast.modes import (PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, octic_roots, best_start, branch_starts,
+                               find_modes)
 from ppsfda_fast.polish import SIDES, distance_equations, polish_travels
 from ppsfda_fast.precondition import precondition
 from ppsfda_fast.roots import batched_roots
@@ -52,6 +54,8 @@ _ALL = "8 roots + every real pose + residual"
 _ROOTS = "8 roots only"
 _COMPILED = 'solve_batch(engine="compiled")'
 _FSOLVE = "scipy.optimize.fsolve from the last pose"
+#: rows timed on each fallback
+EXACT_ROWS = 20
 K = TypeVar("K")
 
 
@@ -302,6 +306,17 @@ def run_benchmarks(sizes: Sizes = FULL, seed: int = SEED,
     return [row if row.seconds is None else replace(row, ratio=row.seconds / baseline) for row in rows]
 
 
+def find_modes_every_branch(P: np.ndarray, u: np.ndarray, d: np.ndarray):
+    """The NumPy path with the direct decision skipped: the 32 starts of every row."""
+    pre = precondition(P, u, d)
+    rows = np.arange(P.shape[0])
+    roots, rows, _ = octic_roots(pre, rows, False)
+    inv = universal.invariants(pre.Q[rows], u[rows], pre.d[rows])
+    starts = branch_starts(roots, inv).reshape(-1, 3)
+    rep = np.repeat(rows, 32)
+    return verify.refine(pre.Q[rep], u[rep], pre.d[rep], starts, np.zeros(rep.size))
+
+
 def time_split(sizes: Sizes = FULL, seed: int = SEED) -> list[Stage]:
     """Where the time of each batch engine goes, per pose, on one chunk of the same
     random inputs (up to ``batch.CHUNK`` rows), and what the rows that leave the
@@ -389,6 +404,17 @@ def time_split(sizes: Sizes = FULL, seed: int = SEED) -> list[Stage]:
             out.append(Stage("compiled", stage, max(s, 0.0) / n, max(s, 0.0) / t["c total"]))
     out += [Stage("numpy.roots loop", name, t["loop", name] / len(loop), t["loop", name] / t["loop"])
             for name in loop_stages]
+    few = min(EXACT_ROWS, n)  # what one row costs on each fallback, whether or not any row needed it
+    fallbacks = {
+        "every branch (32 Newton starts), NumPy": lambda: [find_modes_every_branch(P[k:k + 1], u[k:k + 1], d[k:k + 1])
+                                                         for k in range(few)],
+        "exact path (certify.certify_problem, python-flint)": lambda: [certify_problem(P[k], u[k], d[k])
+                                                                     for k in range(few)],
+        "proof of the 8 zeros (certify.certify_zeros, --certify)": lambda: find_modes(P[:few], u[:few], d[:few],
+                                                                                     certify_all=True),
+    }
+    for name, (seconds, _) in best_of_each(fallbacks, 1).items():
+        out.append(Stage("one row", f"{name}, per row (on {few} rows)", seconds / few, 0.0))
     return out
 
 

@@ -127,7 +127,7 @@ class _Zeros:
     path: np.ndarray  # (K,) PATH_DIRECT or PATH_BRANCHES
 
 
-def _octic_roots(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def octic_roots(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Roots (K, 8) in ``t2`` of the preconditioned rows whose octic has degree 8 in floating
     point, those rows, and the rows whose coefficients are not finite."""
     Q, d = pre.Q[rows], pre.d[rows]
@@ -160,7 +160,7 @@ def _collect(x: np.ndarray, ok: np.ndarray, r_exist: np.ndarray, r_unique: np.nd
 
 def _float_path(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[_Zeros, np.ndarray]:
     """The rows decided in floating point, and the rows with non-finite coefficients."""
-    roots, rows, not_finite = _octic_roots(pre, rows, cga)
+    roots, rows, not_finite = octic_roots(pre, rows, cga)
     Q, u, d = pre.Q[rows], pre.u[rows], pre.d[rows]
     inv = universal.invariants(Q, u, d)
     q_error = 8 * verify.EPS * (np.abs(pre.origin[rows]).max(axis=-1) + np.abs(pre.shift[rows]).max(axis=-1)
