@@ -308,7 +308,7 @@ static int inverse_c(double complex m[3][3], double complex out[3][3])
 
 typedef struct { double complex x[3], start[3]; double r_exist, r_unique; int ok; } Zero;
 
-/* verify.kantorovich at z->x from f, J and Y = J^-1 there; returns the part of beta
+/* verify._test at z->x from f, J and Y = J^-1 there; returns the part of beta
  * that is rounding (inf when the test cannot be made) */
 static double kantorovich(const Problem *pr, Zero *z, const double complex *f, double complex jac[3][3],
                           double complex diff[3][3], double complex Y[3][3])
@@ -356,7 +356,7 @@ static double kantorovich(const Problem *pr, Zero *z, const double complex *f, d
     return noise;
 }
 
-/* verify.newton and verify.kantorovich together: Newton steps from z->x until the
+/* verify.refine: Newton steps from z->x until the
  * test passes with the step at the level of rounding, at most NEWTON_STEPS; the
  * test is made at the final point */
 static void refine(const Problem *pr, Zero *z)
