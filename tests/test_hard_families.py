@@ -235,11 +235,13 @@ def test_coplanar_and_near_coplanar_axes(engine, phi, exponent, a, gamma, inputs
 # --- folds ----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("engine", ENGINES)
-@pytest.mark.parametrize("exponent", [3, 6, 9, 12])
+@pytest.mark.parametrize("exponent", [3, 6, 9, 11.25, 11.5, 11.75, 12])
 @pytest.mark.parametrize("side", [-1, 1])
 def test_fold_approached(engine, exponent, side):
     """gamma = 0, l = (3, 4, 6), d = (4, 7, 7) is a double mode (|B1 B2| is the distance of
-    lines 1 and 2); d1 = 4 + side 10^-exponent approaches it from either side."""
+    lines 1 and 2); d1 = 4 + side 10^-exponent approaches it from either side.  Near
+    10^-11.5 below it the two modes are a complex pair decided on the direct path, whose
+    imaginary parts a fixed tolerance of 1e-6 would call real (a planted bug did)."""
     mech = Mechanism(A=PAPER.A, Z=PAPER.Z, X=PAPER.X, gamma=np.zeros(3), d=np.array([4 + side * 10.0**-exponent, 7, 7]),
                      inputs=np.array([3.0, 4, 6]))
     assert assert_reference_modes(mech, engine) == (2 if side > 0 else 0)
@@ -251,3 +253,19 @@ def test_fold_itself_is_one_singular_mode(engine):
     assert assert_reference_modes(mech, engine) == 1
     modes = solve_modes(mech, engine)[2]
     assert modes.singular[0] and modes.certified[0]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("tilt, inputs", [
+    (((0, 0, 1), (0.5, 1, 0), (0.5, -1, 0)), (3.0, 1.0, 0.0)),
+    (((0.5, 1, 0), (0.5, 1, 0), (1, 0, 0)), (1.0, 3.0, 0.0)),
+])
+def test_near_parallel_rows_of_the_exact_path_are_exact(engine, tilt, inputs):
+    """Found by hypothesis (10^-6.5 rad, t actuated; the second with two axes exactly
+    parallel): the exact path proved the right modes, then a Newton step on the user's
+    lines moved them by 6e-9 along the ill-conditioned direction, or a 64-bit enclosure
+    left them 5e-11 off; now they are the zeros rounded to floats."""
+    a = (0.0, 1.0, 0.0)
+    Z = np.array([unit(np.array([0, 0, 1.0]) + 10**-6.5 * np.asarray(t)) for t in tilt])
+    mech = around_pose(np.array([a, a[::-1], a[1:] + a[:1]]), Z, (0.0, 0.0, 0.0), inputs, (0.0, 0.0, 0.0), "t")
+    assert_reference_modes(mech, engine) == 4

@@ -85,3 +85,26 @@ def test_classification_by_the_balls():
     real, decided = verify.classify(x, r_exist, r_unique)
     assert real.tolist() == [True, False, False]
     assert decided.tolist() == [True, True, False]
+
+
+def test_a_displaced_real_zero_is_not_proved():
+    """certify_zeros proves what it is given, nothing more: one of Example 1's 8 zeros
+    replaced by a point far from every zero (Newton from it does not come back) must make
+    the proof fail; a planted bug that skipped the containment test of the real boxes
+    'proved' it.  (A zero moved by up to 3 is pulled back by the Newton steps on the
+    centre, and then its proof is a proof.)"""
+    from ppsfda_fast import certify
+    from ppsfda_fast import modes as core
+
+    mech = load_mechanism("example1")
+    P, u = mech.lines()
+    pre = precondition(P[None], u[None], mech.d[None])
+    zeros, _ = core._float_path(pre, np.arange(1), False)
+    t = zeros.x[0] * pre.factor[0] + pre.shift[0]
+    assert certify.certify_zeros(P, u, mech.d, t, zeros.real[0]) is not None
+    k = int(np.flatnonzero(zeros.real[0])[0])
+    moved = t.copy()
+    moved[k] = [9.88646821388372, -24.905396771143298, 22.32324183227521]
+    assert certify.certify_zeros(P, u, mech.d, moved, zeros.real[0]) is None
+    moved[k] = t[k].real + 1e-3
+    assert certify.certify_zeros(P, u, mech.d, moved, zeros.real[0]) is not None

@@ -36,12 +36,14 @@ import flint
 import numpy as np
 
 from ppsfda_fast.generated import universal as generated
-from ppsfda_fast.polish import SIDES, polish_travels
+from ppsfda_fast.polish import SIDES, side_error
 from ppsfda_fast.precondition import precondition
 from ppsfda_fast.universal import invariants
 
 #: the precisions (bits) tried in turn until every real root is resolved
 PRECISIONS = (64, 128, 256, 512, 1024, 2048, 4096)
+#: the precision (bits) at which proved zeros are tightened before they are rounded to floats
+TIGHTEN_PRECISION = 256
 #: inflations of a Krawczyk box tried at one precision
 INFLATIONS = (4.0, 64.0, 1024.0)
 #: exact octics with larger integer coefficients are not isolated (data spanning hundreds
@@ -65,6 +67,15 @@ class Resolved:
     at_infinity: int  # 8 - degree of the exact octic
     infinite: bool = False  # the octic vanishes identically: infinitely many solutions
     notes: list[str] = field(default_factory=list)
+
+
+def _residuals(P: np.ndarray, u: np.ndarray, d: np.ndarray, travels: np.ndarray) -> np.ndarray:
+    """Side residuals of proved modes on the user's lines.  No Newton step: the modes are
+    the zeros rounded to floats, and on an ill-conditioned row a step that lowers the
+    rounding noise of ``f`` can move a mode along its ill-conditioned direction."""
+    k = len(travels)
+    return side_error(np.broadcast_to(P, (k, 3, 3)), np.broadcast_to(u, (k, 3, 3)), np.broadcast_to(d, (k, 3)),
+                      travels)
 
 
 def _fmpq(a: np.ndarray) -> np.ndarray:
@@ -162,6 +173,10 @@ def certify_zeros(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, re
                 break
         else:
             return None
+        flint.ctx.prec = max(flint.ctx.prec, TIGHTEN_PRECISION)
+        exact = ([[flint.acb(x) for x in row] for row in Q], [[flint.acb(x) for x in row] for row in ux],
+                 [flint.acb(x) for x in dx])
+        boxes = [_tighten(*exact, box, flint.acb, flint.acb_mat) for box in boxes]
         sa, fa = [flint.arb(v) for v in s], flint.arb(factor)
         zeros = [[complex(float((box[c].real * fa + sa[c]).mid()), float((box[c].imag * fa).mid()))
                   for c in range(3)] for box in boxes]
@@ -169,13 +184,43 @@ def certify_zeros(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, re
         flint.ctx.prec = saved
     points = np.array([[z.real for z in zero] for zero, r in zip(zeros, real) if r]).reshape(-1, 3)
     order = np.argsort(points[:, 1], kind="stable")
-    k = len(points)
-    travels, before, after = polish_travels(np.broadcast_to(P, (k, 3, 3)), np.broadcast_to(u, (k, 3, 3)),
-                                            np.broadcast_to(d, (k, 3)), points[order])
+    travels = points[order]
+    before = after = _residuals(P, u, d, travels)
     others = sorted((zero[1] for zero, r in zip(zeros, real) if not r), key=lambda z: (z.real, z.imag))
     roots = np.concatenate([travels[:, 1].astype(complex), np.array(others, dtype=complex)])
     return Resolved(roots=roots, travels=travels, residual_raw=before, residual=after, certified=True,
                     singular=False, at_infinity=0)
+
+
+def _tighten(Q, u, d, image: list, ball=flint.arb, matrix=flint.arb_mat) -> list:
+    """Krawczyk's operator iterated on an enclosure of one zero: every zero in a box lies
+    in the operator's image of it, so each image inside the last is a tighter enclosure
+    (the reported point is then the zero to the working precision, not a box's middle)."""
+    eye = matrix([[1 if i == j else 0 for j in range(3)] for i in range(3)])
+    for _ in range(8):
+        center = [ball(x.mid()) for x in image]
+        f, jac = _distances(Q, u, d, center, ball, matrix)
+        try:
+            Y = jac.mid().inv().mid()
+        except (ZeroDivisionError, ValueError):
+            break
+        _, JX = _distances(Q, u, d, image, ball, matrix)
+        fc = Y * matrix([[v] for v in f])
+        K = (eye - Y * JX) * matrix([[image[c] - center[c]] for c in range(3)])
+        nxt = [center[c] - fc[c, 0] + K[c, 0] for c in range(3)]
+        if not all(image[c].contains(nxt[c]) for c in range(3)) or nxt == image:
+            break
+        shrunk = max(float(abs(nxt[c] - nxt[c].mid()).upper()) for c in range(3))
+        before = max(float(abs(image[c] - image[c].mid()).upper()) for c in range(3))
+        image = nxt
+        if not shrunk < 0.5 * before:
+            break
+    return image
+
+
+def _wide(point: list) -> bool:
+    """Whether an enclosure (3 arb) is wider than 2^-80 of its size (or of 1)."""
+    return any(float(abs(x - x.mid()).upper()) > 2.0**-80 * max(1.0, abs(float(x.mid()))) for x in point)
 
 
 def _krawczyk(Q, u, d, center: list, enclosure: list) -> list | None:
@@ -348,7 +393,8 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
     saved = flint.ctx.prec
     points, singular, certified, roots = [], False, False, []
     try:
-        for prec in PRECISIONS:
+        ladder = list(PRECISIONS)
+        for prec in ladder:
             flint.ctx.prec = prec
             roots = _roots_of(numerator) if degree > 0 else []
             Qa = [[flint.arb(x) for x in row] for row in Q]
@@ -367,7 +413,15 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
                 singular |= multiple
             if resolved:
                 certified = True
-                break
+                if prec >= TIGHTEN_PRECISION or not any(_wide(p) for p in points):
+                    break
+                # a point proved without Krawczyk (the one combination left) is as wide as its
+                # root's ball: the same proof once more at the precision of the tightening
+                ladder[ladder.index(prec) + 1:] = [TIGHTEN_PRECISION]
+        flint.ctx.prec = max(flint.ctx.prec, TIGHTEN_PRECISION)
+        exact = ([[flint.arb(x) for x in row] for row in Q], [[flint.arb(x) for x in row] for row in ux],
+                 [flint.arb(x) for x in dx])
+        points = [_tighten(*exact, p) for p in points]
         if len(points) > degree:  # never: a bug, not an answer
             points, certified = [], False
         notes = [] if certified else [f"the exact path could not resolve every real root of the octic at "
@@ -380,9 +434,7 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
         flint.ctx.prec = saved
     order = np.argsort(travels[:, 1], kind="stable")
     travels = travels[order]
-    k = len(travels)
-    t, before, after = polish_travels(np.broadcast_to(P, (k, 3, 3)), np.broadcast_to(u, (k, 3, 3)),
-                                      np.broadcast_to(d, (k, 3)), travels)
+    t, residual = travels, _residuals(P, u, d, travels)
     rest = list(numeric)
     for mode in travels:  # each mode takes the root nearest its t2
         if rest:
@@ -390,5 +442,5 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
     rest.sort(key=lambda r: (r.real, r.imag))
     all_roots = np.concatenate([travels[:, 1].astype(complex), np.array(rest, dtype=complex),
                                 np.full(8 - degree, np.inf + 0j)])[:8]
-    return Resolved(roots=all_roots, travels=t, residual_raw=before, residual=after, certified=certified,
+    return Resolved(roots=all_roots, travels=t, residual_raw=residual, residual=residual, certified=certified,
                     singular=bool(singular), at_infinity=8 - degree, notes=notes)
