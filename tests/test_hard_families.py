@@ -68,19 +68,24 @@ def assert_reference_modes(mech: Mechanism, engine: str) -> int:
     return len(got)
 
 
+def _require(ok: bool) -> None:
+    assert ok, "degenerate platform"
+
+
 def unit(v) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     return v / np.linalg.norm(v)
 
 
-def around_pose(A, Z, gamma, inputs, passive, actuated: str = "l") -> Mechanism:
-    """A design whose sides are those of the pose at ``passive``: that pose is a real mode."""
+def around_pose(A, Z, gamma, inputs, passive, actuated: str = "l", accept=assume) -> Mechanism:
+    """A design whose sides are those of the pose at ``passive``: that pose is a real mode
+    (``accept`` rejects a degenerate platform: hypothesis's ``assume``, or ``assert``)."""
     mech = Mechanism(A=np.asarray(A, float), Z=np.array([unit(z) for z in Z]), gamma=np.asarray(gamma, float),
                      d=np.ones(3), inputs=np.asarray(inputs, float), actuated=actuated)
     P, u = mech.lines()
     B = P + np.asarray(passive, float)[:, None] * u
     d = np.linalg.norm(B - np.roll(B, -1, axis=0), axis=1)
-    assume(d.min() > 1e-3 * d.max() and all(d[k] < d[(k + 1) % 3] + d[(k + 2) % 3] - 1e-9 * d.max() for k in range(3)))
+    accept(d.min() > 1e-3 * d.max() and all(d[k] < d[(k + 1) % 3] + d[(k + 2) % 3] - 1e-9 * d.max() for k in range(3)))
     return replace(mech, d=d)
 
 
@@ -267,5 +272,6 @@ def test_near_parallel_rows_of_the_exact_path_are_exact(engine, tilt, inputs):
     left them 5e-11 off; now they are the zeros rounded to floats."""
     a = (0.0, 1.0, 0.0)
     Z = np.array([unit(np.array([0, 0, 1.0]) + 10**-6.5 * np.asarray(t)) for t in tilt])
-    mech = around_pose(np.array([a, a[::-1], a[1:] + a[:1]]), Z, (0.0, 0.0, 0.0), inputs, (0.0, 0.0, 0.0), "t")
-    assert_reference_modes(mech, engine) == 4
+    mech = around_pose(np.array([a, a[::-1], a[1:] + a[:1]]), Z, (0.0, 0.0, 0.0), inputs, (0.0, 0.0, 0.0), "t",
+                       accept=_require)
+    assert assert_reference_modes(mech, engine) == 4
