@@ -151,9 +151,9 @@ def test_long_rails_reproducer(engine):
 def test_long_rails(engine, z, a, gamma, inputs, passive, decades, actuated):
     """The lines' points 10 to 1000 platform sizes away along their axes."""
     base = around_pose(np.array([a, a[::-1], a[1:] + a[:1]]), z, gamma, inputs, passive, actuated)
-    P, u = base.lines()
+    _, u = base.lines()
     rail = 10**decades * base.d.max()
-    moved = base.A - rail * (base.frames[:, 2] if actuated == "l" else u)  # back along the passive axis
+    moved = base.A - rail * u  # back along the passive axis (the lines' directions)
     assert_reference_modes(replace(base, A=moved), engine)
 
 
@@ -166,11 +166,10 @@ def test_long_rails(engine, z, a, gamma, inputs, passive, decades, actuated):
        offsets=st.tuples(vectors, vectors, vectors), centre=vectors)
 def test_mixed_scale(engine, z, gamma, inputs, travel, offsets, centre):
     """A base about 1e3 wide, a platform about 1e-2: lines through B_i = c + 1e-2 r_i."""
-    frames = Mechanism(A=np.zeros((3, 3)), Z=np.array([unit(v) for v in z]), gamma=np.asarray(gamma, float),
-                       d=np.ones(3)).frames
-    w = np.cos(gamma)[:, None] * frames[:, 0] + np.sin(gamma)[:, None] * frames[:, 1]
+    w, zi = Mechanism(A=np.zeros((3, 3)), Z=np.array([unit(v) for v in z]), gamma=np.asarray(gamma, float),
+                      d=np.ones(3)).axes()
     B = 1e3 * np.asarray(centre) + 1e-2 * np.asarray(offsets)
-    A = B - 1e2 * np.asarray(travel)[:, None] * frames[:, 2] - 1e2 * np.asarray(inputs)[:, None] * w
+    A = B - 1e2 * np.asarray(travel)[:, None] * zi - 1e2 * np.asarray(inputs)[:, None] * w
     mech = around_pose(A, z, gamma, 1e2 * np.asarray(inputs), 1e2 * np.asarray(travel))
     assert_reference_modes(mech, engine)
 

@@ -106,28 +106,46 @@ def _distances(Q, u, d, t, ball=flint.arb, matrix=flint.arb_mat):
     return f, matrix(jac)
 
 
+def _balls(Q, u, d, ball=flint.arb) -> tuple:
+    """The exact problem ``(Q, u, d)`` as balls at the current precision."""
+    return [[ball(x) for x in row] for row in Q], [[ball(x) for x in row] for row in u], [ball(x) for x in d]
+
+
+def _newton_data(Q, u, d, center: list, ball=flint.arb, matrix=flint.arb_mat) -> tuple | None:
+    """``(Y, Y f(center))``, ``Y`` the midpoint inverse of ``J(center)``; None when it is singular."""
+    f, jac = _distances(Q, u, d, center, ball, matrix)
+    try:
+        Y = matrix(jac.mid()).inv().mid()
+    except (ZeroDivisionError, ValueError):
+        return None
+    return Y, Y * matrix([[v] for v in f])
+
+
+def _krawczyk_image(Q, u, d, center: list, X: list, Y, fc, ball=flint.arb, matrix=flint.arb_mat) -> list:
+    """Krawczyk's operator ``c - Y f(c) + (I - Y J(X)) (X - c)`` on the box ``X`` (3 balls)."""
+    _, JX = _distances(Q, u, d, X, ball, matrix)
+    eye = matrix([[1 if i == j else 0 for j in range(3)] for i in range(3)])
+    K = (eye - Y * JX) * matrix([[X[c] - center[c]] for c in range(3)])
+    return [center[c] - fc[c, 0] + K[c, 0] for c in range(3)]
+
+
 def _krawczyk_complex(Q, u, d, x: np.ndarray, real: bool) -> list | None:
     """The Krawczyk enclosure (3 acb) of the one zero of the distance equations in a box
     around the complex point ``x`` (3,), or None.  ``real``: the box is symmetric about
     the real space, so its one zero, whose mirror image is a zero in the same box, is
     real; otherwise the box must miss the real space, so its zero is not real."""
     center = [flint.acb(float(v.real), 0.0 if real else float(v.imag)) for v in x]
-    eye = flint.acb_mat([[1 if i == j else 0 for j in range(3)] for i in range(3)])
     for _ in range(2):  # Newton on the centre, in ball arithmetic
-        f, jac = _distances(Q, u, d, center, flint.acb, flint.acb_mat)
-        try:
-            Y = jac.mid().inv().mid()
-        except (ZeroDivisionError, ValueError):
+        data = _newton_data(Q, u, d, center, flint.acb, flint.acb_mat)
+        if data is None:
             return None
-        step = Y * flint.acb_mat([[v] for v in f])
+        step = data[1]
         center = [flint.acb(flint.arb((center[c] - step[c, 0]).real.mid()),
                             0 if real else flint.arb((center[c] - step[c, 0]).imag.mid())) for c in range(3)]
-    f, jac = _distances(Q, u, d, center, flint.acb, flint.acb_mat)
-    try:
-        Y = jac.mid().inv().mid()
-    except (ZeroDivisionError, ValueError):
+    data = _newton_data(Q, u, d, center, flint.acb, flint.acb_mat)
+    if data is None:
         return None
-    fc = Y * flint.acb_mat([[v] for v in f])
+    Y, fc = data
     base = [max(float(abs(fc[c, 0]).upper()), 2.0 ** (8 - flint.ctx.prec) * (1 + abs(complex(x[c]))), 1e-290)
             for c in range(3)]
     for inflate in INFLATIONS:
@@ -135,9 +153,7 @@ def _krawczyk_complex(Q, u, d, x: np.ndarray, real: bool) -> list | None:
         if not real and all(radius[c] >= abs(float(center[c].imag.mid())) for c in range(3)):
             return None  # a box that misses the real space cannot be made this wide
         X = [center[c] + flint.acb(flint.arb(0, radius[c]), flint.arb(0, radius[c])) for c in range(3)]
-        _, JX = _distances(Q, u, d, X, flint.acb, flint.acb_mat)
-        K = (eye - Y * JX) * flint.acb_mat([[X[c] - center[c]] for c in range(3)])
-        image = [center[c] - fc[c, 0] + K[c, 0] for c in range(3)]
+        image = _krawczyk_image(Q, u, d, center, X, Y, fc, flint.acb, flint.acb_mat)
         if not all(X[c].contains_interior(image[c]) for c in range(3)):
             continue
         if not real and not any(not image[c].imag.contains(0) for c in range(3)):
@@ -153,15 +169,12 @@ def certify_zeros(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, re
     are every solution (Bezout), and each is real (a box symmetric about the real space)
     or not (a box that misses it).  None when a box fails: the exact octic decides."""
     Q, ux, dx, s, factor = exact_problem(P, u, d)
+    tau = (t - np.array([float(v) for v in s])) / float(factor)
     saved = flint.ctx.prec
     try:
         for prec in PRECISIONS[1:3]:
             flint.ctx.prec = prec
-            Qa = [[flint.acb(x) for x in row] for row in Q]
-            ua = [[flint.acb(x) for x in row] for row in ux]
-            da = [flint.acb(x) for x in dx]
-            sx, fx = [float(v) for v in s], float(factor)
-            tau = (t - np.array(sx)) / fx
+            Qa, ua, da = _balls(Q, ux, dx, flint.acb)
             boxes = []
             for k in range(len(t)):
                 image = _krawczyk_complex(Qa, ua, da, tau[k], bool(real[k]))
@@ -174,9 +187,7 @@ def certify_zeros(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, re
         else:
             return None
         flint.ctx.prec = max(flint.ctx.prec, TIGHTEN_PRECISION)
-        exact = ([[flint.acb(x) for x in row] for row in Q], [[flint.acb(x) for x in row] for row in ux],
-                 [flint.acb(x) for x in dx])
-        boxes = [_tighten(*exact, box, flint.acb, flint.acb_mat) for box in boxes]
+        boxes = [_tighten(*_balls(Q, ux, dx, flint.acb), box, flint.acb, flint.acb_mat) for box in boxes]
         sa, fa = [flint.arb(v) for v in s], flint.arb(factor)
         zeros = [[complex(float((box[c].real * fa + sa[c]).mid()), float((box[c].imag * fa).mid()))
                   for c in range(3)] for box in boxes]
@@ -196,18 +207,12 @@ def _tighten(Q, u, d, image: list, ball=flint.arb, matrix=flint.arb_mat) -> list
     """Krawczyk's operator iterated on an enclosure of one zero: every zero in a box lies
     in the operator's image of it, so each image inside the last is a tighter enclosure
     (the reported point is then the zero to the working precision, not a box's middle)."""
-    eye = matrix([[1 if i == j else 0 for j in range(3)] for i in range(3)])
     for _ in range(8):
         center = [ball(x.mid()) for x in image]
-        f, jac = _distances(Q, u, d, center, ball, matrix)
-        try:
-            Y = jac.mid().inv().mid()
-        except (ZeroDivisionError, ValueError):
+        data = _newton_data(Q, u, d, center, ball, matrix)
+        if data is None:
             break
-        _, JX = _distances(Q, u, d, image, ball, matrix)
-        fc = Y * matrix([[v] for v in f])
-        K = (eye - Y * JX) * matrix([[image[c] - center[c]] for c in range(3)])
-        nxt = [center[c] - fc[c, 0] + K[c, 0] for c in range(3)]
+        nxt = _krawczyk_image(Q, u, d, center, image, *data, ball, matrix)
         if not all(image[c].contains(nxt[c]) for c in range(3)) or nxt == image:
             break
         shrunk = max(float(abs(nxt[c] - nxt[c].mid()).upper()) for c in range(3))
@@ -227,30 +232,22 @@ def _krawczyk(Q, u, d, center: list, enclosure: list) -> list | None:
     """A box (3 arb) around ``center`` that contains ``enclosure`` and holds exactly one
     real zero of the distance equations, with that zero's Krawczyk enclosure; None."""
     for _ in range(2):  # Newton on the midpoint
-        f, jac = _distances(Q, u, d, center)
-        try:
-            Y = flint.arb_mat(jac.mid()).inv().mid()
-        except (ZeroDivisionError, ValueError):
+        data = _newton_data(Q, u, d, center)
+        if data is None:
             return None
-        step = Y * flint.arb_mat([[x] for x in f])
+        step = data[1]
         center = [flint.arb((center[c] - step[c, 0]).mid()) for c in range(3)]
-    f, jac = _distances(Q, u, d, center)
-    try:
-        Y = flint.arb_mat(jac.mid()).inv().mid()
-    except (ZeroDivisionError, ValueError):
+    data = _newton_data(Q, u, d, center)
+    if data is None:
         return None
-    fc = Y * flint.arb_mat([[x] for x in f])
+    Y, fc = data
     base = [max(abs(float(fc[c, 0].mid())), float(fc[c, 0].rad()), 2.0 ** (8 - flint.ctx.prec)
                 * (1 + abs(float(center[c].mid()))), 1e-290) for c in range(3)]
     need = [float(abs(enclosure[c] - center[c]).upper()) for c in range(3)]
-    eye = flint.arb_mat([[1 if i == j else 0 for j in range(3)] for i in range(3)])
     for inflate in INFLATIONS:
         radius = [max(inflate * base[c], 2 * need[c]) for c in range(3)]
         X = [center[c] + flint.arb(0, radius[c]) for c in range(3)]
-        _, JX = _distances(Q, u, d, X)
-        offset = flint.arb_mat([[X[c] - center[c]] for c in range(3)])
-        K = (eye - Y * JX) * offset
-        image = [center[c] - fc[c, 0] + K[c, 0] for c in range(3)]
+        image = _krawczyk_image(Q, u, d, center, X, Y, fc)
         if all(X[c].contains_interior(image[c]) for c in range(3)):
             return [X, image]
     return None
@@ -397,9 +394,7 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
         for prec in ladder:
             flint.ctx.prec = prec
             roots = _roots_of(numerator) if degree > 0 else []
-            Qa = [[flint.arb(x) for x in row] for row in Q]
-            ua = [[flint.arb(x) for x in row] for row in ux]
-            da = [flint.arb(x) for x in dx]
+            Qa, ua, da = _balls(Q, ux, dx)
             points, singular, resolved = [], False, True
             real = [(flint.arb(root.real), m, g) for root, m, g in roots if root.imag == 0]
             for k, (t2, m, squarefree) in enumerate(real):
@@ -419,9 +414,7 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
                 # root's ball: the same proof once more at the precision of the tightening
                 ladder[ladder.index(prec) + 1:] = [TIGHTEN_PRECISION]
         flint.ctx.prec = max(flint.ctx.prec, TIGHTEN_PRECISION)
-        exact = ([[flint.arb(x) for x in row] for row in Q], [[flint.arb(x) for x in row] for row in ux],
-                 [flint.arb(x) for x in dx])
-        points = [_tighten(*exact, p) for p in points]
+        points = [_tighten(*_balls(Q, ux, dx), p) for p in points]
         if len(points) > degree:  # never: a bug, not an answer
             points, certified = [], False
         notes = [] if certified else [f"the exact path could not resolve every real root of the octic at "

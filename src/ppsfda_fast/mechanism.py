@@ -77,11 +77,16 @@ class Mechanism:
                 flag = "--l L1 L2 L3" if self.actuated == "l" else "--t T1 T2 T3"
                 raise MechanismError(f"{self.actuated}: no inputs given (set {self.actuated} in the file or pass {flag})")
             inputs = self.inputs
-        x, y, z = self.frames[:, 0], self.frames[:, 1], self.frames[:, 2]
-        w = np.cos(self.gamma)[:, None] * x + np.sin(self.gamma)[:, None] * y
+        w, z = self.axes()
         moving, fixed = (w, z) if self.actuated == "l" else (z, w)
         P = self.A + np.asarray(inputs, dtype=float)[..., :, None] * moving
         return P, np.broadcast_to(fixed, P.shape)
+
+    def axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """``w_i = cos gamma_i x_i + sin gamma_i y_i`` and ``z_i`` (rows, (3, 3) each): the
+        axes of the two prismatic joints of every limb."""
+        x, y, z = self.frames[:, 0], self.frames[:, 1], self.frames[:, 2]
+        return np.cos(self.gamma)[:, None] * x + np.sin(self.gamma)[:, None] * y, z
 
     def joints(self, passive: np.ndarray, inputs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(t, l)`` of every limb from the passive joints and the inputs (broadcast)."""

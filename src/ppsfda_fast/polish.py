@@ -19,10 +19,19 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.einsum("...c,...c->...", a, b)
 
 
-def distance_equations(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``f(t)`` (..., 3) and its Jacobian (..., 3, 3); row ``k`` has entries in columns ``i, j`` only."""
+def side_vectors(P: np.ndarray, u: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``B_i - B_j`` (..., 3, 3) of the sides ``k = (i, j)`` at travels ``t`` (..., 3)."""
     B = P + t[..., :, None] * u
-    diff = B[..., [0, 1, 2], :] - B[..., [1, 2, 0], :]  # side k: B_i - B_j
+    return B[..., [0, 1, 2], :] - B[..., [1, 2, 0], :]
+
+
+def distance_equations(
+    P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, diff: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """``f(t)`` (..., 3) and its Jacobian (..., 3, 3); row ``k`` has entries in columns ``i, j`` only.
+    ``diff``: the side vectors at ``t`` (:func:`side_vectors`), when the caller has them."""
+    if diff is None:
+        diff = side_vectors(P, u, t)
     f = _dot(diff, diff) - d**2
     jac = np.zeros((*f.shape, 3), dtype=f.dtype)
     for k, (i, j) in enumerate(SIDES):

@@ -146,9 +146,8 @@ def problems(draws: Draws) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _frames_w(draws: Draws) -> tuple[np.ndarray, np.ndarray]:
     """Axes ``z_i`` and ``w_i = cos gamma_i x_i + sin gamma_i y_i`` (K, 3, 3) of every row."""
-    frames = np.array([draws.mechanism(k, np.ones(3)).frames for k in range(len(draws.rows))])
-    w = np.cos(draws.gamma)[..., None] * frames[:, :, 0] + np.sin(draws.gamma)[..., None] * frames[:, :, 1]
-    return frames[:, :, 2], w
+    axes = [draws.mechanism(k, np.ones(3)).axes() for k in range(len(draws.rows))]
+    return np.array([z for _, z in axes]), np.array([w for w, _ in axes])
 
 
 def _passive_axes(draws: Draws) -> np.ndarray:

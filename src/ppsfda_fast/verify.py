@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ppsfda_fast.polish import cross, distance_equations
+from ppsfda_fast.polish import cross, distance_equations, side_vectors
 
 EPS = float(np.finfo(float).eps)
 #: Lipschitz constant of the Jacobian of the distance equations (infinity norm)
@@ -63,9 +63,8 @@ def _test(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Kantorovich's test at ``x``: ``(verified, r_exist, r_unique, newton_step, noise)``,
     with ``noise`` the part of ``beta`` that is rounding."""
-    B = Q + x[..., :, None] * u
-    diff = B[..., [0, 1, 2], :] - B[..., [1, 2, 0], :]
-    f, jac = distance_equations(Q, u, d, x)
+    diff = side_vectors(Q, u, x)
+    f, jac = distance_equations(Q, u, d, x, diff)
     # rounding of f_k (diff from |Q| + |x| per coordinate, its square, d_k^2), and the
     # perturbation of f_k by an error of q_error in each coordinate of Q_i and Q_j
     reach = np.abs(Q).sum(axis=-1) + upper(x)  # (K, 3): a bound on each |B_i| (1-norm)
