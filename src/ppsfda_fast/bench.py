@@ -32,8 +32,8 @@ from ppsfda_fast import compiled, universal, verify
 from ppsfda_fast.batch import CHUNK, BatchResult, solve_batch
 from ppsfda_fast.certify import certify_problem
 from ppsfda_fast.mechanism import Mechanism, load_mechanism
-from ppsfda_fast.modes import (PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, octic_roots, best_start, branch_starts,
-                               find_modes)
+from ppsfda_fast.modes import (PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, best_start, branch_starts,
+                               coordinate_error, every_branch, find_modes, octic_roots)
 from ppsfda_fast.polish import SIDES, distance_equations, polish_travels
 from ppsfda_fast.precondition import precondition
 from ppsfda_fast.roots import batched_roots
@@ -306,15 +306,13 @@ def run_benchmarks(sizes: Sizes = FULL, seed: int = SEED,
     return [row if row.seconds is None else replace(row, ratio=row.seconds / baseline) for row in rows]
 
 
-def find_modes_every_branch(P: np.ndarray, u: np.ndarray, d: np.ndarray):
-    """The NumPy path with the direct decision skipped: the 32 starts of every row."""
+def find_modes_every_branch(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> list:
+    """The NumPy path with the direct decision skipped: step 5 (all 32 starts) on every row."""
     pre = precondition(P, u, d)
-    rows = np.arange(P.shape[0])
-    roots, rows, _ = octic_roots(pre, rows, False)
-    inv = universal.invariants(pre.Q[rows], u[rows], pre.d[rows])
-    starts = branch_starts(roots, inv).reshape(-1, 3)
-    rep = np.repeat(rows, 32)
-    return verify.refine(pre.Q[rep], u[rep], pre.d[rep], starts, np.zeros(rep.size))
+    roots, rows, _ = octic_roots(pre, np.arange(P.shape[0]), False)
+    Q, d_unit = pre.Q[rows], pre.d[rows]
+    starts = branch_starts(roots, universal.invariants(Q, u[rows], d_unit))
+    return every_branch(Q, u[rows], d_unit, starts, coordinate_error(pre, rows))
 
 
 def time_split(sizes: Sizes = FULL, seed: int = SEED) -> list[Stage]:

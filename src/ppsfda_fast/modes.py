@@ -158,45 +158,59 @@ def _collect(x: np.ndarray, ok: np.ndarray, r_exist: np.ndarray, r_unique: np.nd
     return np.array(kept) if len(kept) == 8 else None
 
 
+def coordinate_error(pre: Preconditioned, rows: np.ndarray) -> np.ndarray:
+    """A bound (K,) on the error of each coordinate of the preconditioned lines ``pre.Q``
+    of ``rows``: the rounding of ``P + s u - v``, so that verified zeros are the user's."""
+    Q = pre.Q[rows]
+    return 8 * verify.EPS * (np.abs(pre.origin[rows]).max(axis=-1) + np.abs(pre.shift[rows]).max(axis=-1)
+                             + np.abs(Q).max(axis=(-2, -1)) * pre.factor[rows]) / pre.factor[rows]
+
+
+def _refined(Q: np.ndarray, u: np.ndarray, d: np.ndarray, starts: np.ndarray, q_error: np.ndarray):
+    """:func:`ppsfda_fast.verify.refine` on ``M`` starts (K, M, 3) of each of ``K`` problems,
+    results shaped (K, M, ...)."""
+    k, m = starts.shape[:2]
+    rep = np.repeat(np.arange(k), m)
+    x, ok, r_exist, r_unique = verify.refine(Q[rep], u[rep], d[rep], starts.reshape(-1, 3), q_error[rep])
+    return x.reshape(k, m, 3), ok.reshape(k, m), r_exist.reshape(k, m), r_unique.reshape(k, m)
+
+
+def every_branch(Q: np.ndarray, u: np.ndarray, d: np.ndarray, starts: np.ndarray,
+                 q_error: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+    """Step 5: Newton from all four combinations at every root (``starts`` (K, 8, 4, 3)) of
+    ``K`` problems; per problem its 8 distinct verified zeros, their classes and their
+    starts, or None when they are not 8 or not all classified."""
+    every = starts.reshape(starts.shape[0], -1, 3)
+    x, ok, r_exist, r_unique = _refined(Q, u, d, every, q_error)
+    out: list[tuple[np.ndarray, np.ndarray, np.ndarray] | None] = []
+    for i in range(every.shape[0]):
+        kept = _collect(x[i], ok[i], r_exist[i], r_unique[i])
+        real, classified = (None, None) if kept is None else verify.classify(x[i, kept], r_exist[i, kept],
+                                                                             r_unique[i, kept])
+        out.append(None if kept is None or not classified.all() else (x[i, kept], real, every[i, kept]))
+    return out
+
+
 def _float_path(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[_Zeros, np.ndarray]:
     """The rows decided in floating point, and the rows with non-finite coefficients."""
     roots, rows, not_finite = octic_roots(pre, rows, cga)
     Q, u, d = pre.Q[rows], pre.u[rows], pre.d[rows]
     inv = universal.invariants(Q, u, d)
-    q_error = 8 * verify.EPS * (np.abs(pre.origin[rows]).max(axis=-1) + np.abs(pre.shift[rows]).max(axis=-1)
-                                + np.abs(Q).max(axis=(-2, -1)) * pre.factor[rows]) / pre.factor[rows]
+    q_error = coordinate_error(pre, rows)
     k, m = roots.shape
-
-    def verified(starts: np.ndarray, per_row: int):
-        flat = starts.reshape(-1, 3)
-        rep = np.repeat(np.arange(k), per_row)
-        x, ok, r_exist, r_unique = verify.refine(Q[rep], u[rep], d[rep], flat, q_error[rep])
-        return (x.reshape(k, per_row, 3), ok.reshape(k, per_row), r_exist.reshape(k, per_row),
-                r_unique.reshape(k, per_row))
-
     starts = branch_starts(roots, inv)  # (K, 8, 4, 3)
     first = best_start(starts, inv)
-    x, ok, r_exist, r_unique = verified(first, m)
+    x, ok, r_exist, r_unique = _refined(Q, u, d, first, q_error)
     real, classified = verify.classify(x, r_exist, r_unique)
     decided = ok.all(axis=1) & verify.distinct(x, r_exist) & classified.all(axis=1) & (m == 8)
     path = np.full(k, PATH_DIRECT, dtype=np.int8)
     start = first.copy()
     again = np.flatnonzero(~decided)
     if again.size:
-        every = starts[again].reshape(again.size, -1, 3)
-        rep = np.repeat(again, every.shape[1])
-        xa, oka, rea, rua = verify.refine(Q[rep], u[rep], d[rep], every.reshape(-1, 3), q_error[rep])
-        shape = (again.size, every.shape[1])
-        xa, oka, rea, rua = xa.reshape(*shape, 3), oka.reshape(shape), rea.reshape(shape), rua.reshape(shape)
-        for i, row in enumerate(again):
-            kept = _collect(xa[i], oka[i], rea[i], rua[i])
-            if kept is None:
-                continue
-            re, cl = verify.classify(xa[i, kept], rea[i, kept], rua[i, kept])
-            if not cl.all():
-                continue
-            x[row], real[row], start[row] = xa[i, kept], re, every[i, kept]
-            decided[row], path[row] = True, PATH_BRANCHES
+        for row, found in zip(again, every_branch(Q[again], u[again], d[again], starts[again], q_error[again])):
+            if found is not None:
+                x[row], real[row], start[row] = found
+                decided[row], path[row] = True, PATH_BRANCHES
     keep = np.flatnonzero(decided)
     zeros = _Zeros(rows=rows[keep], x=x[keep], real=real[keep], start=start[keep], path=path[keep])
     return zeros, not_finite
