@@ -1,7 +1,9 @@
 """Build of the optional compiled path; everything else is in pyproject.toml.
 
-The extension includes the generated C headers (generated/*.h).  It is
-optional: without a C compiler the package installs and uses NumPy only.
+The extension ``ppsfda_fast.engine._fastmodes`` is the CPython binding of the C99
+solver library ``src/libppsfda`` (which includes the generated headers,
+``generated/*.h``).  It is optional: without a C compiler the package installs and
+uses NumPy only.
 """
 
 from setuptools import Extension, setup
@@ -9,7 +11,7 @@ from setuptools import Extension, setup
 setup(
     ext_modules=[
         Extension(
-            "ppsfda_fast._fastmodes",
+            "ppsfda_fast.engine._fastmodes",
             sources=["src/fastmodes/fastmodes.c"],
             include_dirs=["generated"],
             # complex products and quotients without the overflow guards of Annex G:

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import click
 
-from derive.emit import diff_tree, write_tree
-from derive.targets import generated_files
+from derive.emit.render import diff_tree, write_tree
+from derive.emit.targets import generated_files
 
 
 @click.command()

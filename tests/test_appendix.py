@@ -11,7 +11,7 @@ import click
 import pytest
 from click.testing import CliRunner
 
-from derive.appendix import (
+from derive.paper.appendix import (
     COEFFICIENTS,
     TRANSCRIPTION,
     Relabeling,
@@ -21,10 +21,10 @@ from derive.appendix import (
     load_transcription,
     relabelings,
 )
-from ppsfda_fast.appendix_cli import appendix_diff_command
+from ppsfda_fast.cli.appendix_command import appendix_diff_command
 
 _GAMMA = "after relabeling gamma_1 <-> gamma_2"
-#: computed once (python -m derive.appendix); a change of any verdict must be noticed
+#: computed once (python -m derive.paper.appendix); a change of any verdict must be noticed
 EXPECTED_VERDICTS = {
     "a8": "agrees",
     "a7": f"agrees {_GAMMA}",
@@ -130,7 +130,7 @@ BLOCKED = """
 import sys
 sys.modules["sympy"] = None
 import click
-from ppsfda_fast.appendix_cli import appendix_diff_command
+from ppsfda_fast.cli.appendix_command import appendix_diff_command
 click.Group("ppsfda", commands=[appendix_diff_command])(["appendix-diff"])
 """
 

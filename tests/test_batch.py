@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from ppsfda_fast import compiled, load_mechanism, solve
-from ppsfda_fast.batch import solve_batch
-from ppsfda_fast.cli import main
+from ppsfda_fast import load_mechanism, solve
+from ppsfda_fast.engine import compiled
+from ppsfda_fast.api.batch import solve_batch
+from ppsfda_fast.cli.main import main
 
 needs_compiled = pytest.mark.skipif(not compiled.AVAILABLE, reason="the C extension is not built")
 
@@ -41,7 +42,7 @@ def test_compiled_and_numpy_agree(name):
 @needs_compiled
 def test_compiled_on_random_mechanisms_agrees_with_numpy():
     from test_universal import random_mechanism  # noqa: PLC0415 (a test helper)
-    from ppsfda_fast.mechanism import mechanism_from_dict
+    from ppsfda_fast.model.mechanism import mechanism_from_dict
 
     rng = np.random.default_rng(8)
     for _ in range(30):

@@ -6,7 +6,7 @@ import sys
 
 from click.testing import CliRunner
 
-from ppsfda_fast.bench import QUICK, Sizes, bench_command, run_benchmarks
+from ppsfda_tools.bench import QUICK, Sizes, bench_command, run_benchmarks
 
 
 def test_quick_run_gives_every_method_with_time_and_ratio():

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive.algebra import E1, E2, E3, components, sandwich
-from derive.construction import T2, Limb, axis_rotor, construct, frame_rotor
-from derive.octic import squared_octic
+from derive.model.algebra import E1, E2, E3, components, sandwich
+from derive.model.construction import T2, Limb, axis_rotor, construct, frame_rotor
+from derive.model.octic import squared_octic
 from ppsfda_fast import load_mechanism
-from ppsfda_fast.generated import paper_base as cga_generated
-from ppsfda_fast.generated import universal as universal_generated
-from ppsfda_fast.mechanism import Mechanism
-from ppsfda_fast.universal import invariants
+from ppsfda_fast.generated import cga_octic as cga_generated
+from ppsfda_fast.generated import universal_octic as universal_generated
+from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.engine.invariants import invariants
 
 
 def test_default_frame_rotor_is_eqs_16_to_20():
@@ -94,14 +94,15 @@ def test_gamma3_zero_on_paper_base_is_solved(value):
 def test_paper_back_substitution_gives_the_modes():
     """The paper's back substitution (Eqs. 27, 28, 33, 35: B3 from the point pair, B1 from
     the 4-blade) at each real mode's t2 of Example 2 gives that mode's t1 and t3."""
-    from ppsfda_fast import paper_base, solve
+    from ppsfda_fast import solve
+    from ppsfda_fast.engine import cga
 
     mech = load_mechanism("example2")
     P, _ = mech.lines()
     solution = solve(mech)
     assert len(solution.poses) == 8
     t2 = np.array([p.t[1] for p in solution.poses])
-    params = np.repeat(paper_base.parameters_from_lines(P[None], mech.d[None]), len(t2), axis=1)
-    travels, real = paper_base.back_substitute(t2, params, np.full(len(t2), 1e-9))
+    params = np.repeat(cga.parameters_from_lines(P[None], mech.d[None]), len(t2), axis=1)
+    travels, real = cga.back_substitute(t2, params, np.full(len(t2), 1e-9))
     assert real.all()
     np.testing.assert_allclose(travels, [p.t for p in solution.poses], atol=1e-8)

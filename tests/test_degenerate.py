@@ -7,10 +7,10 @@ import pytest
 from click.testing import CliRunner
 
 from ppsfda_fast import load_mechanism, solve
-from ppsfda_fast.cli import main
-from ppsfda_fast.generated import paper_base as cga_generated
-from ppsfda_fast.mechanism import Mechanism
-from ppsfda_fast.roots import DegenerateError
+from ppsfda_fast.cli.main import main
+from ppsfda_fast.generated import cga_octic as cga_generated
+from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.engine.roots import DegenerateError
 
 PAPER = load_mechanism("example2")
 
@@ -83,7 +83,7 @@ def test_gamma3_zero_keeps_our_octic_monic_where_the_papers_vanishes():
 def test_gamma1_zero_on_paper_base_is_solved_right(engine_solve):
     """sin(gamma_1) = 0 zeroes every coefficient of Eq. 35, so the sign of k3 cannot be chosen
     there: the universal octic serves, and the modes equal its own."""
-    from ppsfda_fast.batch import solve_batch
+    from ppsfda_fast.api.batch import solve_batch
 
     mech = paper_base([0.0, np.pi / 4, np.pi / 4], [8, 10, 10], [6, 2, 4])
     reference = solve(mech, method="universal")

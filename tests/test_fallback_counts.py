@@ -14,10 +14,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ppsfda_fast import compiled, load_mechanism
-from ppsfda_fast.bench import random_inputs
-from ppsfda_fast.modes import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, find_modes
-from ppsfda_fast.sweep import DRAWS, decode, problems, solve_rows
+from ppsfda_fast import load_mechanism
+from ppsfda_fast.engine import compiled
+from ppsfda_tools.bench import random_inputs
+from ppsfda_fast.engine.modes import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, find_modes
+from ppsfda_tools.sweep import DRAWS, decode, problems, solve_rows
 
 ENGINES = ["numpy", "compiled"] if compiled.AVAILABLE else ["numpy"]
 #: the largest share of Example 1 rows allowed off the direct path

@@ -40,10 +40,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from ppsfda_fast.cli import main
-from ppsfda_fast.frames import limb_frames
-from ppsfda_fast.mechanism import BUILTIN_EXAMPLES, Mechanism, MechanismError, load_mechanism, mechanism_from_dict
-from ppsfda_fast.paper_base import METHODS
+from ppsfda_fast.cli.main import main
+from ppsfda_fast.model.frames import limb_frames
+from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES, Mechanism, MechanismError, load_mechanism, mechanism_from_dict
+from ppsfda_fast.engine.cga import METHODS
 
 SEED = 20190606
 CLI_CASES = 2000

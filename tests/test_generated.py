@@ -12,9 +12,9 @@ import sys
 import numpy as np
 import pytest
 
-from derive.emit import diff_tree
-from derive.targets import generated_files
-from ppsfda_fast.generated import paper_base, universal
+from derive.emit.render import diff_tree
+from derive.emit.targets import generated_files
+from ppsfda_fast.generated import cga_octic, universal_octic
 
 GENERATED_MODULES = {"paper_base": paper_base, "universal": universal}
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from ppsfda_fast.cli import main
-from ppsfda_fast.frames import limb_frames
+from ppsfda_fast.cli.main import main
+from ppsfda_fast.model.frames import limb_frames
 
 GOOD = """
 angle_unit = "deg"

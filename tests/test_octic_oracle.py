@@ -12,7 +12,7 @@ import random
 import numpy as np
 import sympy as sp
 
-from ppsfda_fast.generated import paper_base as generated
+from ppsfda_fast.generated import cga_octic as generated
 
 from conftest import random_paper_design
 

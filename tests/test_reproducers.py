@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from ppsfda_fast import compiled, load_mechanism
-from ppsfda_fast.batch import solve_batch
-from ppsfda_fast.cli import main
+from ppsfda_fast import load_mechanism
+from ppsfda_fast.engine import compiled
+from ppsfda_fast.api.batch import solve_batch
+from ppsfda_fast.cli.main import main
 
 ENGINES = ["numpy", "compiled"] if compiled.AVAILABLE else ["numpy"]
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 from click.testing import CliRunner
 
-from derive.appendix import derived_octic
-from derive.paper_tables import CLAIMED_TIMINGS, TABLE2, TABLE3
+from derive.paper.appendix import derived_octic
+from derive.paper.tables import CLAIMED_TIMINGS, TABLE2, TABLE3
 from derive.reproduction import (
     REPORT,
     TIMINGS_BEGIN,

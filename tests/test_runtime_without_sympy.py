@@ -17,7 +17,7 @@ BLOCK_AND_RUN = """
 import sys
 for name in ("sympy", "galgebra", "jinja2", "derive"):
     sys.modules[name] = None  # any import of these now raises ImportError
-from ppsfda_fast.cli import main
+from ppsfda_fast.cli.main import main
 sys.argv = ["ppsfda", "solve", "example2", "--json", *sys.argv[1:]]
 main()
 """

@@ -10,8 +10,8 @@ import pytest
 import sympy as sp
 
 from ppsfda_fast import load_mechanism, solve
-from ppsfda_fast.mechanism import mechanism_from_dict
-from ppsfda_fast.modes import find_modes
+from ppsfda_fast.model.mechanism import mechanism_from_dict
+from ppsfda_fast.engine.modes import find_modes
 
 
 t1, t2, t3 = sp.symbols("t1 t2 t3")

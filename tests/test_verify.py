@@ -1,4 +1,4 @@
-"""Kantorovich's test and the classification of zeros (``ppsfda_fast.verify``), and the
+"""Kantorovich's test and the classification of zeros (``ppsfda_fast.engine.kantorovich``), and the
 same decisions in C, on cases where a fixed tolerance or a loose test would be wrong."""
 
 from __future__ import annotations
@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ppsfda_fast import compiled, load_mechanism, verify
-from ppsfda_fast.modes import PATH_DIRECT, find_modes
-from ppsfda_fast.precondition import precondition
+from ppsfda_fast import load_mechanism
+from ppsfda_fast.engine import compiled, kantorovich
+from ppsfda_fast.engine.modes import PATH_DIRECT, find_modes
+from ppsfda_fast.engine.precondition import precondition
 
 ENGINES = ["numpy", "compiled"] if compiled.AVAILABLE else ["numpy"]
 
@@ -50,7 +51,7 @@ def example2_zeros():
 def run_test(pre, x):
     k = len(x)
     rep = np.zeros(k, dtype=int)
-    return verify.refine(pre.Q[rep], pre.u[rep], pre.d[rep], x, np.zeros(k))
+    return kantorovich.refine(pre.Q[rep], pre.u[rep], pre.d[rep], x, np.zeros(k))
 
 
 def test_a_point_far_from_every_zero_is_not_verified():
@@ -58,7 +59,7 @@ def test_a_point_far_from_every_zero_is_not_verified():
     pre, tau = example2_zeros()
     x = tau + 0.1
     Q, u, d = pre.Q[[0] * 8], pre.u[[0] * 8], pre.d[[0] * 8]
-    ok, _, _, _, _ = verify._test(Q, u, d, x.astype(complex), np.zeros(8))
+    ok, _, _, _, _ = kantorovich._test(Q, u, d, x.astype(complex), np.zeros(8))
     assert not ok.any()
 
 
@@ -72,7 +73,7 @@ def test_balls_hold_their_zero_and_no_other():
         gaps = np.abs(x[k] - tau).max(axis=1)
         assert gaps[k] <= r_exist[k] + 1e-15
         assert np.all(np.delete(gaps, k) > r_unique[k])
-    real, decided = verify.classify(x, r_exist, r_unique)
+    real, decided = kantorovich.classify(x, r_exist, r_unique)
     assert real.all() and decided.all()
 
 
@@ -82,7 +83,7 @@ def test_classification_by_the_balls():
     x = np.array([[1.0 + 1e-12j, 2, 3], [1.0 + 1e-8j, 2, 3], [1.0 + 1e-8j, 2, 3]])
     r_exist = np.array([1e-14, 1e-12, 1e-8])
     r_unique = np.array([1e-3, 1e-9, 1e-8])  # a pair 2e-8 apart: each zero unique only within 1e-8
-    real, decided = verify.classify(x, r_exist, r_unique)
+    real, decided = kantorovich.classify(x, r_exist, r_unique)
     assert real.tolist() == [True, False, False]
     assert decided.tolist() == [True, True, False]
 
@@ -93,8 +94,8 @@ def test_a_displaced_real_zero_is_not_proved():
     the proof fail; a planted bug that skipped the containment test of the real boxes
     'proved' it.  (A zero moved by up to 3 is pulled back by the Newton steps on the
     centre, and then its proof is a proof.)"""
-    from ppsfda_fast import certify
-    from ppsfda_fast import modes as core
+    from ppsfda_fast.engine import certify
+    from ppsfda_fast.engine import modes as core
 
     mech = load_mechanism("example1")
     P, u = mech.lines()

@@ -10,10 +10,10 @@ import pytest
 from click.testing import CliRunner
 
 from ppsfda_fast import load_mechanism, solve
-from ppsfda_fast import track as track_module
-from ppsfda_fast.track import read_trajectory, track
-from ppsfda_fast.viz_cli import map_command, plot_command, track_command
-from ppsfda_fast.workmap import count_map, parse_range, save_npz
+from ppsfda_fast.api import track as track_module
+from ppsfda_fast.api.track import read_trajectory, track
+from ppsfda_fast.cli.viz_commands import map_command, plot_command, track_command
+from ppsfda_fast.api.workmap import count_map, parse_range, save_npz
 
 #: example1 with l2 = l3 = 5: two real modes meet and leave between l1 = 13.09 and 13.10
 FOLD_PATH = np.column_stack([np.linspace(12.9, 13.2, 31), np.full(31, 5.0), np.full(31, 5.0)])
@@ -39,7 +39,7 @@ def nearest_solved(mech, inputs: np.ndarray, B: np.ndarray) -> float:
 @pytest.mark.parametrize("name, modes", [("example1", 4), ("example2", 8)])
 def test_plot_is_a_png_with_one_panel_per_mode(tmp_path, name, modes):
     pytest.importorskip("matplotlib")
-    from ppsfda_fast.plot import COLUMNS, DPI, PANEL_INCHES, plot_modes
+    from ppsfda_fast.viz.plot import COLUMNS, DPI, PANEL_INCHES, plot_modes
 
     out = tmp_path / "modes.png"
     picture = plot_modes(load_mechanism(name), out)
@@ -183,7 +183,7 @@ def test_track_with_actuated_t(tmp_path):
     import tomllib
     from importlib import resources
 
-    from ppsfda_fast.mechanism import mechanism_from_dict
+    from ppsfda_fast.model.mechanism import mechanism_from_dict
 
     data = tomllib.loads(resources.files("ppsfda_fast").joinpath("examples", "example1.toml").read_text())
     del data["l"]

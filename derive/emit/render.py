@@ -1,0 +1,134 @@
+"""Rendering: the Jinja templates, and writing or diffing the generated tree.
+
+Every generated file starts with the do-not-edit banner of ``templates/_header.j2``
+(its template, the command that made it, the SymPy version and the operation count).
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import jinja2
+import sympy as sp
+
+from derive.emit import contracts
+from derive.emit.printers import Backend
+from derive.emit.spec import Module, lower
+
+TEMPLATES = Path(__file__).parent / "templates"
+COMMAND = "make derive  (python -m derive --out generated)"
+NO_ARITHMETIC = "0 (no arithmetic)"
+PACKAGE_INIT_TEMPLATE = "numpy/package_init.py.j2"
+
+
+def _render(template_name: str, **context: object) -> str:
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(TEMPLATES),
+        keep_trailing_newline=True,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        undefined=jinja2.StrictUndefined,
+    )
+    env.filters["py"] = repr
+    common = {"command": COMMAND, "sympy_version": sp.__version__, "template": template_name}
+    return env.get_template(template_name).render(**common, **context)
+
+
+def render_module(module: Module, backend: Backend) -> str:
+    """One generated module for ``backend``: its functions after ``cse``."""
+    printer = backend.printer()
+    lowered = [lower(f) for f in module.functions]
+    total = sum(f.operations for f in lowered)
+    summary = f"{total} (" + ", ".join(f"{f.function.name} {f.operations}" for f in lowered) + ")"
+    return _render(
+        backend.module_template,
+        module=module.name,
+        doc=module.doc,
+        group=module.group[0],
+        operation_summary=summary,
+        has_complex=any(f.function.complex_args for f in lowered),
+        functions=[
+            {
+                "name": f.function.name,
+                "doc": f.function.doc,
+                "args": [str(a) for a in f.function.args],
+                "complex_args": [str(a) for a in f.function.complex_args],
+                "operations": f.operations,
+                "temporaries": [(str(s), printer.doprint(e)) for s, e in f.temporaries],
+                "results": [printer.doprint(e) for e in f.results],
+            }
+            for f in lowered
+        ],
+    )
+
+
+CONTRACTS_DOC = (
+    "Contracts shared by the Python runtime and the C solver: constants and tolerances, "
+    "row status, path and degenerate codes, the side order, and the argument names of "
+    "every generated function.  Their one source is derive/emit/contracts.py."
+)
+
+
+def _c_value(value: int | float) -> str:
+    return repr(float(value)) if isinstance(value, float) else str(value)
+
+
+def render_contracts(modules: Sequence[Module], backend: Backend) -> str:
+    """``contracts.py`` or ``contracts.h``: :mod:`derive.emit.contracts` and the argument
+    names of ``modules``' functions."""
+    groups = {}
+    for m in modules:
+        name, symbols = m.group
+        groups[name] = {"name": name, "prefix": name.split("_")[0],
+                        "doc": f"the design arguments of generated/{m.name}", "args": [str(s) for s in symbols]}
+    row_names = [m.name for m in contracts.CODES[0].members]
+    degenerate = next(g for g in contracts.CODES if g.name == "DEGENERATE").members
+    return _render(
+        backend.contracts_template,
+        doc=CONTRACTS_DOC,
+        operation_summary=NO_ARITHMETIC,
+        constants=[{"name": c.name, "doc": c.doc, "c": c.c, "py": repr(c.value),
+                    "c_value": None if isinstance(c.value, tuple) else _c_value(c.value)}
+                   for c in contracts.CONSTANTS],
+        sides=repr(contracts.SIDES),
+        sides_list=contracts.SIDES,
+        sides_doc=contracts.SIDES_DOC,
+        codes=contracts.CODES,
+        degenerate=degenerate,
+        row_degenerate=[contracts.ROW_DEGENERATE[name] for name in row_names],
+        groups=list(groups.values()),
+        arguments=[(f"{m.name}.{f.name}", tuple(str(a) for a in f.args)) for m in modules for f in m.functions],
+    )
+
+
+def render_package_init(modules: Mapping[str, str]) -> str:
+    """``generated/__init__.py``: names the generated modules."""
+    return _render(PACKAGE_INIT_TEMPLATE, operation_summary=NO_ARITHMETIC, modules=modules)
+
+
+def write_tree(files: Mapping[str, str], out_dir: Path) -> None:
+    """Write ``files`` (relative name to text) under ``out_dir``, byte for byte."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for name, text in sorted(files.items()):
+        (out_dir / name).write_bytes(text.encode("utf-8"))
+
+
+def diff_tree(files: Mapping[str, str], out_dir: Path) -> str:
+    """Unified diff from what ``out_dir`` holds to ``files``; empty when equal."""
+    chunks = []
+    present = {p.name for p in out_dir.iterdir() if p.is_file()} if out_dir.exists() else set()
+    for name in sorted(set(files) | present):
+        old = (out_dir / name).read_text(encoding="utf-8") if name in present else ""
+        new = files.get(name, "")
+        if old != new:
+            chunks.extend(
+                difflib.unified_diff(
+                    old.splitlines(keepends=True),
+                    new.splitlines(keepends=True),
+                    fromfile=f"{out_dir.name}/{name} (checked in)",
+                    tofile=f"{out_dir.name}/{name} (derived now)",
+                )
+            )
+    return "".join(chunks)

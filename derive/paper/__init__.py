@@ -1,0 +1,1 @@
+"""What the paper prints: its tables (:mod:`.tables`) and the appendix diff (:mod:`.appendix`)."""

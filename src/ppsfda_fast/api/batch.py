@@ -1,0 +1,151 @@
+"""Many inputs of one mechanism at once, in chunks (bounded memory)."""
+
+from __future__ import annotations
+
+import tempfile
+import zipfile
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from ppsfda_fast.engine import compiled, cga
+from ppsfda_fast.model.mechanism import Mechanism, MechanismError
+from ppsfda_fast.engine.modes import find_modes
+
+ENGINES = ("auto", "compiled", "numpy")
+
+#: rows solved together; about 25 kB of working memory per row
+CHUNK = 20_000
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """``N`` rows of inputs; slots are real modes first, NaN where a slot has no real mode."""
+
+    roots: np.ndarray  # (N, 8) complex
+    n_real: np.ndarray  # (N,) int
+    t: np.ndarray  # (N, 8, 3)
+    l: np.ndarray  # (N, 8, 3)
+    B: np.ndarray  # (N, 8, 3, 3)
+    residual: np.ndarray  # (N, 8)
+    degenerate: np.ndarray  # (N,) int, a key of ppsfda_fast.engine.modes.DEGENERATE
+    method: np.ndarray  # (N,) str
+
+
+def as_inputs(values: np.ndarray, name: str = "inputs") -> np.ndarray:
+    """Validate an ``(N, 3)`` array of finite inputs."""
+    raw = np.asarray(values)
+    if raw.dtype.kind not in "iuf":
+        raise MechanismError(f"{name}: expected real numbers, got an array of {raw.dtype}")
+    a = raw.astype(float)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise MechanismError(f"{name}: expected N rows of 3 values, got shape {a.shape}")
+    bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
+    if bad.size:
+        raise MechanismError(f"{name}: row {bad[0]} is not finite ({a[bad[0]].tolist()})")
+    return a
+
+
+def engine_in_use(engine: str) -> str:
+    """``"compiled"`` or ``"numpy"``: what ``engine`` (one of ``ENGINES``) runs on here."""
+    if engine not in ENGINES:
+        raise MechanismError(f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "compiled" and not compiled.AVAILABLE:
+        raise MechanismError("engine: the compiled extension is not built (install with a C compiler)")
+    return "compiled" if engine != "numpy" and compiled.AVAILABLE else "numpy"
+
+
+def iter_batch(
+    mech: Mechanism,
+    inputs: np.ndarray,
+    method: str = "auto",
+    engine: str = "auto",
+    chunk: int = CHUNK,
+) -> Iterator[tuple[slice, BatchResult]]:
+    """Solve ``inputs`` (N, 3) chunk by chunk, yielding ``(rows, result of those rows)``."""
+    inputs = as_inputs(inputs)
+    solver = compiled.find_modes_compiled if engine_in_use(engine) == "compiled" else find_modes
+    cga = cga.uses_cga(mech, method)  # refuses a method that cannot serve
+    for start in range(0, inputs.shape[0], chunk):
+        rows = slice(start, min(start + chunk, inputs.shape[0]))
+        values = inputs[rows]
+        P, u = mech.lines(values)
+        d = np.broadcast_to(mech.d, (P.shape[0], 3))
+        modes = solver(P, u, d, cga)
+        t, l = mech.joints(modes.travels, values[:, None, :])
+        yield rows, BatchResult(
+            roots=modes.roots,
+            n_real=modes.n_real,
+            t=t,
+            l=l,
+            B=P[:, None] + modes.travels[..., None] * u[:, None],
+            residual=modes.residual,
+            degenerate=modes.degenerate,
+            method=modes.method,
+        )
+
+
+def solve_batch(
+    mech: Mechanism,
+    inputs: np.ndarray,
+    method: str = "auto",
+    engine: str = "auto",
+    chunk: int = CHUNK,
+    progress: Callable[[int], None] | None = None,
+) -> BatchResult:
+    """All roots and real modes for each row of ``inputs`` (N, 3): the actuated ``l_i``
+    (or ``t_i``).  ``engine``: ``"compiled"`` (the C extension), ``"numpy"``, or
+    ``"auto"`` (compiled when it is built).  ``progress`` is called with the number
+    of rows done after each chunk."""
+    parts = []
+    for rows, part in iter_batch(mech, inputs, method, engine, chunk):
+        parts.append(part)
+        if progress is not None:
+            progress(rows.stop)
+    if not parts:
+        raise MechanismError("inputs: no rows")
+    return BatchResult(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(BatchResult)))
+
+
+def write_npz(
+    mech: Mechanism,
+    inputs: np.ndarray,
+    path: Path,
+    method: str = "auto",
+    engine: str = "auto",
+    chunk: int = CHUNK,
+    progress: Callable[[int], None] | None = None,
+) -> None:
+    """Solve ``inputs`` and write ``roots, n_real, t, l, B, residual, degenerate`` to the
+    ``.npz`` at ``path``.  Each chunk is appended to its own ``.npy`` file as it is
+    solved, then the files are stored into the archive: memory stays bounded by
+    the chunk, whatever the number of rows."""
+    inputs = as_inputs(inputs)
+    n = inputs.shape[0]
+    if n == 0:
+        raise MechanismError("inputs: no rows")
+    layout = {"roots": ((8,), np.complex128), "n_real": ((), np.int64), "t": ((8, 3), np.float64),
+              "l": ((8, 3), np.float64), "B": ((8, 3, 3), np.float64), "residual": ((8,), np.float64),
+              "degenerate": ((), np.int64)}
+    with tempfile.TemporaryDirectory(dir=path.parent) as tmp, ExitStack() as files:
+        handles = {}
+        for name, (shape, dtype) in layout.items():
+            handle = files.enter_context(open(Path(tmp) / f"{name}.npy", "wb"))
+            header = {"descr": np.lib.format.dtype_to_descr(np.dtype(dtype)), "fortran_order": False,
+                      "shape": (n, *shape)}
+            np.lib.format.write_array_header_2_0(handle, header)
+            handles[name] = handle
+        for rows, part in iter_batch(mech, inputs, method, engine, chunk):
+            for name, (_, dtype) in layout.items():
+                handles[name].write(np.ascontiguousarray(getattr(part, name), dtype=dtype).tobytes())
+            if progress is not None:
+                progress(rows.stop)
+        files.close()
+        partial = path.with_name(path.name + ".partial")
+        with zipfile.ZipFile(partial, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as archive:
+            for name in layout:
+                archive.write(Path(tmp) / f"{name}.npy", arcname=f"{name}.npy")
+        partial.replace(path)

@@ -1,0 +1,108 @@
+"""Forward displacement analysis of one mechanism: the Python API.
+
+``solve`` returns all 8 roots of the octic in ``t2`` (Eq. 37) and the real
+assembly modes, each checked by inverse kinematics: the three distances
+``|B1 B2| = d1``, ``|B2 B3| = d2``, ``|B3 B1| = d3``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ppsfda_fast.engine import compiled, cga
+from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.engine.modes import DEGENERATE, DEGENERATE_FIELDS, find_modes
+from ppsfda_fast.engine.equations import cross
+from ppsfda_fast.engine.roots import DegenerateError
+
+
+@dataclass(frozen=True)
+class Pose:
+    """One assembly mode.
+
+    ``rotation`` has the platform frame's axes as columns: origin ``B1``, ``x``
+    toward ``B2``, ``z`` normal to the platform (``(B2 - B1) x (B3 - B1)``);
+    ``position`` is ``B1``.  ``residual`` is the largest ``| |Bi - Bj| - d |``."""
+
+    t: np.ndarray  # (3,) travels t_i along z_i
+    l: np.ndarray  # (3,) lengths l_i
+    B: np.ndarray  # (3, 3) rows B1, B2, B3
+    rotation: np.ndarray  # (3, 3)
+    position: np.ndarray  # (3,)
+    residual: float
+    residual_raw: float  # before Newton on the distance equations
+
+
+@dataclass(frozen=True)
+class Solution:
+    """All roots of the octic in ``t2`` and the real assembly modes."""
+
+    roots: np.ndarray  # (8,) complex, real modes first; inf for a root at infinity
+    poses: list[Pose]
+    method: str
+    certified: bool = False  # the exact path proved every real mode (python-flint)
+    singular: bool = False  # two assembly modes coincide (proved)
+    notes: list[str] = field(default_factory=list)
+    at_infinity: int = 0  # roots of the octic at infinity (decided exactly)
+
+
+def platform_frames(B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotations (axes as columns, (..., 3, 3)) and positions (..., 3) of the platform
+    frames on ``B1, B2, B3`` (rows of ``B``, (..., 3, 3))."""
+    x = B[..., 1, :] - B[..., 0, :]
+    z = cross(x, B[..., 2, :] - B[..., 0, :])
+    x = x / np.linalg.norm(x, axis=-1, keepdims=True)
+    z = z / np.linalg.norm(z, axis=-1, keepdims=True)
+    return np.stack([x, cross(z, x), z], axis=-1), B[..., 0, :].copy()
+
+
+def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto", certify: bool = False) -> Solution:
+    """All 8 roots of the octic in ``t2`` and every real assembly mode of ``mech``.
+
+    ``inputs`` (the actuated ``l_i``, or ``t_i``) override the mechanism's.
+    ``method``: ``"cga"``, the generated CGA octic of Eq. 37 (paper base, ``l``
+    actuated); ``"universal"``, the generated invariant octic (any 3-PPS); ``"auto"``,
+    the CGA octic where it applies.  Every mode is a verified zero of the distance
+    equations (:mod:`ppsfda_fast.engine.modes`); rows floating point cannot decide are proved
+    by the exact path.  ``certify``: prove every real mode (python-flint) whether or
+    not floating point decided the row.  The compiled extension serves when it is
+    built.  Degenerate machines raise :class:`DegenerateError`, except roots at
+    infinity, which are noted."""
+    if inputs is not None:
+        mech = mech.with_inputs(inputs)
+    P, u = mech.lines()
+    cga = cga.uses_cga(mech, method)
+    if compiled.AVAILABLE and not certify:
+        modes = compiled.find_modes_compiled(P[None], u[None], mech.d[None], cga)
+    else:
+        modes = find_modes(P[None], u[None], mech.d[None], cga, certify_all=certify)
+    code = int(modes.degenerate[0])
+    if code > 1:
+        raise DegenerateError(f"{DEGENERATE_FIELDS[code]}: {DEGENERATE[code]}")
+    notes = []
+    if code:
+        notes.append(f"{DEGENERATE[code]} ({int(modes.at_infinity[0])} of 8)")
+    real = np.flatnonzero(modes.real[0])
+    passive = modes.travels[0, real]
+    B = P + passive[:, :, None] * u
+    t, l = mech.joints(passive)
+    rotation, position = platform_frames(B)
+    poses = [
+        Pose(t=t[k].copy(), l=np.array(l[k], dtype=float), B=B[k], rotation=rotation[k], position=position[k],
+             residual=float(modes.residual[0, s]), residual_raw=float(modes.residual_raw[0, s]))
+        for k, s in enumerate(real)
+    ]
+    if modes.singular[0]:
+        notes.append("two assembly modes coincide: the machine is at a singular configuration")
+    if modes.certified[0]:
+        notes.append("every real mode proved by the exact path (python-flint: the exact octic, Krawczyk's test)")
+    elif modes.undecided[0]:
+        notes.append("undecided: the exact path could not resolve every real root of the octic; "
+                     "real modes may be missing")
+    if not poses:
+        notes.append("no real assembly mode at these inputs")
+    return Solution(roots=modes.roots[0], poses=poses, method=str(modes.method[0]),
+                    certified=bool(modes.certified[0]), singular=bool(modes.singular[0]), notes=notes,
+                    at_infinity=int(modes.at_infinity[0]))

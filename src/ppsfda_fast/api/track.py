@@ -1,0 +1,248 @@
+"""Follow one assembly mode along a trajectory of inputs.
+
+Every row is solved at once (:func:`ppsfda_fast.api.batch.solve_batch`); then, step by
+step, the real modes of step ``k - 1`` are matched to those of step ``k`` by the
+distance of their poses ``B`` (nearest pairs first; the tracked mode is compared
+through a linear prediction from its last two steps).  The tracked mode continues
+to the mode it is matched with, whatever its slot in the sorted roots.
+
+Events (the step's ``event`` field):
+
+- ``fold``: the number of real modes drops and the tracked mode is one that is left
+  unmatched: it met another mode between steps ``k - 1`` and ``k`` and both left the
+  real modes (a double root of the octic).  Tracking stops; later steps have no pose.
+- ``singular``: at step ``k`` the constraint Jacobian (the three distance equations,
+  :func:`ppsfda_fast.engine.equations.distance_equations`) is close to losing rank, or another
+  real mode is within ``CLOSE_TOL`` of the tracked one.  A double root ``t2`` alone is
+  not a meeting: two distinct poses may share ``t2`` (Example 2 at ``l1 = l2``).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ppsfda_fast.api.batch import BatchResult, as_inputs, solve_batch
+from ppsfda_fast.model.mechanism import Mechanism, MechanismError
+from ppsfda_fast.engine.modes import DEGENERATE
+from ppsfda_fast.engine.equations import distance_equations
+
+#: the Jacobian's condition number above which a step is singular
+COND_TOL = 1e6
+#: another real mode closer than this (relative to the largest side d) makes a step singular
+CLOSE_TOL = 1e-6
+#: steps between two progress reports while matching
+_REPORT_EVERY = 4096
+
+
+@dataclass(frozen=True)
+class Track:
+    """One mode followed along ``N`` steps; NaN (slot -1) from the step where it is lost."""
+
+    inputs: np.ndarray  # (N, 3)
+    slot: np.ndarray  # (N,) int: the mode's slot in solve_batch's order, -1 once lost
+    t: np.ndarray  # (N, 3)
+    l: np.ndarray  # (N, 3)
+    B: np.ndarray  # (N, 3, 3)
+    n_real: np.ndarray  # (N,) real modes at each step
+    cond: np.ndarray  # (N,) condition number of the constraint Jacobian at the tracked pose
+    events: dict[int, str]  # step -> what happened there
+    lost_at: int | None  # first step without the tracked mode
+
+
+def read_trajectory(path: str | Path, actuated: str) -> np.ndarray:
+    """Inputs ``(N, 3)`` from a CSV file whose header names the columns ``l1, l2, l3``
+    (or ``t1, t2, t3``, as ``actuated``), in any order; blank lines are skipped."""
+    names = [f"{actuated}{i}" for i in (1, 2, 3)]
+    expected = ", ".join(names)
+    try:
+        with open(path, newline="", encoding="utf-8") as handle:
+            lines = [(n, row) for n, row in enumerate(csv.reader(handle), 1) if any(c.strip() for c in row)]
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise MechanismError(f"{path}: cannot read ({exc.__class__.__name__}: {exc})") from None
+    if not lines:
+        raise MechanismError(f"{path}: empty (expected a header naming {expected}, then rows)")
+    line, header = lines[0]
+    header = [c.strip().lower() for c in header]
+    if sorted(header) != names:
+        other = "t" if actuated == "l" else "l"
+        hint = f"; the actuated joints are {actuated}" if sorted(header) == [f"{other}{i}" for i in (1, 2, 3)] else ""
+        raise MechanismError(f"{path}: line {line}: header must name {expected}, got {', '.join(header)!r}{hint}")
+    if len(lines) == 1:
+        raise MechanismError(f"{path}: no rows after the header")
+    order = [header.index(name) for name in names]
+    rows = []
+    for line, row in lines[1:]:
+        if len(row) != 3:
+            raise MechanismError(f"{path}: line {line}: expected 3 values ({expected}), got {len(row)}")
+        values = []
+        for name, k in zip(names, order):
+            try:
+                values.append(float(row[k]))
+            except ValueError:
+                raise MechanismError(f"{path}: line {line}: {name} is not a number ({row[k].strip()!r})") from None
+            if not np.isfinite(values[-1]):
+                raise MechanismError(f"{path}: line {line}: {name} is not finite ({row[k].strip()!r})")
+        rows.append(values)
+    return np.array(rows)
+
+
+def start_slot(B: np.ndarray, n_real: int, index: int | None = None, pose: np.ndarray | None = None) -> int:
+    """The starting mode among the first step's ``n_real`` real modes ``B`` (8, 3, 3):
+    ``index`` (counted from 0, as ``Solution.poses``), else the one nearest ``pose``
+    (3, 3), else the first."""
+    if n_real == 0:
+        raise MechanismError("inputs: the first step has no real assembly mode")
+    if index is not None:
+        if not 0 <= index < n_real:
+            raise MechanismError(f"start index: {index} is out of range "
+                                 f"(the first step has {n_real} real modes: 0..{n_real - 1})")
+        return index
+    if pose is not None:
+        return int(np.argmin(np.linalg.norm(B[:n_real] - np.asarray(pose, dtype=float), axis=(-2, -1))))
+    return 0
+
+
+def _match(dist: np.ndarray, row: int) -> int | None:
+    """The column matched with ``row`` when rows and columns of ``dist`` are paired
+    greedily, nearest pairs first; None when ``row`` is left over (more rows than columns)."""
+    used_rows, used_cols = set(), set()
+    for flat in np.argsort(dist, axis=None):
+        i, j = divmod(int(flat), dist.shape[1])
+        if i in used_rows or j in used_cols:
+            continue
+        if i == row:
+            return j
+        used_rows.add(i)
+        used_cols.add(j)
+        if len(used_cols) == dist.shape[1]:
+            return None
+    return None
+
+
+def _prediction(B: np.ndarray, inputs: np.ndarray, slots: list[int], k: int) -> np.ndarray:
+    """The tracked pose extrapolated to step ``k`` from steps ``k - 1`` and ``k - 2``,
+    scaled by the lengths of the input steps."""
+    last = B[k - 1, slots[k - 1]]
+    if k < 2:
+        return last
+    before = np.linalg.norm(inputs[k - 1] - inputs[k - 2])
+    ratio = np.linalg.norm(inputs[k] - inputs[k - 1]) / before if before > 0 else 0.0
+    return last + ratio * (last - B[k - 2, slots[k - 2]])
+
+
+def _follow(result: BatchResult, inputs: np.ndarray, first: int,
+            progress: Callable[[float], None] | None) -> tuple[list[int], dict[int, str]]:
+    """The tracked mode's slot at each step from ``first`` on, until it is lost, and
+    the event of the step where it is lost, if it is."""
+    n = len(inputs)
+    slots = [first]
+    for k in range(1, n):
+        previous, current = int(result.n_real[k - 1]), int(result.n_real[k])
+        rows = result.B[k - 1, :previous].copy()
+        rows[slots[k - 1]] = _prediction(result.B, inputs, slots, k)
+        dist = np.linalg.norm(rows[:, None] - result.B[k, None, :current], axis=(-2, -1))
+        slot = _match(dist, slots[k - 1]) if current else None
+        if slot is None:
+            if result.degenerate[k]:
+                return slots, {k: f"degenerate octic ({DEGENERATE[int(result.degenerate[k])]}); tracking stops"}
+            return slots, {k: f"fold between steps {k - 1} and {k}: the tracked mode meets another and leaves "
+                              f"the real modes ({previous} -> {current} real modes); tracking stops"}
+        slots.append(slot)
+        if progress is not None and k % _REPORT_EVERY == 0:
+            progress(0.5 + k / (2 * n))
+    return slots, {}
+
+
+def _singular(mech: Mechanism, kept: np.ndarray, cond: np.ndarray, nearest: np.ndarray) -> dict[int, str]:
+    """Events of the steps with the tracked mode (``kept``) whose Jacobian is close to
+    rank loss (``cond``) or where another real mode is close (``nearest``, its distance)."""
+    close = CLOSE_TOL * mech.d.max()
+    events = {}
+    for k in np.flatnonzero(kept & ~((cond < COND_TOL) & (nearest >= close))):
+        reasons = []
+        if not cond[k] < COND_TOL:
+            reasons.append(f"the constraint Jacobian is close to losing rank (condition number {cond[k]:.3g})")
+        if nearest[k] < close:
+            reasons.append(f"another real mode is {nearest[k]:.3g} away")
+        events[int(k)] = "singular: " + "; ".join(reasons)
+    return events
+
+
+def track(
+    mech: Mechanism,
+    inputs: np.ndarray,
+    start_index: int | None = None,
+    start_pose: np.ndarray | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Track:
+    """Follow one mode along the rows of ``inputs`` (N, 3), starting from the mode
+    ``start_index`` of the first row, or the one nearest ``start_pose`` (3, 3), or the
+    first.  ``progress`` is called with the fraction of the work done."""
+    inputs = as_inputs(inputs)
+    n = len(inputs)
+    result = solve_batch(mech, inputs, progress=None if progress is None else lambda rows: progress(rows / (2 * n)))
+    first = start_slot(result.B[0], int(result.n_real[0]), start_index, start_pose)
+    slots, lost = _follow(result, inputs, first, progress)
+    slot = np.full(n, -1)
+    slot[: len(slots)] = slots
+    kept, steps = slot >= 0, np.arange(n)
+    pick = np.where(kept, slot, 0)
+    t, l, B = (a[steps, pick] for a in (result.t, result.l, result.B))  # copies
+    for a in (t, l, B):
+        a[~kept] = np.nan
+    P, u = mech.lines(inputs)
+    _, jac = distance_equations(P, u, mech.d, np.nan_to_num(t if mech.actuated == "l" else l))
+    cond = np.where(kept, np.linalg.cond(jac), np.nan)
+    others = np.linalg.norm(result.B - B[:, None], axis=(-2, -1))  # NaN at slots without a real mode
+    others[steps, pick] = np.nan
+    nearest = np.where(np.isnan(others), np.inf, others).min(axis=1)
+    if progress is not None:
+        progress(1.0)
+    events = {**_singular(mech, kept, cond, nearest), **lost}
+    return Track(inputs=inputs, slot=slot, t=t, l=l, B=B, n_real=result.n_real, cond=cond,
+                 events=dict(sorted(events.items())), lost_at=next(iter(lost), None))
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if np.isfinite(value) else None
+
+
+def track_to_json(tr: Track, mech: Mechanism) -> dict:
+    """``steps`` (each with ``index``, ``inputs``, ``t``, ``l``, ``B``, ``event``, and the
+    mode's ``slot``, the step's ``n_real`` and the Jacobian's ``cond``) and a summary."""
+    steps = []
+    for k in range(len(tr.inputs)):
+        kept = tr.slot[k] >= 0
+        steps.append({
+            "index": k,
+            "inputs": tr.inputs[k].tolist(),
+            "t": tr.t[k].tolist() if kept else None,
+            "l": tr.l[k].tolist() if kept else None,
+            "B": tr.B[k].tolist() if kept else None,
+            "event": tr.events.get(k),
+            "slot": int(tr.slot[k]) if kept else None,
+            "n_real": int(tr.n_real[k]),
+            "cond": _finite(tr.cond[k]),
+        })
+    return {
+        "mechanism": mech.name,
+        "actuated": mech.actuated,
+        "start_slot": int(tr.slot[0]),
+        "n_steps": len(steps),
+        "lost_at": tr.lost_at,
+        "events": [{"index": k, "event": e} for k, e in tr.events.items()],
+        "steps": steps,
+    }
+
+
+def json_text(doc: dict) -> str:
+    """``track_to_json``'s document as JSON text: the summary indented, one line per step."""
+    summary = json.dumps({k: v for k, v in doc.items() if k != "steps"}, indent=1)  # ends with "\n}"
+    steps = ",\n  ".join(json.dumps(step) for step in doc["steps"])
+    return f'{summary[:-2]},\n "steps": [\n  {steps}\n ]\n}}\n'

@@ -1,0 +1,1 @@
+"""The ``ppsfda`` command line; each command imports what it needs when it runs."""

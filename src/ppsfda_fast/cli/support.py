@@ -1,0 +1,99 @@
+"""What every ``ppsfda`` command shares: one-line refusals, inputs from flags,
+output files, progress bars.
+
+A bad file or value prints one line on stderr, ``error: <field>: <problem>``, and
+exits with code 2; nothing is written.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+
+import click
+
+from ppsfda_fast.model.mechanism import Mechanism, MechanismError, load_mechanism
+from ppsfda_fast.engine.roots import DegenerateError
+
+
+def fail(message: str) -> None:
+    """Print ``error: message`` on stderr, on one line whatever the message holds
+    (a file's key or name may hold a newline), and exit with code 2."""
+    one_line = " ".join(message.replace("\r", "\n").split("\n"))
+    click.echo(f"error: {one_line}", err=True)
+    sys.exit(2)
+
+
+class OneLineErrors(click.Group):
+    """A command group whose usage errors (a value click itself refuses, an unknown
+    option) are one ``error:`` line and exit code 2, like every other refusal."""
+
+    def main(self, *args, **kwargs):  # noqa: D102 (click's signature)
+        kwargs["standalone_mode"] = False
+        try:
+            return super().main(*args, **kwargs)
+        except click.exceptions.NoArgsIsHelpError as exc:  # bare `ppsfda`: the help, as click prints it
+            click.echo(exc.ctx.get_help())
+            sys.exit(0)
+        except click.BadParameter as exc:  # a value click refuses: name the option or argument
+            param = exc.param
+            field = "argument" if param is None else \
+                param.opts[0] if isinstance(param, click.Option) else param.human_readable_name
+            message = exc.message if exc.message and not isinstance(exc, click.MissingParameter) else \
+                exc.format_message()
+            fail(f"{field}: {message}")
+        except click.BadOptionUsage as exc:
+            fail(f"{exc.option_name}: {exc.message}")
+        except click.NoSuchOption as exc:
+            fail(f"{exc.option_name}: no such option")
+        except click.UsageError as exc:
+            fail(exc.format_message())
+        except click.Abort:
+            fail("aborted")
+
+
+#: rows (steps or grid points) from which a progress bar is drawn, on a terminal only
+LONG_JOB = 20_000
+_BAR_UNITS = 1000
+
+
+@contextmanager
+def refusals() -> Iterator[None]:
+    """Turn bad input into the command line's one-line error and exit code 2."""
+    try:
+        yield
+    except (MechanismError, DegenerateError, ImportError) as exc:
+        fail(str(exc))
+
+
+@contextmanager
+def progress_bar(rows: int, label: str) -> Iterator[Callable[[float], None] | None]:
+    """A callback taking the fraction done, drawing a bar on stderr for long jobs on a terminal."""
+    if rows < LONG_JOB or not sys.stderr.isatty():
+        yield None
+        return
+    with click.progressbar(length=_BAR_UNITS, label=label, file=sys.stderr) as bar:
+        yield lambda fraction: bar.update(int(fraction * _BAR_UNITS) - bar.pos)
+
+
+def mechanism_with_inputs(source: str, l: Sequence[float] | None = None, t: Sequence[float] | None = None) -> Mechanism:
+    """The mechanism in ``source``, with ``--l`` or ``--t`` overriding its inputs."""
+    mech = load_mechanism(source)
+    for flag, values in (("l", l), ("t", t)):
+        if values is not None:
+            if mech.actuated != flag:
+                raise MechanismError(f"--{flag}: the actuated joints of {mech.name!r} are {mech.actuated}")
+            mech = mech.with_inputs(list(values))
+    return mech
+
+
+def write_output(out: Path, flag: str, writer: Callable[[Path], object]) -> object:
+    """``writer(out)``, refusing an unwritable path with a line naming ``flag``."""
+    try:
+        return writer(out)
+    except OSError as exc:
+        raise MechanismError(f"{flag}: cannot write {out} ({exc.__class__.__name__}: {exc.strerror or exc})") from None
+
+

@@ -1,0 +1,118 @@
+"""The ``plot``, ``track`` and ``map`` commands of ``ppsfda`` (registered in ``cli.py``).
+
+As everywhere in the command line, a bad file or value prints one line on stderr,
+naming the field, and exits with code 2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ppsfda_fast.cli.support import mechanism_with_inputs, progress_bar, refusals, write_output
+from ppsfda_fast.model.mechanism import Mechanism, MechanismError
+from ppsfda_fast.viz.plot import plot_modes
+from ppsfda_fast.api.track import json_text, read_trajectory, track, track_to_json
+from ppsfda_fast.api.workmap import count_map, parse_range, render_map, save_npz
+
+@click.command("plot")
+@click.argument("mechanism", metavar="FILE")
+@click.option("-o", "--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="The PNG to write.")
+@click.option("--l", "l", nargs=3, type=float, default=None, metavar="L1 L2 L3", help="Inputs l_i (l actuated).")
+@click.option("--t", "t", nargs=3, type=float, default=None, metavar="T1 T2 T3", help="Inputs t_i (t actuated).")
+def plot_command(mechanism: str, out: Path, l: Sequence[float] | None, t: Sequence[float] | None) -> None:
+    """Every real assembly mode of FILE (a TOML file or a built-in example) as a grid
+    of 3D views: base triangle, each limb's two prismatic joints, moving platform."""
+    with refusals():
+        mech = mechanism_with_inputs(mechanism, l, t)
+        picture = write_output(out, "-o", lambda path: plot_modes(mech, path))
+    click.echo(f"wrote {out}: {picture.panels} mode(s), {picture.width}x{picture.height} px")
+
+
+@click.command("track")
+@click.argument("mechanism", metavar="FILE")
+@click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="CSV of the inputs per step; header l1,l2,l3 (or t1,t2,t3).")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="The JSON to write.")
+@click.option("--start-index", type=int, default=None, metavar="K",
+              help="Start from real mode K of the first step (from 0, as solve --json's solutions).")
+@click.option("--start-pose", nargs=9, type=float, default=None, metavar="B1x B1y B1z B2x ... B3z",
+              help="Start from the mode nearest this pose.")
+def track_command(mechanism: str, inputs_path: Path, out: Path, start_index: int | None,
+                  start_pose: Sequence[float] | None) -> None:
+    """Follow one assembly mode of FILE along the inputs in --inputs, by continuity of
+    the pose; steps where it meets another mode are marked as singularities."""
+    with refusals():
+        if start_index is not None and start_pose is not None:
+            raise MechanismError("--start-index, --start-pose: give one of them, not both")
+        mech = mechanism_with_inputs(mechanism)
+        inputs = read_trajectory(inputs_path, mech.actuated)
+        pose = None if start_pose is None else np.reshape(start_pose, (3, 3))
+        with progress_bar(len(inputs), "tracking") as progress:
+            tr = track(mech, inputs, start_index=start_index, start_pose=pose, progress=progress)
+        text = json_text(track_to_json(tr, mech))
+        write_output(out, "--out", lambda path: path.write_text(text, encoding="utf-8"))
+    click.echo(f"{mech.name}: followed the real mode of index {int(tr.slot[0])} at step 0 "
+               f"(mode {int(tr.slot[0]) + 1} of the solve table) over {len(inputs)} step(s)")
+    for k, event in tr.events.items():
+        click.echo(f"  step {k}: {event}")
+    click.echo(f"wrote {out}")
+
+
+def _grid(mech: Mechanism, given: dict[str, str | None]) -> tuple[tuple[int, int], list[np.ndarray], float]:
+    """The two ranged inputs (0-based limbs), their values, and the third, fixed input."""
+    for name, value in given.items():
+        if value is not None and name[0] != mech.actuated:
+            raise MechanismError(f"--{name}: the actuated joints of {mech.name} are {mech.actuated}")
+    names = [f"{mech.actuated}{i}" for i in (1, 2, 3)]
+    ranged = [k for k, name in enumerate(names) if ":" in (given[name] or "")]
+    if len(ranged) != 2:
+        raise MechanismError(f"{', '.join('--' + n for n in names)}: give a range A:B:N for exactly two of them "
+                             f"(got {len(ranged)})")
+    third = ({0, 1, 2} - set(ranged)).pop()
+    flag, value = f"--{names[third]}", given[names[third]]
+    if value is None:
+        if mech.inputs is None:
+            raise MechanismError(f"{flag}: not given, and {mech.name} has no inputs")
+        fixed = float(mech.inputs[third])
+    else:
+        try:
+            fixed = float(value)
+        except ValueError:
+            raise MechanismError(f"{flag}: expected a number, got {value!r}") from None
+        if not np.isfinite(fixed):
+            raise MechanismError(f"{flag}: must be finite, got {value!r}")
+    return (ranged[0], ranged[1]), [parse_range(given[names[k]], f"--{names[k]}") for k in ranged], fixed
+
+
+@click.command("map")
+@click.argument("mechanism", metavar="FILE")
+@click.option("-o", "--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="The PNG to write; the numbers go to the same name with .npz.")
+@click.option("--l1", metavar="A:B:N|V", default=None, help="Range (N values from A to B) or fixed value of l1.")
+@click.option("--l2", metavar="A:B:N|V", default=None, help="... of l2.")
+@click.option("--l3", metavar="A:B:N|V", default=None, help="... of l3.")
+@click.option("--t1", metavar="A:B:N|V", default=None, help="... of t1 (t actuated).")
+@click.option("--t2", metavar="A:B:N|V", default=None, help="... of t2.")
+@click.option("--t3", metavar="A:B:N|V", default=None, help="... of t3.")
+def map_command(mechanism: str, out: Path, **given: str | None) -> None:
+    """The number of real assembly modes of FILE over a grid of two inputs (the third
+    fixed, by default at the file's value): a heat map with the singularity curves."""
+    with refusals():
+        if out.suffix.lower() == ".npz":
+            raise MechanismError(f"-o: {out} is where the picture goes; the numbers go beside it as .npz")
+        mech = mechanism_with_inputs(mechanism)
+        axes, (x, y), fixed = _grid(mech, given)
+        with progress_bar(len(x) * len(y), "mapping") as progress:
+            wm = count_map(mech, axes, x, y, fixed, progress=progress)
+        write_output(out, "-o", lambda path: render_map(wm, path))
+        npz = out.with_suffix(".npz")
+        write_output(npz, "-o", lambda path: save_npz(wm, path))
+    values, counts = np.unique(wm.counts, return_counts=True)
+    spread = ", ".join(f"{c} point(s) with {v}" for v, c in zip(values, counts))
+    click.echo(f"{mech.name}: {wm.counts.size} grid points, {wm.fixed_name} = {fixed:g}: {spread} real mode(s)")
+    click.echo(f"wrote {out} and {npz}")

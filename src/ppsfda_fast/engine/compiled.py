@@ -1,0 +1,54 @@
+"""The compiled path: the extension ``_fastmodes`` runs :mod:`ppsfda_fast.engine.modes`'
+floating-point algorithm row by row in C (generated headers, Aberth-Ehrlich roots,
+Kantorovich's test); the rows it cannot decide go to the exact path.
+
+``AVAILABLE`` is False when the package was installed without a C compiler.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ppsfda_fast.engine.modes import PATH_EXACT, Modes, find_modes
+
+try:
+    from ppsfda_fast.engine import _fastmodes
+except ImportError:  # built without a C compiler
+    _fastmodes = None
+
+AVAILABLE = _fastmodes is not None
+#: row statuses of fastmodes.c
+ROW_OK, ROW_EXACT, ROW_NOT_FINITE, ROW_PARALLEL = 0, 1, 2, 3
+#: the degenerate code (ppsfda_fast.engine.modes.DEGENERATE) of each status
+_DEGENERATE = np.array([0, 0, 2, 3])
+
+
+def find_modes_compiled(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool = False) -> Modes:
+    """:func:`ppsfda_fast.engine.modes.find_modes`, row by row in C; rows it cannot decide are
+    solved by the exact path (:mod:`ppsfda_fast.engine.certify`)."""
+    if not AVAILABLE:
+        raise RuntimeError("the compiled extension is not built")
+    n = P.shape[0]
+    P = np.ascontiguousarray(P, dtype=float)
+    u = np.ascontiguousarray(u, dtype=float)
+    d = np.ascontiguousarray(np.broadcast_to(d, (n, 3)), dtype=float)
+    roots = np.empty((n, 8), complex)
+    real = np.empty((n, 8), np.int8)
+    travels = np.empty((n, 8, 3))
+    residual = np.empty((n, 8))
+    residual_raw = np.empty((n, 8))
+    status = np.empty(n, np.intc)
+    path = np.empty(n, np.int8)
+    _fastmodes.solve_rows(P, u, d, cga, roots, real, travels, residual, residual_raw, status, path)
+    modes = Modes(roots=roots, real=real.astype(bool), travels=travels, residual=residual,
+                  residual_raw=residual_raw, degenerate=_DEGENERATE[status],
+                  method=np.full(n, "cga" if cga else "universal", dtype=object),
+                  certified=np.zeros(n, dtype=bool), singular=np.zeros(n, dtype=bool),
+                  path=np.where(status == ROW_OK, path, PATH_EXACT).astype(np.int8),
+                  undecided=np.zeros(n, dtype=bool), at_infinity=np.zeros(n, dtype=int))
+    rows = np.flatnonzero(status == ROW_EXACT)
+    if rows.size:
+        sub = find_modes(P[rows], u[rows], d[rows], cga, exact_rows=np.arange(rows.size))
+        for name in Modes.__dataclass_fields__:
+            getattr(modes, name)[rows] = getattr(sub, name)
+    return modes

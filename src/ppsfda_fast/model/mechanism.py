@@ -1,0 +1,207 @@
+"""The mechanism model: design, inputs, TOML loading and validation.
+
+A 3-PPS (paper Sec. 3, Fig. 3): limb ``i`` starts at ``A_i``, slides ``t_i``
+along the unit axis ``z_i`` and carries a second prismatic joint of length
+``l_i`` at angle ``gamma_i`` in its limb frame, ending in the spherical joint
+``B_i = A_i + l_i (cos gamma_i x_i + sin gamma_i y_i) + t_i z_i``.  The moving
+platform has sides ``d1 = |B1 B2|``, ``d2 = |B2 B3|``, ``d3 = |B3 B1|``.
+
+Either joint of a limb may be actuated (Sec. 3): with ``actuated = "l"`` the
+inputs are the ``l_i`` and ``B_i`` runs on the line through
+``P_i = A_i + l_i w_i`` along ``z_i`` (``w_i = cos gamma_i x_i + sin gamma_i y_i``);
+with ``actuated = "t"`` the inputs are the ``t_i`` and ``B_i`` runs on the line
+through ``P_i = A_i + t_i z_i`` along ``w_i``.
+
+Every error is a :class:`MechanismError` whose message is one line naming the
+field and what is wrong with it.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ppsfda_fast.model.frames import limb_frames
+
+_KEYS = {"name", "angle_unit", "actuated", "A", "Z", "X", "gamma", "d", "l", "t"}
+ACTUATED = ("l", "t")
+#: the largest magnitude of any number in a mechanism: products of a few of them stay finite
+MAX_MAGNITUDE = 1e150
+_ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
+BUILTIN_EXAMPLES = ("example1", "example2")
+
+
+class MechanismError(ValueError):
+    """A mechanism or an input that cannot be used; the message names the field."""
+
+
+@dataclass(frozen=True)
+class Mechanism:
+    """Design and inputs of one 3-PPS; arrays are float, angles in radians."""
+
+    A: np.ndarray  # (3, 3) base points A_i, one per row
+    Z: np.ndarray  # (3, 3) unit prismatic axes z_i
+    gamma: np.ndarray  # (3,) angles gamma_i
+    d: np.ndarray  # (3,) platform sides d1 = |B1B2|, d2 = |B2B3|, d3 = |B3B1|
+    inputs: np.ndarray | None = None  # (3,) values of the actuated joints, if given
+    actuated: str = "l"  # which joint of each limb is actuated: "l" or "t"
+    X: np.ndarray | None = None  # (3, 3) explicit x_i axes, else the default rule
+    name: str = "mechanism"
+    frames: np.ndarray = field(init=False, repr=False, compare=False)  # (3, 3, 3) rows x_i, y_i, z_i
+
+    def __post_init__(self) -> None:
+        if self.actuated not in ACTUATED:
+            raise MechanismError(f"actuated: must be 'l' or 't', got {self.actuated!r}")
+        object.__setattr__(self, "frames", limb_frames(self.Z, self.X))
+
+    def with_inputs(self, values: Any) -> Mechanism:
+        """The same design with the actuated joints at ``values`` (validated).  A copy,
+        not a new mechanism: the limb frames, which depend on the design only, are kept."""
+        moved = copy.copy(self)
+        object.__setattr__(moved, "inputs", _vector(values, self.actuated, positive=False))
+        return moved
+
+    def lines(self, inputs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Points ``P_i`` and unit directions ``u_i`` of the lines ``B_i = P_i + lambda_i u_i``
+        that the inputs leave (``lambda_i``: the passive joints).  ``inputs`` (..., 3)
+        default to the mechanism's; the result has shape (..., 3, 3)."""
+        if inputs is None:
+            if self.inputs is None:
+                flag = "--l L1 L2 L3" if self.actuated == "l" else "--t T1 T2 T3"
+                raise MechanismError(f"{self.actuated}: no inputs given (set {self.actuated} in the file or pass {flag})")
+            inputs = self.inputs
+        w, z = self.axes()
+        moving, fixed = (w, z) if self.actuated == "l" else (z, w)
+        P = self.A + np.asarray(inputs, dtype=float)[..., :, None] * moving
+        return P, np.broadcast_to(fixed, P.shape)
+
+    def axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """``w_i = cos gamma_i x_i + sin gamma_i y_i`` and ``z_i`` (rows, (3, 3) each): the
+        axes of the two prismatic joints of every limb."""
+        x, y, z = self.frames[:, 0], self.frames[:, 1], self.frames[:, 2]
+        return np.cos(self.gamma)[:, None] * x + np.sin(self.gamma)[:, None] * y, z
+
+    def joints(self, passive: np.ndarray, inputs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``(t, l)`` of every limb from the passive joints and the inputs (broadcast)."""
+        inputs = np.broadcast_to(self.inputs if inputs is None else inputs, np.shape(passive))
+        return (passive, inputs) if self.actuated == "l" else (inputs, passive)
+
+
+def _number(value: Any, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise MechanismError(f"{name}: expected a number, got {type(value).__name__} {value!r}")
+    try:
+        out = float(value)
+    except OverflowError:  # an integer beyond the range of float
+        out = math.inf
+    if not math.isfinite(out):
+        raise MechanismError(f"{name}: must be finite, got {value!r:.40}")
+    if abs(out) > MAX_MAGNITUDE:
+        raise MechanismError(f"{name}: must be at most {MAX_MAGNITUDE:g} in magnitude (its square would overflow "
+                             f"where it meets the others), got {out:g}")
+    return out
+
+
+def _vector(value: Any, name: str, positive: bool) -> np.ndarray:
+    if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 3:
+        raise MechanismError(f"{name}: expected a list of 3 numbers, got {value!r}")
+    out = np.array([_number(v, f"{name}[{i}]") for i, v in enumerate(value)])
+    if positive:
+        for i, v in enumerate(out):
+            if v <= 0:
+                raise MechanismError(f"{name}[{i}]: must be positive, got {v:g}")
+    return out
+
+
+def _matrix(value: Any, name: str) -> np.ndarray:
+    if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 3:
+        raise MechanismError(f"{name}: expected 3 rows of 3 numbers, got {value!r}")
+    return np.array([_vector(row, f"{name}[{i}]", positive=False) for i, row in enumerate(value)])
+
+
+def _unit_rows(m: np.ndarray, name: str) -> np.ndarray:
+    """Rows normalised; a direction has no scale, so each row is first divided by its
+    largest entry (no overflow, no absolute threshold): only an all-zero row is refused."""
+    out = np.empty_like(m)
+    for i, row in enumerate(m):
+        top = np.max(np.abs(row))
+        if top == 0:
+            raise MechanismError(f"{name}[{i}]: axis is zero")
+        row = row / top
+        out[i] = row / np.linalg.norm(row)
+    return out
+
+
+def _triangle(d: np.ndarray) -> np.ndarray:
+    """``d`` when the sides make a proper triangle; the platform's joints are never collinear."""
+    for k, name in enumerate(("d1", "d2", "d3")):
+        if d[k] >= d[(k + 1) % 3] + d[(k + 2) % 3]:
+            raise MechanismError(f"d: the sides {d[0]:g}, {d[1]:g}, {d[2]:g} make no triangle "
+                                 f"({name} is not less than the sum of the other two)")
+    return d
+
+
+def mechanism_from_dict(data: dict[str, Any], name: str = "mechanism") -> Mechanism:
+    """Build and validate a :class:`Mechanism` from the TOML format of geometry.md."""
+    unknown = sorted(set(data) - _KEYS)
+    if unknown:
+        key = unknown[0] if unknown[0].isprintable() else repr(unknown[0])
+        raise MechanismError(f"{key}: unknown key (allowed: {', '.join(sorted(_KEYS))})")
+    for key in ("A", "Z", "gamma", "d"):
+        if key not in data:
+            raise MechanismError(f"{key}: missing")
+    unit = data.get("angle_unit", "deg")
+    if not isinstance(unit, str) or unit not in _ANGLE_UNITS:
+        raise MechanismError(f"angle_unit: must be 'deg' or 'rad', got {unit!r}")
+    actuated = data.get("actuated", "l")
+    if not isinstance(actuated, str) or actuated not in ACTUATED:  # checked here too: the message below needs a valid value
+        raise MechanismError(f"actuated: must be 'l' or 't', got {actuated!r}")
+    idle = "t" if actuated == "l" else "l"
+    if idle in data:
+        raise MechanismError(f"{idle}: given, but the actuated joints are {actuated} (set actuated = \"{idle}\")")
+    label = data.get("name", name)
+    if not isinstance(label, str):
+        raise MechanismError(f"name: expected a string, got {label!r}")
+    Z = _unit_rows(_matrix(data["Z"], "Z"), "Z")
+    X = None
+    if "X" in data:
+        X = _unit_rows(_matrix(data["X"], "X"), "X")
+        for i in range(3):
+            if abs(X[i] @ Z[i]) > 1e-9:
+                raise MechanismError(f"X[{i}]: not perpendicular to Z[{i}] (dot product {X[i] @ Z[i]:.3g})")
+    mech = Mechanism(
+        A=_matrix(data["A"], "A"),
+        Z=Z,
+        gamma=_vector(data["gamma"], "gamma", positive=False) * _ANGLE_UNITS[unit],
+        d=_triangle(_vector(data["d"], "d", positive=True)),
+        actuated=actuated,
+        X=X,
+        name=label,
+    )
+    return mech.with_inputs(data[actuated]) if actuated in data else mech
+
+
+def load_mechanism(source: str | Path) -> Mechanism:
+    """Load a mechanism file, or a built-in example by name (``example1``, ``example2``)."""
+    if str(source) in BUILTIN_EXAMPLES and not Path(source).exists():
+        text = resources.files("ppsfda_fast").joinpath("examples", f"{source}.toml").read_text()
+        name = str(source)
+    else:
+        path = Path(source)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise MechanismError(f"{path}: cannot read ({exc.__class__.__name__}: {exc})") from None
+        name = path.stem
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise MechanismError(f"{name}: not valid TOML ({exc})") from None
+    return mechanism_from_dict(data, name)
