@@ -129,9 +129,8 @@ def test_ppsfda_subcommand_forwards_its_options():
 BLOCKED = """
 import sys
 sys.modules["sympy"] = None
-import click
-from ppsfda_fast.cli.appendix_command import appendix_diff_command
-click.Group("ppsfda", commands=[appendix_diff_command])(["appendix-diff"])
+from ppsfda_fast.cli.main import main
+main(["appendix-diff"])
 """
 
 
@@ -139,4 +138,4 @@ def test_ppsfda_subcommand_without_sympy_says_what_it_needs(tmp_path):
     out = subprocess.run([sys.executable, "-c", BLOCKED], capture_output=True, text=True, cwd=tmp_path)
     assert out.returncode == 2
     assert out.stdout == ""
-    assert out.stderr.count("\n") == 1 and "derive/ and the [derive] extra" in out.stderr
+    assert out.stderr.count("\n") == 1 and "needs the derive extra (pip install 'ppsfda[derive]')" in out.stderr

@@ -95,14 +95,14 @@ def test_paper_back_substitution_gives_the_modes():
     """The paper's back substitution (Eqs. 27, 28, 33, 35: B3 from the point pair, B1 from
     the 4-blade) at each real mode's t2 of Example 2 gives that mode's t1 and t3."""
     from ppsfda_fast import solve
-    from ppsfda_fast.engine import cga
+    from ppsfda_fast.engine import cga_path
 
     mech = load_mechanism("example2")
     P, _ = mech.lines()
     solution = solve(mech)
     assert len(solution.poses) == 8
     t2 = np.array([p.t[1] for p in solution.poses])
-    params = np.repeat(cga.parameters_from_lines(P[None], mech.d[None]), len(t2), axis=1)
-    travels, real = cga.back_substitute(t2, params, np.full(len(t2), 1e-9))
+    params = np.repeat(cga_path.parameters_from_lines(P[None], mech.d[None]), len(t2), axis=1)
+    travels, real = cga_path.back_substitute(t2, params, np.full(len(t2), 1e-9))
     assert real.all()
     np.testing.assert_allclose(travels, [p.t for p in solution.poses], atol=1e-8)

@@ -10,7 +10,7 @@ from ppsfda_fast import load_mechanism, solve
 from ppsfda_fast.cli.main import main
 from ppsfda_fast.generated import cga_octic as cga_generated
 from ppsfda_fast.model.mechanism import Mechanism
-from ppsfda_fast.engine.roots import DegenerateError
+from ppsfda_fast.errors import DegenerateError
 
 PAPER = load_mechanism("example2")
 

@@ -17,7 +17,8 @@ import pytest
 from ppsfda_fast import load_mechanism
 from ppsfda_fast.engine import compiled
 from ppsfda_tools.bench import random_inputs
-from ppsfda_fast.engine.modes import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, find_modes
+from ppsfda_fast.engine.modes import find_modes
+from ppsfda_fast.generated.contracts import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT
 from ppsfda_tools.sweep import DRAWS, decode, problems, solve_rows
 
 ENGINES = ["numpy", "compiled"] if compiled.AVAILABLE else ["numpy"]
@@ -70,7 +71,7 @@ def test_both_engines_decide_the_same_rows_the_same_way():
     assert np.array_equal(a.n_real, b.n_real)
     assert np.mean(a.path == b.path) >= 0.999
     for k in range(n):  # modes sharing t2 (symmetric designs) are ordered by rounding: compare as sets
-        ta, tb = a.travels[k, a.real[k]], b.travels[k, b.real[k]]
+        ta, tb = a.passive[k, a.real[k]], b.passive[k, b.real[k]]
         scale = max(np.abs(d[k]).max(), np.abs(ta).max(initial=0.0))
         for mode in ta:
             assert np.min(np.abs(tb - mode).max(axis=1)) <= 1e-9 * scale

@@ -43,7 +43,7 @@ from click.testing import CliRunner
 from ppsfda_fast.cli.main import main
 from ppsfda_fast.model.frames import limb_frames
 from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES, Mechanism, MechanismError, load_mechanism, mechanism_from_dict
-from ppsfda_fast.engine.cga import METHODS
+from ppsfda_fast.engine.cga_path import METHODS
 
 SEED = 20190606
 CLI_CASES = 2000

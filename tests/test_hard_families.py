@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 from msolve_reference import MSOLVE, real_solutions
 
 from ppsfda_fast import load_mechanism
-from ppsfda_fast.engine import compiled, cga
+from ppsfda_fast.engine import compiled, cga_path
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.engine.modes import find_modes, problem_scale
 
@@ -46,7 +46,7 @@ PAPER = load_mechanism("example2")
 def solve_modes(mech: Mechanism, engine: str):
     """The modes of ``mech`` by ``engine``, as ``solve`` and ``batch`` compute them."""
     P, u = mech.lines()
-    cga = cga.uses_cga(mech, "auto")
+    cga = cga_path.uses_cga(mech, "auto")
     solver = compiled.find_modes_compiled if engine == "compiled" else find_modes
     return P, u, solver(P[None], u[None], mech.d[None], cga)
 
@@ -55,7 +55,7 @@ def assert_reference_modes(mech: Mechanism, engine: str) -> int:
     """The real modes of ``mech`` by ``engine`` are the reference's; returns their number."""
     P, u, modes = solve_modes(mech, engine)
     reference = real_solutions(P, u, mech.d)
-    got = modes.travels[0, modes.real[0]]
+    got = modes.passive[0, modes.real[0]]
     scale = float(problem_scale(P[None], mech.d[None], np.concatenate([got, reference])[None])[0])
     assert not modes.undecided[0], "the solver could not decide"
     assert len(got) == len(reference), f"{len(got)} modes reported, the reference has {len(reference)}"

@@ -7,7 +7,7 @@ from click.testing import CliRunner
 
 from derive.paper.appendix import derived_octic
 from derive.paper.tables import CLAIMED_TIMINGS, TABLE2, TABLE3
-from derive.reproduction import (
+from ppsfda_tools.reproduction import (
     REPORT,
     TIMINGS_BEGIN,
     TIMINGS_END,
@@ -29,7 +29,7 @@ def computed() -> str:
 def test_report_is_what_the_code_computes(computed):
     checked_in = REPORT.read_text(encoding="utf-8")
     assert strip_timings(checked_in) == strip_timings(computed), (
-        "docs/paper-reproduction.md has drifted: run `python -m derive.reproduction`")
+        "docs/paper-reproduction.md has drifted: run `python -m ppsfda_tools.reproduction`")
 
 
 def test_report_names_the_machine_and_every_claimed_timing():

@@ -52,7 +52,7 @@ def test_random_mechanisms_against_exact_elimination():
         df = np.sqrt(np.array(d2, dtype=float))
         modes = find_modes(Pf[None], uf[None], df[None])
         assert modes.degenerate[0] == 0
-        ours = modes.travels[0][modes.real[0]]
+        ours = modes.passive[0][modes.real[0]]
         # the known pose is among the reported modes
         assert np.min(np.max(np.abs(ours - np.array(t, dtype=float)), axis=1)) < 1e-7
         assert np.all(modes.residual[0][modes.real[0]] < 1e-9 * max(df.max(), 1))

@@ -8,7 +8,8 @@ import pytest
 
 from ppsfda_fast import load_mechanism
 from ppsfda_fast.engine import compiled, kantorovich
-from ppsfda_fast.engine.modes import PATH_DIRECT, find_modes
+from ppsfda_fast.engine.modes import find_modes
+from ppsfda_fast.generated.contracts import PATH_DIRECT
 from ppsfda_fast.engine.precondition import precondition
 
 ENGINES = ["numpy", "compiled"] if compiled.AVAILABLE else ["numpy"]
@@ -44,7 +45,7 @@ def example2_zeros():
     P, u = mech.lines()
     pre = precondition(P[None], u[None], mech.d[None])
     modes = find_modes(P[None], u[None], mech.d[None])
-    tau = (modes.travels[0] - pre.shift[0]) / pre.factor[0]
+    tau = (modes.passive[0] - pre.shift[0]) / pre.factor[0]
     return pre, tau
 
 

@@ -16,8 +16,6 @@ SciPy and SymPy are optional: without them their rows are skipped with a note.
 from __future__ import annotations
 
 import datetime
-import os
-import platform
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -28,16 +26,19 @@ from typing import TYPE_CHECKING, TypeVar
 import click
 import numpy as np
 
-from ppsfda_fast.engine import compiled, invariants, kantorovich
 from ppsfda_fast.api.batch import CHUNK, BatchResult, solve_batch
+from ppsfda_fast.api.solve import solve
+from ppsfda_fast.engine import compiled, invariants, kantorovich
+from ppsfda_fast.engine.branches import best_start, branch_starts, every_branch
 from ppsfda_fast.engine.certify import certify_problem
-from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
-from ppsfda_fast.engine.modes import (PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, best_start, branch_starts,
-                               coordinate_error, every_branch, find_modes, octic_roots)
-from ppsfda_fast.engine.equations import SIDES, distance_equations, polish_travels
+from ppsfda_fast.engine.equations import distance_equations, polish_travels
+from ppsfda_fast.engine.float_path import coordinate_error, octic_roots
+from ppsfda_fast.engine.modes import find_modes
 from ppsfda_fast.engine.precondition import precondition
 from ppsfda_fast.engine.roots import batched_roots
-from ppsfda_fast.api.solve import solve
+from ppsfda_fast.generated.contracts import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, SIDES
+from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
+from ppsfda_tools.machine import machine
 
 if TYPE_CHECKING:
     import sympy
@@ -414,35 +415,6 @@ def time_split(sizes: Sizes = FULL, seed: int = SEED) -> list[Stage]:
     for name, (seconds, _) in best_of_each(fallbacks, 1).items():
         out.append(Stage("one row", f"{name}, per row (on {few} rows)", seconds / few, 0.0))
     return out
-
-
-def _version(module: str) -> str:
-    try:
-        return __import__(module).__version__
-    except ImportError:
-        return "not installed"
-
-
-def machine() -> dict[str, str]:
-    """CPU model, cores, load, Python and library versions, whether the extension is built."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as info:
-            cpu = next((line.split(":", 1)[1].strip() for line in info if line.startswith("model name")), cpu)
-    except OSError:
-        pass
-    load = ", ".join(f"{v:.2f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "unknown"
-    return {
-        "CPU": cpu,
-        "logical cores": str(os.cpu_count()),
-        "load average (1, 5, 15 min) at the end": load,
-        "OS": platform.platform(),
-        "Python": platform.python_version(),
-        "NumPy": np.__version__,
-        "SciPy": _version("scipy"),
-        "SymPy": _version("sympy"),
-        "compiled extension": "built" if compiled.AVAILABLE else "not built",
-    }
 
 
 def _duration(seconds: float) -> str:

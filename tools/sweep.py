@@ -38,20 +38,16 @@ from dataclasses import asdict, dataclass, field, fields, replace
 import click
 import numpy as np
 
-from ppsfda_fast.engine import certify, compiled, cga
-from ppsfda_fast.api.batch import CHUNK, ENGINES, engine_in_use
+from ppsfda_fast.api.batch import CHUNK
+from ppsfda_fast.engine import cga_path, certify, compiled
+from ppsfda_fast.engine.choice import ENGINES, engine_in_use, mode_finder
 from ppsfda_fast.cli.support import refusals
-from ppsfda_fast.model.mechanism import Mechanism, MechanismError
-from ppsfda_fast.engine.modes import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, Modes, find_modes, problem_scale
+from ppsfda_fast.errors import InputError
+from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.engine.modes import Modes, merge_rows, problem_scale
+from ppsfda_fast.generated.contracts import (MISS_TOL, PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, RESIDUAL_GOAL,
+                                             RESIDUAL_TOL, SAME_POSE_TOL)
 
-#: the known pose is found when a reported mode is within this, relative to the scale
-MISS_TOL = 1e-7
-#: a reported mode with a residual above this, relative to the scale, is false
-RESIDUAL_TOL = 1e-9
-#: two reported modes closer than this, relative to the platform's largest side, are one pose reported twice
-SAME_POSE_TOL = 1e-7
-#: the issue's goal for the largest relative residual
-RESIDUAL_GOAL = 1e-12
 #: rows compared with the certified count unless ``exact``
 SUBSAMPLE = 1000
 #: share of rows on the paper base (l actuated, solved by the CGA octic)
@@ -271,24 +267,13 @@ FAMILIES = {
 }
 
 
-def _merge(n: int, parts: list[tuple[np.ndarray, Modes]]) -> Modes:
-    """One :class:`Modes` of ``n`` rows from the modes of row subsets."""
-    merged = {}
-    for f in fields(Modes):
-        first = getattr(parts[0][1], f.name)
-        merged[f.name] = np.empty((n, *first.shape[1:]), dtype=first.dtype)
-        for rows, part in parts:
-            merged[f.name][rows] = getattr(part, f.name)
-    return Modes(**merged)
-
-
 def solve_rows(draws: Draws, P: np.ndarray, u: np.ndarray, d: np.ndarray, engine: str) -> Modes:
     """The modes of every row, vectorised: the paper-base rows with the CGA octic's
     parameters, the others by the universal octic (``solve(method="auto")``'s choice)."""
-    solver = compiled.find_modes_compiled if engine == "compiled" else find_modes
+    solver = mode_finder(engine)
     on_base = np.zeros(len(draws.rows), dtype=bool)
     for k in np.flatnonzero(np.all(draws.A == 0, axis=(1, 2))):  # only these can be on the paper base
-        on_base[k] = cga.uses_cga(draws.mechanism(k, d[k]), "auto")
+        on_base[k] = cga_path.uses_cga(draws.mechanism(k, d[k]), "auto")
     parts = []
     cga = np.flatnonzero(on_base)
     if cga.size:
@@ -296,7 +281,7 @@ def solve_rows(draws: Draws, P: np.ndarray, u: np.ndarray, d: np.ndarray, engine
     rest = np.flatnonzero(~on_base)
     if rest.size:
         parts.append((rest, solver(P[rest], u[rest], d[rest])))
-    return _merge(len(draws.rows), parts)
+    return merge_rows(len(draws.rows), parts)
 
 
 @dataclass(frozen=True)
@@ -312,15 +297,15 @@ class Checks:
 def check(modes: Modes, passive: np.ndarray, P: np.ndarray, d: np.ndarray, known: bool = True) -> Checks:
     """Missed and false modes and relative residuals of every row (relative to a scale that
     includes the travels).  ``known``: the known pose is a mode (not for the folds)."""
-    scale = problem_scale(P, d, np.where(modes.real[..., None], modes.travels, np.nan))
+    scale = problem_scale(P, d, np.where(modes.real[..., None], modes.passive, np.nan))
     real = modes.real
     with np.errstate(invalid="ignore"):
-        gap = np.where(real, np.max(np.abs(modes.travels - passive[:, None]), axis=-1), np.inf)
+        gap = np.where(real, np.max(np.abs(modes.passive - passive[:, None]), axis=-1), np.inf)
         missed = ~(gap.min(axis=1) <= MISS_TOL * scale) & known
         relative = modes.residual / scale[:, None]
         relative_raw = modes.residual_raw / scale[:, None]
         bad = real & ~(relative <= RESIDUAL_TOL)
-        pair = np.max(np.abs(modes.travels[:, :, None] - modes.travels[:, None, :]), axis=-1)
+        pair = np.max(np.abs(modes.passive[:, :, None] - modes.passive[:, None, :]), axis=-1)
     platform = d.max(axis=1)  # two modes are one pose when closer than a fraction of the platform
     same = (pair <= SAME_POSE_TOL * platform[:, None, None]) & real[:, :, None] & real[:, None, :]
     repeated = (same & np.triu(np.ones((8, 8), dtype=bool), k=1)[None]).any(axis=1)  # mode j repeats an earlier k
@@ -385,7 +370,7 @@ class Chunk:
         real = self.modes.real[k]
         return {"row": int(self.draws.rows[k]), "mechanism": self.draws.as_dict(k, self.d[k]),
                 "passive": self.draws.passive[k].tolist(), "P": self.P[k].tolist(), "u": self.u[k].tolist(),
-                "d": self.d[k].tolist(), "reported": self.modes.travels[k][real].tolist(),
+                "d": self.d[k].tolist(), "reported": self.modes.passive[k][real].tolist(),
                 "residual": self.modes.residual[k][real].tolist(), **extra}
 
 
@@ -436,7 +421,7 @@ class _Tally:
             if not proved.certified:
                 self.counts["exact_skipped"] += 1
                 continue
-            count = len(proved.travels)
+            count = len(proved.passive)
             if count != modes.n_real[k]:
                 self.counts["exact_mismatches"] += 1
                 if len(self.examples["count mismatch"]) < EXAMPLES:
@@ -454,9 +439,9 @@ def run_sweep(n: int, seed: int, engine: str = "auto", chunk: int = CHUNK, subsa
     with the modes the exact path proves, and so are the rows the floating-point path
     did not decide and those with an odd number of real modes."""
     if family not in FAMILIES:
-        raise MechanismError(f"family: must be one of {', '.join(FAMILIES)}, got {family!r}")
+        raise InputError(f"family: must be one of {', '.join(FAMILIES)}, got {family!r}")
     if n < 1 or chunk < 1 or subsample < 0:
-        raise MechanismError(f"n, chunk, subsample: need n >= 1, chunk >= 1, subsample >= 0, "
+        raise InputError(f"n, chunk, subsample: need n >= 1, chunk >= 1, subsample >= 0, "
                              f"got {n}, {chunk}, {subsample}")
     used = engine_in_use(engine)
     rng = np.random.default_rng(seed)

@@ -11,11 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ppsfda_fast.engine import compiled, cga
-from ppsfda_fast.model.mechanism import Mechanism, MechanismError
-from ppsfda_fast.engine.modes import find_modes
-
-ENGINES = ("auto", "compiled", "numpy")
+from ppsfda_fast.engine import cga_path
+from ppsfda_fast.engine.choice import mode_finder
+from ppsfda_fast.errors import InputError
+from ppsfda_fast.model.mechanism import Mechanism
 
 #: rows solved together; about 25 kB of working memory per row
 CHUNK = 20_000
@@ -31,7 +30,7 @@ class BatchResult:
     l: np.ndarray  # (N, 8, 3)
     B: np.ndarray  # (N, 8, 3, 3)
     residual: np.ndarray  # (N, 8)
-    degenerate: np.ndarray  # (N,) int, a key of ppsfda_fast.engine.modes.DEGENERATE
+    degenerate: np.ndarray  # (N,) int, a DEGENERATE_* code of ppsfda_fast.generated.contracts
     method: np.ndarray  # (N,) str
 
 
@@ -39,23 +38,14 @@ def as_inputs(values: np.ndarray, name: str = "inputs") -> np.ndarray:
     """Validate an ``(N, 3)`` array of finite inputs."""
     raw = np.asarray(values)
     if raw.dtype.kind not in "iuf":
-        raise MechanismError(f"{name}: expected real numbers, got an array of {raw.dtype}")
+        raise InputError(f"{name}: expected real numbers, got an array of {raw.dtype}")
     a = raw.astype(float)
     if a.ndim != 2 or a.shape[1] != 3:
-        raise MechanismError(f"{name}: expected N rows of 3 values, got shape {a.shape}")
+        raise InputError(f"{name}: expected N rows of 3 values, got shape {a.shape}")
     bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
     if bad.size:
-        raise MechanismError(f"{name}: row {bad[0]} is not finite ({a[bad[0]].tolist()})")
+        raise InputError(f"{name}: row {bad[0]} is not finite ({a[bad[0]].tolist()})")
     return a
-
-
-def engine_in_use(engine: str) -> str:
-    """``"compiled"`` or ``"numpy"``: what ``engine`` (one of ``ENGINES``) runs on here."""
-    if engine not in ENGINES:
-        raise MechanismError(f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}")
-    if engine == "compiled" and not compiled.AVAILABLE:
-        raise MechanismError("engine: the compiled extension is not built (install with a C compiler)")
-    return "compiled" if engine != "numpy" and compiled.AVAILABLE else "numpy"
 
 
 def iter_batch(
@@ -67,21 +57,21 @@ def iter_batch(
 ) -> Iterator[tuple[slice, BatchResult]]:
     """Solve ``inputs`` (N, 3) chunk by chunk, yielding ``(rows, result of those rows)``."""
     inputs = as_inputs(inputs)
-    solver = compiled.find_modes_compiled if engine_in_use(engine) == "compiled" else find_modes
-    cga = cga.uses_cga(mech, method)  # refuses a method that cannot serve
+    solver = mode_finder(engine)
+    cga = cga_path.uses_cga(mech, method)  # refuses a method that cannot serve
     for start in range(0, inputs.shape[0], chunk):
         rows = slice(start, min(start + chunk, inputs.shape[0]))
         values = inputs[rows]
         P, u = mech.lines(values)
         d = np.broadcast_to(mech.d, (P.shape[0], 3))
         modes = solver(P, u, d, cga)
-        t, l = mech.joints(modes.travels, values[:, None, :])
+        t, l = mech.joints(modes.passive, values[:, None, :])
         yield rows, BatchResult(
             roots=modes.roots,
             n_real=modes.n_real,
             t=t,
             l=l,
-            B=P[:, None] + modes.travels[..., None] * u[:, None],
+            B=P[:, None] + modes.passive[..., None] * u[:, None],
             residual=modes.residual,
             degenerate=modes.degenerate,
             method=modes.method,
@@ -106,7 +96,7 @@ def solve_batch(
         if progress is not None:
             progress(rows.stop)
     if not parts:
-        raise MechanismError("inputs: no rows")
+        raise InputError("inputs: no rows")
     return BatchResult(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(BatchResult)))
 
 
@@ -126,7 +116,7 @@ def write_npz(
     inputs = as_inputs(inputs)
     n = inputs.shape[0]
     if n == 0:
-        raise MechanismError("inputs: no rows")
+        raise InputError("inputs: no rows")
     layout = {"roots": ((8,), np.complex128), "n_real": ((), np.int64), "t": ((8, 3), np.float64),
               "l": ((8, 3), np.float64), "B": ((8, 3, 3), np.float64), "residual": ((8,), np.float64),
               "degenerate": ((), np.int64)}

@@ -11,11 +11,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ppsfda_fast.engine import compiled, cga
+from ppsfda_fast.engine import cga_path
+from ppsfda_fast.engine.choice import mode_finder
 from ppsfda_fast.model.mechanism import Mechanism
-from ppsfda_fast.engine.modes import DEGENERATE, DEGENERATE_FIELDS, find_modes
+from ppsfda_fast.generated.contracts import DEGENERATE_COPLANAR, DEGENERATE_FIELDS, DEGENERATE_TEXT
 from ppsfda_fast.engine.equations import cross
-from ppsfda_fast.engine.roots import DegenerateError
+from ppsfda_fast.errors import DegenerateError
 
 
 @dataclass(frozen=True)
@@ -73,19 +74,16 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
     if inputs is not None:
         mech = mech.with_inputs(inputs)
     P, u = mech.lines()
-    cga = cga.uses_cga(mech, method)
-    if compiled.AVAILABLE and not certify:
-        modes = compiled.find_modes_compiled(P[None], u[None], mech.d[None], cga)
-    else:
-        modes = find_modes(P[None], u[None], mech.d[None], cga, certify_all=certify)
+    cga = cga_path.uses_cga(mech, method)
+    modes = mode_finder("auto", certify)(P[None], u[None], mech.d[None], cga)
     code = int(modes.degenerate[0])
-    if code > 1:
-        raise DegenerateError(f"{DEGENERATE_FIELDS[code]}: {DEGENERATE[code]}")
+    if code in DEGENERATE_FIELDS and code != DEGENERATE_COPLANAR:
+        raise DegenerateError(f"{DEGENERATE_FIELDS[code]}: {DEGENERATE_TEXT[code]}")
     notes = []
-    if code:
-        notes.append(f"{DEGENERATE[code]} ({int(modes.at_infinity[0])} of 8)")
+    if code == DEGENERATE_COPLANAR:
+        notes.append(f"{DEGENERATE_TEXT[code]} ({int(modes.at_infinity[0])} of 8)")
     real = np.flatnonzero(modes.real[0])
-    passive = modes.travels[0, real]
+    passive = modes.passive[0, real]
     B = P + passive[:, :, None] * u
     t, l = mech.joints(passive)
     rotation, position = platform_frames(B)

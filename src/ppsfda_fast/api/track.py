@@ -28,14 +28,11 @@ from pathlib import Path
 import numpy as np
 
 from ppsfda_fast.api.batch import BatchResult, as_inputs, solve_batch
-from ppsfda_fast.model.mechanism import Mechanism, MechanismError
-from ppsfda_fast.engine.modes import DEGENERATE
+from ppsfda_fast.errors import InputError
+from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.generated.contracts import CLOSE_TOL, COND_TOL, DEGENERATE_TEXT
 from ppsfda_fast.engine.equations import distance_equations
 
-#: the Jacobian's condition number above which a step is singular
-COND_TOL = 1e6
-#: another real mode closer than this (relative to the largest side d) makes a step singular
-CLOSE_TOL = 1e-6
 #: steps between two progress reports while matching
 _REPORT_EVERY = 4096
 
@@ -64,30 +61,30 @@ def read_trajectory(path: str | Path, actuated: str) -> np.ndarray:
         with open(path, newline="", encoding="utf-8") as handle:
             lines = [(n, row) for n, row in enumerate(csv.reader(handle), 1) if any(c.strip() for c in row)]
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise MechanismError(f"{path}: cannot read ({exc.__class__.__name__}: {exc})") from None
+        raise InputError(f"{path}: cannot read ({exc.__class__.__name__}: {exc})") from None
     if not lines:
-        raise MechanismError(f"{path}: empty (expected a header naming {expected}, then rows)")
+        raise InputError(f"{path}: empty (expected a header naming {expected}, then rows)")
     line, header = lines[0]
     header = [c.strip().lower() for c in header]
     if sorted(header) != names:
         other = "t" if actuated == "l" else "l"
         hint = f"; the actuated joints are {actuated}" if sorted(header) == [f"{other}{i}" for i in (1, 2, 3)] else ""
-        raise MechanismError(f"{path}: line {line}: header must name {expected}, got {', '.join(header)!r}{hint}")
+        raise InputError(f"{path}: line {line}: header must name {expected}, got {', '.join(header)!r}{hint}")
     if len(lines) == 1:
-        raise MechanismError(f"{path}: no rows after the header")
+        raise InputError(f"{path}: no rows after the header")
     order = [header.index(name) for name in names]
     rows = []
     for line, row in lines[1:]:
         if len(row) != 3:
-            raise MechanismError(f"{path}: line {line}: expected 3 values ({expected}), got {len(row)}")
+            raise InputError(f"{path}: line {line}: expected 3 values ({expected}), got {len(row)}")
         values = []
         for name, k in zip(names, order):
             try:
                 values.append(float(row[k]))
             except ValueError:
-                raise MechanismError(f"{path}: line {line}: {name} is not a number ({row[k].strip()!r})") from None
+                raise InputError(f"{path}: line {line}: {name} is not a number ({row[k].strip()!r})") from None
             if not np.isfinite(values[-1]):
-                raise MechanismError(f"{path}: line {line}: {name} is not finite ({row[k].strip()!r})")
+                raise InputError(f"{path}: line {line}: {name} is not finite ({row[k].strip()!r})")
         rows.append(values)
     return np.array(rows)
 
@@ -97,10 +94,10 @@ def start_slot(B: np.ndarray, n_real: int, index: int | None = None, pose: np.nd
     ``index`` (counted from 0, as ``Solution.poses``), else the one nearest ``pose``
     (3, 3), else the first."""
     if n_real == 0:
-        raise MechanismError("inputs: the first step has no real assembly mode")
+        raise InputError("inputs: the first step has no real assembly mode")
     if index is not None:
         if not 0 <= index < n_real:
-            raise MechanismError(f"start index: {index} is out of range "
+            raise InputError(f"start index: {index} is out of range "
                                  f"(the first step has {n_real} real modes: 0..{n_real - 1})")
         return index
     if pose is not None:
@@ -150,7 +147,7 @@ def _follow(result: BatchResult, inputs: np.ndarray, first: int,
         slot = _match(dist, slots[k - 1]) if current else None
         if slot is None:
             if result.degenerate[k]:
-                return slots, {k: f"degenerate octic ({DEGENERATE[int(result.degenerate[k])]}); tracking stops"}
+                return slots, {k: f"degenerate octic ({DEGENERATE_TEXT[int(result.degenerate[k])]}); tracking stops"}
             return slots, {k: f"fold between steps {k - 1} and {k}: the tracked mode meets another and leaves "
                               f"the real modes ({previous} -> {current} real modes); tracking stops"}
         slots.append(slot)

@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from ppsfda_fast.api.batch import iter_batch
-from ppsfda_fast.model.mechanism import Mechanism, MechanismError
+from ppsfda_fast.errors import InputError
+from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.viz.plot import Picture, new_figure, save_png
 
 #: size of the map picture, inches
@@ -43,21 +44,21 @@ def parse_range(text: str, name: str) -> np.ndarray:
     """``"A:B:N"``: ``N >= 2`` values from ``A`` to ``B`` inclusive (``A != B``)."""
     parts = text.split(":")
     if len(parts) != 3:
-        raise MechanismError(f"{name}: expected a range A:B:N (e.g. 0:15:151), got {text!r}")
+        raise InputError(f"{name}: expected a range A:B:N (e.g. 0:15:151), got {text!r}")
     try:
         low, high = float(parts[0]), float(parts[1])
     except ValueError:
-        raise MechanismError(f"{name}: A and B of A:B:N must be numbers, got {text!r}") from None
+        raise InputError(f"{name}: A and B of A:B:N must be numbers, got {text!r}") from None
     try:
         count = int(parts[2])
     except ValueError:
-        raise MechanismError(f"{name}: N of A:B:N must be an integer, got {parts[2]!r}") from None
+        raise InputError(f"{name}: N of A:B:N must be an integer, got {parts[2]!r}") from None
     if not (np.isfinite(low) and np.isfinite(high)):
-        raise MechanismError(f"{name}: A and B of A:B:N must be finite, got {text!r}")
+        raise InputError(f"{name}: A and B of A:B:N must be finite, got {text!r}")
     if not 2 <= count <= MAX_POINTS:
-        raise MechanismError(f"{name}: N of A:B:N must be from 2 to {MAX_POINTS}, got {count}")
+        raise InputError(f"{name}: N of A:B:N must be from 2 to {MAX_POINTS}, got {count}")
     if low == high:
-        raise MechanismError(f"{name}: A and B of A:B:N must differ, got {text!r}")
+        raise InputError(f"{name}: A and B of A:B:N must differ, got {text!r}")
     return np.linspace(low, high, count)
 
 
@@ -73,7 +74,7 @@ def count_map(
     ``axes[1]``), the third input at ``fixed``; solved chunk by chunk.
     ``progress`` is called with the fraction of the grid done."""
     if len(set(axes)) != 2 or not set(axes) <= {0, 1, 2}:
-        raise MechanismError(f"axes: two different limbs out of 0, 1, 2, got {axes}")
+        raise InputError(f"axes: two different limbs out of 0, 1, 2, got {axes}")
     third = ({0, 1, 2} - set(axes)).pop()
     grid = np.empty((len(x), len(y), 3))
     grid[..., axes[0]], grid[..., axes[1]] = np.meshgrid(x, y, indexing="ij")

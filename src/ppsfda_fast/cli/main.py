@@ -14,15 +14,13 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ppsfda_fast.cli.appendix_command import appendix_diff_command
-from ppsfda_fast.api.batch import ENGINES, as_inputs, write_npz
-from ppsfda_tools.bench import bench_command
-from ppsfda_fast.cli.support import OneLineErrors, mechanism_with_inputs, progress_bar, refusals, write_output
-from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES, MechanismError
-from ppsfda_fast.engine.cga import METHODS
+from ppsfda_fast.api.batch import as_inputs, write_npz
 from ppsfda_fast.api.solve import Solution, solve
-from ppsfda_tools.sweep import sweep_command
-from ppsfda_fast.cli.viz_commands import map_command, plot_command, track_command
+from ppsfda_fast.cli.support import OneLineErrors, mechanism_with_inputs, progress_bar, refusals, write_output
+from ppsfda_fast.engine.cga_path import METHODS
+from ppsfda_fast.engine.choice import ENGINES
+from ppsfda_fast.errors import InputError
+from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES
 
 
 def solution_to_json(solution: Solution) -> dict:
@@ -62,7 +60,19 @@ def _table(name: str, solution: Solution) -> str:
     return "\n".join(lines)
 
 
-@click.group(cls=OneLineErrors)
+#: commands whose modules load only when they run (pictures need matplotlib, the tools
+#: SciPy and SymPy): name -> (module, attribute)
+LAZY_COMMANDS = {
+    "plot": ("ppsfda_fast.cli.viz_commands", "plot_command"),
+    "track": ("ppsfda_fast.cli.viz_commands", "track_command"),
+    "map": ("ppsfda_fast.cli.viz_commands", "map_command"),
+    "appendix-diff": ("ppsfda_fast.cli.appendix_command", "appendix_diff_command"),
+    "bench": ("ppsfda_tools.bench", "bench_command"),
+    "sweep": ("ppsfda_tools.sweep", "sweep_command"),
+}
+
+
+@click.group(cls=OneLineErrors, lazy_commands=LAZY_COMMANDS)
 def main() -> None:
     """Forward displacement analysis of 3-PPS parallel mechanisms (Huang, Ma, Su 2019)."""
 
@@ -107,9 +117,9 @@ def read_inputs(path: Path) -> np.ndarray:
                 warnings.simplefilter("ignore")
                 values = np.loadtxt(path, delimiter=",", skiprows=header, ndmin=2)
         else:
-            raise MechanismError(f"--inputs: {path} is neither .npy nor .csv")
+            raise InputError(f"--inputs: {path} is neither .npy nor .csv")
     except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise MechanismError(f"--inputs: cannot read {path} ({exc.__class__.__name__}: {exc})") from None
+        raise InputError(f"--inputs: cannot read {path} ({exc.__class__.__name__}: {exc})") from None
     return as_inputs(values, "--inputs")
 
 
@@ -140,6 +150,3 @@ def examples_command() -> None:
     for name in BUILTIN_EXAMPLES:
         click.echo(name)
 
-
-for command in (plot_command, track_command, map_command, appendix_diff_command, bench_command, sweep_command):
-    main.add_command(command)

@@ -7,15 +7,17 @@ exits with code 2; nothing is written.
 
 from __future__ import annotations
 
+import importlib
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import click
 
-from ppsfda_fast.model.mechanism import Mechanism, MechanismError, load_mechanism
-from ppsfda_fast.engine.roots import DegenerateError
+from ppsfda_fast.errors import InputError, PpsfdaError
+from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
 
 
 def fail(message: str) -> None:
@@ -28,7 +30,23 @@ def fail(message: str) -> None:
 
 class OneLineErrors(click.Group):
     """A command group whose usage errors (a value click itself refuses, an unknown
-    option) are one ``error:`` line and exit code 2, like every other refusal."""
+    option) are one ``error:`` line and exit code 2, like every other refusal.
+
+    ``lazy_commands`` (name -> (module, attribute)) are imported when they are run or
+    listed, not when the group is: ``ppsfda solve`` loads neither matplotlib nor the tools."""
+
+    def __init__(self, *args: Any, lazy_commands: dict[str, tuple[str, str]] | None = None, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.lazy_commands = dict(lazy_commands or {})
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted([*super().list_commands(ctx), *self.lazy_commands])
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name in self.lazy_commands:
+            module, attribute = self.lazy_commands[cmd_name]
+            return getattr(importlib.import_module(module), attribute)
+        return super().get_command(ctx, cmd_name)
 
     def main(self, *args, **kwargs):  # noqa: D102 (click's signature)
         kwargs["standalone_mode"] = False
@@ -64,7 +82,7 @@ def refusals() -> Iterator[None]:
     """Turn bad input into the command line's one-line error and exit code 2."""
     try:
         yield
-    except (MechanismError, DegenerateError, ImportError) as exc:
+    except (PpsfdaError, ImportError) as exc:
         fail(str(exc))
 
 
@@ -84,7 +102,7 @@ def mechanism_with_inputs(source: str, l: Sequence[float] | None = None, t: Sequ
     for flag, values in (("l", l), ("t", t)):
         if values is not None:
             if mech.actuated != flag:
-                raise MechanismError(f"--{flag}: the actuated joints of {mech.name!r} are {mech.actuated}")
+                raise InputError(f"--{flag}: the actuated joints of {mech.name!r} are {mech.actuated}")
             mech = mech.with_inputs(list(values))
     return mech
 
@@ -94,6 +112,6 @@ def write_output(out: Path, flag: str, writer: Callable[[Path], object]) -> obje
     try:
         return writer(out)
     except OSError as exc:
-        raise MechanismError(f"{flag}: cannot write {out} ({exc.__class__.__name__}: {exc.strerror or exc})") from None
+        raise InputError(f"{flag}: cannot write {out} ({exc.__class__.__name__}: {exc.strerror or exc})") from None
 
 

@@ -13,7 +13,8 @@ import click
 import numpy as np
 
 from ppsfda_fast.cli.support import mechanism_with_inputs, progress_bar, refusals, write_output
-from ppsfda_fast.model.mechanism import Mechanism, MechanismError
+from ppsfda_fast.errors import InputError
+from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.viz.plot import plot_modes
 from ppsfda_fast.api.track import json_text, read_trajectory, track, track_to_json
 from ppsfda_fast.api.workmap import count_map, parse_range, render_map, save_npz
@@ -48,7 +49,7 @@ def track_command(mechanism: str, inputs_path: Path, out: Path, start_index: int
     the pose; steps where it meets another mode are marked as singularities."""
     with refusals():
         if start_index is not None and start_pose is not None:
-            raise MechanismError("--start-index, --start-pose: give one of them, not both")
+            raise InputError("--start-index, --start-pose: give one of them, not both")
         mech = mechanism_with_inputs(mechanism)
         inputs = read_trajectory(inputs_path, mech.actuated)
         pose = None if start_pose is None else np.reshape(start_pose, (3, 3))
@@ -67,25 +68,25 @@ def _grid(mech: Mechanism, given: dict[str, str | None]) -> tuple[tuple[int, int
     """The two ranged inputs (0-based limbs), their values, and the third, fixed input."""
     for name, value in given.items():
         if value is not None and name[0] != mech.actuated:
-            raise MechanismError(f"--{name}: the actuated joints of {mech.name} are {mech.actuated}")
+            raise InputError(f"--{name}: the actuated joints of {mech.name} are {mech.actuated}")
     names = [f"{mech.actuated}{i}" for i in (1, 2, 3)]
     ranged = [k for k, name in enumerate(names) if ":" in (given[name] or "")]
     if len(ranged) != 2:
-        raise MechanismError(f"{', '.join('--' + n for n in names)}: give a range A:B:N for exactly two of them "
+        raise InputError(f"{', '.join('--' + n for n in names)}: give a range A:B:N for exactly two of them "
                              f"(got {len(ranged)})")
     third = ({0, 1, 2} - set(ranged)).pop()
     flag, value = f"--{names[third]}", given[names[third]]
     if value is None:
         if mech.inputs is None:
-            raise MechanismError(f"{flag}: not given, and {mech.name} has no inputs")
+            raise InputError(f"{flag}: not given, and {mech.name} has no inputs")
         fixed = float(mech.inputs[third])
     else:
         try:
             fixed = float(value)
         except ValueError:
-            raise MechanismError(f"{flag}: expected a number, got {value!r}") from None
+            raise InputError(f"{flag}: expected a number, got {value!r}") from None
         if not np.isfinite(fixed):
-            raise MechanismError(f"{flag}: must be finite, got {value!r}")
+            raise InputError(f"{flag}: must be finite, got {value!r}")
     return (ranged[0], ranged[1]), [parse_range(given[names[k]], f"--{names[k]}") for k in ranged], fixed
 
 
@@ -104,7 +105,7 @@ def map_command(mechanism: str, out: Path, **given: str | None) -> None:
     fixed, by default at the file's value): a heat map with the singularity curves."""
     with refusals():
         if out.suffix.lower() == ".npz":
-            raise MechanismError(f"-o: {out} is where the picture goes; the numbers go beside it as .npz")
+            raise InputError(f"-o: {out} is where the picture goes; the numbers go beside it as .npz")
         mech = mechanism_with_inputs(mechanism)
         axes, (x, y), fixed = _grid(mech, given)
         with progress_bar(len(x) * len(y), "mapping") as progress:

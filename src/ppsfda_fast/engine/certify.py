@@ -35,23 +35,12 @@ from dataclasses import dataclass, field
 import flint
 import numpy as np
 
-from ppsfda_fast.generated import universal_octic as generated
-from ppsfda_fast.engine.equations import SIDES, side_error
+from ppsfda_fast.generated.contracts import (INFLATIONS, MAX_BITS, PRECISIONS, SEPARATION_BITS, SIDES,
+                                             TIGHTEN_PRECISION)
+from ppsfda_fast.engine.equations import side_error
 from ppsfda_fast.engine.precondition import precondition
-from ppsfda_fast.engine.invariants import invariants
+from ppsfda_fast.engine.invariants import conic1, conic2, conic3, invariants, octic
 
-#: the precisions (bits) tried in turn until every real root is resolved
-PRECISIONS = (64, 128, 256, 512, 1024, 2048, 4096)
-#: the precision (bits) at which proved zeros are tightened before they are rounded to floats
-TIGHTEN_PRECISION = 256
-#: inflations of a Krawczyk box tried at one precision
-INFLATIONS = (4.0, 64.0, 1024.0)
-#: exact octics with larger integer coefficients are not isolated (data spanning hundreds
-#: of orders of magnitude, such as 1e-300 beside 1, would take minutes): undecided
-MAX_BITS = 16384
-#: roots of the exact octic that may lie closer than 2^-SEPARATION_BITS (Mahler's bound from
-#: the discriminant) are not isolated: Arb's isolation would take minutes (undecided)
-SEPARATION_BITS = 1024
 
 
 @dataclass(frozen=True)
@@ -59,7 +48,7 @@ class Resolved:
     """One problem after the exact path: the real modes sorted by ``t2``."""
 
     roots: np.ndarray  # (8,) real modes' t2 first, then the other roots; inf at infinity
-    travels: np.ndarray  # (k, 3)
+    passive: np.ndarray  # (k, 3)
     residual_raw: np.ndarray  # (k,)
     residual: np.ndarray  # (k,)
     certified: bool  # every real root resolved: these are all the real modes, each proved
@@ -199,7 +188,7 @@ def certify_zeros(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, re
     before = after = _residuals(P, u, d, travels)
     others = sorted((zero[1] for zero, r in zip(zeros, real) if not r), key=lambda z: (z.real, z.imag))
     roots = np.concatenate([travels[:, 1].astype(complex), np.array(others, dtype=complex)])
-    return Resolved(roots=roots, travels=travels, residual_raw=before, residual=after, certified=True,
+    return Resolved(roots=roots, passive=travels, residual_raw=before, residual=after, certified=True,
                     singular=False, at_infinity=0)
 
 
@@ -261,7 +250,7 @@ def _arb(x) -> flint.arb:
 def _in_t2(function, inv) -> list:
     """The outputs of a generated function of ``t2`` (each of degree at most 2 in ``t2``)
     as exact polynomials, interpolated from the values at ``t2 = 0, 1, 2``."""
-    values = [[flint.fmpq(np.asarray(v, dtype=object).item()) for v in function(flint.fmpq(x), *inv)]
+    values = [[flint.fmpq(np.asarray(v, dtype=object).item()) for v in function(flint.fmpq(x), inv)]
               for x in range(3)]
     x = flint.fmpq_poly([0, 1])
     basis = [(x - 1) * (x - 2) / 2, -x * (x - 2), x * (x - 1) / 2]
@@ -311,11 +300,11 @@ def _fibre(Q, u, d, inv, t2, multiplicity: int, double: tuple, others: list) -> 
     ``others``: the other real roots (a zero's ``t2`` is one of the real roots)."""
     if None in double:
         return None, False
-    t1s, real1 = _branches(*(_arb(x) for x in generated.conic1_in_t1(t2, *inv)), double[0])
-    t3s, real3 = _branches(*(_arb(x) for x in generated.conic2_in_t3(t2, *inv)), double[1])
+    t1s, real1 = _branches(*(_arb(x) for x in conic1(t2, inv)), double[0])
+    t3s, real3 = _branches(*(_arb(x) for x in conic2(t2, inv)), double[1])
     standing = []
     for t1, t3 in itertools.product(t1s, t3s):
-        f3 = _arb(generated.conic3(t3, t1, *inv))
+        f3 = _arb(conic3(t3, t1, inv))
         if f3.contains(0):
             standing.append([t1, t2, t3])
     if not standing:
@@ -372,9 +361,9 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
     (``P``, ``u`` (3, 3), ``d`` (3,), floats taken as the rationals they are)."""
     Q, ux, dx, s, factor = exact_problem(P, u, d)
     inv = invariants(Q, ux, dx)
-    poly = flint.fmpq_poly([flint.fmpq(c) for c in generated.octic_coefficients(*inv)])
+    poly = flint.fmpq_poly([flint.fmpq(c) for c in octic(inv)])
     if poly.is_zero():
-        return Resolved(roots=np.full(8, np.nan + 0j), travels=np.empty((0, 3)), residual_raw=np.empty(0),
+        return Resolved(roots=np.full(8, np.nan + 0j), passive=np.empty((0, 3)), residual_raw=np.empty(0),
                         residual=np.empty(0), certified=True, singular=False, at_infinity=0, infinite=True)
     degree = poly.degree()
     numerator = poly.numer()
@@ -383,10 +372,10 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
     if bits > MAX_BITS or separation > SEPARATION_BITS:
         why = (f"{bits}-bit coefficients (more than {MAX_BITS})" if bits > MAX_BITS else
                f"roots that may lie within 2^-{separation:.0f} of each other")
-        return Resolved(roots=np.full(8, np.nan + 0j), travels=np.empty((0, 3)), residual_raw=np.empty(0),
+        return Resolved(roots=np.full(8, np.nan + 0j), passive=np.empty((0, 3)), residual_raw=np.empty(0),
                         residual=np.empty(0), certified=False, singular=False, at_infinity=8 - degree,
                         notes=[f"the exact octic has {why}: not isolated"])
-    discriminants = [_discriminant(generated.conic1_in_t1, inv), _discriminant(generated.conic2_in_t3, inv)]
+    discriminants = [_discriminant(conic1, inv), _discriminant(conic2, inv)]
     saved = flint.ctx.prec
     points, singular, certified, roots = [], False, False, []
     try:
@@ -435,5 +424,5 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
     rest.sort(key=lambda r: (r.real, r.imag))
     all_roots = np.concatenate([travels[:, 1].astype(complex), np.array(rest, dtype=complex),
                                 np.full(8 - degree, np.inf + 0j)])[:8]
-    return Resolved(roots=all_roots, travels=t, residual_raw=residual, residual=residual, certified=certified,
+    return Resolved(roots=all_roots, passive=t, residual_raw=residual, residual=residual, certified=certified,
                     singular=bool(singular), at_infinity=8 - degree, notes=notes)

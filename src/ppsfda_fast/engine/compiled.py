@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ppsfda_fast.engine.modes import PATH_EXACT, Modes, find_modes
+from ppsfda_fast.engine.modes import Modes, find_modes, merge_rows
+from ppsfda_fast.generated.contracts import PATH_EXACT, ROW_DEGENERATE, ROW_EXACT, ROW_OK
 
 try:
     from ppsfda_fast.engine import _fastmodes
@@ -17,10 +18,7 @@ except ImportError:  # built without a C compiler
     _fastmodes = None
 
 AVAILABLE = _fastmodes is not None
-#: row statuses of fastmodes.c
-ROW_OK, ROW_EXACT, ROW_NOT_FINITE, ROW_PARALLEL = 0, 1, 2, 3
-#: the degenerate code (ppsfda_fast.engine.modes.DEGENERATE) of each status
-_DEGENERATE = np.array([0, 0, 2, 3])
+_DEGENERATE = np.array(ROW_DEGENERATE)
 
 
 def find_modes_compiled(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool = False) -> Modes:
@@ -34,13 +32,13 @@ def find_modes_compiled(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool =
     d = np.ascontiguousarray(np.broadcast_to(d, (n, 3)), dtype=float)
     roots = np.empty((n, 8), complex)
     real = np.empty((n, 8), np.int8)
-    travels = np.empty((n, 8, 3))
+    passive = np.empty((n, 8, 3))
     residual = np.empty((n, 8))
     residual_raw = np.empty((n, 8))
     status = np.empty(n, np.intc)
     path = np.empty(n, np.int8)
-    _fastmodes.solve_rows(P, u, d, cga, roots, real, travels, residual, residual_raw, status, path)
-    modes = Modes(roots=roots, real=real.astype(bool), travels=travels, residual=residual,
+    _fastmodes.solve_rows(P, u, d, cga, roots, real, passive, residual, residual_raw, status, path)
+    modes = Modes(roots=roots, real=real.astype(bool), passive=passive, residual=residual,
                   residual_raw=residual_raw, degenerate=_DEGENERATE[status],
                   method=np.full(n, "cga" if cga else "universal", dtype=object),
                   certified=np.zeros(n, dtype=bool), singular=np.zeros(n, dtype=bool),
@@ -49,6 +47,5 @@ def find_modes_compiled(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool =
     rows = np.flatnonzero(status == ROW_EXACT)
     if rows.size:
         sub = find_modes(P[rows], u[rows], d[rows], cga, exact_rows=np.arange(rows.size))
-        for name in Modes.__dataclass_fields__:
-            getattr(modes, name)[rows] = getattr(sub, name)
+        modes = merge_rows(n, [(np.arange(n), modes), (rows, sub)])
     return modes

@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-#: the platform's sides: d1 = |B1 B2|, d2 = |B2 B3|, d3 = |B3 B1|
-SIDES = ((0, 1), (1, 2), (2, 0))
+from ppsfda_fast.generated.contracts import SIDES
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:

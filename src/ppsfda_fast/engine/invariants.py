@@ -9,28 +9,57 @@ Arrays have a leading batch axis ``N``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 
 from ppsfda_fast.generated import universal_octic as generated
-from ppsfda_fast.engine.equations import SIDES
+from ppsfda_fast.generated.contracts import SIDES, UNIVERSAL_INVARIANTS
 
 
 def invariants(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """``(c1, c2, c3, p1, p2, p3, q1, q2, q3, e1, e2, e3, n1, n2, n3)`` of the sides
-    ``(1,2), (2,3), (3,1)`` and the axes, shape (15, ...), for ``P``, ``u`` (..., 3, 3) and
-    ``d`` (..., 3).  Plain products and sums: object arrays of exact rationals work too
-    (:mod:`ppsfda_fast.engine.certify`)."""
-    c, p, q, e = [], [], [], []
-    for k, (i, j) in enumerate(SIDES):
+    """The invariants ``c_k, p_k, q_k, e_k`` of the sides ``(1,2), (2,3), (3,1)`` and ``n_i``
+    of the axes, stacked (15, ...) in the order of the contracts' ``UNIVERSAL_INVARIANTS``,
+    for ``P``, ``u`` (..., 3, 3) and ``d`` (..., 3).  Plain products and sums: object arrays
+    of exact rationals work too (:mod:`ppsfda_fast.engine.certify`)."""
+    values = {}
+    for k, (i, j) in enumerate(SIDES, 1):
         diff = P[..., i, :] - P[..., j, :]
-        c.append((u[..., i, :] * u[..., j, :]).sum(axis=-1))
-        p.append((u[..., i, :] * diff).sum(axis=-1))
-        q.append((u[..., j, :] * diff).sum(axis=-1))
-        e.append((diff * diff).sum(axis=-1) - d[..., k] * d[..., k])
-    n = [(u[..., i, :] * u[..., i, :]).sum(axis=-1) for i in range(3)]
-    return np.array([*c, *p, *q, *e, *n])
+        values[f"c{k}"] = (u[..., i, :] * u[..., j, :]).sum(axis=-1)
+        values[f"p{k}"] = (u[..., i, :] * diff).sum(axis=-1)
+        values[f"q{k}"] = (u[..., j, :] * diff).sum(axis=-1)
+        values[f"e{k}"] = (diff * diff).sum(axis=-1) - d[..., k - 1] * d[..., k - 1]
+    for i in range(3):
+        values[f"n{i + 1}"] = (u[..., i, :] * u[..., i, :]).sum(axis=-1)
+    return np.array([values[name] for name in UNIVERSAL_INVARIANTS])
+
+
+def named(inv: Sequence[Any]) -> dict[str, Any]:
+    """The invariants (15, ...) by name: the generated functions' keyword arguments."""
+    return dict(zip(UNIVERSAL_INVARIANTS, inv, strict=True))
+
+
+def octic(inv: Sequence[Any]) -> Any:
+    """``a0..a8`` of the universal octic (9, ...), in whatever number type ``inv`` holds."""
+    return generated.coefficients(**named(inv))
 
 
 def coefficients(inv: np.ndarray) -> np.ndarray:
     """``a0..a8`` of the universal octic per row, shape (N, 9)."""
-    return np.asarray(generated.octic_coefficients(*inv), dtype=float).T
+    return np.asarray(octic(inv), dtype=float).T
+
+
+def conic1(t2: Any, inv: Sequence[Any]) -> Any:
+    """``(n1, a, b)``: ``f1 = n1 t1^2 + a t1 + b`` at ``t2``."""
+    return generated.conic1_in_t1(t2, **named(inv))
+
+
+def conic2(t2: Any, inv: Sequence[Any]) -> Any:
+    """``(n3, b, c)``: ``f2 = n3 t3^2 + b t3 + c`` at ``t2``."""
+    return generated.conic2_in_t3(t2, **named(inv))
+
+
+def conic3(t3: Any, t1: Any, inv: Sequence[Any]) -> Any:
+    """``f3(t3, t1)``."""
+    return generated.conic3(t3, t1, **named(inv))

@@ -30,14 +30,9 @@ from __future__ import annotations
 import numpy as np
 
 from ppsfda_fast.engine.equations import cross, distance_equations, side_vectors
+from ppsfda_fast.generated.contracts import H_MAX, LIPSCHITZ, NEWTON_STEPS
 
 EPS = float(np.finfo(float).eps)
-#: Lipschitz constant of the Jacobian of the distance equations (infinity norm)
-LIPSCHITZ = 8.0
-#: the largest ``h = K L beta`` accepted (Kantorovich: 1/2)
-H_MAX = 0.5
-#: the most Newton steps on a candidate
-NEWTON_STEPS = 6
 
 
 def upper(z: np.ndarray) -> np.ndarray:

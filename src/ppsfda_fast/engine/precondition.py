@@ -28,10 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Tikhonov weight of the centroid in the least-squares point, relative to ``trace M = 6``
-CENTROID_WEIGHT = 1e-10
-#: the origin and the shifts are rounded to this many bits below their size (:func:`on_grid`)
-GRID_BITS = 30
+from ppsfda_fast.generated.contracts import CENTROID_WEIGHT, GRID_BITS
+
 
 
 @dataclass(frozen=True)

@@ -10,10 +10,6 @@ from __future__ import annotations
 import numpy as np
 
 
-class DegenerateError(ValueError):
-    """The mechanism or input is degenerate; the message says how."""
-
-
 def batched_roots(coefficients: np.ndarray, degree: np.ndarray | None = None) -> np.ndarray:
     """Roots of many octics (N, 9) at once: eigenvalues of their companion matrices
     (what ``numpy.roots`` does for one).  A row of lower ``degree`` has its missing

@@ -1,0 +1,1 @@
+"""The built-in mechanisms (``ppsfda examples``), as TOML files."""

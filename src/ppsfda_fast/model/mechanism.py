@@ -28,18 +28,15 @@ from typing import Any
 
 import numpy as np
 
+from ppsfda_fast.errors import MechanismError
+from ppsfda_fast.generated.contracts import MAX_MAGNITUDE
 from ppsfda_fast.model.frames import limb_frames
 
 _KEYS = {"name", "angle_unit", "actuated", "A", "Z", "X", "gamma", "d", "l", "t"}
 ACTUATED = ("l", "t")
 #: the largest magnitude of any number in a mechanism: products of a few of them stay finite
-MAX_MAGNITUDE = 1e150
 _ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
 BUILTIN_EXAMPLES = ("example1", "example2")
-
-
-class MechanismError(ValueError):
-    """A mechanism or an input that cannot be used; the message names the field."""
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ppsfda_fast.model.mechanism import Mechanism, MechanismError
+from ppsfda_fast.errors import InputError
+from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.api.solve import solve
 
 if TYPE_CHECKING:
@@ -106,14 +107,14 @@ def _cube(points: np.ndarray) -> np.ndarray:
 def plot_modes(mech: Mechanism, out: str | Path, inputs: np.ndarray | None = None) -> Picture:
     """Draw every real assembly mode of ``mech`` (at ``inputs``, default its own) into
     the PNG ``out``: one 3D panel per mode, all on the same scale, ``COLUMNS`` per row.
-    Refuses (``MechanismError``) when there is no real mode to draw."""
+    Refuses (``InputError``) when there is no real mode to draw."""
     if inputs is not None:
         mech = mech.with_inputs(inputs)
     solution = solve(mech)
     n = len(solution.poses)
     values = ", ".join(f"{v:g}" for v in mech.inputs)
     if n == 0:
-        raise MechanismError(f"{mech.actuated}: no real assembly mode at {mech.actuated} = ({values}); nothing to plot")
+        raise InputError(f"{mech.actuated}: no real assembly mode at {mech.actuated} = ({values}); nothing to plot")
     joints = [mech.A + p.t[:, None] * mech.frames[:, 2] for p in solution.poses]  # A_i + t_i z_i
     limits = _cube(np.concatenate([mech.A, *joints, *(p.B for p in solution.poses)]))
     columns = min(n, COLUMNS)

@@ -1,0 +1,39 @@
+"""The one choice of engine: the compiled C solver where it is built, NumPy otherwise.
+
+Both engines run the same algorithm (:mod:`ppsfda_fast.engine.modes`) and read the same
+contracts; rows either engine cannot decide in floating point go to the exact path.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+
+import numpy as np
+
+from ppsfda_fast.engine import compiled
+from ppsfda_fast.engine.modes import Modes, find_modes
+from ppsfda_fast.errors import InputError
+
+#: ``compiled``: the C solver; ``numpy``: the vectorised NumPy engine; ``auto``: compiled when built
+ENGINES = ("auto", "compiled", "numpy")
+
+ModeFinder = Callable[[np.ndarray, np.ndarray, np.ndarray, bool], Modes]
+
+
+def engine_in_use(engine: str) -> str:
+    """``"compiled"`` or ``"numpy"``: what ``engine`` (one of ``ENGINES``) runs on here."""
+    if engine not in ENGINES:
+        raise InputError(f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "compiled" and not compiled.AVAILABLE:
+        raise InputError("engine: the compiled extension is not built (install with a C compiler)")
+    return "compiled" if engine != "numpy" and compiled.AVAILABLE else "numpy"
+
+
+def mode_finder(engine: str = "auto", certify: bool = False) -> ModeFinder:
+    """``find_modes(P, u, d, cga)`` of ``engine``; with ``certify``, every row proved by
+    python-flint (the NumPy engine's ``certify_all``, whatever ``engine`` says)."""
+    in_use = engine_in_use(engine)
+    if certify:
+        return functools.partial(find_modes, certify_all=True)
+    return compiled.find_modes_compiled if in_use == "compiled" else find_modes
