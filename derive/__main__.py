@@ -13,8 +13,14 @@ from derive.emit.targets import generated_files
 
 
 @click.command()
-@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("generated"),
-              show_default=True, help="Folder to write the generated files into.")
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=Path("generated"),
+    show_default=True,
+    help="Folder to write the generated files into.",
+)
 @click.option("--check", is_flag=True, help="Write nothing; exit 1 with a unified diff if OUT has drifted.")
 def main(out_dir: Path, check: bool) -> None:
     """Derive the octic by the paper's CGA construction and emit NumPy and C."""

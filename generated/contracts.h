@@ -53,7 +53,7 @@ enum ppsfda_path {
     PPSFDA_PATH_EXACT = 2 /* the exact path (python-flint) */
 };
 
-/* why a row is degenerate; rows with DEGENERATE_COPLANAR are still solved */
+/* why a row is degenerate; rows with DEGENERATE_COPLANAR are still solved (roots at infinity) */
 enum ppsfda_degenerate {
     PPSFDA_DEGENERATE_NONE = 0, /* a regular row */
     PPSFDA_DEGENERATE_COPLANAR = 1, /* coplanar axes */

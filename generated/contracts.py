@@ -86,7 +86,7 @@ PATH_DIRECT = 0  # one Newton start per root of the octic, all 8 zeros verified
 PATH_BRANCHES = 1  # every branch combination at every root (clusters)
 PATH_EXACT = 2  # the exact path (python-flint)
 
-# why a row is degenerate; rows with DEGENERATE_COPLANAR are still solved
+# why a row is degenerate; rows with DEGENERATE_COPLANAR are still solved (roots at infinity)
 DEGENERATE_NONE = 0  # a regular row
 DEGENERATE_COPLANAR = 1  # coplanar axes
 DEGENERATE_NOT_FINITE = 2  # coefficients not finite
@@ -106,6 +106,9 @@ DEGENERATE_FIELDS = {
     DEGENERATE_NOT_FINITE: 'A, Z, X, gamma, d, inputs (too large?)',
     DEGENERATE_PARALLEL: 'Z, X, gamma',
 }
+
+#: the DEGENERATE codes whose rows are not solved (refused by solve, -1 in a map)
+DEGENERATE_UNSOLVED = (DEGENERATE_NOT_FINITE, DEGENERATE_PARALLEL)
 
 #: the DEGENERATE code of each ROW status, indexed by the status
 ROW_DEGENERATE = (DEGENERATE_NONE, DEGENERATE_NONE, DEGENERATE_NOT_FINITE, DEGENERATE_PARALLEL)

@@ -174,8 +174,10 @@ def _sympy_equations(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> tuple[list,
 
     t = sympy.symbols("t1 t2 t3")
     B = [[_rational(P[i, c]) + t[i] * _rational(u[i, c]) for c in range(3)] for i in range(3)]
-    f = [sympy.expand(sum((B[i][c] - B[j][c]) ** 2 for c in range(3)) - _rational(d[k]) ** 2)
-         for k, (i, j) in enumerate(SIDES)]
+    f = [
+        sympy.expand(sum((B[i][c] - B[j][c]) ** 2 for c in range(3)) - _rational(d[k]) ** 2)
+        for k, (i, j) in enumerate(SIDES)
+    ]
     return f, t
 
 
@@ -226,9 +228,15 @@ def _symbolic_row(method: str, route: Callable, mech: Mechanism, inputs: np.ndar
         sympy.core.cache.clear_cache()
         error = max(error, _root_error(roots, reference[k]))
         degree.add(roots.size)
-    return Row(method, inputs.shape[0], total / inputs.shape[0], None, _ROOTS,
-               f"exact rationals (limit_denominator({DENOMINATOR})), degree {'/'.join(map(str, sorted(degree)))} "
-               f"in t2; roots within {error:.1e} of the float octic's; SymPy {sympy.__version__}")
+    return Row(
+        method,
+        inputs.shape[0],
+        total / inputs.shape[0],
+        None,
+        _ROOTS,
+        f"exact rationals (limit_denominator({DENOMINATOR})), degree {'/'.join(map(str, sorted(degree)))} "
+        f"in t2; roots within {error:.1e} of the float octic's; SymPy {sympy.__version__}",
+    )
 
 
 def _fsolve_run(mech: Mechanism, rows: int) -> Callable[[], tuple[np.ndarray, int]] | None:
@@ -247,19 +255,23 @@ def _fsolve_row(mech: Mechanism, rows: int, seconds: float, travels: np.ndarray,
     P, u = mech.lines(trajectory_inputs(mech, rows))
     d = np.broadcast_to(mech.d, (rows, 3))
     residual = np.max(polish_travels(P, u, d, travels, steps=0)[2])  # no step: the side residuals
-    return Row(_FSOLVE, rows, seconds / rows, None, "1 pose (the tracked mode)",
-               f"smooth closed trajectory l = l0 + {TRAJECTORY_AMPLITUDE} sin(2 pi s + 0, 120, 240 deg), "
-               f"{rows} steps (not the random inputs); analytic Jacobian; largest residual {residual:.1e}; "
-               f"{failed} call(s) not converged; SciPy {_version('scipy')}")
+    return Row(
+        _FSOLVE,
+        rows,
+        seconds / rows,
+        None,
+        "1 pose (the tracked mode)",
+        f"smooth closed trajectory l = l0 + {TRAJECTORY_AMPLITUDE} sin(2 pi s + 0, 120, 240 deg), "
+        f"{rows} steps (not the random inputs); analytic Jacobian; largest residual {residual:.1e}; "
+        f"{failed} call(s) not converged; SciPy {machine()['scipy']}",
+    )
 
 
 def _batch_note(result: BatchResult) -> str:
-    return (f"mean {result.n_real.mean():.2f} real modes per pose, largest residual "
-            f"{np.nanmax(result.residual):.1e}")
+    return f"mean {result.n_real.mean():.2f} real modes per pose, largest residual " f"{np.nanmax(result.residual):.1e}"
 
 
-def run_benchmarks(sizes: Sizes = FULL, seed: int = SEED,
-                   progress: Callable[[str], None] | None = None) -> list[Row]:
+def run_benchmarks(sizes: Sizes = FULL, seed: int = SEED, progress: Callable[[str], None] | None = None) -> list[Row]:
     """Measure every method (see the module's docstring); ``progress`` is told what
     runs next.  Rows: the compiled batch, the NumPy batch, the ``solve`` loop, the
     ``numpy.roots`` loop (the baseline, ratio 1), ``fsolve``, the Dixon resultant,
@@ -289,11 +301,20 @@ def run_benchmarks(sizes: Sizes = FULL, seed: int = SEED,
     else:
         rows.append(Row(_COMPILED, 0, None, None, _ALL, "skipped: the compiled extension is not built"))
     seconds, result = timed["numpy"]
-    rows.append(Row('solve_batch(engine="numpy")', len(x_numpy), seconds / len(x_numpy), None, _ALL,
-                    _batch_note(result)))
+    rows.append(
+        Row('solve_batch(engine="numpy")', len(x_numpy), seconds / len(x_numpy), None, _ALL, _batch_note(result))
+    )
     rows.append(Row("solve(mech, l), one call per pose", len(x_loop), timed["solve"][0] / len(x_loop), None, _ALL))
-    rows.append(Row("numpy.roots loop (baseline)", len(x_loop), baseline, None, _ROOTS,
-                    "per pose: lines, invariants, generated coefficients, numpy.roots"))
+    rows.append(
+        Row(
+            "numpy.roots loop (baseline)",
+            len(x_loop),
+            baseline,
+            None,
+            _ROOTS,
+            "per pose: lines, invariants, generated coefficients, numpy.roots",
+        )
+    )
     if fsolve_run is None:
         rows.append(Row(_FSOLVE, 0, None, None, "1 pose", "skipped: SciPy is not installed (pip install scipy)"))
     else:
@@ -354,11 +375,13 @@ def time_split(sizes: Sizes = FULL, seed: int = SEED) -> list[Stage]:
     numpy_stages = {
         "preconditioning": lambda: precondition(P, u, d),
         "invariants, octic coefficients (generated)": lambda: invariants.coefficients(
-            invariants.invariants(pre.Q, u, pre.d)),
+            invariants.invariants(pre.Q, u, pre.d)
+        ),
         "roots (companion eigenvalues)": lambda: batched_roots(a),
         "branch starts (generated conics, complex)": lambda: best_start(branch_starts(roots, inv), inv),
-        "Newton and Kantorovich's test, 8 candidates": lambda: kantorovich.refine(pre.Q[rep], u[rep], pre.d[rep], first,
-                                                                             q_error),
+        "Newton and Kantorovich's test, 8 candidates": lambda: kantorovich.refine(
+            pre.Q[rep], u[rep], pre.d[rep], first, q_error
+        ),
     }
     loop_stages = {
         "lines P, u": lambda: [mech.lines(r[None]) for r in loop],
@@ -378,39 +401,54 @@ def time_split(sizes: Sizes = FULL, seed: int = SEED) -> list[Stage]:
     if compiled.AVAILABLE:
         compiled_modes = compiled.find_modes_compiled(P, u, d)
         c_exact = np.flatnonzero(compiled_modes.path == PATH_EXACT)
-        runs |= {"c call": lambda: compiled.find_modes_compiled(P, u, d),
-                 "c exact": lambda: find_modes(P[c_exact], u[c_exact], d[c_exact], exact_rows=np.arange(c_exact.size)),
-                 "c total": lambda: solve_batch(mech, x, engine="compiled")}
+        runs |= {
+            "c call": lambda: compiled.find_modes_compiled(P, u, d),
+            "c exact": lambda: find_modes(P[c_exact], u[c_exact], d[c_exact], exact_rows=np.arange(c_exact.size)),
+            "c total": lambda: solve_batch(mech, x, engine="compiled"),
+        }
     t = {key: seconds for key, (seconds, _) in best_of_each(runs, sizes.repeats).items()}
 
     stages = sum(t["numpy", name] for name in numpy_stages)
     modes_direct = t["modes direct"] * n / max(direct.size, 1)
-    split = [("lines P, u", t["lines"]), *((name, t["numpy", name]) for name in numpy_stages),
-             ("rest of find_modes (classification, polish on the user's lines, order)", modes_direct - stages),
-             (others, t["modes"] - modes_direct),
-             ("batch wrapper (joints, B, concatenation)", t["total"] - t["modes"] - t["lines"])]
+    split = [
+        ("lines P, u", t["lines"]),
+        *((name, t["numpy", name]) for name in numpy_stages),
+        ("rest of find_modes (classification, polish on the user's lines, order)", modes_direct - stages),
+        (others, t["modes"] - modes_direct),
+        ("batch wrapper (joints, B, concatenation)", t["total"] - t["modes"] - t["lines"]),
+    ]
     # stages found by subtraction can come out below zero in the noise: shown as zero
     out = [Stage("numpy", stage, max(s, 0.0) / n, max(s, 0.0) / t["total"]) for stage, s in split]
     if compiled.AVAILABLE:
         exact = t["c exact"] if c_exact.size else 0.0
         each = f", {_duration(exact / c_exact.size)} each" if c_exact.size else ""
         branches = int(np.sum(compiled_modes.path == PATH_BRANCHES))
-        for stage, s in (("lines P, u", t["lines"]),
-                         (f"C call (precondition, octic, Aberth, branches, Newton, Kantorovich, polish; "
-                          f"{branches} of {n} rows by every branch)", t["c call"] - exact),
-                         (f"rows sent to the exact path ({c_exact.size} of {n}{each})", exact),
-                         ("batch wrapper (joints, B, concatenation)", t["c total"] - t["c call"] - t["lines"])):
+        for stage, s in (
+            ("lines P, u", t["lines"]),
+            (
+                f"C call (precondition, octic, Aberth, branches, Newton, Kantorovich, polish; "
+                f"{branches} of {n} rows by every branch)",
+                t["c call"] - exact,
+            ),
+            (f"rows sent to the exact path ({c_exact.size} of {n}{each})", exact),
+            ("batch wrapper (joints, B, concatenation)", t["c total"] - t["c call"] - t["lines"]),
+        ):
             out.append(Stage("compiled", stage, max(s, 0.0) / n, max(s, 0.0) / t["c total"]))
-    out += [Stage("numpy.roots loop", name, t["loop", name] / len(loop), t["loop", name] / t["loop"])
-            for name in loop_stages]
+    out += [
+        Stage("numpy.roots loop", name, t["loop", name] / len(loop), t["loop", name] / t["loop"])
+        for name in loop_stages
+    ]
     few = min(EXACT_ROWS, n)  # what one row costs on each fallback, whether or not any row needed it
     fallbacks = {
-        "every branch (32 Newton starts), NumPy": lambda: [find_modes_every_branch(P[k:k + 1], u[k:k + 1], d[k:k + 1])
-                                                         for k in range(few)],
-        "exact path (certify.certify_problem, python-flint)": lambda: [certify_problem(P[k], u[k], d[k])
-                                                                     for k in range(few)],
-        "proof of the 8 zeros (certify.certify_zeros, --certify)": lambda: find_modes(P[:few], u[:few], d[:few],
-                                                                                     certify_all=True),
+        "every branch (32 Newton starts), NumPy": lambda: [
+            find_modes_every_branch(P[k : k + 1], u[k : k + 1], d[k : k + 1]) for k in range(few)
+        ],
+        "exact path (certify.certify_problem, python-flint)": lambda: [
+            certify_problem(P[k], u[k], d[k]) for k in range(few)
+        ],
+        "proof of the 8 zeros (certify.certify_zeros, --certify)": lambda: find_modes(
+            P[:few], u[:few], d[:few], certify_all=True
+        ),
     }
     for name, (seconds, _) in best_of_each(fallbacks, 1).items():
         out.append(Stage("one row", f"{name}, per row (on {few} rows)", seconds / few, 0.0))
@@ -427,8 +465,10 @@ def _duration(seconds: float) -> str:
 
 def format_rows(rows: Sequence[Row]) -> str:
     """The methods as a Markdown table."""
-    lines = ["| method | poses | time per pose | ratio to numpy.roots loop | each pose gets | note |",
-             "|---|---:|---:|---:|---|---|"]
+    lines = [
+        "| method | poses | time per pose | ratio to numpy.roots loop | each pose gets | note |",
+        "|---|---:|---:|---:|---|---|",
+    ]
     for r in rows:
         time_text = "skipped" if r.seconds is None else _duration(r.seconds)
         ratio = "" if r.ratio is None else f"{r.ratio:.3g}"
@@ -439,63 +479,94 @@ def format_rows(rows: Sequence[Row]) -> str:
 def format_split(stages: Sequence[Stage]) -> str:
     """The time split as a Markdown table."""
     lines = ["| engine | stage | time per pose | share |", "|---|---|---:|---:|"]
-    lines += [f"| {s.engine} | {s.stage} | {_duration(s.seconds)} | {100 * s.share:.0f} % |"
-              for s in stages]
+    lines += [f"| {s.engine} | {s.stage} | {_duration(s.seconds)} | {100 * s.share:.0f} % |" for s in stages]
     return "\n".join(lines)
 
 
 def command_line(sizes: Sizes, seed: int) -> str:
     """The ``ppsfda bench`` command that repeats a run of these sizes."""
-    return (f"ppsfda bench --rows {sizes.compiled} {sizes.numpy} --loops {sizes.loop} --dixon {sizes.dixon} "
-            f"--resultant {sizes.resultant} --repeats {sizes.repeats} --seed {seed}")
+    return (
+        f"ppsfda bench --rows {sizes.compiled} {sizes.numpy} --loops {sizes.loop} --dixon {sizes.dixon} "
+        f"--resultant {sizes.resultant} --repeats {sizes.repeats} --seed {seed}"
+    )
 
 
 def report(rows: Sequence[Row], stages: Sequence[Stage], sizes: Sizes, seed: int) -> str:
     """The whole report in Markdown: date, command, inputs, machine and both tables."""
     mech = load_mechanism(MECHANISM)
     facts = machine()
-    return "\n".join([
-        "# Benchmarks",
-        "",
-        f"Date: {datetime.date.today().isoformat()}; command: `{command_line(sizes, seed)}`.",
-        "",
-        f"Inputs: {MECHANISM} (general base) at l = {tuple(float(v) for v in mech.inputs)} + U(-{NOISE:g}, {NOISE:g}) "
-        f"per joint, seed {seed}, the same rows for every method (fsolve: a smooth trajectory, see its note).  "
-        f"Best of {sizes.repeats} repeat(s) after a warm-up (the SymPy rows: one run per pose).",
-        "",
-        "Machine:",
-        "",
-        *(f"- {key}: {value}" for key, value in facts.items()),
-        "",
-        format_rows(rows),
-        "",
-        f"Where the time goes, per pose, on {min(CHUNK, sizes.numpy)} rows (one chunk of the same inputs):",
-        "",
-        format_split(stages),
-        "",
-    ])
+    return "\n".join(
+        [
+            "# Benchmarks",
+            "",
+            f"Date: {datetime.date.today().isoformat()}; command: `{command_line(sizes, seed)}`.",
+            "",
+            f"Inputs: {MECHANISM} (general base) at l = {tuple(float(v) for v in mech.inputs)} + U(-{NOISE:g}, {NOISE:g}) "
+            f"per joint, seed {seed}, the same rows for every method (fsolve: a smooth trajectory, see its note).  "
+            f"Best of {sizes.repeats} repeat(s) after a warm-up (the SymPy rows: one run per pose).",
+            "",
+            "Machine:",
+            "",
+            *(f"- {key}: {value}" for key, value in facts.items()),
+            "",
+            format_rows(rows),
+            "",
+            f"Where the time goes, per pose, on {min(CHUNK, sizes.numpy)} rows (one chunk of the same inputs):",
+            "",
+            format_split(stages),
+            "",
+        ]
+    )
 
 
 @click.command("bench")
-@click.option("--rows", nargs=2, type=click.IntRange(1), default=None, metavar="COMPILED NUMPY",
-              help=f"Rows of the compiled and NumPy batches [{FULL.compiled} {FULL.numpy}].")
-@click.option("--loops", type=click.IntRange(1), default=None,
-              help=f"Calls of the solve, numpy.roots and fsolve loops [{FULL.loop}].")
+@click.option(
+    "--rows",
+    nargs=2,
+    type=click.IntRange(1),
+    default=None,
+    metavar="COMPILED NUMPY",
+    help=f"Rows of the compiled and NumPy batches [{FULL.compiled} {FULL.numpy}].",
+)
+@click.option(
+    "--loops",
+    type=click.IntRange(1),
+    default=None,
+    help=f"Calls of the solve, numpy.roots and fsolve loops [{FULL.loop}].",
+)
 @click.option("--dixon", type=click.IntRange(0), default=None, help=f"Poses by the Dixon resultant [{FULL.dixon}].")
-@click.option("--resultant", type=click.IntRange(0), default=None,
-              help=f"Poses by sympy.resultant [{FULL.resultant}].")
+@click.option("--resultant", type=click.IntRange(0), default=None, help=f"Poses by sympy.resultant [{FULL.resultant}].")
 @click.option("--repeats", type=click.IntRange(1), default=None, help=f"Best of this many [{FULL.repeats}].")
 @click.option("--seed", type=int, default=SEED, show_default=True, help="Seed of the random inputs.")
 @click.option("--quick", is_flag=True, help="A short run (seconds): small sizes, one repeat.")
-@click.option("--markdown", type=click.Path(dir_okay=False, path_type=Path), default=None, metavar="PATH",
-              help="Also write the report (machine, date, command, tables) to PATH.")
-def bench_command(rows: tuple[int, int] | None, loops: int | None, dixon: int | None, resultant: int | None,
-                  repeats: int | None, seed: int, quick: bool, markdown: Path | None) -> None:
+@click.option(
+    "--markdown",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    metavar="PATH",
+    help="Also write the report (machine, date, command, tables) to PATH.",
+)
+def bench_command(
+    rows: tuple[int, int] | None,
+    loops: int | None,
+    dixon: int | None,
+    resultant: int | None,
+    repeats: int | None,
+    seed: int,
+    quick: bool,
+    markdown: Path | None,
+) -> None:
     """Time per pose of every FDA method on the same inputs of Example 1, and the ratio
     to a numpy.roots loop measured in the same run."""
     sizes = QUICK if quick else FULL
-    given = {"compiled": rows[0] if rows else None, "numpy": rows[1] if rows else None, "loop": loops,
-             "dixon": dixon, "resultant": resultant, "repeats": repeats}
+    given = {
+        "compiled": rows[0] if rows else None,
+        "numpy": rows[1] if rows else None,
+        "loop": loops,
+        "dixon": dixon,
+        "resultant": resultant,
+        "repeats": repeats,
+    }
     sizes = replace(sizes, **{key: value for key, value in given.items() if value is not None})
     measured = run_benchmarks(sizes, seed, progress=lambda name: click.echo(f"measuring: {name}", err=True))
     click.echo("measuring: time split", err=True)

@@ -47,5 +47,7 @@ def one_line() -> str:
     """:func:`machine` in one sentence (load left out)."""
     m = machine()
     versions = ", ".join(f"{package} {m[package]}" for package in PACKAGES)
-    return (f"{m['CPU']} ({m['logical cores']} logical CPUs), {m['OS']}, {m['Python']}, {versions}, "
-            f"compiled extension {m['compiled extension']}")
+    return (
+        f"{m['CPU']} ({m['logical cores']} logical CPUs), {m['OS']}, {m['Python']}, {versions}, "
+        f"compiled extension {m['compiled extension']}"
+    )

@@ -25,8 +25,8 @@ from pathlib import Path
 import click
 import numpy as np
 
-from derive.paper.appendix import AppendixDiff, derived_octic, diff_appendix, load_transcription
 from derive.model.paper_base import derive_paper_base
+from derive.paper.appendix import AppendixDiff, derived_octic, diff_appendix, load_transcription
 from derive.paper.tables import (
     CLAIMED_TIMINGS,
     EXAMPLE1_AS_PRINTED,
@@ -57,8 +57,10 @@ def constraint_residuals(mech: Mechanism, t2: float, B: np.ndarray) -> dict[str,
     ``B_i`` on its limb's line, and ``t2`` the travel of ``B2`` along ``z2``."""
     P, u = mech.lines()
     B = np.asarray(B, dtype=float)
-    out = {f"|B{i + 1}B{j + 1}| - d{k + 1}": float(np.linalg.norm(B[i] - B[j]) - mech.d[k])
-           for k, (i, j) in enumerate(SIDES)}
+    out = {
+        f"|B{i + 1}B{j + 1}| - d{k + 1}": float(np.linalg.norm(B[i] - B[j]) - mech.d[k])
+        for k, (i, j) in enumerate(SIDES)
+    }
     for i in range(3):
         off = B[i] - P[i]
         out[f"B{i + 1} off its line"] = float(np.linalg.norm(off - (off @ u[i]) * u[i]))
@@ -116,11 +118,16 @@ def compare_table(table: PrintedTable, mech: Mechanism) -> TableComparison:
         off = np.ones(10, dtype=bool) if mine is None else np.abs(values - mine) > table.tolerance
         fixed = values if mine is None else np.where(off, mine, values)
         residuals = constraint_residuals(mech, row.t2, np.array(row.B))
-        rows.append(RowComparison(
-            index=index, printed=values, ours=mine, misprinted=tuple(int(i) for i in np.flatnonzero(off)),
-            violated={name: r for name, r in residuals.items() if abs(r) > table.tolerance},
-            corrected=max(abs(r) for r in constraint_residuals(mech, fixed[0], fixed[1:].reshape(3, 3)).values()),
-        ))
+        rows.append(
+            RowComparison(
+                index=index,
+                printed=values,
+                ours=mine,
+                misprinted=tuple(int(i) for i in np.flatnonzero(off)),
+                violated={name: r for name, r in residuals.items() if abs(r) > table.tolerance},
+                corrected=max(abs(r) for r in constraint_residuals(mech, fixed[0], fixed[1:].reshape(3, 3)).values()),
+            )
+        )
     return TableComparison(table, solution, tuple(rows))
 
 
@@ -145,17 +152,24 @@ def _distinct_permutations(values: Sequence[float]) -> list[tuple[float, ...]]:
 def example2_listings() -> list[Listing]:
     """Every distinct permutation of the printed ``d`` and of the printed ``l`` (Sec. 5.2)."""
     base = load_mechanism(TABLE3.example)
-    return [Listing(d, l, compare_table(TABLE3, replace(base, d=np.array(d), inputs=np.array(l))))
-            for d in _distinct_permutations(EXAMPLE2_AS_PRINTED["d"])
-            for l in _distinct_permutations(EXAMPLE2_AS_PRINTED["l"])]
+    return [
+        Listing(d, l, compare_table(TABLE3, replace(base, d=np.array(d), inputs=np.array(l))))
+        for d in _distinct_permutations(EXAMPLE2_AS_PRINTED["d"])
+        for l in _distinct_permutations(EXAMPLE2_AS_PRINTED["l"])
+    ]
 
 
 def example1_is_as_printed() -> bool:
     """Whether ``examples/example1.toml`` is the listing of Sec. 5.1."""
     mech, p = load_mechanism(TABLE2.example), EXAMPLE1_AS_PRINTED
     Z = np.array(p["Z"]) / np.linalg.norm(p["Z"], axis=1)[:, None]
-    return bool(np.allclose(mech.d, p["d"]) and np.allclose(np.degrees(mech.gamma), p["gamma_deg"])
-                and np.allclose(mech.inputs, p["l"]) and np.allclose(mech.A, p["A"]) and np.allclose(mech.Z, Z))
+    return bool(
+        np.allclose(mech.d, p["d"])
+        and np.allclose(np.degrees(mech.gamma), p["gamma_deg"])
+        and np.allclose(mech.inputs, p["l"])
+        and np.allclose(mech.A, p["A"])
+        and np.allclose(mech.Z, Z)
+    )
 
 
 @dataclass(frozen=True)
@@ -217,8 +231,13 @@ def _listing(values: Sequence[float]) -> str:
 
 def _largest(cmp: TableComparison) -> str:
     """The largest deviation from ours among the reproduced entries, and where."""
-    deviation, row, entry = max((abs(r.printed[i] - r.ours[i]), r.index, i) for r in cmp.rows if r.ours is not None
-                                for i in range(10) if i not in r.misprinted)
+    deviation, row, entry = max(
+        (abs(r.printed[i] - r.ours[i]), r.index, i)
+        for r in cmp.rows
+        if r.ours is not None
+        for i in range(10)
+        if i not in r.misprinted
+    )
     return f"{deviation:.1e}, row {row} {ENTRY_LABELS[entry]}"
 
 
@@ -226,18 +245,23 @@ def _table_section(cmp: TableComparison, heading: str) -> list[str]:
     t = cmp.table
     sol = cmp.solution
     lines = [
-        f"## {heading}", "",
-        f"Ours: `solve(load_mechanism(\"{t.example}\"))`, method `{sol.method}`, {len(sol.poses)} real modes of "
+        f"## {heading}",
+        "",
+        f'Ours: `solve(load_mechanism("{t.example}"))`, method `{sol.method}`, {len(sol.poses)} real modes of '
         f"{len(sol.roots)} roots.  An entry counts as reproduced within {t.tolerance:g} of ours; "
         f"{cmp.within} of {10 * len(t.rows)} are (largest deviation among them: {_largest(cmp)}).  "
-        "**Bold**: entries that are not.", "",
+        "**Bold**: entries that are not.",
+        "",
         "| row | t2 paper | t2 ours | B1 paper | B1 ours | B2 paper | B2 ours | B3 paper | B3 ours |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in cmp.rows:
         bad = [i in r.misprinted for i in range(10)]
-        cells = [str(r.index), f"**{_num(r.printed[0])}**" if bad[0] else _num(r.printed[0]),
-                 _ours(r.ours[0]) if r.ours is not None else "-"]
+        cells = [
+            str(r.index),
+            f"**{_num(r.printed[0])}**" if bad[0] else _num(r.printed[0]),
+            _ours(r.ours[0]) if r.ours is not None else "-",
+        ]
         for i in range(3):
             span = slice(1 + 3 * i, 4 + 3 * i)
             cells += [_vec(r.printed[span], bad[span]), _vec(r.ours[span], fmt=_ours) if r.ours is not None else "-"]
@@ -248,11 +272,16 @@ def _table_section(cmp: TableComparison, heading: str) -> list[str]:
             lines.append(f"- row {r.index}: no mode of ours matches it.")
         if r.ours is None or not r.misprinted:
             continue
-        named = ", ".join(f"{ENTRY_LABELS[i]} printed {_num(r.printed[i])}, constraints give {_ours(r.ours[i])}"
-                          for i in r.misprinted)
-        broken = ", ".join(f"{name} = {value:{'.4f' if 'off' in name else '+.4f'}}" for name, value in r.violated.items())
-        lines.append(f"- row {r.index}: {named}.  The printed row gives {broken}; with these entries replaced, "
-                     f"the largest residual is {r.corrected:.1e}.")
+        named = ", ".join(
+            f"{ENTRY_LABELS[i]} printed {_num(r.printed[i])}, constraints give {_ours(r.ours[i])}" for i in r.misprinted
+        )
+        broken = ", ".join(
+            f"{name} = {value:{'.4f' if 'off' in name else '+.4f'}}" for name, value in r.violated.items()
+        )
+        lines.append(
+            f"- row {r.index}: {named}.  The printed row gives {broken}; with these entries replaced, "
+            f"the largest residual is {r.corrected:.1e}."
+        )
     return lines
 
 
@@ -261,17 +290,20 @@ def _listings_section(e1: TableComparison, listings: Sequence[Listing]) -> list[
     shipped = load_mechanism(TABLE3.example)
     best = max(x.comparison.within for x in listings)
     lines = [
-        "## 1. The examples' parameter listings", "",
+        "## 1. The examples' parameter listings",
+        "",
         f"Example 1 (Sec. 5.1) as printed: d = {_listing(p['d'])}, gamma = {_listing(p['gamma_deg'])} deg, "
         f"l = {_listing(p['l'])}, A = {', '.join(_listing(a) for a in p['A'])}, "
         f"Z = {', '.join(_listing(z) for z in p['Z'])}, default limb frames.  "
         f"`examples/example1.toml` is this listing: {'yes' if example1_is_as_printed() else 'NO'}.  "
         f"It gives {len(e1.solution.poses)} real modes and reproduces {e1.within} of {10 * len(TABLE2.rows)} "
-        f"entries of Table 2 (section 2).", "",
+        f"entries of Table 2 (section 2).",
+        "",
         f"Example 2 (Sec. 5.2) prints d = {_listing(EXAMPLE2_AS_PRINTED['d'])}, l = "
         f"{_listing(EXAMPLE2_AS_PRINTED['l'])}, gamma = 45 deg, on the paper base.  Each distinct permutation of the "
         f"two printed lists, solved and set beside Table 3 ({10 * len(TABLE3.rows)} entries, tolerance "
-        f"{TABLE3.tolerance:g}):", "",
+        f"{TABLE3.tolerance:g}):",
+        "",
         "| d | l | real modes | Table 3's t2 column | entries reproduced | note |",
         "|---|---|---|---|---|---|",
     ]
@@ -283,30 +315,43 @@ def _listings_section(e1: TableComparison, listings: Sequence[Listing]) -> list[
             notes.append("`examples/example2.toml` (limbs 1 and 2 exchanged)")
         if x.comparison.within == best:
             notes.append("**reproduces the most**")
-        lines.append(f"| {_listing(x.d)} | {_listing(x.l)} | {len(x.comparison.solution.poses)} | "
-                     f"{'yes' if x.t2_column else 'no'} | {x.comparison.within} | {'; '.join(notes)} |")
+        lines.append(
+            f"| {_listing(x.d)} | {_listing(x.l)} | {len(x.comparison.solution.poses)} | "
+            f"{'yes' if x.t2_column else 'no'} | {x.comparison.within} | {'; '.join(notes)} |"
+        )
     return lines
 
 
 def _appendix_section(result: AppendixDiff, notes: dict[str, tuple[str, ...]]) -> list[str]:
     lines = [
-        "## 4. The appendix: a0..a8 of Eq. 37", "",
+        "## 4. The appendix: a0..a8 of Eq. 37",
+        "",
         f"`python -m derive.paper.appendix` (`ppsfda appendix-diff`): the transcription `{result.transcription}` against "
         f"`derive_paper_base()`, modulo s_i^2 + c_i^2 = 1, with the common factor read off a8: paper = ours * "
         f"({result.factor}){', as the paper normalises' if result.factor_as_stated else ', NOT as the paper states'}.  "
-        "Where unread passages (ILLEGIBLE_n) could add terms, nothing is compared.", "",
-        "| coefficient | verdict |", "|---|---|",
-        *(f"| {c.name} | {c.verdict} |" for c in result.coefficients), "",
+        "Where unread passages (ILLEGIBLE_n) could add terms, nothing is compared.",
+        "",
+        "| coefficient | verdict |",
+        "|---|---|",
+        *(f"| {c.name} | {c.verdict} |" for c in result.coefficients),
+        "",
     ]
     for c in result.coefficients:
         if c.differences:
             lines.append(f"Terms of {c.name} that differ (paper | ours, relabeling {c.relabeling}):")
             lines += ["", *(f"- `{d.paper}` | `{d.ours}`" for d in c.differences), ""]
     reached = [f"{c.name} {c.uncertain_agreeing} of {c.uncertain}" for c in result.coefficients if c.uncertain]
-    lines += [f"Readable terms that unread passages could change, equal to ours (not decisive): {', '.join(reached)}.",
-              "", "Not read (the transcription's own heading of each passage; its `illegible` entries say more):", ""]
-    lines += [f"- {c.name}: " + "; ".join(note.split(":", 1)[0] for note in notes[c.name]) + "."
-              for c in result.coefficients if notes[c.name]]
+    lines += [
+        f"Readable terms that unread passages could change, equal to ours (not decisive): {', '.join(reached)}.",
+        "",
+        "Not read (the transcription's own heading of each passage; its `illegible` entries say more):",
+        "",
+    ]
+    lines += [
+        f"- {c.name}: " + "; ".join(note.split(":", 1)[0] for note in notes[c.name]) + "."
+        for c in result.coefficients
+        if notes[c.name]
+    ]
     return lines
 
 
@@ -320,77 +365,118 @@ def _timings_section(t: Timings) -> list[str]:
     }
     lines = [
         TIMINGS_BEGIN,
-        "## 5. Timings", "",
+        "## 5. Timings",
+        "",
         f"Paper: {PAPER_MACHINE}.  Ours: {t.machine}; generated NumPy code, per call, best of 5 repeats; "
-        "memory not measured.", "",
-        "| task | paper, method | paper | paper memory | ours |", "|---|---|---|---|---|",
+        "memory not measured.",
+        "",
+        "| task | paper, method | paper | paper memory | ours |",
+        "|---|---|---|---|---|",
     ]
     for (task, method), c in claimed.items():
-        lines.append(f"| {task} | {method} | {c.seconds:g} s | {c.memory_mb:g} MB | "
-                     f"{ours[task] if method != 'Dixon resultant' else '-'} |")
-    lines += ["", f"Deriving the symbolic octic and back substitution once (`derive_paper_base()`, SymPy; the paper "
-                  f"does not say whether its totals include its symbolic derivation): {t.derivation_s:.2f} s.", "",
-              TIMINGS_END]
+        lines.append(
+            f"| {task} | {method} | {c.seconds:g} s | {c.memory_mb:g} MB | "
+            f"{ours[task] if method != 'Dixon resultant' else '-'} |"
+        )
+    lines += [
+        "",
+        f"Deriving the symbolic octic and back substitution once (`derive_paper_base()`, SymPy; the paper "
+        f"does not say whether its totals include its symbolic derivation): {t.derivation_s:.2f} s.",
+        "",
+        TIMINGS_END,
+    ]
     return lines
 
 
 def _closing(tables: Sequence[TableComparison], listings: Sequence[Listing], result: AppendixDiff) -> list[str]:
     lines = ["## 6. Closing note", "", "What the paper got wrong, as computed above:", ""]
     for relabeling in sorted({c.relabeling for c in result.coefficients if c.relabeling != "none"}):
-        agreeing = [c.name for c in result.coefficients
-                    if c.relabeling == relabeling and c.compared and not c.differences]
+        agreeing = [
+            c.name for c in result.coefficients if c.relabeling == relabeling and c.compared and not c.differences
+        ]
         if agreeing:
-            lines.append(f"- Appendix: {', '.join(agreeing)} agree with ours (where read) only after relabeling "
-                         f"{relabeling} (our index to the paper's): the appendix's indices are not those of the "
-                         "paper base of geometry.md, B1 = (t1, l1 c1, l1 s1), B2 = (l2 s2, t2, l2 c2), "
-                         "B3 = (l3 c3, l3 s3, t3).")
+            lines.append(
+                f"- Appendix: {', '.join(agreeing)} agree with ours (where read) only after relabeling "
+                f"{relabeling} (our index to the paper's): the appendix's indices are not those of the "
+                "paper base of geometry.md, B1 = (t1, l1 c1, l1 s1), B2 = (l2 s2, t2, l2 c2), "
+                "B3 = (l3 c3, l3 s3, t3)."
+            )
     for c in result.coefficients:
         if c.differences:
             after = f" (relabeling {c.relabeling})" if c.relabeling != "none" else ""
-            lines.append(f"- Appendix, {c.name}: {len(c.differences)} term(s) differ{after}: "
-                         + "; ".join(f"printed `{d.paper}`, derived `{d.ours}`" for d in c.differences) + ".")
+            lines.append(
+                f"- Appendix, {c.name}: {len(c.differences)} term(s) differ{after}: "
+                + "; ".join(f"printed `{d.paper}`, derived `{d.ours}`" for d in c.differences)
+                + "."
+            )
     for cmp in tables:
         for r in cmp.rows:
             if r.misprinted and r.ours is not None:
-                lines.append(f"- {cmp.table.name}, row {r.index}: "
-                             + ", ".join(f"{ENTRY_LABELS[i]} {_num(r.printed[i])} (should be {_ours(r.ours[i])})"
-                                         for i in r.misprinted) + ".")
+                lines.append(
+                    f"- {cmp.table.name}, row {r.index}: "
+                    + ", ".join(
+                        f"{ENTRY_LABELS[i]} {_num(r.printed[i])} (should be {_ours(r.ours[i])})" for i in r.misprinted
+                    )
+                    + "."
+                )
     printed = next(x for x in listings if x.d == EXAMPLE2_AS_PRINTED["d"] and x.l == EXAMPLE2_AS_PRINTED["l"])
     best = max(listings, key=lambda x: x.comparison.within)
-    lines.append(f"- Example 2's listing (d = {_listing(printed.d)}, l = {_listing(printed.l)}) gives "
-                 f"{len(printed.comparison.solution.poses)} real modes and {printed.comparison.within} of "
-                 f"{10 * len(TABLE3.rows)} entries of Table 3; the listing that reproduces the most "
-                 f"({best.comparison.within}) is d = {_listing(best.d)}, l = {_listing(best.l)} (section 1).")
+    lines.append(
+        f"- Example 2's listing (d = {_listing(printed.d)}, l = {_listing(printed.l)}) gives "
+        f"{len(printed.comparison.solution.poses)} real modes and {printed.comparison.within} of "
+        f"{10 * len(TABLE3.rows)} entries of Table 3; the listing that reproduces the most "
+        f"({best.comparison.within}) is d = {_listing(best.d)}, l = {_listing(best.l)} (section 1)."
+    )
     unread = [f"{c.name} ({len(c.unread)})" for c in result.coefficients if c.unread]
     blind = [c.name for c in result.coefficients if c.compared == 0]
-    lines += ["", f"What we could not read: the passages listed in section 4 (ILLEGIBLE_n symbols: {', '.join(unread)}); "
-                  "there the comparison is partial" + (f", and for {', '.join(blind)} nothing could be compared"
-                                                       if blind else "") + ".", ""]
+    lines += [
+        "",
+        f"What we could not read: the passages listed in section 4 (ILLEGIBLE_n symbols: {', '.join(unread)}); "
+        "there the comparison is partial"
+        + (f", and for {', '.join(blind)} nothing could be compared" if blind else "")
+        + ".",
+        "",
+    ]
     return lines
 
 
 def _residuals(tables: Sequence[TableComparison]) -> str:
     """Whether every mode of ours meets the three distances to 1e-9."""
     worst = max(p.residual for cmp in tables for p in cmp.solution.poses)
-    return ("every mode of ours satisfies the constraints to 1e-9" if worst < 1e-9
-            else f"NOT every mode of ours satisfies the constraints (largest residual {worst:.1e})")
+    return (
+        "every mode of ours satisfies the constraints to 1e-9"
+        if worst < 1e-9
+        else f"NOT every mode of ours satisfies the constraints (largest residual {worst:.1e})"
+    )
 
 
-def render(result: AppendixDiff, notes: dict[str, tuple[str, ...]], tables: Sequence[TableComparison],
-           listings: Sequence[Listing], timings: Timings | None) -> str:
+def render(
+    result: AppendixDiff,
+    notes: dict[str, tuple[str, ...]],
+    tables: Sequence[TableComparison],
+    listings: Sequence[Listing],
+    timings: Timings | None,
+) -> str:
     """The report (``notes``: the transcription's note on each unread passage, by
     coefficient); without ``timings`` the timings section is left empty."""
     lines = [
-        "# Paper reproduction: Huang, Ma, Su (2019) against ppsfda", "",
+        "# Paper reproduction: Huang, Ma, Su (2019) against ppsfda",
+        "",
         "Generated by `python -m ppsfda_tools.reproduction` (do not edit): `tests/test_reproduction.py` regenerates "
         "everything outside the timings section and fails if it differs.  The printed values are in "
-        "`derive/paper/tables.py`, the appendix in `derive/paper/appendix_eq37.toml`; \"ours\" is what the code "
-        f"computes: {_residuals(tables)}.", "",
-        *_listings_section(tables[0], listings), "",
-        *_table_section(tables[0], "2. Table 2 (Example 1) beside our solutions"), "",
-        *_table_section(tables[1], "3. Table 3 (Example 2, limbs 1 and 2 exchanged) beside our solutions"), "",
-        *_appendix_section(result, notes), "",
-        *(_timings_section(timings) if timings else [TIMINGS_BEGIN, TIMINGS_END]), "",
+        '`derive/paper/tables.py`, the appendix in `derive/paper/appendix_eq37.toml`; "ours" is what the code '
+        f"computes: {_residuals(tables)}.",
+        "",
+        *_listings_section(tables[0], listings),
+        "",
+        *_table_section(tables[0], "2. Table 2 (Example 1) beside our solutions"),
+        "",
+        *_table_section(tables[1], "3. Table 3 (Example 2, limbs 1 and 2 exchanged) beside our solutions"),
+        "",
+        *_appendix_section(result, notes),
+        "",
+        *(_timings_section(timings) if timings else [TIMINGS_BEGIN, TIMINGS_END]),
+        "",
         *_closing(tables, listings, result),
     ]
     return "\n".join(lines)
@@ -412,16 +498,22 @@ def report(octic: Sequence | None = None, timings: Timings | None = None) -> str
 
 
 @click.command()
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=REPORT,
-              show_default="docs/paper-reproduction.md")
+@click.option(
+    "--out", type=click.Path(dir_okay=False, path_type=Path), default=REPORT, show_default="docs/paper-reproduction.md"
+)
 @click.option("--check", is_flag=True, help="Write nothing; exit 1 with a diff if OUT (timings aside) has drifted.")
 def main(out: Path, check: bool) -> None:
     """Write the paper-reproduction report (measuring the timings here), or check it."""
     if check:
         old = out.read_text(encoding="utf-8") if out.exists() else ""
-        diff = "".join(difflib.unified_diff(strip_timings(old).splitlines(keepends=True),
-                                            strip_timings(report()).splitlines(keepends=True),
-                                            fromfile=f"{out} (checked in)", tofile=f"{out} (computed now)"))
+        diff = "".join(
+            difflib.unified_diff(
+                strip_timings(old).splitlines(keepends=True),
+                strip_timings(report()).splitlines(keepends=True),
+                fromfile=f"{out} (checked in)",
+                tofile=f"{out} (computed now)",
+            )
+        )
         if diff:
             click.echo(diff, nl=False)
             sys.exit(1)

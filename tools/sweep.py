@@ -33,20 +33,28 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 
 import click
 import numpy as np
 
 from ppsfda_fast.api.batch import CHUNK
-from ppsfda_fast.engine import cga_path, certify, compiled
-from ppsfda_fast.engine.choice import ENGINES, engine_in_use, mode_finder
 from ppsfda_fast.cli.support import refusals
-from ppsfda_fast.errors import InputError
-from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.engine import certify, cga_path, compiled
+from ppsfda_fast.engine.choice import ENGINES, engine_in_use, mode_finder
 from ppsfda_fast.engine.modes import Modes, merge_rows, problem_scale
-from ppsfda_fast.generated.contracts import (MISS_TOL, PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, RESIDUAL_GOAL,
-                                             RESIDUAL_TOL, SAME_POSE_TOL)
+from ppsfda_fast.errors import InputError
+from ppsfda_fast.generated.contracts import (
+    DEGENERATE_UNSOLVED,
+    MISS_TOL,
+    PATH_BRANCHES,
+    PATH_DIRECT,
+    PATH_EXACT,
+    RESIDUAL_GOAL,
+    RESIDUAL_TOL,
+    SAME_POSE_TOL,
+)
+from ppsfda_fast.model.mechanism import Mechanism
 
 #: rows compared with the certified count unless ``exact``
 SUBSAMPLE = 1000
@@ -85,16 +93,30 @@ class Draws:
 
     def mechanism(self, k: int, d: np.ndarray) -> Mechanism:
         """Row ``k`` as a :class:`Mechanism` with sides ``d``."""
-        return Mechanism(A=self.A[k], Z=self.Z[k], gamma=self.gamma[k], d=d, inputs=self.inputs[k],
-                         actuated=str(self.actuated[k]), X=self.X[k] if self.explicit[k] else None,
-                         name=f"sweep row {self.rows[k]}")
+        return Mechanism(
+            A=self.A[k],
+            Z=self.Z[k],
+            gamma=self.gamma[k],
+            d=d,
+            inputs=self.inputs[k],
+            actuated=str(self.actuated[k]),
+            X=self.X[k] if self.explicit[k] else None,
+            name=f"sweep row {self.rows[k]}",
+        )
 
     def as_dict(self, k: int, d: np.ndarray) -> dict:
         """Row ``k`` in the mechanism-file format (angles in radians), for
         :func:`ppsfda_fast.model.mechanism.mechanism_from_dict`."""
-        out = {"name": f"sweep row {self.rows[k]}", "angle_unit": "rad", "actuated": str(self.actuated[k]),
-               "A": self.A[k].tolist(), "Z": self.Z[k].tolist(), "gamma": self.gamma[k].tolist(), "d": d.tolist(),
-               str(self.actuated[k]): self.inputs[k].tolist()}
+        out = {
+            "name": f"sweep row {self.rows[k]}",
+            "angle_unit": "rad",
+            "actuated": str(self.actuated[k]),
+            "A": self.A[k].tolist(),
+            "Z": self.Z[k].tolist(),
+            "gamma": self.gamma[k].tolist(),
+            "d": d.tolist(),
+            str(self.actuated[k]): self.inputs[k].tolist(),
+        }
         if self.explicit[k]:
             out["X"] = self.X[k].tolist()
         return out
@@ -122,10 +144,17 @@ def decode(rows: np.ndarray, w: np.ndarray) -> Draws:
     A = (span * (2 * w[:, 4:13] - 1)).reshape(k, 3, 3)
     A[paper] = 0.0
     gamma = np.where(w[:, 31:34] < ZERO_ANGLE_SHARE, 0.0, np.pi * (2 * w[:, 22:25] - 1))
-    return Draws(rows=rows, A=A, Z=Z, X=X, explicit=paper | (w[:, 3] < 0.5), gamma=gamma,
-                 actuated=np.where(~paper & (w[:, 2] < 0.5), "t", "l"),
-                 inputs=np.where(w[:, 34:35] < ZERO_INPUTS_SHARE, 0.0, span * (2 * w[:, 25:28] - 1)),
-                 passive=span * (2 * w[:, 28:31] - 1))
+    return Draws(
+        rows=rows,
+        A=A,
+        Z=Z,
+        X=X,
+        explicit=paper | (w[:, 3] < 0.5),
+        gamma=gamma,
+        actuated=np.where(~paper & (w[:, 2] < 0.5), "t", "l"),
+        inputs=np.where(w[:, 34:35] < ZERO_INPUTS_SHARE, 0.0, span * (2 * w[:, 25:28] - 1)),
+        passive=span * (2 * w[:, 28:31] - 1),
+    )
 
 
 def problems(draws: Draws) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -169,9 +198,17 @@ def family_symmetric(rows: np.ndarray, w: np.ndarray) -> Draws:
     Z, X = np.broadcast_to(np.eye(3), (k, 3, 3)).copy(), np.broadcast_to(_PAPER_X, (k, 3, 3)).copy()
     scale = 10.0 ** (DECADES * (2 * w[:, 0] - 1))
     half = np.round(SPAN * (2 * w[:, 25] - 1) * 2) / 2  # inputs on a grid of 0.5, times the scale
-    return replace(draws, A=np.zeros((k, 3, 3)), Z=Z, X=X, explicit=paper, actuated=np.full(k, "l"),
-                   gamma=np.repeat(draws.gamma[:, :1], 3, axis=1), inputs=np.repeat((half * scale)[:, None], 3, axis=1),
-                   passive=np.repeat(draws.passive[:, :1], 3, axis=1))
+    return replace(
+        draws,
+        A=np.zeros((k, 3, 3)),
+        Z=Z,
+        X=X,
+        explicit=paper,
+        actuated=np.full(k, "l"),
+        gamma=np.repeat(draws.gamma[:, :1], 3, axis=1),
+        inputs=np.repeat((half * scale)[:, None], 3, axis=1),
+        passive=np.repeat(draws.passive[:, :1], 3, axis=1),
+    )
 
 
 def family_long_rails(rows: np.ndarray, w: np.ndarray) -> Draws:
@@ -227,8 +264,17 @@ def family_mirror(rows: np.ndarray, w: np.ndarray) -> Draws:
     gamma = np.stack([np.full(k, np.pi / 2), g2, -g2], axis=1)
     inputs = np.repeat(draws.inputs[:, 1:2], 3, axis=1)
     passive = np.repeat(draws.passive[:, 1:2], 3, axis=1)
-    return replace(draws, A=A, Z=Z, X=X, explicit=np.ones(k, dtype=bool), gamma=gamma,
-                   actuated=np.full(k, "l"), inputs=inputs, passive=passive)
+    return replace(
+        draws,
+        A=A,
+        Z=Z,
+        X=X,
+        explicit=np.ones(k, dtype=bool),
+        gamma=gamma,
+        actuated=np.full(k, "l"),
+        inputs=inputs,
+        passive=passive,
+    )
 
 
 def family_coplanar(rows: np.ndarray, w: np.ndarray) -> Draws:
@@ -310,9 +356,12 @@ def check(modes: Modes, passive: np.ndarray, P: np.ndarray, d: np.ndarray, known
     same = (pair <= SAME_POSE_TOL * platform[:, None, None]) & real[:, :, None] & real[:, None, :]
     repeated = (same & np.triu(np.ones((8, 8), dtype=bool), k=1)[None]).any(axis=1)  # mode j repeats an earlier k
     finite = real & np.isfinite(relative)
-    return Checks(missed=missed, false=(bad | repeated).sum(axis=1),
-                  residual=np.where(finite, relative, 0.0).max(axis=1),
-                  residual_raw=np.where(real & np.isfinite(relative_raw), relative_raw, 0.0).max(axis=1))
+    return Checks(
+        missed=missed,
+        false=(bad | repeated).sum(axis=1),
+        residual=np.where(finite, relative, 0.0).max(axis=1),
+        residual_raw=np.where(real & np.isfinite(relative_raw), relative_raw, 0.0).max(axis=1),
+    )
 
 
 @dataclass(frozen=True)
@@ -343,14 +392,25 @@ class SweepReport:
     @property
     def passed(self) -> bool:
         """Zero missed, zero false, no count mismatch, and the residual goal met."""
-        return (self.missed == 0 and self.false_modes == 0 and self.exact_mismatches == 0
-                and self.max_residual < RESIDUAL_GOAL)
+        return (
+            self.missed == 0
+            and self.false_modes == 0
+            and self.exact_mismatches == 0
+            and self.max_residual < RESIDUAL_GOAL
+        )
 
     def to_json(self) -> dict:
         """The report as a JSON-ready dict (with ``passed`` and the tolerances)."""
-        return {**asdict(self), "passed": self.passed,
-                "tolerances": {"miss": MISS_TOL, "residual": RESIDUAL_TOL, "same_pose": SAME_POSE_TOL,
-                               "residual_goal": RESIDUAL_GOAL}}
+        return {
+            **asdict(self),
+            "passed": self.passed,
+            "tolerances": {
+                "miss": MISS_TOL,
+                "residual": RESIDUAL_TOL,
+                "same_pose": SAME_POSE_TOL,
+                "residual_goal": RESIDUAL_GOAL,
+            },
+        }
 
 
 @dataclass(frozen=True)
@@ -368,33 +428,57 @@ class Chunk:
         its exact problem ``P, u, d`` (loading the file renormalises ``Z``, which may move
         the last bits)."""
         real = self.modes.real[k]
-        return {"row": int(self.draws.rows[k]), "mechanism": self.draws.as_dict(k, self.d[k]),
-                "passive": self.draws.passive[k].tolist(), "P": self.P[k].tolist(), "u": self.u[k].tolist(),
-                "d": self.d[k].tolist(), "reported": self.modes.passive[k][real].tolist(),
-                "residual": self.modes.residual[k][real].tolist(), **extra}
+        return {
+            "row": int(self.draws.rows[k]),
+            "mechanism": self.draws.as_dict(k, self.d[k]),
+            "passive": self.draws.passive[k].tolist(),
+            "P": self.P[k].tolist(),
+            "u": self.u[k].tolist(),
+            "d": self.d[k].tolist(),
+            "reported": self.modes.passive[k][real].tolist(),
+            "residual": self.modes.residual[k][real].tolist(),
+            **extra,
+        }
 
 
 @dataclass
 class _Tally:
     """The running figures of a sweep."""
 
-    counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
-        ("missed", "false_modes", "certified", "singular", "cga", "exact_checked", "exact_mismatches",
-         "exact_skipped"), 0))
+    counts: dict[str, int] = field(
+        default_factory=lambda: dict.fromkeys(
+            (
+                "missed",
+                "false_modes",
+                "certified",
+                "singular",
+                "cga",
+                "exact_checked",
+                "exact_mismatches",
+                "exact_skipped",
+            ),
+            0,
+        )
+    )
     modes: dict[int, int] = field(default_factory=dict)
     degenerate: dict[int, int] = field(default_factory=dict)
     max_residual: float = 0.0
     max_residual_raw: float = 0.0
     off_direct: dict[str, int] = field(default_factory=lambda: {"branches": 0, "exact": 0})
-    examples: dict[str, list[dict]] = field(default_factory=lambda: {
-        "missed": [], "false": [], "count mismatch": [], "largest residual": []})
+    examples: dict[str, list[dict]] = field(
+        default_factory=lambda: {"missed": [], "false": [], "count mismatch": [], "largest residual": []}
+    )
 
     def add(self, chunk: Chunk, verdict: Checks) -> None:
         """Count the verdicts of one chunk and keep reproducers of its first failures."""
         modes = chunk.modes
-        for name, value in (("missed", verdict.missed.sum()), ("false_modes", verdict.false.sum()),
-                            ("certified", modes.certified.sum()), ("singular", modes.singular.sum()),
-                            ("cga", np.sum(modes.method == "cga"))):
+        for name, value in (
+            ("missed", verdict.missed.sum()),
+            ("false_modes", verdict.false.sum()),
+            ("certified", modes.certified.sum()),
+            ("singular", modes.singular.sum()),
+            ("cga", np.sum(modes.method == "cga")),
+        ):
             self.counts[name] += int(value)
         self.off_direct["branches"] += int(np.sum(modes.path == PATH_BRANCHES))
         self.off_direct["exact"] += int(np.sum(modes.path == PATH_EXACT))
@@ -415,7 +499,7 @@ class _Tally:
         path proves (:func:`ppsfda_fast.engine.certify.certify_problem`): every row counts,
         multiple roots, clusters and singular rows included."""
         modes = chunk.modes
-        for k in rows[modes.degenerate[rows] <= 1]:
+        for k in rows[~np.isin(modes.degenerate[rows], DEGENERATE_UNSOLVED)]:
             self.counts["exact_checked"] += 1
             proved = certify.certify_problem(chunk.P[k], chunk.u[k], chunk.d[k])
             if not proved.certified:
@@ -426,11 +510,19 @@ class _Tally:
                 self.counts["exact_mismatches"] += 1
                 if len(self.examples["count mismatch"]) < EXAMPLES:
                     self.examples["count mismatch"].append(
-                        chunk.reproducer(k, n_real=int(modes.n_real[k]), certified_n_real=int(count)))
+                        chunk.reproducer(k, n_real=int(modes.n_real[k]), certified_n_real=int(count))
+                    )
 
 
-def run_sweep(n: int, seed: int, engine: str = "auto", chunk: int = CHUNK, subsample: int = SUBSAMPLE,
-              exact: bool = False, family: str = "random") -> SweepReport:
+def run_sweep(
+    n: int,
+    seed: int,
+    engine: str = "auto",
+    chunk: int = CHUNK,
+    subsample: int = SUBSAMPLE,
+    exact: bool = False,
+    family: str = "random",
+) -> SweepReport:
     """Solve ``n`` mechanisms of ``family`` (a key of ``FAMILIES``) built around known
     poses, ``chunk`` rows at a time.
 
@@ -441,8 +533,9 @@ def run_sweep(n: int, seed: int, engine: str = "auto", chunk: int = CHUNK, subsa
     if family not in FAMILIES:
         raise InputError(f"family: must be one of {', '.join(FAMILIES)}, got {family!r}")
     if n < 1 or chunk < 1 or subsample < 0:
-        raise InputError(f"n, chunk, subsample: need n >= 1, chunk >= 1, subsample >= 0, "
-                             f"got {n}, {chunk}, {subsample}")
+        raise InputError(
+            f"n, chunk, subsample: need n >= 1, chunk >= 1, subsample >= 0, " f"got {n}, {chunk}, {subsample}"
+        )
     used = engine_in_use(engine)
     rng = np.random.default_rng(seed)
     stride = 1 if exact else max(1, n // max(subsample, 1))
@@ -469,10 +562,21 @@ def run_sweep(n: int, seed: int, engine: str = "auto", chunk: int = CHUNK, subsa
         seconds["exact"] += time.perf_counter() - tick
     seconds["total"] = time.perf_counter() - start
     notes: list[str] = []
-    return SweepReport(n=n, seed=seed, engine=used, family=family, off_direct=tally.off_direct, max_residual=tally.max_residual,
-                       max_residual_raw=tally.max_residual_raw, modes=dict(sorted(tally.modes.items())),
-                       degenerate=dict(sorted(tally.degenerate.items())), seconds=seconds,
-                       examples={k: v for k, v in tally.examples.items() if v}, notes=notes, **tally.counts)
+    return SweepReport(
+        n=n,
+        seed=seed,
+        engine=used,
+        family=family,
+        off_direct=tally.off_direct,
+        max_residual=tally.max_residual,
+        max_residual_raw=tally.max_residual_raw,
+        modes=dict(sorted(tally.modes.items())),
+        degenerate=dict(sorted(tally.degenerate.items())),
+        seconds=seconds,
+        examples={k: v for k, v in tally.examples.items() if v},
+        notes=notes,
+        **tally.counts,
+    )
 
 
 def format_report(report: SweepReport) -> str:
@@ -489,14 +593,20 @@ def format_report(report: SweepReport) -> str:
         f"  the same before Newton        {report.max_residual_raw:.3g}",
         f"  rows by real modes            {', '.join(f'{k}: {v}' for k, v in report.modes.items())}",
         f"  degenerate rows (code: rows)  {degenerate}",
-        (f"  off the direct path           {report.off_direct['branches']} by every branch, "
-         f"{report.off_direct['exact']} by the exact path"),
+        (
+            f"  off the direct path           {report.off_direct['branches']} by every branch, "
+            f"{report.off_direct['exact']} by the exact path"
+        ),
         f"  certified / singular rows     {report.certified} / {report.singular}",
         f"  rows solved by the CGA octic  {report.cga}",
-        (f"  exact-path count check        {report.exact_checked} rows, {report.exact_mismatches} mismatch(es), "
-         f"{report.exact_skipped} not proved by the exact path"),
-        (f"  time                          {s['total']:.1f} s (build {s['build']:.1f}, solve {s['solve']:.1f} = "
-         f"{1e6 * s['solve'] / report.n:.3g} us per pose, check {s['check']:.1f}, exact count {s['exact']:.1f})"),
+        (
+            f"  exact-path count check        {report.exact_checked} rows, {report.exact_mismatches} mismatch(es), "
+            f"{report.exact_skipped} not proved by the exact path"
+        ),
+        (
+            f"  time                          {s['total']:.1f} s (build {s['build']:.1f}, solve {s['solve']:.1f} = "
+            f"{1e6 * s['solve'] / report.n:.3g} us per pose, check {s['check']:.1f}, exact count {s['exact']:.1f})"
+        ),
     ]
     failing = [kind for kind in report.examples if kind != "largest residual"]
     if failing:
@@ -508,30 +618,55 @@ def format_report(report: SweepReport) -> str:
 
 def format_summary(reports: list[SweepReport]) -> str:
     """One line per family and engine: the figures the issue asks for."""
-    lines = ["| family | engine | rows | missed | false | count mismatches | largest residual / scale | "
-             "us per pose | every branch | exact path |", "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = [
+        "| family | engine | rows | missed | false | count mismatches | largest residual / scale | "
+        "us per pose | every branch | exact path |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for r in reports:
-        lines.append(f"| {r.family} | {r.engine} | {r.n} | {r.missed} | {r.false_modes} | {r.exact_mismatches} | "
-                     f"{r.max_residual:.2g} | {1e6 * r.seconds['solve'] / r.n:.3g} | {r.off_direct['branches']} | "
-                     f"{r.off_direct['exact']} |")
+        lines.append(
+            f"| {r.family} | {r.engine} | {r.n} | {r.missed} | {r.false_modes} | {r.exact_mismatches} | "
+            f"{r.max_residual:.2g} | {1e6 * r.seconds['solve'] / r.n:.3g} | {r.off_direct['branches']} | "
+            f"{r.off_direct['exact']} |"
+        )
     return "\n".join(lines)
 
 
 @click.command("sweep")
 @click.option("--n", "n", type=click.IntRange(1), default=100_000, show_default=True, help="Mechanisms per family.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random designs.")
-@click.option("--family", type=click.Choice([*FAMILIES, "all"]), default="random", show_default=True,
-              help="How the designs are drawn; all: every family in turn.")
-@click.option("--engine", type=click.Choice([*ENGINES, "both"]), default="auto", show_default=True,
-              help="compiled: the C extension; numpy: the vectorised NumPy path; both: one, then the other.")
+@click.option(
+    "--family",
+    type=click.Choice([*FAMILIES, "all"]),
+    default="random",
+    show_default=True,
+    help="How the designs are drawn; all: every family in turn.",
+)
+@click.option(
+    "--engine",
+    type=click.Choice([*ENGINES, "both"]),
+    default="auto",
+    show_default=True,
+    help="compiled: the C extension; numpy: the vectorised NumPy path; both: one, then the other.",
+)
 @click.option("--chunk", type=click.IntRange(1), default=CHUNK, show_default=True, help="Rows solved together.")
-@click.option("--subsample", type=click.IntRange(0), default=SUBSAMPLE, show_default=True,
-              help="Rows compared with the modes the exact path proves.")
+@click.option(
+    "--subsample",
+    type=click.IntRange(0),
+    default=SUBSAMPLE,
+    show_default=True,
+    help="Rows compared with the modes the exact path proves.",
+)
 @click.option("--exact", is_flag=True, help="Compare every row with the exact path (slow: a few ms a row).")
-@click.option("--json", "as_json", is_flag=True, help="Print JSON (a list with several families or engines), "
-              "with reproducers of failing rows.")
-def sweep_command(n: int, seed: int, family: str, engine: str, chunk: int, subsample: int, exact: bool,
-                  as_json: bool) -> None:
+@click.option(
+    "--json",
+    "as_json",
+    is_flag=True,
+    help="Print JSON (a list with several families or engines), " "with reproducers of failing rows.",
+)
+def sweep_command(
+    n: int, seed: int, family: str, engine: str, chunk: int, subsample: int, exact: bool, as_json: bool
+) -> None:
     """Solve N mechanisms built around known real poses and report missed modes, false
     modes, the largest relative residual and mismatches with the modes the exact path
     proves.  Exit code 1 when a figure misses its goal."""

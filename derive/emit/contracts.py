@@ -31,6 +31,8 @@ class Code:
     doc: str
     text: str = ""
     fields: str = ""
+    #: a degenerate row that is still solved (its modes are reported)
+    solved: bool = True
 
 
 @dataclass(frozen=True)
@@ -45,25 +47,76 @@ class Codes:
 CONSTANTS: tuple[Constant, ...] = (
     # the octic and its roots
     Constant("DEGREE", 8, "degree of the octic in t2 (Eq. 37; Bezout's bound 2*2*2)", c=True),
-    Constant("BRANCH_STARTS", 32, "starts of the every-branch pass: 8 roots times the 4 branch combinations of (t1, t3)", c=True),
-    Constant("ABERTH_MAX_ITER", 500, "iterations of the compiled Aberth-Ehrlich root finder before the row goes to the exact path", c=True),
+    Constant(
+        "BRANCH_STARTS",
+        32,
+        "starts of the every-branch pass: 8 roots times the 4 branch combinations of (t1, t3)",
+        c=True,
+    ),
+    Constant(
+        "ABERTH_MAX_ITER",
+        500,
+        "iterations of the compiled Aberth-Ehrlich root finder before the row goes to the exact path",
+        c=True,
+    ),
     # preconditioning (ppsfda_fast.engine.precondition)
-    Constant("CENTROID_WEIGHT", 1e-10, "Tikhonov weight pulling the point nearest the three lines towards their points' centroid", c=True),
-    Constant("GRID_BITS", 30, "the shifts and the centre are rounded to 2^-GRID_BITS of the problem's size, so exact rationals stay short", c=True),
-    Constant("PARALLEL_TOL", 2.0**-50, "two unit axes with |u_i x u_j| at most this (4 ulp of 1) are parallel to rounding", c=True),
+    Constant(
+        "CENTROID_WEIGHT",
+        1e-10,
+        "Tikhonov weight pulling the point nearest the three lines towards their points' centroid",
+        c=True,
+    ),
+    Constant(
+        "GRID_BITS",
+        30,
+        "the shifts and the centre are rounded to 2^-GRID_BITS of the problem's size, so exact rationals stay short",
+        c=True,
+    ),
+    Constant(
+        "PARALLEL_TOL",
+        2.0**-50,
+        "two unit axes with |u_i x u_j| at most this (4 ulp of 1) are parallel to rounding",
+        c=True,
+    ),
     # Kantorovich's test (ppsfda_fast.engine.kantorovich)
     Constant("NEWTON_STEPS", 6, "Newton steps over C^3 before Kantorovich's test gives up on a start", c=True),
-    Constant("LIPSCHITZ", 8.0, "Lipschitz constant of the Jacobian of the distance equations (infinity norm): its entries' derivatives are bounded by 4 (1 + |u_i . u_j|) <= 8", c=True),
-    Constant("H_MAX", 0.5, "Kantorovich's bound: h = beta * eta * L must not exceed 1/2 for a unique zero in the ball", c=True),
+    Constant(
+        "LIPSCHITZ",
+        8.0,
+        "Lipschitz constant of the Jacobian of the distance equations (infinity norm): its entries' derivatives are bounded by 4 (1 + |u_i . u_j|) <= 8",
+        c=True,
+    ),
+    Constant(
+        "H_MAX",
+        0.5,
+        "Kantorovich's bound: h = beta * eta * L must not exceed 1/2 for a unique zero in the ball",
+        c=True,
+    ),
     # the exact path (ppsfda_fast.engine.certify)
-    Constant("PRECISIONS", (64, 128, 256, 512, 1024, 2048, 4096), "working precisions (bits) of the exact path, tried in turn"),
+    Constant(
+        "PRECISIONS",
+        (64, 128, 256, 512, 1024, 2048, 4096),
+        "working precisions (bits) of the exact path, tried in turn",
+    ),
     Constant("TIGHTEN_PRECISION", 256, "precision (bits) at which proved modes are tightened by Krawczyk's operator"),
     Constant("INFLATIONS", (4.0, 64.0, 1024.0), "inflation factors of a Krawczyk enclosure around a float zero"),
-    Constant("MAX_BITS", 16384, "largest coefficient size (bits) of an exact octic the exact path takes on; beyond it the row is undecided"),
-    Constant("SEPARATION_BITS", 1024, "roots Mahler's bound allows closer than 2^-SEPARATION_BITS leave the row undecided"),
+    Constant(
+        "MAX_BITS",
+        16384,
+        "largest coefficient size (bits) of an exact octic the exact path takes on; beyond it the row is undecided",
+    ),
+    Constant(
+        "SEPARATION_BITS", 1024, "roots Mahler's bound allows closer than 2^-SEPARATION_BITS leave the row undecided"
+    ),
     # input validation and tracking
-    Constant("MAX_MAGNITUDE", 1e150, "largest magnitude of any input number: its squares and products stay finite in double"),
-    Constant("PAPER_BASE_TOL", 1e-12, "how far A, z_i and the limb frames may be from the paper base's for the CGA octic to serve"),
+    Constant(
+        "MAX_MAGNITUDE", 1e150, "largest magnitude of any input number: its squares and products stay finite in double"
+    ),
+    Constant(
+        "PAPER_BASE_TOL",
+        1e-12,
+        "how far A, z_i and the limb frames may be from the paper base's for the CGA octic to serve",
+    ),
     Constant("COND_TOL", 1e6, "condition number of the passive Jacobian above which a tracked pose is near a fold"),
     Constant("CLOSE_TOL", 1e-6, "relative distance at which two tracked modes are about to merge"),
     # checks of answers (the sweep and the tests): relative to the problem's scale
@@ -78,28 +131,56 @@ SIDES: tuple[tuple[int, int], ...] = ((0, 1), (1, 2), (2, 0))
 SIDES_DOC = "the side order: side k joins limbs SIDES[k] (Eqs. 23, 29, 30: d1 = |B1B2|, d2 = |B2B3|, d3 = |B3B1|)"
 
 CODES: tuple[Codes, ...] = (
-    Codes("ROW", "status of a row of the compiled solver", (
-        Code("ROW_OK", 0, "decided in floating point, the answer is written"),
-        Code("ROW_EXACT", 1, "floating point could not decide: the row needs the exact path"),
-        Code("ROW_NOT_FINITE", 2, "the octic's coefficients are not finite"),
-        Code("ROW_PARALLEL", 3, "all three axes are parallel to rounding"),
-    )),
-    Codes("PATH", "how a row was decided", (
-        Code("PATH_DIRECT", 0, "one Newton start per root of the octic, all 8 zeros verified"),
-        Code("PATH_BRANCHES", 1, "every branch combination at every root (clusters)"),
-        Code("PATH_EXACT", 2, "the exact path (python-flint)"),
-    )),
-    Codes("DEGENERATE", "why a row is degenerate; rows with DEGENERATE_COPLANAR are still solved", (
-        Code("DEGENERATE_NONE", 0, "a regular row"),
-        Code("DEGENERATE_COPLANAR", 1, "coplanar axes",
-             "the leading coefficient a8 = 16 det(Gram(u1, u2, u3))^2 vanishes: the three line directions "
-             "are coplanar and some roots are at infinity", "Z, X, gamma"),
-        Code("DEGENERATE_NOT_FINITE", 2, "coefficients not finite",
-             "the octic's coefficients are not finite", "A, Z, X, gamma, d, inputs (too large?)"),
-        Code("DEGENERATE_PARALLEL", 3, "parallel axes",
-             "all three axes are parallel: the platform slides along them freely (infinitely many solutions)",
-             "Z, X, gamma"),
-    )),
+    Codes(
+        "ROW",
+        "status of a row of the compiled solver",
+        (
+            Code("ROW_OK", 0, "decided in floating point, the answer is written"),
+            Code("ROW_EXACT", 1, "floating point could not decide: the row needs the exact path"),
+            Code("ROW_NOT_FINITE", 2, "the octic's coefficients are not finite"),
+            Code("ROW_PARALLEL", 3, "all three axes are parallel to rounding"),
+        ),
+    ),
+    Codes(
+        "PATH",
+        "how a row was decided",
+        (
+            Code("PATH_DIRECT", 0, "one Newton start per root of the octic, all 8 zeros verified"),
+            Code("PATH_BRANCHES", 1, "every branch combination at every root (clusters)"),
+            Code("PATH_EXACT", 2, "the exact path (python-flint)"),
+        ),
+    ),
+    Codes(
+        "DEGENERATE",
+        "why a row is degenerate; rows with DEGENERATE_COPLANAR are still solved (roots at infinity)",
+        (
+            Code("DEGENERATE_NONE", 0, "a regular row"),
+            Code(
+                "DEGENERATE_COPLANAR",
+                1,
+                "coplanar axes",
+                "the leading coefficient a8 = 16 det(Gram(u1, u2, u3))^2 vanishes: the three line directions "
+                "are coplanar and some roots are at infinity",
+                "Z, X, gamma",
+            ),
+            Code(
+                "DEGENERATE_NOT_FINITE",
+                2,
+                "coefficients not finite",
+                "the octic's coefficients are not finite",
+                "A, Z, X, gamma, d, inputs (too large?)",
+                solved=False,
+            ),
+            Code(
+                "DEGENERATE_PARALLEL",
+                3,
+                "parallel axes",
+                "all three axes are parallel: the platform slides along them freely (infinitely many solutions)",
+                "Z, X, gamma",
+                solved=False,
+            ),
+        ),
+    ),
 )
 
 #: the degenerate code a row status means (ROW name -> DEGENERATE name)

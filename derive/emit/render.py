@@ -81,17 +81,28 @@ def render_contracts(modules: Sequence[Module], backend: Backend) -> str:
     groups = {}
     for m in modules:
         name, symbols = m.group
-        groups[name] = {"name": name, "prefix": name.split("_")[0],
-                        "doc": f"the design arguments of generated/{m.name}", "args": [str(s) for s in symbols]}
+        groups[name] = {
+            "name": name,
+            "prefix": name.split("_")[0],
+            "doc": f"the design arguments of generated/{m.name}",
+            "args": [str(s) for s in symbols],
+        }
     row_names = [m.name for m in contracts.CODES[0].members]
     degenerate = next(g for g in contracts.CODES if g.name == "DEGENERATE").members
     return _render(
         backend.contracts_template,
         doc=CONTRACTS_DOC,
         operation_summary=NO_ARITHMETIC,
-        constants=[{"name": c.name, "doc": c.doc, "c": c.c, "py": repr(c.value),
-                    "c_value": None if isinstance(c.value, tuple) else _c_value(c.value)}
-                   for c in contracts.CONSTANTS],
+        constants=[
+            {
+                "name": c.name,
+                "doc": c.doc,
+                "c": c.c,
+                "py": repr(c.value),
+                "c_value": None if isinstance(c.value, tuple) else _c_value(c.value),
+            }
+            for c in contracts.CONSTANTS
+        ],
         sides=repr(contracts.SIDES),
         sides_list=contracts.SIDES,
         sides_doc=contracts.SIDES_DOC,

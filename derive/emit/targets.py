@@ -22,20 +22,28 @@ def cga_module() -> Module:
     """The octic (Eq. 37) and the back substitution (Sec. 4.6) on the paper base."""
     r = derive_paper_base()
     design = PARAMETERS
-    return Module("cga_octic", CGA_DOC, (
-        Function("coefficients", design, r.octic,
-                 "a0..a8 of Eq. 37 (ascending powers of t2), content removed, a8 = 1."),
-        Function("k3_squared", (T2, *design), (r.k3_squared,),
-                 "k3^2 = PP* . PP* of Eq. 28, a polynomial in t2."),
-        Function("eq35", (T2, *design), r.eq35,
-                 "a1, a2, a3 of Eq. 35: B1 . B1 = a1 k3^2 + a2 k3 + a3."),
-        Function("point_b2", (T2, *design), r.b2,
-                 "B2 = Mb2 e0 Mb2~ (Eq. 22), Euclidean coordinates."),
-        Function("point_b3", (T2, K3, *design), r.b3,
-                 "B3 from the point pair (Eq. 27); the sign of k3 picks the point."),
-        Function("point_b1", (T2, K3, *design), r.b1,
-                 "B1: the vector dual to the 4-blade of Eq. 33, normalised (a point where Eq. 34 holds)."),
-    ), ("CGA_PARAMETERS", design))
+    return Module(
+        "cga_octic",
+        CGA_DOC,
+        (
+            Function(
+                "coefficients", design, r.octic, "a0..a8 of Eq. 37 (ascending powers of t2), content removed, a8 = 1."
+            ),
+            Function("k3_squared", (T2, *design), (r.k3_squared,), "k3^2 = PP* . PP* of Eq. 28, a polynomial in t2."),
+            Function("eq35", (T2, *design), r.eq35, "a1, a2, a3 of Eq. 35: B1 . B1 = a1 k3^2 + a2 k3 + a3."),
+            Function("point_b2", (T2, *design), r.b2, "B2 = Mb2 e0 Mb2~ (Eq. 22), Euclidean coordinates."),
+            Function(
+                "point_b3", (T2, K3, *design), r.b3, "B3 from the point pair (Eq. 27); the sign of k3 picks the point."
+            ),
+            Function(
+                "point_b1",
+                (T2, K3, *design),
+                r.b1,
+                "B1: the vector dual to the 4-blade of Eq. 33, normalised (a point where Eq. 34 holds).",
+            ),
+        ),
+        ("CGA_PARAMETERS", design),
+    )
 
 
 UNIVERSAL_DOC = (
@@ -51,27 +59,53 @@ def universal_module() -> Module:
     inv = INVARIANTS
     t1_in_f1 = sp.Poly(u.conic1, T1).all_coeffs()  # [n1, a, b]
     t3_in_f2 = sp.Poly(u.conic2, T3).all_coeffs()
-    return Module("universal_octic", UNIVERSAL_DOC, (
-        Function("coefficients", inv, u.octic,
-                 f"a0..a8 of the octic in t2 (ascending); expanded it has {u.octic_expanded_terms} terms."),
-        Function("conic2_in_t3", (T2, *inv), tuple(t3_in_f2),
-                 "(n3, b, c) with f2(t2, t3) = n3 t3^2 + b t3 + c: the two branches of t3.",
-                 complex_args=(T2,)),
-        Function("conic1_in_t1", (T2, *inv), tuple(t1_in_f1),
-                 "(n1, a, b) with f1(t1, t2) = n1 t1^2 + a t1 + b: the two branches of t1.",
-                 complex_args=(T2,)),
-        Function("conic3", (T3, T1, *inv), (u.conic3,),
-                 "f3(t3, t1) = |B3 - B1|^2 - d3^2: zero on the branch of t1 that belongs to (t2, t3).",
-                 complex_args=(T3, T1)),
-    ), ("UNIVERSAL_INVARIANTS", inv))
+    return Module(
+        "universal_octic",
+        UNIVERSAL_DOC,
+        (
+            Function(
+                "coefficients",
+                inv,
+                u.octic,
+                f"a0..a8 of the octic in t2 (ascending); expanded it has {u.octic_expanded_terms} terms.",
+            ),
+            Function(
+                "conic2_in_t3",
+                (T2, *inv),
+                tuple(t3_in_f2),
+                "(n3, b, c) with f2(t2, t3) = n3 t3^2 + b t3 + c: the two branches of t3.",
+                complex_args=(T2,),
+            ),
+            Function(
+                "conic1_in_t1",
+                (T2, *inv),
+                tuple(t1_in_f1),
+                "(n1, a, b) with f1(t1, t2) = n1 t1^2 + a t1 + b: the two branches of t1.",
+                complex_args=(T2,),
+            ),
+            Function(
+                "conic3",
+                (T3, T1, *inv),
+                (u.conic3,),
+                "f3(t3, t1) = |B3 - B1|^2 - d3^2: zero on the branch of t1 that belongs to (t2, t3).",
+                complex_args=(T3, T1),
+            ),
+        ),
+        ("UNIVERSAL_INVARIANTS", inv),
+    )
 
 
 def generated_files() -> dict[str, str]:
     """Every file of ``generated/``, name to text."""
     modules = (cga_module(), universal_module())
-    files = {"__init__.py": render_package_init(
-        {**{m.name: m.doc for m in modules}, "contracts": "constants, codes, side order and argument names "
-                                                          "shared by Python and C."})}
+    files = {
+        "__init__.py": render_package_init(
+            {
+                **{m.name: m.doc for m in modules},
+                "contracts": "constants, codes, side order and argument names " "shared by Python and C.",
+            }
+        )
+    }
     for backend in BACKENDS:
         files[f"contracts{backend.suffix}"] = render_contracts(modules, backend)
         for m in modules:

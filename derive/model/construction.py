@@ -99,7 +99,9 @@ def axis_rotor(z: Sequence[float]) -> Mv:
     Eq. 20 prints ``Rx = cos + e12 sin`` and ``Rz = cos + e23 sin``; the planes of
     rotation about x and z are ``e23`` and ``e12``, which is what is used here."""
     alpha, beta = axis_angles(z)
-    return rotor(E1 * E2, math.cos(beta / 2), math.sin(beta / 2)) * rotor(E2 * E3, math.cos(alpha / 2), math.sin(alpha / 2))
+    return rotor(E1 * E2, math.cos(beta / 2), math.sin(beta / 2)) * rotor(
+        E2 * E3, math.cos(alpha / 2), math.sin(alpha / 2)
+    )
 
 
 def base_motor(limb: Limb) -> Mv:
@@ -114,12 +116,7 @@ def spin_about_z(limb: Limb) -> Mv:
 
 def motor_b2(limb2: Limb, t2: sp.Expr = T2) -> Mv:
     """``Mb2 = M2 T2z R2z T2x`` (Eq. 21)."""
-    return (
-        base_motor(limb2)
-        * translator((0, 0, t2))
-        * spin_about_z(limb2)
-        * translator((limb2.l, 0, 0))
-    )
+    return base_motor(limb2) * translator((0, 0, t2)) * spin_about_z(limb2) * translator((limb2.l, 0, 0))
 
 
 def point_b2(limb2: Limb, t2: sp.Expr = T2) -> Mv:

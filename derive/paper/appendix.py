@@ -35,7 +35,7 @@ from sympy.polys.rings import PolyElement
 
 from derive.model.construction import T2
 from derive.model.octic import TrigRing
-from derive.model.paper_base import C, D, L, PARAMETERS, S, derive_paper_base
+from derive.model.paper_base import PARAMETERS, C, D, L, S, derive_paper_base
 
 TRANSCRIPTION = Path(__file__).resolve().parent / "appendix_eq37.toml"
 #: how reports name the built-in transcription
@@ -43,7 +43,7 @@ TRANSCRIPTION_NAME = "derive/paper/appendix_eq37.toml"
 #: the coefficients, highest power first (the paper prints a8 first)
 COEFFICIENTS: tuple[str, ...] = tuple(f"a{k}" for k in range(8, -1, -1))
 #: the paper's normalisation of Eq. 37
-PAPER_A8 = -S[2] ** 4
+PAPER_A8 = -(S[2] ** 4)
 STATUSES = ("transcribed", "partly transcribed", "illegible")
 ILLEGIBLE = "ILLEGIBLE_"
 _LENGTHS = (*D, *L)
@@ -194,8 +194,8 @@ class _Comparison:
         self.ctx, self.ours, self.factor = ctx, ours, factor
         self.width = 1 + len(PARAMETERS)  # t2 and the design; ILLEGIBLE_n after them
         self.length_at = [ctx.symbols.index(s) for s in _LENGTHS]
-        self.readable = {m: c for m, c in paper.terms() if not any(m[self.width:])}
-        self.reach = {self.lengths(m) for m in paper.monoms() if any(m[self.width:])}
+        self.readable = {m: c for m, c in paper.terms() if not any(m[self.width :])}
+        self.reach = {self.lengths(m) for m in paper.monoms() if any(m[self.width :])}
         self.cosines = [ctx.symbols.index(c) for c in C]
         # a factor free of the c_i keeps ours in normal form (degree <= 1 in each c_i)
         self.reduce_after = any(m[i] for m in factor.monoms() for i in self.cosines)
@@ -229,8 +229,10 @@ class _Comparison:
     def differing(self, scaled: Mapping) -> list[tuple[int, ...]]:
         zero = self.ctx.ring.domain.zero
         monoms = set(self.readable) | set(scaled)
-        return sorted((m for m in monoms if self.comparable(m) and self.readable.get(m, zero) != scaled.get(m, zero)),
-                      reverse=True)
+        return sorted(
+            (m for m in monoms if self.comparable(m) and self.readable.get(m, zero) != scaled.get(m, zero)),
+            reverse=True,
+        )
 
     def term(self, monom: tuple[int, ...], coef: object) -> str:
         return str(self.ctx.ring({monom: coef}).as_expr()) if coef else "0"
@@ -285,8 +287,9 @@ def compare_coefficient(ctx: TrigRing, printed: Transcribed, ours: PolyElement, 
         relabeling=chosen.describe(),
         compared=len(compared),
         length_monomials=len(lengths),
-        differences=tuple(TermDifference(cmp.term(m, cmp.readable.get(m, zero)), cmp.term(m, scaled.get(m, zero)))
-                          for m in diff),
+        differences=tuple(
+            TermDifference(cmp.term(m, cmp.readable.get(m, zero)), cmp.term(m, scaled.get(m, zero))) for m in diff
+        ),
         differences_unrelabeled=first[0],
         unread=tuple(s.name for s in printed.unread),
         uncertain_agreeing=-minus_agreeing,
@@ -294,8 +297,9 @@ def compare_coefficient(ctx: TrigRing, printed: Transcribed, ours: PolyElement, 
     )
 
 
-def diff_appendix(transcription: Mapping[str, Transcribed], octic: Sequence[sp.Expr],
-                  source: str = TRANSCRIPTION_NAME) -> AppendixDiff:
+def diff_appendix(
+    transcription: Mapping[str, Transcribed], octic: Sequence[sp.Expr], source: str = TRANSCRIPTION_NAME
+) -> AppendixDiff:
     """Compare the transcribed ``a0..a8`` with the derived ``octic`` (``a0..a8``, Eq. 37)
     up to the common factor that ``a8`` fixes."""
     unread = sorted({s for t in transcription.values() for s in t.unread}, key=str)
@@ -332,9 +336,14 @@ def format_text(result: AppendixDiff) -> str:
     ]
     for c in result.coefficients:
         lines.append(f"{c.name} ({c.status}{'; unread: ' + ', '.join(c.unread) if c.unread else ''})")
-        lines.append(f"  compared {c.compared} of {c.length_monomials} length monomials"
-                     + (f"; the other {c.length_monomials - c.compared} can receive terms from unread passages"
-                        if c.compared < c.length_monomials else ""))
+        lines.append(
+            f"  compared {c.compared} of {c.length_monomials} length monomials"
+            + (
+                f"; the other {c.length_monomials - c.compared} can receive terms from unread passages"
+                if c.compared < c.length_monomials
+                else ""
+            )
+        )
         if c.relabeling != "none" and c.compared:
             lines.append(f"  relabeling {c.relabeling} (with our indices {c.differences_unrelabeled} terms differ)")
         elif c.relabeling != "none":
@@ -343,14 +352,21 @@ def format_text(result: AppendixDiff) -> str:
             lines.append("  terms that differ: paper | ours")
             lines += [f"    {d.paper} | {d.ours}" for d in c.differences]
         if c.uncertain:
-            lines.append(f"  readable terms that unread passages reach: {c.uncertain_agreeing} of {c.uncertain}"
-                         " equal ours (not decisive)")
+            lines.append(
+                f"  readable terms that unread passages reach: {c.uncertain_agreeing} of {c.uncertain}"
+                " equal ours (not decisive)"
+            )
     return "\n".join(lines)
 
 
 @click.command("appendix-diff")
-@click.option("--transcription", type=click.Path(dir_okay=False, path_type=Path), default=TRANSCRIPTION,
-              show_default=TRANSCRIPTION_NAME, help="The transcription of the appendix (TOML).")
+@click.option(
+    "--transcription",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=TRANSCRIPTION,
+    show_default=TRANSCRIPTION_NAME,
+    help="The transcription of the appendix (TOML).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 def appendix_diff(transcription: Path, as_json: bool) -> None:
     """Diff the paper's appendix (a0..a8 of Eq. 37) against the derived octic: one

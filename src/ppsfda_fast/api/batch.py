@@ -66,15 +66,18 @@ def iter_batch(
         d = np.broadcast_to(mech.d, (P.shape[0], 3))
         modes = solver(P, u, d, cga)
         t, l = mech.joints(modes.passive, values[:, None, :])
-        yield rows, BatchResult(
-            roots=modes.roots,
-            n_real=modes.n_real,
-            t=t,
-            l=l,
-            B=P[:, None] + modes.passive[..., None] * u[:, None],
-            residual=modes.residual,
-            degenerate=modes.degenerate,
-            method=modes.method,
+        yield (
+            rows,
+            BatchResult(
+                roots=modes.roots,
+                n_real=modes.n_real,
+                t=t,
+                l=l,
+                B=P[:, None] + modes.passive[..., None] * u[:, None],
+                residual=modes.residual,
+                degenerate=modes.degenerate,
+                method=modes.method,
+            ),
         )
 
 
@@ -117,15 +120,24 @@ def write_npz(
     n = inputs.shape[0]
     if n == 0:
         raise InputError("inputs: no rows")
-    layout = {"roots": ((8,), np.complex128), "n_real": ((), np.int64), "t": ((8, 3), np.float64),
-              "l": ((8, 3), np.float64), "B": ((8, 3, 3), np.float64), "residual": ((8,), np.float64),
-              "degenerate": ((), np.int64)}
+    layout = {
+        "roots": ((8,), np.complex128),
+        "n_real": ((), np.int64),
+        "t": ((8, 3), np.float64),
+        "l": ((8, 3), np.float64),
+        "B": ((8, 3, 3), np.float64),
+        "residual": ((8,), np.float64),
+        "degenerate": ((), np.int64),
+    }
     with tempfile.TemporaryDirectory(dir=path.parent) as tmp, ExitStack() as files:
         handles = {}
         for name, (shape, dtype) in layout.items():
             handle = files.enter_context(open(Path(tmp) / f"{name}.npy", "wb"))
-            header = {"descr": np.lib.format.dtype_to_descr(np.dtype(dtype)), "fortran_order": False,
-                      "shape": (n, *shape)}
+            header = {
+                "descr": np.lib.format.dtype_to_descr(np.dtype(dtype)),
+                "fortran_order": False,
+                "shape": (n, *shape),
+            }
             np.lib.format.write_array_header_2_0(handle, header)
             handles[name] = handle
         for rows, part in iter_batch(mech, inputs, method, engine, chunk):

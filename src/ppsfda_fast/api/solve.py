@@ -13,10 +13,10 @@ import numpy as np
 
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.choice import mode_finder
-from ppsfda_fast.model.mechanism import Mechanism
-from ppsfda_fast.generated.contracts import DEGENERATE_COPLANAR, DEGENERATE_FIELDS, DEGENERATE_TEXT
 from ppsfda_fast.engine.equations import cross
 from ppsfda_fast.errors import DegenerateError
+from ppsfda_fast.generated.contracts import DEGENERATE_COPLANAR, DEGENERATE_FIELDS, DEGENERATE_TEXT, DEGENERATE_UNSOLVED
+from ppsfda_fast.model.mechanism import Mechanism
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,7 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
     cga = cga_path.uses_cga(mech, method)
     modes = mode_finder("auto", certify)(P[None], u[None], mech.d[None], cga)
     code = int(modes.degenerate[0])
-    if code in DEGENERATE_FIELDS and code != DEGENERATE_COPLANAR:
+    if code in DEGENERATE_UNSOLVED:
         raise DegenerateError(f"{DEGENERATE_FIELDS[code]}: {DEGENERATE_TEXT[code]}")
     notes = []
     if code == DEGENERATE_COPLANAR:
@@ -88,8 +88,15 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
     t, l = mech.joints(passive)
     rotation, position = platform_frames(B)
     poses = [
-        Pose(t=t[k].copy(), l=np.array(l[k], dtype=float), B=B[k], rotation=rotation[k], position=position[k],
-             residual=float(modes.residual[0, s]), residual_raw=float(modes.residual_raw[0, s]))
+        Pose(
+            t=t[k].copy(),
+            l=np.array(l[k], dtype=float),
+            B=B[k],
+            rotation=rotation[k],
+            position=position[k],
+            residual=float(modes.residual[0, s]),
+            residual_raw=float(modes.residual_raw[0, s]),
+        )
         for k, s in enumerate(real)
     ]
     if modes.singular[0]:
@@ -97,10 +104,17 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
     if modes.certified[0]:
         notes.append("every real mode proved by the exact path (python-flint: the exact octic, Krawczyk's test)")
     elif modes.undecided[0]:
-        notes.append("undecided: the exact path could not resolve every real root of the octic; "
-                     "real modes may be missing")
+        notes.append(
+            "undecided: the exact path could not resolve every real root of the octic; " "real modes may be missing"
+        )
     if not poses:
         notes.append("no real assembly mode at these inputs")
-    return Solution(roots=modes.roots[0], poses=poses, method=str(modes.method[0]),
-                    certified=bool(modes.certified[0]), singular=bool(modes.singular[0]), notes=notes,
-                    at_infinity=int(modes.at_infinity[0]))
+    return Solution(
+        roots=modes.roots[0],
+        poses=poses,
+        method=str(modes.method[0]),
+        certified=bool(modes.certified[0]),
+        singular=bool(modes.singular[0]),
+        notes=notes,
+        at_infinity=int(modes.at_infinity[0]),
+    )

@@ -28,10 +28,10 @@ from pathlib import Path
 import numpy as np
 
 from ppsfda_fast.api.batch import BatchResult, as_inputs, solve_batch
-from ppsfda_fast.errors import InputError
-from ppsfda_fast.model.mechanism import Mechanism
-from ppsfda_fast.generated.contracts import CLOSE_TOL, COND_TOL, DEGENERATE_TEXT
 from ppsfda_fast.engine.equations import distance_equations
+from ppsfda_fast.errors import InputError
+from ppsfda_fast.generated.contracts import CLOSE_TOL, COND_TOL, DEGENERATE_TEXT
+from ppsfda_fast.model.mechanism import Mechanism
 
 #: steps between two progress reports while matching
 _REPORT_EVERY = 4096
@@ -97,8 +97,9 @@ def start_slot(B: np.ndarray, n_real: int, index: int | None = None, pose: np.nd
         raise InputError("inputs: the first step has no real assembly mode")
     if index is not None:
         if not 0 <= index < n_real:
-            raise InputError(f"start index: {index} is out of range "
-                                 f"(the first step has {n_real} real modes: 0..{n_real - 1})")
+            raise InputError(
+                f"start index: {index} is out of range " f"(the first step has {n_real} real modes: 0..{n_real - 1})"
+            )
         return index
     if pose is not None:
         return int(np.argmin(np.linalg.norm(B[:n_real] - np.asarray(pose, dtype=float), axis=(-2, -1))))
@@ -133,8 +134,9 @@ def _prediction(B: np.ndarray, inputs: np.ndarray, slots: list[int], k: int) -> 
     return last + ratio * (last - B[k - 2, slots[k - 2]])
 
 
-def _follow(result: BatchResult, inputs: np.ndarray, first: int,
-            progress: Callable[[float], None] | None) -> tuple[list[int], dict[int, str]]:
+def _follow(
+    result: BatchResult, inputs: np.ndarray, first: int, progress: Callable[[float], None] | None
+) -> tuple[list[int], dict[int, str]]:
     """The tracked mode's slot at each step from ``first`` on, until it is lost, and
     the event of the step where it is lost, if it is."""
     n = len(inputs)
@@ -148,8 +150,10 @@ def _follow(result: BatchResult, inputs: np.ndarray, first: int,
         if slot is None:
             if result.degenerate[k]:
                 return slots, {k: f"degenerate octic ({DEGENERATE_TEXT[int(result.degenerate[k])]}); tracking stops"}
-            return slots, {k: f"fold between steps {k - 1} and {k}: the tracked mode meets another and leaves "
-                              f"the real modes ({previous} -> {current} real modes); tracking stops"}
+            return slots, {
+                k: f"fold between steps {k - 1} and {k}: the tracked mode meets another and leaves "
+                f"the real modes ({previous} -> {current} real modes); tracking stops"
+            }
         slots.append(slot)
         if progress is not None and k % _REPORT_EVERY == 0:
             progress(0.5 + k / (2 * n))
@@ -202,8 +206,17 @@ def track(
     if progress is not None:
         progress(1.0)
     events = {**_singular(mech, kept, cond, nearest), **lost}
-    return Track(inputs=inputs, slot=slot, t=t, l=l, B=B, n_real=result.n_real, cond=cond,
-                 events=dict(sorted(events.items())), lost_at=next(iter(lost), None))
+    return Track(
+        inputs=inputs,
+        slot=slot,
+        t=t,
+        l=l,
+        B=B,
+        n_real=result.n_real,
+        cond=cond,
+        events=dict(sorted(events.items())),
+        lost_at=next(iter(lost), None),
+    )
 
 
 def _finite(value: float) -> float | None:
@@ -216,17 +229,19 @@ def track_to_json(tr: Track, mech: Mechanism) -> dict:
     steps = []
     for k in range(len(tr.inputs)):
         kept = tr.slot[k] >= 0
-        steps.append({
-            "index": k,
-            "inputs": tr.inputs[k].tolist(),
-            "t": tr.t[k].tolist() if kept else None,
-            "l": tr.l[k].tolist() if kept else None,
-            "B": tr.B[k].tolist() if kept else None,
-            "event": tr.events.get(k),
-            "slot": int(tr.slot[k]) if kept else None,
-            "n_real": int(tr.n_real[k]),
-            "cond": _finite(tr.cond[k]),
-        })
+        steps.append(
+            {
+                "index": k,
+                "inputs": tr.inputs[k].tolist(),
+                "t": tr.t[k].tolist() if kept else None,
+                "l": tr.l[k].tolist() if kept else None,
+                "B": tr.B[k].tolist() if kept else None,
+                "event": tr.events.get(k),
+                "slot": int(tr.slot[k]) if kept else None,
+                "n_real": int(tr.n_real[k]),
+                "cond": _finite(tr.cond[k]),
+            }
+        )
     return {
         "mechanism": mech.name,
         "actuated": mech.actuated,

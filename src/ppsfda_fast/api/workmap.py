@@ -10,11 +10,13 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ppsfda_fast.api.batch import iter_batch
 from ppsfda_fast.errors import InputError
+from ppsfda_fast.generated.contracts import DEGENERATE_UNSOLVED
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.viz.plot import Picture, new_figure, save_png
 
@@ -83,20 +85,34 @@ def count_map(
     counts = np.empty(len(rows), int)
     for done, part in iter_batch(mech, rows):
         # code 1 (roots at infinity) is solved; only unsolvable rows are marked -1
-        counts[done] = np.where(part.degenerate > 1, -1, part.n_real)
+        counts[done] = np.where(np.isin(part.degenerate, DEGENERATE_UNSOLVED), -1, part.n_real)
         if progress is not None:
             progress(done.stop / len(rows))
-    names = tuple(f"{mech.actuated}{k + 1}" for k in axes)
-    return WorkMap(mechanism=mech.name, names=names, x=np.asarray(x, float), y=np.asarray(y, float),
-                   fixed_name=f"{mech.actuated}{third + 1}", fixed=float(fixed), counts=counts.reshape(len(x), len(y)))
+    names = (f"{mech.actuated}{axes[0] + 1}", f"{mech.actuated}{axes[1] + 1}")
+    return WorkMap(
+        mechanism=mech.name,
+        names=names,
+        x=np.asarray(x, float),
+        y=np.asarray(y, float),
+        fixed_name=f"{mech.actuated}{third + 1}",
+        fixed=float(fixed),
+        counts=counts.reshape(len(x), len(y)),
+    )
 
 
 def save_npz(wm: WorkMap, path: str | Path) -> None:
     """The numbers: one array per grid axis under its input's name (e.g. ``l1``, ``l2``),
     ``counts`` (``counts[i, j]`` at ``l1[i]``, ``l2[j]``), ``axes`` (the two names),
     the fixed input under its name, and ``mechanism``."""
-    np.savez(path, **{wm.names[0]: wm.x, wm.names[1]: wm.y, wm.fixed_name: np.array(wm.fixed)},
-             counts=wm.counts, axes=np.array(wm.names), mechanism=np.array(wm.mechanism))
+    arrays: dict[str, Any] = {
+        wm.names[0]: wm.x,
+        wm.names[1]: wm.y,
+        wm.fixed_name: np.array(wm.fixed),
+        "counts": wm.counts,
+        "axes": np.array(wm.names),
+        "mechanism": np.array(wm.mechanism),
+    }
+    np.savez(path, **arrays)
 
 
 def render_map(wm: WorkMap, out: str | Path) -> Picture:
@@ -109,15 +125,18 @@ def render_map(wm: WorkMap, out: str | Path) -> Picture:
     values = np.unique(wm.counts)  # -1 (degenerate octic, grey), then counts out of 0..8
     colors = ["0.6" if v < 0 else colormaps["viridis"](v / 8) for v in values]
     edges = np.concatenate([[values[0] - 0.5], (values[:-1] + values[1:]) / 2, [values[-1] + 0.5]])
-    mesh = ax.pcolormesh(wm.x, wm.y, wm.counts.T, cmap=ListedColormap(colors), norm=BoundaryNorm(edges, len(values)),
-                         shading="nearest")
+    mesh = ax.pcolormesh(
+        wm.x, wm.y, wm.counts.T, cmap=ListedColormap(colors), norm=BoundaryNorm(edges, len(values)), shading="nearest"
+    )
     for c in values[values >= 0][1:]:
         ax.contour(wm.x, wm.y, (wm.counts >= c).T.astype(float), levels=[0.5], colors="k", linewidths=1.2)
     bar = fig.colorbar(mesh, ax=ax, ticks=values)
     bar.set_label("real assembly modes" + (" (-1: degenerate octic)" if values[0] < 0 else ""))
     ax.set_xlabel(wm.names[0])
     ax.set_ylabel(wm.names[1])
-    ax.set_title(f"{wm.mechanism}: real assembly modes, {wm.fixed_name} = {wm.fixed:g}\n"
-                 f"(black: singularity curves, where the count changes)", fontsize=10)
+    ax.set_title(
+        f"{wm.mechanism}: real assembly modes, {wm.fixed_name} = {wm.fixed:g}\n"
+        f"(black: singularity curves, where the count changes)",
+        fontsize=10,
+    )
     return save_png(fig, out)
-

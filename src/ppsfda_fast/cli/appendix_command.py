@@ -14,9 +14,12 @@ from ppsfda_fast.errors import InputError
 EXTRA = "pip install 'ppsfda[derive]'"
 
 
-@click.command("appendix-diff", add_help_option=False,
-               short_help="Diff the paper's appendix (a0..a8 of Eq. 37) against the derived octic.",
-               context_settings={"ignore_unknown_options": True, "allow_extra_args": True})
+@click.command(
+    "appendix-diff",
+    add_help_option=False,
+    short_help="Diff the paper's appendix (a0..a8 of Eq. 37) against the derived octic.",
+    context_settings={"ignore_unknown_options": True, "allow_extra_args": True},
+)
 @click.pass_context
 def appendix_diff_command(ctx: click.Context) -> None:
     """Diff the paper's appendix (a0..a8 of Eq. 37) against the derived octic

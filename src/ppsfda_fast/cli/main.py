@@ -79,16 +79,30 @@ def main() -> None:
 
 @main.command("solve")
 @click.argument("mechanism", metavar="FILE")
-@click.option("--l", "l", nargs=3, type=float, default=None, metavar="L1 L2 L3",
-              help="Inputs l_i (when l is actuated).")
-@click.option("--t", "t", nargs=3, type=float, default=None, metavar="T1 T2 T3",
-              help="Inputs t_i (when the file says actuated = \"t\").")
-@click.option("--method", type=click.Choice(METHODS), default="auto", show_default=True,
-              help="cga: the paper's octic (paper base only); universal: the invariant octic.")
+@click.option(
+    "--l", "l", nargs=3, type=float, default=None, metavar="L1 L2 L3", help="Inputs l_i (when l is actuated)."
+)
+@click.option(
+    "--t",
+    "t",
+    nargs=3,
+    type=float,
+    default=None,
+    metavar="T1 T2 T3",
+    help='Inputs t_i (when the file says actuated = "t").',
+)
+@click.option(
+    "--method",
+    type=click.Choice(METHODS),
+    default="auto",
+    show_default=True,
+    help="cga: the paper's octic (paper base only); universal: the invariant octic.",
+)
 @click.option("--certify", is_flag=True, help="Isolate the real roots exactly (python-flint), always.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object (roots, solutions).")
-def solve_command(mechanism: str, l: Sequence[float] | None, t: Sequence[float] | None, method: str,
-                  certify: bool, as_json: bool) -> None:
+def solve_command(
+    mechanism: str, l: Sequence[float] | None, t: Sequence[float] | None, method: str, certify: bool, as_json: bool
+) -> None:
     """Every assembly mode of the mechanism in FILE (a TOML file, or a built-in
     example: example1, example2)."""
     with refusals():
@@ -125,12 +139,22 @@ def read_inputs(path: Path) -> np.ndarray:
 
 @main.command("batch")
 @click.argument("mechanism", metavar="FILE")
-@click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="A .npy or .csv of N rows of inputs (three l, or three t when t is actuated).")
+@click.option(
+    "--inputs",
+    "inputs_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="A .npy or .csv of N rows of inputs (three l, or three t when t is actuated).",
+)
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="The .npz to write.")
 @click.option("--method", type=click.Choice(METHODS), default="auto", show_default=True)
-@click.option("--engine", type=click.Choice(ENGINES), default="auto", show_default=True,
-              help="compiled: the C extension; numpy: the vectorised NumPy path.")
+@click.option(
+    "--engine",
+    type=click.Choice(ENGINES),
+    default="auto",
+    show_default=True,
+    help="compiled: the C extension; numpy: the vectorised NumPy path.",
+)
 def batch_command(mechanism: str, inputs_path: Path, out: Path, method: str, engine: str) -> None:
     """Solve FILE for every row of inputs; write roots (N, 8), n_real (N,), t, l (N, 8, 3),
     B (N, 8, 3, 3), residual (N, 8), degenerate (N,) to OUT.npz, real modes first and NaN
@@ -149,4 +173,3 @@ def examples_command() -> None:
     """List the built-in examples."""
     for name in BUILTIN_EXAMPLES:
         click.echo(name)
-

@@ -12,7 +12,7 @@ import sys
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import click
 
@@ -57,10 +57,16 @@ class OneLineErrors(click.Group):
             sys.exit(0)
         except click.BadParameter as exc:  # a value click refuses: name the option or argument
             param = exc.param
-            field = "argument" if param is None else \
-                param.opts[0] if isinstance(param, click.Option) else param.human_readable_name
-            message = exc.message if exc.message and not isinstance(exc, click.MissingParameter) else \
-                exc.format_message()
+            field = (
+                "argument"
+                if param is None
+                else param.opts[0]
+                if isinstance(param, click.Option)
+                else param.human_readable_name
+            )
+            message = (
+                exc.message if exc.message and not isinstance(exc, click.MissingParameter) else exc.format_message()
+            )
             fail(f"{field}: {message}")
         except click.BadOptionUsage as exc:
             fail(f"{exc.option_name}: {exc.message}")
@@ -107,11 +113,12 @@ def mechanism_with_inputs(source: str, l: Sequence[float] | None = None, t: Sequ
     return mech
 
 
-def write_output(out: Path, flag: str, writer: Callable[[Path], object]) -> object:
+T = TypeVar("T")
+
+
+def write_output(out: Path, flag: str, writer: Callable[[Path], T]) -> T:
     """``writer(out)``, refusing an unwritable path with a line naming ``flag``."""
     try:
         return writer(out)
     except OSError as exc:
         raise InputError(f"{flag}: cannot write {out} ({exc.__class__.__name__}: {exc.strerror or exc})") from None
-
-

@@ -12,17 +12,17 @@ from pathlib import Path
 import click
 import numpy as np
 
+from ppsfda_fast.api.track import json_text, read_trajectory, track, track_to_json
+from ppsfda_fast.api.workmap import count_map, parse_range, render_map, save_npz
 from ppsfda_fast.cli.support import mechanism_with_inputs, progress_bar, refusals, write_output
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.viz.plot import plot_modes
-from ppsfda_fast.api.track import json_text, read_trajectory, track, track_to_json
-from ppsfda_fast.api.workmap import count_map, parse_range, render_map, save_npz
+
 
 @click.command("plot")
 @click.argument("mechanism", metavar="FILE")
-@click.option("-o", "--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="The PNG to write.")
+@click.option("-o", "--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="The PNG to write.")
 @click.option("--l", "l", nargs=3, type=float, default=None, metavar="L1 L2 L3", help="Inputs l_i (l actuated).")
 @click.option("--t", "t", nargs=3, type=float, default=None, metavar="T1 T2 T3", help="Inputs t_i (t actuated).")
 def plot_command(mechanism: str, out: Path, l: Sequence[float] | None, t: Sequence[float] | None) -> None:
@@ -36,15 +36,32 @@ def plot_command(mechanism: str, out: Path, l: Sequence[float] | None, t: Sequen
 
 @click.command("track")
 @click.argument("mechanism", metavar="FILE")
-@click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="CSV of the inputs per step; header l1,l2,l3 (or t1,t2,t3).")
+@click.option(
+    "--inputs",
+    "inputs_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="CSV of the inputs per step; header l1,l2,l3 (or t1,t2,t3).",
+)
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="The JSON to write.")
-@click.option("--start-index", type=int, default=None, metavar="K",
-              help="Start from real mode K of the first step (from 0, as solve --json's solutions).")
-@click.option("--start-pose", nargs=9, type=float, default=None, metavar="B1x B1y B1z B2x ... B3z",
-              help="Start from the mode nearest this pose.")
-def track_command(mechanism: str, inputs_path: Path, out: Path, start_index: int | None,
-                  start_pose: Sequence[float] | None) -> None:
+@click.option(
+    "--start-index",
+    type=int,
+    default=None,
+    metavar="K",
+    help="Start from real mode K of the first step (from 0, as solve --json's solutions).",
+)
+@click.option(
+    "--start-pose",
+    nargs=9,
+    type=float,
+    default=None,
+    metavar="B1x B1y B1z B2x ... B3z",
+    help="Start from the mode nearest this pose.",
+)
+def track_command(
+    mechanism: str, inputs_path: Path, out: Path, start_index: int | None, start_pose: Sequence[float] | None
+) -> None:
     """Follow one assembly mode of FILE along the inputs in --inputs, by continuity of
     the pose; steps where it meets another mode are marked as singularities."""
     with refusals():
@@ -57,8 +74,10 @@ def track_command(mechanism: str, inputs_path: Path, out: Path, start_index: int
             tr = track(mech, inputs, start_index=start_index, start_pose=pose, progress=progress)
         text = json_text(track_to_json(tr, mech))
         write_output(out, "--out", lambda path: path.write_text(text, encoding="utf-8"))
-    click.echo(f"{mech.name}: followed the real mode of index {int(tr.slot[0])} at step 0 "
-               f"(mode {int(tr.slot[0]) + 1} of the solve table) over {len(inputs)} step(s)")
+    click.echo(
+        f"{mech.name}: followed the real mode of index {int(tr.slot[0])} at step 0 "
+        f"(mode {int(tr.slot[0]) + 1} of the solve table) over {len(inputs)} step(s)"
+    )
     for k, event in tr.events.items():
         click.echo(f"  step {k}: {event}")
     click.echo(f"wrote {out}")
@@ -72,8 +91,9 @@ def _grid(mech: Mechanism, given: dict[str, str | None]) -> tuple[tuple[int, int
     names = [f"{mech.actuated}{i}" for i in (1, 2, 3)]
     ranged = [k for k, name in enumerate(names) if ":" in (given[name] or "")]
     if len(ranged) != 2:
-        raise InputError(f"{', '.join('--' + n for n in names)}: give a range A:B:N for exactly two of them "
-                             f"(got {len(ranged)})")
+        raise InputError(
+            f"{', '.join('--' + n for n in names)}: give a range A:B:N for exactly two of them " f"(got {len(ranged)})"
+        )
     third = ({0, 1, 2} - set(ranged)).pop()
     flag, value = f"--{names[third]}", given[names[third]]
     if value is None:
@@ -87,13 +107,18 @@ def _grid(mech: Mechanism, given: dict[str, str | None]) -> tuple[tuple[int, int
             raise InputError(f"{flag}: expected a number, got {value!r}") from None
         if not np.isfinite(fixed):
             raise InputError(f"{flag}: must be finite, got {value!r}")
-    return (ranged[0], ranged[1]), [parse_range(given[names[k]], f"--{names[k]}") for k in ranged], fixed
+    return (ranged[0], ranged[1]), [parse_range(str(given[names[k]]), f"--{names[k]}") for k in ranged], fixed
 
 
 @click.command("map")
 @click.argument("mechanism", metavar="FILE")
-@click.option("-o", "--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="The PNG to write; the numbers go to the same name with .npz.")
+@click.option(
+    "-o",
+    "--out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="The PNG to write; the numbers go to the same name with .npz.",
+)
 @click.option("--l1", metavar="A:B:N|V", default=None, help="Range (N values from A to B) or fixed value of l1.")
 @click.option("--l2", metavar="A:B:N|V", default=None, help="... of l2.")
 @click.option("--l3", metavar="A:B:N|V", default=None, help="... of l3.")

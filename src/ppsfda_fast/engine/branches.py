@@ -46,8 +46,9 @@ def refined(Q: np.ndarray, u: np.ndarray, d: np.ndarray, starts: np.ndarray, q_e
     return x.reshape(k, m, 3), ok.reshape(k, m), r_exist.reshape(k, m), r_unique.reshape(k, m)
 
 
-def every_branch(Q: np.ndarray, u: np.ndarray, d: np.ndarray, starts: np.ndarray,
-                 q_error: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+def every_branch(
+    Q: np.ndarray, u: np.ndarray, d: np.ndarray, starts: np.ndarray, q_error: np.ndarray
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
     """Step 5: Newton from all four combinations at every root (``starts`` (K, 8, 4, 3)) of
     ``K`` problems; per problem its 8 distinct verified zeros, their classes and their
     starts, or None when they are not 8 or not all classified."""
@@ -56,9 +57,11 @@ def every_branch(Q: np.ndarray, u: np.ndarray, d: np.ndarray, starts: np.ndarray
     out: list[tuple[np.ndarray, np.ndarray, np.ndarray] | None] = []
     for i in range(every.shape[0]):
         kept = collect(x[i], ok[i], r_exist[i], r_unique[i])
-        real, classified = (None, None) if kept is None else kantorovich.classify(x[i, kept], r_exist[i, kept],
-                                                                             r_unique[i, kept])
-        out.append(None if kept is None or not classified.all() else (x[i, kept], real, every[i, kept]))
+        if kept is None:
+            out.append(None)
+            continue
+        real, classified = kantorovich.classify(x[i, kept], r_exist[i, kept], r_unique[i, kept])
+        out.append((x[i, kept], real, every[i, kept]) if classified.all() else None)
     return out
 
 

@@ -31,16 +31,15 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
+from typing import Any
 
 import flint
 import numpy as np
 
-from ppsfda_fast.generated.contracts import (INFLATIONS, MAX_BITS, PRECISIONS, SEPARATION_BITS, SIDES,
-                                             TIGHTEN_PRECISION)
 from ppsfda_fast.engine.equations import side_error
-from ppsfda_fast.engine.precondition import precondition
 from ppsfda_fast.engine.invariants import conic1, conic2, conic3, invariants, octic
-
+from ppsfda_fast.engine.precondition import precondition
+from ppsfda_fast.generated.contracts import INFLATIONS, MAX_BITS, PRECISIONS, SEPARATION_BITS, SIDES, TIGHTEN_PRECISION
 
 
 @dataclass(frozen=True)
@@ -63,15 +62,16 @@ def _residuals(P: np.ndarray, u: np.ndarray, d: np.ndarray, travels: np.ndarray)
     the zeros rounded to floats, and on an ill-conditioned row a step that lowers the
     rounding noise of ``f`` can move a mode along its ill-conditioned direction."""
     k = len(travels)
-    return side_error(np.broadcast_to(P, (k, 3, 3)), np.broadcast_to(u, (k, 3, 3)), np.broadcast_to(d, (k, 3)),
-                      travels)
+    return side_error(np.broadcast_to(P, (k, 3, 3)), np.broadcast_to(u, (k, 3, 3)), np.broadcast_to(d, (k, 3)), travels)
 
 
 def _fmpq(a: np.ndarray) -> np.ndarray:
     return np.vectorize(lambda x: flint.fmpq(*float(x).as_integer_ratio()), otypes=[object])(a)
 
 
-def exact_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, object]:
+def exact_problem(
+    P: np.ndarray, u: np.ndarray, d: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Any]:
     """The preconditioned problem ``(Q, u, d)`` in exact rationals (object arrays), the
     shift ``s`` (3,) and the factor: ``t_i = factor tau_i + s_i`` exactly."""
     pre = precondition(P[None], u[None], d[None])
@@ -95,12 +95,12 @@ def _distances(Q, u, d, t, ball=flint.arb, matrix=flint.arb_mat):
     return f, matrix(jac)
 
 
-def _balls(Q, u, d, ball=flint.arb) -> tuple:
+def _balls(Q, u, d, ball=flint.arb) -> tuple[Any, Any, Any]:
     """The exact problem ``(Q, u, d)`` as balls at the current precision."""
     return [[ball(x) for x in row] for row in Q], [[ball(x) for x in row] for row in u], [ball(x) for x in d]
 
 
-def _newton_data(Q, u, d, center: list, ball=flint.arb, matrix=flint.arb_mat) -> tuple | None:
+def _newton_data(Q, u, d, center: list, ball=flint.arb, matrix=flint.arb_mat) -> tuple[Any, Any] | None:
     """``(Y, Y f(center))``, ``Y`` the midpoint inverse of ``J(center)``; None when it is singular."""
     f, jac = _distances(Q, u, d, center, ball, matrix)
     try:
@@ -129,14 +129,21 @@ def _krawczyk_complex(Q, u, d, x: np.ndarray, real: bool) -> list | None:
         if data is None:
             return None
         step = data[1]
-        center = [flint.acb(flint.arb((center[c] - step[c, 0]).real.mid()),
-                            0 if real else flint.arb((center[c] - step[c, 0]).imag.mid())) for c in range(3)]
+        center = [
+            flint.acb(
+                flint.arb((center[c] - step[c, 0]).real.mid()),
+                0 if real else flint.arb((center[c] - step[c, 0]).imag.mid()),
+            )
+            for c in range(3)
+        ]
     data = _newton_data(Q, u, d, center, flint.acb, flint.acb_mat)
     if data is None:
         return None
     Y, fc = data
-    base = [max(float(abs(fc[c, 0]).upper()), 2.0 ** (8 - flint.ctx.prec) * (1 + abs(complex(x[c]))), 1e-290)
-            for c in range(3)]
+    base = [
+        max(float(abs(fc[c, 0]).upper()), 2.0 ** (8 - flint.ctx.prec) * (1 + abs(complex(x[c]))), 1e-290)
+        for c in range(3)
+    ]
     for inflate in INFLATIONS:
         radius = [inflate * b for b in base]
         if not real and all(radius[c] >= abs(float(center[c].imag.mid())) for c in range(3)):
@@ -170,16 +177,19 @@ def certify_zeros(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, re
                 if image is None:
                     break
                 boxes.append(image)
-            if len(boxes) == 8 and all(any(not boxes[a][c].overlaps(boxes[b][c]) for c in range(3))
-                                       for a in range(8) for b in range(a)):
+            if len(boxes) == 8 and all(
+                any(not boxes[a][c].overlaps(boxes[b][c]) for c in range(3)) for a in range(8) for b in range(a)
+            ):
                 break
         else:
             return None
         flint.ctx.prec = max(flint.ctx.prec, TIGHTEN_PRECISION)
         boxes = [_tighten(*_balls(Q, ux, dx, flint.acb), box, flint.acb, flint.acb_mat) for box in boxes]
         sa, fa = [flint.arb(v) for v in s], flint.arb(factor)
-        zeros = [[complex(float((box[c].real * fa + sa[c]).mid()), float((box[c].imag * fa).mid()))
-                  for c in range(3)] for box in boxes]
+        zeros = [
+            [complex(float((box[c].real * fa + sa[c]).mid()), float((box[c].imag * fa).mid())) for c in range(3)]
+            for box in boxes
+        ]
     finally:
         flint.ctx.prec = saved
     points = np.array([[z.real for z in zero] for zero, r in zip(zeros, real) if r]).reshape(-1, 3)
@@ -188,8 +198,9 @@ def certify_zeros(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, re
     before = after = _residuals(P, u, d, travels)
     others = sorted((zero[1] for zero, r in zip(zeros, real) if not r), key=lambda z: (z.real, z.imag))
     roots = np.concatenate([travels[:, 1].astype(complex), np.array(others, dtype=complex)])
-    return Resolved(roots=roots, passive=travels, residual_raw=before, residual=after, certified=True,
-                    singular=False, at_infinity=0)
+    return Resolved(
+        roots=roots, passive=travels, residual_raw=before, residual=after, certified=True, singular=False, at_infinity=0
+    )
 
 
 def _tighten(Q, u, d, image: list, ball=flint.arb, matrix=flint.arb_mat) -> list:
@@ -201,7 +212,8 @@ def _tighten(Q, u, d, image: list, ball=flint.arb, matrix=flint.arb_mat) -> list
         data = _newton_data(Q, u, d, center, ball, matrix)
         if data is None:
             break
-        nxt = _krawczyk_image(Q, u, d, center, image, *data, ball, matrix)
+        Y, fc = data
+        nxt = _krawczyk_image(Q, u, d, center, image, Y, fc, ball, matrix)
         if not all(image[c].contains(nxt[c]) for c in range(3)) or nxt == image:
             break
         shrunk = max(float(abs(nxt[c] - nxt[c].mid()).upper()) for c in range(3))
@@ -230,8 +242,15 @@ def _krawczyk(Q, u, d, center: list, enclosure: list) -> list | None:
     if data is None:
         return None
     Y, fc = data
-    base = [max(abs(float(fc[c, 0].mid())), float(fc[c, 0].rad()), 2.0 ** (8 - flint.ctx.prec)
-                * (1 + abs(float(center[c].mid()))), 1e-290) for c in range(3)]
+    base = [
+        max(
+            abs(float(fc[c, 0].mid())),
+            float(fc[c, 0].rad()),
+            2.0 ** (8 - flint.ctx.prec) * (1 + abs(float(center[c].mid()))),
+            1e-290,
+        )
+        for c in range(3)
+    ]
     need = [float(abs(enclosure[c] - center[c]).upper()) for c in range(3)]
     for inflate in INFLATIONS:
         radius = [max(inflate * base[c], 2 * need[c]) for c in range(3)]
@@ -250,8 +269,7 @@ def _arb(x) -> flint.arb:
 def _in_t2(function, inv) -> list:
     """The outputs of a generated function of ``t2`` (each of degree at most 2 in ``t2``)
     as exact polynomials, interpolated from the values at ``t2 = 0, 1, 2``."""
-    values = [[flint.fmpq(np.asarray(v, dtype=object).item()) for v in function(flint.fmpq(x), inv)]
-              for x in range(3)]
+    values = [[flint.fmpq(np.asarray(v, dtype=object).item()) for v in function(flint.fmpq(x), inv)] for x in range(3)]
     x = flint.fmpq_poly([0, 1])
     basis = [(x - 1) * (x - 2) / 2, -x * (x - 2), x * (x - 1) / 2]
     return [sum((values[k][j] * basis[k] for k in range(3)), flint.fmpq_poly([])) for j in range(len(values[0]))]
@@ -300,8 +318,10 @@ def _fibre(Q, u, d, inv, t2, multiplicity: int, double: tuple, others: list) -> 
     ``others``: the other real roots (a zero's ``t2`` is one of the real roots)."""
     if None in double:
         return None, False
-    t1s, real1 = _branches(*(_arb(x) for x in conic1(t2, inv)), double[0])
-    t3s, real3 = _branches(*(_arb(x) for x in conic2(t2, inv)), double[1])
+    n1, a1, b1 = (_arb(x) for x in conic1(t2, inv))
+    n3, a3, b3 = (_arb(x) for x in conic2(t2, inv))
+    t1s, real1 = _branches(n1, a1, b1, double[0])
+    t3s, real3 = _branches(n3, a3, b3, double[1])
     standing = []
     for t1, t3 in itertools.product(t1s, t3s):
         f3 = _arb(conic3(t3, t1, inv))
@@ -321,7 +341,7 @@ def _fibre(Q, u, d, inv, t2, multiplicity: int, double: tuple, others: list) -> 
             return None, False
         boxes.append(found)
     else:
-        for k, (X, image) in enumerate(boxes):  # distinct unless one's zero lies in another's box
+        for k, (_X, image) in enumerate(boxes):  # distinct unless one's zero lies in another's box
             same = [j for j in range(k) if all(boxes[j][0][c].contains(image[c]) for c in range(3))]
             overlap = [j for j in range(k) if all(boxes[j][1][c].overlaps(image[c]) for c in range(3))]
             if set(overlap) - set(same):
@@ -363,21 +383,41 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
     inv = invariants(Q, ux, dx)
     poly = flint.fmpq_poly([flint.fmpq(c) for c in octic(inv)])
     if poly.is_zero():
-        return Resolved(roots=np.full(8, np.nan + 0j), passive=np.empty((0, 3)), residual_raw=np.empty(0),
-                        residual=np.empty(0), certified=True, singular=False, at_infinity=0, infinite=True)
+        return Resolved(
+            roots=np.full(8, np.nan + 0j),
+            passive=np.empty((0, 3)),
+            residual_raw=np.empty(0),
+            residual=np.empty(0),
+            certified=True,
+            singular=False,
+            at_infinity=0,
+            infinite=True,
+        )
     degree = poly.degree()
     numerator = poly.numer()
     bits = max(int(abs(c)).bit_length() for c in numerator.coeffs())
     separation = _separation_bits(numerator) if bits <= MAX_BITS else 0.0
     if bits > MAX_BITS or separation > SEPARATION_BITS:
-        why = (f"{bits}-bit coefficients (more than {MAX_BITS})" if bits > MAX_BITS else
-               f"roots that may lie within 2^-{separation:.0f} of each other")
-        return Resolved(roots=np.full(8, np.nan + 0j), passive=np.empty((0, 3)), residual_raw=np.empty(0),
-                        residual=np.empty(0), certified=False, singular=False, at_infinity=8 - degree,
-                        notes=[f"the exact octic has {why}: not isolated"])
+        why = (
+            f"{bits}-bit coefficients (more than {MAX_BITS})"
+            if bits > MAX_BITS
+            else f"roots that may lie within 2^-{separation:.0f} of each other"
+        )
+        return Resolved(
+            roots=np.full(8, np.nan + 0j),
+            passive=np.empty((0, 3)),
+            residual_raw=np.empty(0),
+            residual=np.empty(0),
+            certified=False,
+            singular=False,
+            at_infinity=8 - degree,
+            notes=[f"the exact octic has {why}: not isolated"],
+        )
     discriminants = [_discriminant(conic1, inv), _discriminant(conic2, inv)]
     saved = flint.ctx.prec
-    points, singular, certified, roots = [], False, False, []
+    points: list[list[Any]] = []
+    singular, certified = False, False
+    roots: list[Any] = []
     try:
         ladder = list(PRECISIONS)
         for prec in ladder:
@@ -401,17 +441,26 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
                     break
                 # a point proved without Krawczyk (the one combination left) is as wide as its
                 # root's ball: the same proof once more at the precision of the tightening
-                ladder[ladder.index(prec) + 1:] = [TIGHTEN_PRECISION]
+                ladder[ladder.index(prec) + 1 :] = [TIGHTEN_PRECISION]
         flint.ctx.prec = max(flint.ctx.prec, TIGHTEN_PRECISION)
         points = [_tighten(*_balls(Q, ux, dx), p) for p in points]
         if len(points) > degree:  # never: a bug, not an answer
             points, certified = [], False
-        notes = [] if certified else [f"the exact path could not resolve every real root of the octic at "
-                                      f"{PRECISIONS[-1]} bits: real modes may be missing"]
+        notes = (
+            []
+            if certified
+            else [
+                f"the exact path could not resolve every real root of the octic at "
+                f"{PRECISIONS[-1]} bits: real modes may be missing"
+            ]
+        )
         sx, fx = [flint.arb(x) for x in s], flint.arb(factor)
         travels = np.array([[float((p[c] * fx + sx[c]).mid()) for c in range(3)] for p in points]).reshape(-1, 3)
-        numeric = [complex(float((r.real * fx + sx[1]).mid()), float((r.imag * fx).mid())) for r, m, _ in roots
-                   for _ in range(m)]
+        numeric = [
+            complex(float((r.real * fx + sx[1]).mid()), float((r.imag * fx).mid()))
+            for r, m, _ in roots
+            for _ in range(m)
+        ]
     finally:
         flint.ctx.prec = saved
     order = np.argsort(travels[:, 1], kind="stable")
@@ -422,7 +471,16 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
         if rest:
             rest.pop(int(np.argmin([abs(r - mode[1]) for r in rest])))
     rest.sort(key=lambda r: (r.real, r.imag))
-    all_roots = np.concatenate([travels[:, 1].astype(complex), np.array(rest, dtype=complex),
-                                np.full(8 - degree, np.inf + 0j)])[:8]
-    return Resolved(roots=all_roots, passive=t, residual_raw=residual, residual=residual, certified=certified,
-                    singular=bool(singular), at_infinity=8 - degree, notes=notes)
+    all_roots = np.concatenate(
+        [travels[:, 1].astype(complex), np.array(rest, dtype=complex), np.full(8 - degree, np.inf + 0j)]
+    )[:8]
+    return Resolved(
+        roots=all_roots,
+        passive=t,
+        residual_raw=residual,
+        residual=residual,
+        certified=certified,
+        singular=bool(singular),
+        at_infinity=8 - degree,
+        notes=notes,
+    )

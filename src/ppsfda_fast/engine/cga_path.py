@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ppsfda_fast.errors import InputError
 from ppsfda_fast.generated import cga_octic as generated
 from ppsfda_fast.generated.contracts import CGA_PARAMETERS, PAPER_BASE_TOL
-from ppsfda_fast.errors import InputError
 from ppsfda_fast.model.mechanism import Mechanism
 
 _CYCLIC_FRAMES = np.array([[np.eye(3)[(k + j) % 3] for j in (1, 2, 0)] for k in range(3)])
@@ -21,9 +21,7 @@ _CYCLIC_FRAMES = np.array([[np.eye(3)[(k + j) % 3] for j in (1, 2, 0)] for k in 
 def is_paper_base(mech: Mechanism, tol: float = PAPER_BASE_TOL) -> bool:
     """Whether ``mech`` sits on the paper's base, frames included, with ``l`` actuated."""
     return bool(
-        mech.actuated == "l"
-        and np.abs(mech.A).max() <= tol
-        and np.abs(mech.frames - _CYCLIC_FRAMES).max() <= tol
+        mech.actuated == "l" and np.abs(mech.A).max() <= tol and np.abs(mech.frames - _CYCLIC_FRAMES).max() <= tol
     )
 
 
@@ -54,7 +52,7 @@ def parameters_from_lines(Q: np.ndarray, d: np.ndarray) -> np.ndarray:
     length = np.hypot(x, y)
     safe = np.where(length > 0, length, 1.0)
     c, s = np.where(length > 0, x / safe, 1.0), np.where(length > 0, y / safe, 0.0)
-    values = {}
+    values: dict[str, np.ndarray] = {}
     for i in range(3):
         values |= {f"d{i + 1}": d[:, i], f"c{i + 1}": c[i], f"s{i + 1}": s[i], f"l{i + 1}": length[i]}
     return np.array([values[name] for name in CGA_PARAMETERS])

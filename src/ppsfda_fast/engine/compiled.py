@@ -13,7 +13,7 @@ from ppsfda_fast.engine.modes import Modes, find_modes, merge_rows
 from ppsfda_fast.generated.contracts import PATH_EXACT, ROW_DEGENERATE, ROW_EXACT, ROW_OK
 
 try:
-    from ppsfda_fast.engine import _fastmodes
+    from ppsfda_fast.engine import _fastmodes  # type: ignore[attr-defined]
 except ImportError:  # built without a C compiler
     _fastmodes = None
 
@@ -38,12 +38,20 @@ def find_modes_compiled(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool =
     status = np.empty(n, np.intc)
     path = np.empty(n, np.int8)
     _fastmodes.solve_rows(P, u, d, cga, roots, real, passive, residual, residual_raw, status, path)
-    modes = Modes(roots=roots, real=real.astype(bool), passive=passive, residual=residual,
-                  residual_raw=residual_raw, degenerate=_DEGENERATE[status],
-                  method=np.full(n, "cga" if cga else "universal", dtype=object),
-                  certified=np.zeros(n, dtype=bool), singular=np.zeros(n, dtype=bool),
-                  path=np.where(status == ROW_OK, path, PATH_EXACT).astype(np.int8),
-                  undecided=np.zeros(n, dtype=bool), at_infinity=np.zeros(n, dtype=int))
+    modes = Modes(
+        roots=roots,
+        real=real.astype(bool),
+        passive=passive,
+        residual=residual,
+        residual_raw=residual_raw,
+        degenerate=_DEGENERATE[status],
+        method=np.full(n, "cga" if cga else "universal", dtype=object),
+        certified=np.zeros(n, dtype=bool),
+        singular=np.zeros(n, dtype=bool),
+        path=np.where(status == ROW_OK, path, PATH_EXACT).astype(np.int8),
+        undecided=np.zeros(n, dtype=bool),
+        at_infinity=np.zeros(n, dtype=int),
+    )
     rows = np.flatnonzero(status == ROW_EXACT)
     if rows.size:
         sub = find_modes(P[rows], u[rows], d[rows], cga, exact_rows=np.arange(rows.size))

@@ -47,8 +47,16 @@ def coordinate_error(pre: Preconditioned, rows: np.ndarray) -> np.ndarray:
     """A bound (K,) on the error of each coordinate of the preconditioned lines ``pre.Q``
     of ``rows``: the rounding of ``P + s u - v``, so that verified zeros are the user's."""
     Q = pre.Q[rows]
-    return 8 * kantorovich.EPS * (np.abs(pre.origin[rows]).max(axis=-1) + np.abs(pre.shift[rows]).max(axis=-1)
-                             + np.abs(Q).max(axis=(-2, -1)) * pre.factor[rows]) / pre.factor[rows]
+    return (
+        8
+        * kantorovich.EPS
+        * (
+            np.abs(pre.origin[rows]).max(axis=-1)
+            + np.abs(pre.shift[rows]).max(axis=-1)
+            + np.abs(Q).max(axis=(-2, -1)) * pre.factor[rows]
+        )
+        / pre.factor[rows]
+    )
 
 
 def float_path(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[Zeros, np.ndarray]:

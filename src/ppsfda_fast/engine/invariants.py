@@ -35,31 +35,31 @@ def invariants(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
     return np.array([values[name] for name in UNIVERSAL_INVARIANTS])
 
 
-def named(inv: Sequence[Any]) -> dict[str, Any]:
+def named(inv: Sequence[Any] | np.ndarray) -> dict[str, Any]:
     """The invariants (15, ...) by name: the generated functions' keyword arguments."""
     return dict(zip(UNIVERSAL_INVARIANTS, inv, strict=True))
 
 
-def octic(inv: Sequence[Any]) -> Any:
+def octic(inv: Sequence[Any] | np.ndarray) -> Any:
     """``a0..a8`` of the universal octic (9, ...), in whatever number type ``inv`` holds."""
     return generated.coefficients(**named(inv))
 
 
 def coefficients(inv: np.ndarray) -> np.ndarray:
     """``a0..a8`` of the universal octic per row, shape (N, 9)."""
-    return np.asarray(octic(inv), dtype=float).T
+    return np.asarray(octic(inv), dtype=np.float64).T
 
 
-def conic1(t2: Any, inv: Sequence[Any]) -> Any:
+def conic1(t2: Any, inv: Sequence[Any] | np.ndarray) -> Any:
     """``(n1, a, b)``: ``f1 = n1 t1^2 + a t1 + b`` at ``t2``."""
     return generated.conic1_in_t1(t2, **named(inv))
 
 
-def conic2(t2: Any, inv: Sequence[Any]) -> Any:
+def conic2(t2: Any, inv: Sequence[Any] | np.ndarray) -> Any:
     """``(n3, b, c)``: ``f2 = n3 t3^2 + b t3 + c`` at ``t2``."""
     return generated.conic2_in_t3(t2, **named(inv))
 
 
-def conic3(t3: Any, t1: Any, inv: Sequence[Any]) -> Any:
+def conic3(t3: Any, t1: Any, inv: Sequence[Any] | np.ndarray) -> Any:
     """``f3(t3, t1)``."""
     return generated.conic3(t3, t1, **named(inv))

@@ -76,8 +76,9 @@ def _test(
     K = norm_y / (1 - delta)
     step = np.einsum("kij,kj->ki", Y, f)
     size = upper(step).max(axis=-1)
-    noise = norm_y * (f_error.max(axis=-1) + 4 * EPS * upper(f).max(axis=-1)) / (1 - delta) \
-        + 4 * EPS * upper(x).max(axis=-1)
+    noise = norm_y * (f_error.max(axis=-1) + 4 * EPS * upper(f).max(axis=-1)) / (1 - delta) + 4 * EPS * upper(x).max(
+        axis=-1
+    )
     beta = (size / (1 - delta) + noise) * (1 + 8 * EPS)
     h = K * LIPSCHITZ * beta
     verified = (delta < 0.5) & (h <= H_MAX) & np.isfinite(h)

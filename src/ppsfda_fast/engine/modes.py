@@ -33,9 +33,15 @@ from ppsfda_fast.engine.certify import Resolved, certify_problem, certify_zeros
 from ppsfda_fast.engine.equations import polish_travels, side_error
 from ppsfda_fast.engine.float_path import Zeros, float_path
 from ppsfda_fast.engine.precondition import Preconditioned, precondition
-from ppsfda_fast.generated.contracts import (DEGENERATE_COPLANAR, DEGENERATE_NONE, DEGENERATE_NOT_FINITE,
-                                             DEGENERATE_PARALLEL, DEGREE, PARALLEL_TOL, PATH_EXACT)
-
+from ppsfda_fast.generated.contracts import (
+    DEGENERATE_COPLANAR,
+    DEGENERATE_NONE,
+    DEGENERATE_NOT_FINITE,
+    DEGENERATE_PARALLEL,
+    DEGREE,
+    PARALLEL_TOL,
+    PATH_EXACT,
+)
 
 
 @dataclass(frozen=True)
@@ -107,12 +113,19 @@ class _Table:
         self.undecided = np.zeros(n, dtype=bool)
         self.at_infinity = np.zeros(n, dtype=int)
 
-    def store_zeros(self, zeros: Zeros, P: np.ndarray, u: np.ndarray, d: np.ndarray, pre: Preconditioned,
-                    cga: bool) -> None:
+    def store_zeros(
+        self, zeros: Zeros, P: np.ndarray, u: np.ndarray, d: np.ndarray, pre: Preconditioned, cga: bool
+    ) -> None:
         """Real zeros polished on the user's lines; every zero's ``t2`` as the row's roots."""
         rows = zeros.rows
-        sub = Preconditioned(Q=pre.Q[rows], u=pre.u[rows], d=pre.d[rows], shift=pre.shift[rows],
-                             factor=pre.factor[rows], origin=pre.origin[rows])
+        sub = Preconditioned(
+            Q=pre.Q[rows],
+            u=pre.u[rows],
+            d=pre.d[rows],
+            shift=pre.shift[rows],
+            factor=pre.factor[rows],
+            origin=pre.origin[rows],
+        )
         roots = sub.t2_back(zeros.x[..., 1])
         raw = np.full(zeros.real.shape, np.nan)
         passive = np.full((*zeros.real.shape, 3), np.nan)
@@ -133,8 +146,7 @@ class _Table:
         self.path[rows] = zeros.path
         self.method[rows] = "cga" if cga else "universal"
 
-    def prove_zeros(self, zeros: Zeros, P: np.ndarray, u: np.ndarray, d: np.ndarray,
-                    pre: Preconditioned) -> np.ndarray:
+    def prove_zeros(self, zeros: Zeros, P: np.ndarray, u: np.ndarray, d: np.ndarray, pre: Preconditioned) -> np.ndarray:
         """Prove the verified zeros of each row (:func:`ppsfda_fast.engine.certify.certify_zeros`);
         returns the rows where that failed."""
         failed = []
@@ -159,8 +171,9 @@ class _Table:
         self.certified[row], self.singular[row] = res.certified, res.singular
         self.undecided[row] = not res.certified
         self.at_infinity[row] = res.at_infinity
-        self.degenerate[row] = (DEGENERATE_PARALLEL if res.infinite else
-                                DEGENERATE_COPLANAR if res.at_infinity else DEGENERATE_NONE)
+        self.degenerate[row] = (
+            DEGENERATE_PARALLEL if res.infinite else DEGENERATE_COPLANAR if res.at_infinity else DEGENERATE_NONE
+        )
 
     def store_exact(self, row: int, P: np.ndarray, u: np.ndarray, d: np.ndarray) -> None:
         """Step 6: one row by the exact path."""
@@ -170,15 +183,31 @@ class _Table:
     def modes(self) -> Modes:
         """The table as :class:`Modes`, real modes first by ``t2``, then the other roots by (re, im)."""
         order = np.lexsort((self.roots.imag, self.roots.real, ~self.real), axis=-1)
-        slots = {key: np.take_along_axis(getattr(self, key), order, axis=-1)
-                 for key in ("roots", "real", "residual", "residual_raw")}
-        return Modes(**slots, passive=np.take_along_axis(self.passive, order[..., None], axis=-2),
-                     degenerate=self.degenerate, method=self.method, certified=self.certified,
-                     singular=self.singular, path=self.path, undecided=self.undecided, at_infinity=self.at_infinity)
+        slots = {
+            key: np.take_along_axis(getattr(self, key), order, axis=-1)
+            for key in ("roots", "real", "residual", "residual_raw")
+        }
+        return Modes(
+            **slots,
+            passive=np.take_along_axis(self.passive, order[..., None], axis=-2),
+            degenerate=self.degenerate,
+            method=self.method,
+            certified=self.certified,
+            singular=self.singular,
+            path=self.path,
+            undecided=self.undecided,
+            at_infinity=self.at_infinity,
+        )
 
 
-def find_modes(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool = False, certify_all: bool = False,
-               exact_rows: np.ndarray | None = None) -> Modes:
+def find_modes(
+    P: np.ndarray,
+    u: np.ndarray,
+    d: np.ndarray,
+    cga: bool = False,
+    certify_all: bool = False,
+    exact_rows: np.ndarray | None = None,
+) -> Modes:
     """Modes of the problems ``B_i = P_i + t_i u_i``, ``|B_i - B_j| = d_k``.
 
     ``P``, ``u``: (N, 3, 3); ``d``: (N, 3).  ``cga``: the rows are on the paper base and

@@ -31,7 +31,6 @@ import numpy as np
 from ppsfda_fast.generated.contracts import CENTROID_WEIGHT, GRID_BITS
 
 
-
 @dataclass(frozen=True)
 class Preconditioned:
     """Problems near the origin and in unit size, and the map back."""
@@ -76,5 +75,4 @@ def precondition(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Preconditioned:
     Q = P + shift[..., None] * u - v[:, None, :]
     size = np.maximum(np.abs(d).max(axis=-1), np.abs(Q).max(axis=(-2, -1)))
     factor = np.exp2(np.round(np.log2(np.maximum(size, 1e-300))))
-    return Preconditioned(Q=Q / factor[:, None, None], u=u, d=d / factor[:, None], shift=shift, factor=factor,
-                          origin=v)
+    return Preconditioned(Q=Q / factor[:, None, None], u=u, d=d / factor[:, None], shift=shift, factor=factor, origin=v)

@@ -21,7 +21,7 @@ def batched_roots(coefficients: np.ndarray, degree: np.ndarray | None = None) ->
     for size in np.unique(degree[degree > 0]):
         rows = np.flatnonzero(degree == size)
         companion = np.zeros((rows.size, size, size))
-        companion[:, 0, :] = -a[rows, size - 1::-1] / a[rows, size, None]
+        companion[:, 0, :] = -a[rows, size - 1 :: -1] / a[rows, size, None]
         companion[:, np.arange(1, size), np.arange(size - 1)] = 1.0
         roots[rows, :size] = np.linalg.eigvals(companion)
     return roots

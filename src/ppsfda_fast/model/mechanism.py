@@ -72,7 +72,9 @@ class Mechanism:
         if inputs is None:
             if self.inputs is None:
                 flag = "--l L1 L2 L3" if self.actuated == "l" else "--t T1 T2 T3"
-                raise MechanismError(f"{self.actuated}: no inputs given (set {self.actuated} in the file or pass {flag})")
+                raise MechanismError(
+                    f"{self.actuated}: no inputs given (set {self.actuated} in the file or pass {flag})"
+                )
             inputs = self.inputs
         w, z = self.axes()
         moving, fixed = (w, z) if self.actuated == "l" else (z, w)
@@ -87,12 +89,15 @@ class Mechanism:
 
     def joints(self, passive: np.ndarray, inputs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(t, l)`` of every limb from the passive joints and the inputs (broadcast)."""
-        inputs = np.broadcast_to(self.inputs if inputs is None else inputs, np.shape(passive))
+        given = self.inputs if inputs is None else inputs
+        if given is None:
+            raise MechanismError(f"{self.actuated}: no inputs given")
+        inputs = np.broadcast_to(given, np.shape(passive))
         return (passive, inputs) if self.actuated == "l" else (inputs, passive)
 
 
 def _number(value: Any, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, int | float):
         raise MechanismError(f"{name}: expected a number, got {type(value).__name__} {value!r}")
     try:
         out = float(value)
@@ -101,13 +106,15 @@ def _number(value: Any, name: str) -> float:
     if not math.isfinite(out):
         raise MechanismError(f"{name}: must be finite, got {value!r:.40}")
     if abs(out) > MAX_MAGNITUDE:
-        raise MechanismError(f"{name}: must be at most {MAX_MAGNITUDE:g} in magnitude (its square would overflow "
-                             f"where it meets the others), got {out:g}")
+        raise MechanismError(
+            f"{name}: must be at most {MAX_MAGNITUDE:g} in magnitude (its square would overflow "
+            f"where it meets the others), got {out:g}"
+        )
     return out
 
 
 def _vector(value: Any, name: str, positive: bool) -> np.ndarray:
-    if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 3:
+    if not isinstance(value, list | tuple | np.ndarray) or len(value) != 3:
         raise MechanismError(f"{name}: expected a list of 3 numbers, got {value!r}")
     out = np.array([_number(v, f"{name}[{i}]") for i, v in enumerate(value)])
     if positive:
@@ -118,7 +125,7 @@ def _vector(value: Any, name: str, positive: bool) -> np.ndarray:
 
 
 def _matrix(value: Any, name: str) -> np.ndarray:
-    if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 3:
+    if not isinstance(value, list | tuple | np.ndarray) or len(value) != 3:
         raise MechanismError(f"{name}: expected 3 rows of 3 numbers, got {value!r}")
     return np.array([_vector(row, f"{name}[{i}]", positive=False) for i, row in enumerate(value)])
 
@@ -140,8 +147,10 @@ def _triangle(d: np.ndarray) -> np.ndarray:
     """``d`` when the sides make a proper triangle; the platform's joints are never collinear."""
     for k, name in enumerate(("d1", "d2", "d3")):
         if d[k] >= d[(k + 1) % 3] + d[(k + 2) % 3]:
-            raise MechanismError(f"d: the sides {d[0]:g}, {d[1]:g}, {d[2]:g} make no triangle "
-                                 f"({name} is not less than the sum of the other two)")
+            raise MechanismError(
+                f"d: the sides {d[0]:g}, {d[1]:g}, {d[2]:g} make no triangle "
+                f"({name} is not less than the sum of the other two)"
+            )
     return d
 
 
@@ -158,11 +167,13 @@ def mechanism_from_dict(data: dict[str, Any], name: str = "mechanism") -> Mechan
     if not isinstance(unit, str) or unit not in _ANGLE_UNITS:
         raise MechanismError(f"angle_unit: must be 'deg' or 'rad', got {unit!r}")
     actuated = data.get("actuated", "l")
-    if not isinstance(actuated, str) or actuated not in ACTUATED:  # checked here too: the message below needs a valid value
+    if (
+        not isinstance(actuated, str) or actuated not in ACTUATED
+    ):  # checked here too: the message below needs a valid value
         raise MechanismError(f"actuated: must be 'l' or 't', got {actuated!r}")
     idle = "t" if actuated == "l" else "l"
     if idle in data:
-        raise MechanismError(f"{idle}: given, but the actuated joints are {actuated} (set actuated = \"{idle}\")")
+        raise MechanismError(f'{idle}: given, but the actuated joints are {actuated} (set actuated = "{idle}")')
     label = data.get("name", name)
     if not isinstance(label, str):
         raise MechanismError(f"name: expected a string, got {label!r}")

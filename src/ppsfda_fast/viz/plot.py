@@ -14,9 +14,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ppsfda_fast.api.solve import solve
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.model.mechanism import Mechanism
-from ppsfda_fast.api.solve import solve
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -77,10 +77,10 @@ def _draw_mode(ax, mech: Mechanism, C: np.ndarray, B: np.ndarray, limits: np.nda
     ax.add_collection3d(Poly3DCollection([mech.A], facecolor="0.8", edgecolor="0.3", alpha=0.5))
     ax.add_collection3d(Poly3DCollection([B], facecolor="gold", edgecolor="darkgoldenrod", alpha=0.6))
     for i, color in enumerate(_LIMB_COLORS):
-        ax.plot(*np.stack([mech.A[i], C[i]]).T, color=color, lw=3 if actuated_t else 1.2,
-                ls="-" if actuated_t else "--")
-        ax.plot(*np.stack([C[i], B[i]]).T, color=color, lw=1.2 if actuated_t else 3,
-                ls="--" if actuated_t else "-")
+        ax.plot(
+            *np.stack([mech.A[i], C[i]]).T, color=color, lw=3 if actuated_t else 1.2, ls="-" if actuated_t else "--"
+        )
+        ax.plot(*np.stack([C[i], B[i]]).T, color=color, lw=1.2 if actuated_t else 3, ls="--" if actuated_t else "-")
         ax.scatter(*C[i], color=color, s=10)
     ax.scatter(*B.T, color="k", s=14)
     tol = 1e-9 * float(np.ptp(limits))
@@ -112,7 +112,7 @@ def plot_modes(mech: Mechanism, out: str | Path, inputs: np.ndarray | None = Non
         mech = mech.with_inputs(inputs)
     solution = solve(mech)
     n = len(solution.poses)
-    values = ", ".join(f"{v:g}" for v in mech.inputs)
+    values = ", ".join(f"{v:g}" for v in (mech.inputs if mech.inputs is not None else ()))
     if n == 0:
         raise InputError(f"{mech.actuated}: no real assembly mode at {mech.actuated} = ({values}); nothing to plot")
     joints = [mech.A + p.t[:, None] * mech.frames[:, 2] for p in solution.poses]  # A_i + t_i z_i
@@ -123,8 +123,11 @@ def plot_modes(mech: Mechanism, out: str | Path, inputs: np.ndarray | None = Non
     fig = new_figure(PANEL_INCHES * columns, height)
     fig.subplots_adjust(left=0.02, right=0.96, bottom=0.02, top=1 - 0.5 / height, wspace=0.15, hspace=0.1)
     passive = "t" if mech.actuated == "l" else "l"
-    fig.suptitle(f"{mech.name}: {n} real assembly mode(s) at {mech.actuated} = ({values})"
-                 f"   (thick: actuated joint {mech.actuated}, dashed: passive {passive})", fontsize=10)
+    fig.suptitle(
+        f"{mech.name}: {n} real assembly mode(s) at {mech.actuated} = ({values})"
+        f"   (thick: actuated joint {mech.actuated}, dashed: passive {passive})",
+        fontsize=10,
+    )
     for k, (pose, C) in enumerate(zip(solution.poses, joints)):
         ax = fig.add_subplot(rows, columns, k + 1, projection="3d")
         _draw_mode(ax, mech, C, pose.B, limits)
