@@ -58,14 +58,17 @@ sweep: $(EXT)
 	$(VENV)/bin/ppsfda sweep --n 100000 --engine both
 	$(VENV)/bin/ppsfda sweep --n 2000 --family all --engine both
 
-## The pure C99 solver library and the controller example, without Python.
+## The pure C99 solver library and the controller example, without Python (the
+## extension's flags: with them the library reproduces the extension bit for bit).
+CLIB_CFLAGS ?= -std=c99 -O3 -fcx-limited-range -fno-math-errno -Wall -Wextra -Werror -pedantic
+CLIB_INC    := -Igenerated -Isrc/libppsfda
 clib: build/libppsfda.a build/controller
-build/libppsfda.a: $(C_SOURCES)
+build/libppsfda.a: src/libppsfda/ppsfda.c src/libppsfda/ppsfda.h $(wildcard generated/*.h)
 	mkdir -p build
-	cc -std=c99 -O3 -Wall -Wextra -Werror -Igenerated -Isrc/libppsfda -c src/libppsfda/ppsfda.c -o build/ppsfda.o
-	ar rcs $@ build/ppsfda.o
+	$(CC) $(CLIB_CFLAGS) $(CLIB_INC) -c src/libppsfda/ppsfda.c -o build/ppsfda.o
+	$(AR) rcs $@ build/ppsfda.o
 build/controller: examples/c/controller.c build/libppsfda.a
-	cc -std=c99 -O2 -Wall -Wextra -Werror -Igenerated -Isrc/libppsfda $< build/libppsfda.a -lm -o $@
+	$(CC) $(CLIB_CFLAGS) $(CLIB_INC) examples/c/controller.c build/libppsfda.a -lm -o $@
 
 ## Lint and types: ruff (lint and format check) and mypy on the runtime package.
 lint: $(STAMP)

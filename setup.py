@@ -12,8 +12,8 @@ setup(
     ext_modules=[
         Extension(
             "ppsfda_fast.engine._fastmodes",
-            sources=["src/fastmodes/fastmodes.c"],
-            include_dirs=["generated"],
+            sources=["src/fastmodes/fastmodes.c", "src/libppsfda/ppsfda.c"],
+            include_dirs=["generated", "src/libppsfda"],
             # complex products and quotients without the overflow guards of Annex G:
             # the moduli here are far from the limits of double
             extra_compile_args=["-O3", "-std=c99", "-fcx-limited-range", "-fno-math-errno"],

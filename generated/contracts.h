@@ -25,6 +25,15 @@
 /* two unit axes with |u_i x u_j| at most this (4 ulp of 1) are parallel to rounding */
 #define PPSFDA_PARALLEL_TOL 8.881784197001252e-16
 
+/* the approximate inverse Y of the Jacobian is accepted when ||I - Y J|| (rounding included) is below this */
+#define PPSFDA_INVERSE_DEFECT_MAX 0.5
+
+/* most Newton steps of a real mode on the user's lines (the polish) */
+#define PPSFDA_POLISH_STEPS 8
+
+/* floor of a size before its logarithm: a zero problem has no scale */
+#define PPSFDA_TINY 1e-300
+
 /* Newton steps over C^3 before Kantorovich's test gives up on a start */
 #define PPSFDA_NEWTON_STEPS 6
 

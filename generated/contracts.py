@@ -21,6 +21,15 @@ GRID_BITS = 30
 #: two unit axes with |u_i x u_j| at most this (4 ulp of 1) are parallel to rounding
 PARALLEL_TOL = 8.881784197001252e-16
 
+#: the approximate inverse Y of the Jacobian is accepted when ||I - Y J|| (rounding included) is below this
+INVERSE_DEFECT_MAX = 0.5
+
+#: most Newton steps of a real mode on the user's lines (the polish)
+POLISH_STEPS = 8
+
+#: floor of a size before its logarithm: a zero problem has no scale
+TINY = 1e-300
+
 #: Newton steps over C^3 before Kantorovich's test gives up on a start
 NEWTON_STEPS = 6
 

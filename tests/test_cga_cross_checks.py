@@ -52,7 +52,7 @@ def test_cga_construction_on_example1_gives_the_universal_octic():
     # terms above t2^8 cancel in exact arithmetic; here they are rounding noise
     assert np.all(weighted[9:] < 1e-12 * weighted.max())
     P, u = mech.lines()
-    ref = np.asarray(universal_generated.octic_coefficients(*invariants(P, u, mech.d)), dtype=float)
+    ref = np.asarray(universal_generated.coefficients(*invariants(P, u, mech.d)), dtype=float)
     np.testing.assert_allclose(c[:9] / c[8], ref / ref[8], rtol=1e-8)
 
 
@@ -63,8 +63,8 @@ def test_paper_base_octics_agree_up_to_a_factor():
         d, gamma, l = rng.uniform(2, 15, 3), rng.uniform(-np.pi, np.pi, 3), rng.uniform(1, 12, 3)
         m = Mechanism(A=mech.A, Z=mech.Z, X=mech.X, gamma=gamma, d=d, inputs=l)
         P, u = m.lines()
-        ours = np.asarray(cga_generated.octic_coefficients(*d, *np.cos(gamma), *np.sin(gamma), *l), dtype=float)
-        ref = np.asarray(universal_generated.octic_coefficients(*invariants(P, u, d)), dtype=float)
+        ours = np.asarray(cga_generated.coefficients(*d, *np.cos(gamma), *np.sin(gamma), *l), dtype=float)
+        ref = np.asarray(universal_generated.coefficients(*invariants(P, u, d)), dtype=float)
         ratio = ref[8] / ours[8]
         assert np.max(np.abs(ours * ratio - ref)) <= 1e-9 * np.max(np.abs(ref))
 
@@ -86,8 +86,8 @@ def test_gamma3_zero_on_paper_base_is_solved(value):
     assert all(p.residual < 1e-9 for p in solution.poses)
     # the CGA octic (content removed) is still the right one there
     P, u = m.lines()
-    ours = np.asarray(cga_generated.octic_coefficients(*m.d, *np.cos(m.gamma), *np.sin(m.gamma), *m.inputs), dtype=float)
-    ref = np.asarray(universal_generated.octic_coefficients(*invariants(P, u, m.d)), dtype=float)
+    ours = np.asarray(cga_generated.coefficients(*m.d, *np.cos(m.gamma), *np.sin(m.gamma), *m.inputs), dtype=float)
+    ref = np.asarray(universal_generated.coefficients(*invariants(P, u, m.d)), dtype=float)
     np.testing.assert_allclose(ours / ours[8], ref / ref[8], rtol=1e-9, atol=1e-9 * np.max(np.abs(ref / ref[8])))
 
 

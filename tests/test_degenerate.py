@@ -68,7 +68,7 @@ def test_gamma3_zero_keeps_our_octic_monic_where_the_papers_vanishes():
     """The paper's normalisation a8 = -s3^4 vanishes at gamma_3 = 0 (all its a_k carry s3^4);
     ours divides that content out, so a8 = 1, no root goes to infinity, and the CGA octic
     serves there (its back substitution is by the conics, which do not divide by s3)."""
-    a = cga_generated.octic_coefficients(8, 10, 10, 0.7, 0.7, 1.0, 0.7, 0.7, 0.0, 10, 8, 10)
+    a = cga_generated.coefficients(8, 10, 10, 0.7, 0.7, 1.0, 0.7, 0.7, 0.0, 10, 8, 10)
     assert a[8] == 1
     mech = paper_base([0.8, 0.8, 0.0], [8, 10, 10], [10, 8, 10])
     solution = solve(mech)

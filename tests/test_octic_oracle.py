@@ -38,7 +38,7 @@ def test_octic_equals_resultant_up_to_a_factor():
         design = random_paper_design(rng)
         exact = resultant_octic(design)
         assert len(exact) == 9, "the resultant is an octic in t2"
-        ours = generated.octic_coefficients(*(float(v) for k in "dcsl" for v in design[k]))
+        ours = generated.coefficients(*(float(v) for k in "dcsl" for v in design[k]))
         ref = np.array([float(e / exact[-1]) for e in exact])
         ours = ours / ours[-1]
         assert np.max(np.abs(ours - ref)) <= 1e-10 * np.max(np.abs(ref)), (design, ours, ref)

@@ -96,12 +96,12 @@ def test_a_displaced_real_zero_is_not_proved():
     'proved' it.  (A zero moved by up to 3 is pulled back by the Newton steps on the
     centre, and then its proof is a proof.)"""
     from ppsfda_fast.engine import certify
-    from ppsfda_fast.engine import modes as core
+    from ppsfda_fast.engine.float_path import float_path
 
     mech = load_mechanism("example1")
     P, u = mech.lines()
     pre = precondition(P[None], u[None], mech.d[None])
-    zeros, _ = core._float_path(pre, np.arange(1), False)
+    zeros, _ = float_path(pre, np.arange(1), False)
     t = zeros.x[0] * pre.factor[0] + pre.shift[0]
     assert certify.certify_zeros(P, u, mech.d, t, zeros.real[0]) is not None
     k = int(np.flatnonzero(zeros.real[0])[0])

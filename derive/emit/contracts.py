@@ -79,6 +79,14 @@ CONSTANTS: tuple[Constant, ...] = (
         c=True,
     ),
     # Kantorovich's test (ppsfda_fast.engine.kantorovich)
+    Constant(
+        "INVERSE_DEFECT_MAX",
+        0.5,
+        "the approximate inverse Y of the Jacobian is accepted when ||I - Y J|| (rounding included) is below this",
+        c=True,
+    ),
+    Constant("POLISH_STEPS", 8, "most Newton steps of a real mode on the user's lines (the polish)", c=True),
+    Constant("TINY", 1e-300, "floor of a size before its logarithm: a zero problem has no scale", c=True),
     Constant("NEWTON_STEPS", 6, "Newton steps over C^3 before Kantorovich's test gives up on a start", c=True),
     Constant(
         "LIPSCHITZ",

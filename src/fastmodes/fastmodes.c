@@ -1,688 +1,151 @@
-/* Compiled assembly modes, row by row: the algorithm of ppsfda_fast/modes.py in C.
+/* ppsfda_fast.engine._fastmodes: the CPython binding of libppsfda (src/libppsfda).
  *
- * precondition (ppsfda_fast/precondition.py) -> the generated octic
- * (generated/paper_base.h or generated/universal.h) -> Aberth-Ehrlich roots ->
- * both branches of t1 and t3 at each root (the generated conics, complex
- * variants) -> Newton on the distance equations over C^3 -> Kantorovich's test
- * (ppsfda_fast/verify.py) -> 8 distinct verified zeros, each real or not by its
- * ball; failing that, all 32 branch starts; failing that, the row goes to the
- * exact path in Python (ROW_EXACT).  Real zeros are polished by Newton on the
- * user's lines.
- *
- * The Python side (ppsfda_fast/compiled.py) allocates every array; the sizes of
- * the buffers are checked here.
+ * solve_rows(P, u, d, cga, roots, real, travels, residual, residual_raw, status, path)
+ * runs ppsfda_solve_rows on n rows, without the GIL.  The Python side
+ * (ppsfda_fast/engine/compiled.py) allocates every array; each is checked here
+ * through the buffer protocol (C-contiguous, format, item size, ndim and shape;
+ * outputs writable), and a mismatch raises ValueError naming the argument.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
-#include <complex.h>
-#include <float.h>
-#include <math.h>
+#include <stdio.h>
 #include <string.h>
 
-#include "universal.h"
-#include "paper_base.h"
+#include "ppsfda.h"
 
-#define DEG 8
-#define MAX_ITER 500
-/* the constants of ppsfda_fast/verify.py, precondition.py and modes.py */
-#define LIPSCHITZ 8.0
-#define H_MAX 0.5
-#define NEWTON_STEPS 6
-#define CENTROID_WEIGHT 1e-10
-#define PARALLEL_TOL (4 * DBL_EPSILON)
-#define EPS DBL_EPSILON
-#define NSTART (4 * DEG)
-#define GRID_BITS 30
-
-/* row statuses, read by ppsfda_fast/compiled.py */
-enum { ROW_OK = 0, ROW_EXACT = 1, ROW_NOT_FINITE = 2, ROW_PARALLEL = 3 };
-/* how a row was decided: ppsfda_fast.modes.PATH_DIRECT, PATH_BRANCHES */
-enum { PATH_DIRECT = 0, PATH_BRANCHES = 1 };
-
-/* p(z), p'(z) of the monic octic m[0..7] (m[8] = 1) in real arithmetic: the
- * remainder of p by (X - z)(X - conj z) = X^2 - r X + q (Horner-Goertzel), and
- * p'(z) = 2 i Im(z) Q(z) + b1 for the quotient Q.  Also the bound
- * sum |m_k| |z|^k that scales the rounding error of p(z). */
-static void horner(const double *m, double x, double y, double *p, double *dp, double *bound)
-{
-    double r = 2 * x, q = x * x + y * y, az = sqrt(q);
-    /* b_k: coefficients of the quotient Q shifted by two, p = Q (X^2 - r X + q) + b1 X + c0 */
-    double b2 = 0.0, b1 = 1.0, bound_acc = 1.0;
-    /* quotient of Q by the same quadratic, for Q(z) */
-    double e2 = 0.0, e1 = 0.0;
-    for (int k = DEG - 1; k >= 1; --k) {
-        double b0 = m[k] + r * b1 - q * b2;
-        double e0 = b1 + r * e1 - q * e2;
-        b2 = b1; b1 = b0;
-        e2 = e1; e1 = e0;
-        bound_acc = bound_acc * az + fabs(m[k]);
-    }
-    bound_acc = bound_acc * az + fabs(m[0]);
-    /* after the loop b1 is the remainder's X coefficient and b2 the quotient's
-     * constant term: p(z) = b1 z + m0 - q b2.  The e recurrence ran one step
-     * further (b2 was its last input): Q(z) = e2 (z - r) + e1. */
-    double c0 = m[0] - q * b2;
-    p[0] = b1 * x + c0;
-    p[1] = b1 * y;
-    double qre = e1 - x * e2, qim = e2 * y;
-    /* p'(z) = 2 i y Q(z) + b1 */
-    dp[0] = b1 - 2 * y * qim;
-    dp[1] = 2 * y * qre;
-    *bound = bound_acc;
-}
-
-/* Bini's starting points: for each edge of the upper convex hull of
- * (k, log |m_k|), as many points as the edge is long, on the circle whose radius
- * the edge's slope gives: the roots' moduli, to within a factor. */
-static void starting_points(const double *m, double complex *z)
-{
-    double lg[DEG + 1];
-    int hull[DEG + 1], h = 0;
-    for (int k = 0; k <= DEG; ++k) lg[k] = k == DEG ? 0.0 : (m[k] != 0 ? log(fabs(m[k])) : -INFINITY);
-    for (int k = 0; k <= DEG; ++k) {
-        if (!isfinite(lg[k])) continue;
-        while (h >= 2) {  /* drop the last point while it is not above the chord */
-            int a = hull[h - 2], b = hull[h - 1];
-            if ((lg[b] - lg[a]) * (k - a) <= (lg[k] - lg[a]) * (b - a)) --h;
-            else break;
-        }
-        hull[h++] = k;
-    }
-    int next = 0;
-    if (hull[0] > 0) {  /* zero low-order coefficients: roots at the origin */
-        for (; next < hull[0]; ++next) z[next] = 0.0;
-    }
-    for (int e = 0; e + 1 < h; ++e) {
-        int a = hull[e], b = hull[e + 1], n = b - a;
-        double radius = exp((lg[a] - lg[b]) / n);
-        for (int j = 0; j < n; ++j, ++next) {
-            double angle = 2.0 * M_PI * j / n + 2.0 * M_PI * e / DEG + 0.4;
-            z[next] = radius * (cos(angle) + I * sin(angle));
-        }
-    }
-}
-
-/* Aberth-Ehrlich iteration on the monic octic m (m[8] = 1), all roots updated
- * together from the pairwise 1/(z_i - z_j), in real arithmetic; 0 when
- * converged.  A root is settled when |p(z)| is at the level of its rounding
- * error (Bini's rule); it still takes that iteration's correction. */
-static int aberth(const double *m, double complex *z)
-{
-    double zr[DEG], zi[DEG];
-    starting_points(m, z);
-    for (int k = 0; k < DEG; ++k) { zr[k] = creal(z[k]); zi[k] = cimag(z[k]); }
-    int done[DEG] = {0};
-    for (int iter = 0; iter < MAX_ITER; ++iter) {
-        double sr[DEG] = {0}, si[DEG] = {0}, step_r[DEG], step_i[DEG];
-        for (int i = 0; i < DEG; ++i)
-            for (int j = i + 1; j < DEG; ++j) {
-                if (done[i] && done[j]) continue;
-                double wr = zr[i] - zr[j], wi = zi[i] - zi[j], inv = 1.0 / (wr * wr + wi * wi);
-                sr[i] += wr * inv; si[i] -= wi * inv;  /* 1 / (z_i - z_j) */
-                sr[j] -= wr * inv; si[j] += wi * inv;
-            }
-        int remaining = 0;
-        for (int i = 0; i < DEG; ++i) {
-            step_r[i] = step_i[i] = 0.0;
-            if (done[i]) continue;
-            double p[2], dp[2], bound;
-            horner(m, zr[i], zi[i], p, dp, &bound);
-            double tol = 16 * DBL_EPSILON * bound;
-            int settled = p[0] * p[0] + p[1] * p[1] <= tol * tol;
-            /* w = p / (p' - p * sum) */
-            double den_r = dp[0] - (p[0] * sr[i] - p[1] * si[i]);
-            double den_i = dp[1] - (p[0] * si[i] + p[1] * sr[i]);
-            double inv = 1.0 / (den_r * den_r + den_i * den_i);
-            double wr = (p[0] * den_r + p[1] * den_i) * inv, wi = (p[1] * den_r - p[0] * den_i) * inv;
-            if (isfinite(wr) && isfinite(wi)) { step_r[i] = wr; step_i[i] = wi; }
-            else if (!settled) return 1;
-            if (settled) done[i] = 1;
-            else ++remaining;
-        }
-        for (int i = 0; i < DEG; ++i) { zr[i] -= step_r[i]; zi[i] -= step_i[i]; }
-        if (!remaining) {
-            for (int k = 0; k < DEG; ++k) z[k] = zr[k] + I * zi[k];
-            return 0;
-        }
-    }
-    return 1;
-}
-
-static const int SIDE_I[3] = {0, 1, 2}, SIDE_J[3] = {1, 2, 0};
-
-/* the larger of a and b, NaN when either is: a NaN never hides in a bound */
-static inline double maxp(double a, double b) { return (a > b || a != a) ? a : b; }
-
-static inline double floor_log2(double x) { return floor(log2(x)); }
-
-/* |z| <= |Re z| + |Im z| and |z| >= max(|Re z|, |Im z|): bounds without hypot
- * (ppsfda_fast.verify.upper, lower) */
-static inline double abs_hi(double complex z) { return fabs(creal(z)) + fabs(cimag(z)); }
-static inline double abs_lo(double complex z) { return maxp(fabs(creal(z)), fabs(cimag(z))); }
-
-static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
+/* one argument: its name, the native struct code of its items ("d", "Zd", "b", "i"),
+ * its item size, the numpy dtype for messages, ndim and shape after the row count */
 typedef struct {
-    double P[3][3], u[3][3], d[3];  /* the user's problem */
-    double Q[3][3], dq[3];          /* preconditioned: near the origin, unit size */
-    double shift[3], factor, qerr;  /* t = factor tau + shift; error bound of Q */
-    double inv[15];                 /* invariants of the preconditioned problem */
-} Problem;
+    const char *name, *code, *dtype;
+    Py_ssize_t itemsize;
+    int ndim;  /* including the leading n */
+    Py_ssize_t tail[2];
+    int writable;
+} Spec;
 
-#define INV(v) v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11], v[12], v[13], v[14]
-#define PARAMS(v) v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11]
+static const Spec SPECS[] = {
+    {"P", "d", "float64", sizeof(double), 3, {3, 3}, 0},
+    {"u", "d", "float64", sizeof(double), 3, {3, 3}, 0},
+    {"d", "d", "float64", sizeof(double), 2, {3, 0}, 0},
+    {"roots", "Zd", "complex128", 2 * sizeof(double), 2, {PPSFDA_DEGREE, 0}, 1},
+    {"real", "b", "int8", sizeof(signed char), 2, {PPSFDA_DEGREE, 0}, 1},
+    {"travels", "d", "float64", sizeof(double), 3, {PPSFDA_DEGREE, 3}, 1},
+    {"residual", "d", "float64", sizeof(double), 2, {PPSFDA_DEGREE, 0}, 1},
+    {"residual_raw", "d", "float64", sizeof(double), 2, {PPSFDA_DEGREE, 0}, 1},
+    {"status", "i", "intc", sizeof(int), 1, {0, 0}, 1},
+    {"path", "b", "int8", sizeof(signed char), 1, {0, 0}, 1},
+};
+enum { N_ARGS = sizeof SPECS / sizeof SPECS[0] };
 
-static int parallel_axes(const Problem *pr)
+/* "(5, 8, 3)" / "(5,)" into buf; with unknown_n the first dimension is "n" */
+static void format_shape(char *buf, size_t size, int ndim, const Py_ssize_t *shape, int unknown_n)
 {
-    for (int i = 0; i < 3; ++i) {
-        const double *a = pr->u[i], *b = pr->u[(i + 1) % 3];
-        double cx = a[1] * b[2] - a[2] * b[1], cy = a[2] * b[0] - a[0] * b[2], cz = a[0] * b[1] - a[1] * b[0];
-        if (maxp(fabs(cx), maxp(fabs(cy), fabs(cz))) > PARALLEL_TOL) return 0;
-    }
-    return 1;
+    int at = snprintf(buf, size, unknown_n ? "(n" : "(%zd", shape[0]);
+    for (int k = 1; k < ndim && at >= 0 && (size_t)at < size; ++k)
+        at += snprintf(buf + at, size - (size_t)at, ", %zd", shape[k]);
+    if (at >= 0 && (size_t)at < size) snprintf(buf + at, size - (size_t)at, ndim == 1 ? ",)" : ")");
 }
 
-/* precondition.on_grid: x[0..2] rounded to a multiple of 2^-GRID_BITS times max(|x|, floor) */
-static void on_grid(double *x, double floor)
+/* the current exception's text (a new reference, or NULL), the exception cleared */
+static PyObject *take_error_text(void)
 {
-    double size = maxp(floor, maxp(fabs(x[0]), maxp(fabs(x[1]), fabs(x[2]))));
-    double step = exp2(floor_log2(maxp(size, 1e-300)) - GRID_BITS);
-    for (int c = 0; c < 3; ++c) x[c] = nearbyint(x[c] / step) * step;
+#if PY_VERSION_HEX >= 0x030C0000
+    PyObject *exc = PyErr_GetRaisedException(), *text = exc != NULL ? PyObject_Str(exc) : NULL;
+    Py_XDECREF(exc);
+#else
+    PyObject *type, *value, *trace, *text = NULL;
+    PyErr_Fetch(&type, &value, &trace);
+    PyErr_NormalizeException(&type, &value, &trace);
+    if (value != NULL) text = PyObject_Str(value);
+    Py_XDECREF(type); Py_XDECREF(value); Py_XDECREF(trace);
+#endif
+    PyErr_Clear();
+    return text;
 }
 
-/* precondition.precondition: the regularised least-squares point v nearest the lines,
- * each line's origin moved to the foot of v, the problem translated by -v and
- * divided by a power of two near its size. */
-static void precondition(Problem *pr)
+/* the buffer's format is the native `code`: an optional byte-order prefix that
+ * means native order and size ('@', '=', or '<' / '>' matching this machine) */
+static int format_is(const char *format, const char *code)
 {
-    double lam = CENTROID_WEIGHT * 6.0, M[3][3], rhs[3], v[3];
-    for (int r = 0; r < 3; ++r) {
-        rhs[r] = 0.0;
-        for (int c = 0; c < 3; ++c) M[r][c] = r == c ? lam : 0.0;
-    }
-    for (int i = 0; i < 3; ++i) {
-        const double *u = pr->u[i], *P = pr->P[i];
-        double along = dot3(u, P);
-        for (int r = 0; r < 3; ++r) {
-            for (int c = 0; c < 3; ++c) M[r][c] += (r == c) - u[r] * u[c];
-            rhs[r] += P[r] - u[r] * along + lam * P[r] / 3.0;
-        }
-    }
-    double a[3][3];  /* adjugate (M symmetric) */
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) {
-            int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
-            a[c][r] = M[r1][c1] * M[r2][c2] - M[r1][c2] * M[r2][c1];
-        }
-    double det = M[0][0] * a[0][0] + M[0][1] * a[1][0] + M[0][2] * a[2][0];
-    double top_d = maxp(fabs(pr->d[0]), maxp(fabs(pr->d[1]), fabs(pr->d[2])));
-    for (int r = 0; r < 3; ++r) v[r] = (a[r][0] * rhs[0] + a[r][1] * rhs[1] + a[r][2] * rhs[2]) / det;
-    on_grid(v, top_d);
-    double size = 0.0, top_v = 0.0, top_s = 0.0;
-    for (int i = 0; i < 3; ++i) {
-        double diff[3] = {v[0] - pr->P[i][0], v[1] - pr->P[i][1], v[2] - pr->P[i][2]};
-        pr->shift[i] = dot3(diff, pr->u[i]);
-    }
-    on_grid(pr->shift, top_d);
-    for (int i = 0; i < 3; ++i) {
-        top_s = maxp(top_s, fabs(pr->shift[i]));
-        top_v = maxp(top_v, fabs(v[i]));
-        size = maxp(size, fabs(pr->d[i]));
-        for (int c = 0; c < 3; ++c) {
-            pr->Q[i][c] = pr->P[i][c] + pr->shift[i] * pr->u[i][c] - v[c];
-            size = maxp(size, fabs(pr->Q[i][c]));
-        }
-    }
-    pr->factor = exp2(nearbyint(log2(maxp(size, 1e-300))));
-    double top_q = 0.0;
-    for (int i = 0; i < 3; ++i) {
-        pr->dq[i] = pr->d[i] / pr->factor;
-        for (int c = 0; c < 3; ++c) {
-            pr->Q[i][c] /= pr->factor;
-            top_q = maxp(top_q, fabs(pr->Q[i][c]));
-        }
-    }
-    pr->qerr = 8 * EPS * (top_v + top_s + top_q * pr->factor) / pr->factor;
-    for (int k = 0; k < 3; ++k) {  /* universal.invariants */
-        int i = SIDE_I[k], j = SIDE_J[k];
-        double diff[3] = {pr->Q[i][0] - pr->Q[j][0], pr->Q[i][1] - pr->Q[j][1], pr->Q[i][2] - pr->Q[j][2]};
-        pr->inv[k] = dot3(pr->u[i], pr->u[j]);
-        pr->inv[3 + k] = dot3(pr->u[i], diff);
-        pr->inv[6 + k] = dot3(pr->u[j], diff);
-        pr->inv[9 + k] = dot3(diff, diff) - pr->dq[k] * pr->dq[k];
-        pr->inv[12 + k] = dot3(pr->u[k], pr->u[k]);
-    }
+    if (format == NULL) format = "B";
+    const int little = PY_LITTLE_ENDIAN;
+    if (format[0] == '@' || format[0] == '=' || (format[0] == '<' && little) || (format[0] == '>' && !little))
+        ++format;
+    return strcmp(format, code) == 0;
 }
 
-/* paper_base.parameters_from_lines on the preconditioned lines */
-static void paper_parameters(const Problem *pr, double *p)
+/* get and check buffer k of SPECS; n < 0: take n from its first dimension */
+static int get_buffer(PyObject *obj, int k, Py_ssize_t *n, Py_buffer *view)
 {
-    for (int k = 0; k < 3; ++k) {
-        double x = pr->Q[k][(k + 1) % 3], y = pr->Q[k][(k + 2) % 3], len = hypot(x, y);
-        p[k] = pr->dq[k];
-        p[3 + k] = len > 0 ? x / len : 1.0;
-        p[6 + k] = len > 0 ? y / len : 0.0;
-        p[9 + k] = len;
-    }
-}
-
-/* f_k = |B_i - B_j|^2 - d_k^2 and its Jacobian over C^3, on the preconditioned problem */
-static void distances_c(const Problem *pr, const double complex *t, double complex *f, double complex jac[3][3],
-                        double complex diff[3][3])
-{
-    double complex B[3][3];
-    for (int i = 0; i < 3; ++i)
-        for (int c = 0; c < 3; ++c) B[i][c] = pr->Q[i][c] + t[i] * pr->u[i][c];
-    for (int k = 0; k < 3; ++k) {
-        int i = SIDE_I[k], j = SIDE_J[k];
-        double complex s = 0, di = 0, dj = 0;
-        for (int c = 0; c < 3; ++c) {
-            diff[k][c] = B[i][c] - B[j][c];
-            s += diff[k][c] * diff[k][c];
-            di += diff[k][c] * pr->u[i][c];
-            dj += diff[k][c] * pr->u[j][c];
-        }
-        f[k] = s - pr->dq[k] * pr->dq[k];
-        jac[k][0] = jac[k][1] = jac[k][2] = 0;
-        jac[k][i] = 2 * di;
-        jac[k][j] = -2 * dj;
-    }
-}
-
-/* inverse of a 3x3 complex matrix by the adjugate; 0 when singular */
-static int inverse_c(double complex m[3][3], double complex out[3][3])
-{
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) {
-            int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
-            out[c][r] = m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1];
-        }
-    double complex det = m[0][0] * out[0][0] + m[0][1] * out[1][0] + m[0][2] * out[2][0];
-    if (det == 0 || !isfinite(creal(det)) || !isfinite(cimag(det))) return 0;
-    double complex scale = 1.0 / det;
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) out[r][c] *= scale;
-    return isfinite(abs_hi(scale));
-}
-
-
-typedef struct { double complex x[3], start[3]; double r_exist, r_unique; int ok; } Zero;
-
-/* verify._test at z->x from f, J and Y = J^-1 there; returns the part of beta
- * that is rounding (inf when the test cannot be made) */
-static double kantorovich(const Problem *pr, Zero *z, const double complex *f, double complex jac[3][3],
-                          double complex diff[3][3], double complex Y[3][3])
-{
-    z->ok = 0;
-    z->r_exist = INFINITY;
-    z->r_unique = 0.0;
-    double reach[3], ferr = 0.0, norm_y = 0.0, norm_j = 0.0, delta = 0.0, step = 0.0, fmaxv = 0.0, xmax = 0.0;
-    for (int i = 0; i < 3; ++i) {
-        reach[i] = fabs(pr->Q[i][0]) + fabs(pr->Q[i][1]) + fabs(pr->Q[i][2]) + abs_hi(z->x[i]);
-        xmax = maxp(xmax, abs_hi(z->x[i]));
-    }
-    for (int k = 0; k < 3; ++k) {
-        double span = reach[SIDE_I[k]] + reach[SIDE_J[k]];
-        double l1 = abs_hi(diff[k][0]) + abs_hi(diff[k][1]) + abs_hi(diff[k][2]);
-        ferr = maxp(ferr, 16 * EPS * (span * span + pr->dq[k] * pr->dq[k]) + 4 * l1 * pr->qerr);
-        fmaxv = maxp(fmaxv, abs_hi(f[k]));
-    }
-    for (int r = 0; r < 3; ++r) {
-        double ry = 0.0, rj = 0.0, re = 0.0;
-        double complex yf = 0;
-        for (int c = 0; c < 3; ++c) {
-            ry += abs_hi(Y[r][c]);
-            rj += abs_hi(jac[r][c]);
-            double complex e = (r == c) - (Y[r][0] * jac[0][c] + Y[r][1] * jac[1][c] + Y[r][2] * jac[2][c]);
-            re += abs_hi(e);
-            yf += Y[r][c] * f[c];
-        }
-        norm_y = maxp(norm_y, ry);
-        norm_j = maxp(norm_j, rj);
-        delta = maxp(delta, re);
-        step = maxp(step, abs_hi(yf));
-    }
-    delta += 8 * EPS * norm_y * norm_j + 16 * norm_y * pr->qerr;  /* rounding of YJ, error of Q in J */
-    if (!(delta < 0.5)) return INFINITY;
-    double K = norm_y / (1 - delta);
-    double noise = norm_y * (ferr + 4 * EPS * fmaxv) / (1 - delta) + EPS * xmax * 4;
-    double beta = (step / (1 - delta) + noise) * (1 + 8 * EPS);
-    double h = K * LIPSCHITZ * beta;
-    if (!(h <= H_MAX) || !isfinite(h)) return noise;
-    double root = sqrt(maxp(1 - 2 * h, 0.0));
-    z->ok = 1;
-    z->r_exist = 2 * beta / (1 + root);
-    z->r_unique = (1 + root) / (K * LIPSCHITZ);
-    return noise;
-}
-
-/* verify.refine: Newton steps from z->x until the
- * test passes with the step at the level of rounding, at most NEWTON_STEPS; the
- * test is made at the final point */
-static void refine(const Problem *pr, Zero *z)
-{
-    double complex f[3], jac[3][3], diff[3][3], Y[3][3];
-    z->ok = 0;
-    z->r_exist = INFINITY;
-    z->r_unique = 0.0;
-    for (int step = 0; step <= NEWTON_STEPS; ++step) {
-        distances_c(pr, z->x, f, jac, diff);
-        if (!inverse_c(jac, Y)) return;
-        double complex dx[3];
-        double size = 0.0;
-        for (int r = 0; r < 3; ++r) {
-            dx[r] = Y[r][0] * f[0] + Y[r][1] * f[1] + Y[r][2] * f[2];
-            size = maxp(size, abs_hi(dx[r]));
-        }
-        if (step == 0) {  /* a first plain step: a root of the octic is never final */
-            if (isfinite(size))
-                for (int r = 0; r < 3; ++r) z->x[r] -= dx[r];
-            continue;
-        }
-        double noise = kantorovich(pr, z, f, jac, diff, Y);
-        if (z->ok && (size <= noise || step == NEWTON_STEPS)) return;
-        if (!isfinite(size) || step == NEWTON_STEPS) { z->ok = 0; return; }
-        for (int r = 0; r < 3; ++r) z->x[r] -= dx[r];
-    }
-}
-
-/* bounds of max_c |a_c - b_c| */
-static double gap_hi(const double complex *a, const double complex *b)
-{
-    return maxp(abs_hi(a[0] - b[0]), maxp(abs_hi(a[1] - b[1]), abs_hi(a[2] - b[2])));
-}
-
-static double gap_lo(const double complex *a, const double complex *b)
-{
-    return maxp(abs_lo(a[0] - b[0]), maxp(abs_lo(a[1] - b[1]), abs_lo(a[2] - b[2])));
-}
-
-static double imag_size(const double complex *x) { return maxp(fabs(cimag(x[0])), maxp(fabs(cimag(x[1])), fabs(cimag(x[2])))); }
-
-/* verify.classify: 1 real, 0 not real, -1 undecided */
-static int classify(const Zero *z)
-{
-    double im = imag_size(z->x);
-    if (2 * im + z->r_exist < z->r_unique) return 1;
-    return im > z->r_exist ? 0 : -1;
-}
-
-/* both roots of n x^2 + b x + c (the stable pair q / n, c / q) */
-static void pair_c(const double complex *nbc, double complex *out)
-{
-    double complex n = nbc[0], b = nbc[1], c = nbc[2], r = csqrt(b * b - 4 * n * c);
-    if (creal(conj(b) * r) < 0) r = -r;
-    double complex q = -(b + r) / 2;
-    out[0] = q / n;
-    out[1] = q != 0 ? c / q : q;
-}
-
-/* modes.branch_starts at one root: the four (t1, t2, t3), combination k = 2 a + b */
-static void branch_starts(const Problem *pr, double complex t2, double complex starts[4][3], double *f3abs)
-{
-    double complex q1[3], q3[3], t1[2], t3[2], f3;
-    ppsfda_universal_conic1_in_t1_complex(t2, INV(pr->inv), q1);
-    ppsfda_universal_conic2_in_t3_complex(t2, INV(pr->inv), q3);
-    pair_c(q1, t1);
-    pair_c(q3, t3);
-    for (int k = 0; k < 4; ++k) {
-        starts[k][0] = t1[k / 2];
-        starts[k][1] = t2;
-        starts[k][2] = t3[k % 2];
-        ppsfda_universal_conic3_complex(starts[k][2], starts[k][0], INV(pr->inv), &f3);
-        f3abs[k] = isfinite(abs_hi(f3)) ? abs_hi(f3) : INFINITY;
-    }
-}
-
-static int distinct_all(const Zero *z, int n)
-{
-    for (int i = 0; i < n; ++i)
-        for (int j = 0; j < i; ++j)
-            if (!(gap_lo(z[i].x, z[j].x) > z[i].r_exist + z[j].r_exist)) return 0;
-    return 1;
-}
-
-/* modes._collect: 8 distinct verified zeros among the candidates, into out; 0 if not */
-static int collect(Zero *cand, int n, Zero *out)
-{
-    int order[NSTART], kept = 0;
-    for (int k = 0; k < n; ++k) order[k] = k;
-    for (int k = 1; k < n; ++k)  /* by r_exist, unverified last */
-        for (int j = k; j > 0; --j) {
-            double a = cand[order[j]].ok ? cand[order[j]].r_exist : INFINITY;
-            double b = cand[order[j - 1]].ok ? cand[order[j - 1]].r_exist : INFINITY;
-            if (!(a < b)) break;
-            int tmp = order[j]; order[j] = order[j - 1]; order[j - 1] = tmp;
-        }
-    for (int o = 0; o < n; ++o) {
-        Zero *z = &cand[order[o]];
-        if (!z->ok) break;
-        int same = 0, apart = 1;
-        for (int j = 0; j < kept; ++j) {
-            if (gap_hi(z->x, out[j].x) + z->r_exist < out[j].r_unique) same = 1;
-            if (!(gap_lo(z->x, out[j].x) > z->r_exist + out[j].r_exist)) apart = 0;
-        }
-        if (same) continue;
-        if (!apart || kept == DEG) return 0;
-        out[kept++] = *z;
-    }
-    return kept == DEG;
-}
-
-/* side error max | |B_i - B_j| - d_k | of real travels on the user's problem
- * (or, with pre, on the preconditioned one) */
-static double side_error(const Problem *pr, const double *t, int pre)
-{
-    double worst = 0.0;
-    for (int k = 0; k < 3; ++k) {
-        int i = SIDE_I[k], j = SIDE_J[k];
-        double s = 0.0, dk = pre ? pr->dq[k] : pr->d[k];
-        for (int c = 0; c < 3; ++c) {
-            double bi = (pre ? pr->Q[i][c] : pr->P[i][c]) + t[i] * pr->u[i][c];
-            double bj = (pre ? pr->Q[j][c] : pr->P[j][c]) + t[j] * pr->u[j][c];
-            s += (bi - bj) * (bi - bj);
-        }
-        double f = s - dk * dk, e = fabs(f) / (sqrt(maxp(f + dk * dk, 0.0)) + dk);
-        if (e > worst) worst = e;
-    }
-    return worst;
-}
-
-/* f_k and the Jacobian rows on the user's problem, real travels */
-static void distances(const Problem *pr, const double *t, double *f, double jac[3][3])
-{
-    double B[3][3];
-    for (int i = 0; i < 3; ++i)
-        for (int c = 0; c < 3; ++c) B[i][c] = pr->P[i][c] + t[i] * pr->u[i][c];
-    for (int k = 0; k < 3; ++k) {
-        int i = SIDE_I[k], j = SIDE_J[k];
-        double diff[3] = {B[i][0] - B[j][0], B[i][1] - B[j][1], B[i][2] - B[j][2]};
-        f[k] = dot3(diff, diff) - pr->d[k] * pr->d[k];
-        jac[k][0] = jac[k][1] = jac[k][2] = 0.0;
-        jac[k][i] = 2 * dot3(diff, pr->u[i]);
-        jac[k][j] = -2 * dot3(diff, pr->u[j]);
-    }
-}
-
-static double max_abs3(const double *f) { return maxp(fabs(f[0]), maxp(fabs(f[1]), fabs(f[2]))); }
-
-/* polish.polish_travels: Newton on the user's lines while a step helps, at most eight */
-static double polish(const Problem *pr, double *t)
-{
-    double f[3], jac[3][3];
-    distances(pr, t, f, jac);
-    double size = max_abs3(f);
-    for (int step = 0; step < 8; ++step) {
-        double c12[3], c20[3], c01[3];
-        const double *r0 = jac[0], *r1 = jac[1], *r2 = jac[2];
-        c12[0] = r1[1] * r2[2] - r1[2] * r2[1]; c12[1] = r1[2] * r2[0] - r1[0] * r2[2]; c12[2] = r1[0] * r2[1] - r1[1] * r2[0];
-        c20[0] = r2[1] * r0[2] - r2[2] * r0[1]; c20[1] = r2[2] * r0[0] - r2[0] * r0[2]; c20[2] = r2[0] * r0[1] - r2[1] * r0[0];
-        c01[0] = r0[1] * r1[2] - r0[2] * r1[1]; c01[1] = r0[2] * r1[0] - r0[0] * r1[2]; c01[2] = r0[0] * r1[1] - r0[1] * r1[0];
-        double det = dot3(r0, c12);
-        if (det == 0.0 || !isfinite(det)) break;
-        double trial[3], ft[3], jt[3][3];
-        for (int c = 0; c < 3; ++c) trial[c] = t[c] - (f[0] * c12[c] + f[1] * c20[c] + f[2] * c01[c]) / det;
-        distances(pr, trial, ft, jt);
-        double size_trial = max_abs3(ft);
-        if (!(size_trial < size)) break;
-        memcpy(t, trial, sizeof trial);
-        memcpy(f, ft, sizeof ft);
-        memcpy(jac, jt, sizeof jt);
-        size = size_trial;
-    }
-    return side_error(pr, t, 0);
-}
-
-typedef struct {
-    double complex roots[DEG];
-    int real[DEG];
-    double travels[DEG][3], residual[DEG], residual_raw[DEG];
-    int path;
-} RowResult;
-
-/* One row: ROW_OK with out filled, or another status. */
-static int solve_row(Problem *pr, int cga, RowResult *out)
-{
-    if (parallel_axes(pr)) return ROW_PARALLEL;
-    precondition(pr);
-    double a[DEG + 1], m[DEG];
-    double complex z[DEG];
-    if (cga) {
-        double p[12];
-        paper_parameters(pr, p);
-        ppsfda_paper_base_octic_coefficients(PARAMS(p), a);
-    } else {
-        ppsfda_universal_octic_coefficients(INV(pr->inv), a);
-    }
-    for (int k = 0; k <= DEG; ++k)
-        if (!isfinite(a[k])) return ROW_NOT_FINITE;
-    if (a[DEG] == 0.0) return ROW_EXACT;
-    for (int k = 0; k < DEG; ++k) m[k] = a[k] / a[DEG];
-    if (aberth(m, z)) return ROW_EXACT;
-    if (cga)  /* the CGA octic's t2 is B2's second coordinate */
-        for (int k = 0; k < DEG; ++k) z[k] -= pr->Q[1][1];
-    Zero zeros[DEG], cand[NSTART];
-    double complex starts[DEG][4][3];
-    int decided = 1;
-    for (int k = 0; k < DEG; ++k) {
-        double f3[4];
-        branch_starts(pr, z[k], starts[k], f3);
-        int best = 0;
-        for (int b = 1; b < 4; ++b)
-            if (f3[b] < f3[best]) best = b;
-        memcpy(zeros[k].start, starts[k][best], sizeof zeros[k].start);
-        memcpy(zeros[k].x, starts[k][best], sizeof zeros[k].x);
-        refine(pr, &zeros[k]);
-        decided &= zeros[k].ok && classify(&zeros[k]) >= 0;
-    }
-    decided = decided && distinct_all(zeros, DEG);
-    out->path = PATH_DIRECT;
-    if (!decided) {
-        for (int k = 0; k < DEG; ++k)
-            for (int b = 0; b < 4; ++b) {
-                Zero *c = &cand[4 * k + b];
-                memcpy(c->start, starts[k][b], sizeof c->start);
-                memcpy(c->x, starts[k][b], sizeof c->x);
-                refine(pr, c);
-            }
-        if (!collect(cand, NSTART, zeros)) return ROW_EXACT;
-        for (int k = 0; k < DEG; ++k)
-            if (classify(&zeros[k]) < 0) return ROW_EXACT;
-        out->path = PATH_BRANCHES;
-    }
-    for (int k = 0; k < DEG; ++k) {
-        Zero *zk = &zeros[k];
-        out->real[k] = classify(zk) == 1;
-        out->roots[k] = creal(zk->x[1]) * pr->factor + pr->shift[1] + I * (cimag(zk->x[1]) * pr->factor);
-        if (!out->real[k]) continue;
-        double start[3] = {creal(zk->start[0]), creal(zk->start[1]), creal(zk->start[2])};
-        out->residual_raw[k] = side_error(pr, start, 1) * pr->factor;
-        for (int c = 0; c < 3; ++c) out->travels[k][c] = creal(zk->x[c]) * pr->factor + pr->shift[c];
-        out->residual[k] = polish(pr, out->travels[k]);
-        out->roots[k] = out->travels[k][1];  /* a real mode's root is its polished t2 */
-    }
-    return ROW_OK;
-}
-
-/* Order: real modes first by t2, then complex roots by (re, im). */
-static int before(const RowResult *r, int a, int b)
-{
-    if (r->real[a] != r->real[b]) return r->real[a] > r->real[b];
-    double ra = creal(r->roots[a]), rb = creal(r->roots[b]);
-    if (ra != rb) return ra < rb;
-    return cimag(r->roots[a]) < cimag(r->roots[b]);
-}
-
-static int check_size(Py_buffer *b, Py_ssize_t n, Py_ssize_t per_row, Py_ssize_t item, const char *name)
-{
-    if (b->len != n * per_row * item) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %zd bytes, got %zd", name, n * per_row * item, b->len);
+    const Spec *s = &SPECS[k];
+    int flags = PyBUF_FORMAT | PyBUF_ND | PyBUF_C_CONTIGUOUS | (s->writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, view, flags) < 0) {
+        PyObject *text = take_error_text();
+        PyErr_Format(PyExc_ValueError, "%s: expected a %sC-contiguous %s array, got %s (%S)", s->name,
+                     s->writable ? "writable " : "", s->dtype, Py_TYPE(obj)->tp_name,
+                     text != NULL ? text : Py_None);
+        Py_XDECREF(text);
         return 0;
     }
+    if (!format_is(view->format, s->code) || view->itemsize != s->itemsize) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %s (format '%s', itemsize %zd), got format '%s' (itemsize %zd)",
+                     s->name, s->dtype, s->code, s->itemsize, view->format ? view->format : "B", view->itemsize);
+        goto fail;
+    }
+    Py_ssize_t want[3] = {*n, s->tail[0], s->tail[1]};
+    int ok = view->ndim == s->ndim;
+    if (ok && *n < 0) want[0] = view->shape[0];
+    for (int c = 0; ok && c < s->ndim; ++c) ok = view->shape[c] == want[c];
+    if (!ok) {
+        char expected[64], got[96];
+        format_shape(expected, sizeof expected, s->ndim, want, want[0] < 0);
+        if (view->ndim == 0) snprintf(got, sizeof got, "()");
+        else if (view->ndim <= 8) format_shape(got, sizeof got, view->ndim, view->shape, 0);
+        else snprintf(got, sizeof got, "%d dimensions", view->ndim);
+        PyErr_Format(PyExc_ValueError, "%s: expected shape %s, got %s", s->name, expected, got);
+        goto fail;
+    }
+    *n = want[0];
     return 1;
+fail:
+    PyBuffer_Release(view);
+    return 0;
 }
 
 static PyObject *solve_rows(PyObject *self, PyObject *args)
 {
-    Py_buffer P, u, d, roots, real, travels, residual, residual_raw, status, path;
+    (void)self;
+    PyObject *obj[N_ARGS];
+    Py_buffer view[N_ARGS];
     int cga;
-    if (!PyArg_ParseTuple(args, "y*y*y*pw*w*w*w*w*w*w*", &P, &u, &d, &cga, &roots, &real, &travels, &residual,
-                          &residual_raw, &status, &path))
+    if (!PyArg_ParseTuple(args, "OOOpOOOOOOO:solve_rows", &obj[0], &obj[1], &obj[2], &cga, &obj[3], &obj[4],
+                          &obj[5], &obj[6], &obj[7], &obj[8], &obj[9]))
         return NULL;
-    Py_ssize_t n = d.len / (3 * (Py_ssize_t)sizeof(double));
-    int ok = check_size(&P, n, 9, sizeof(double), "P") && check_size(&u, n, 9, sizeof(double), "u")
-             && check_size(&d, n, 3, sizeof(double), "d") && check_size(&roots, n, 16, sizeof(double), "roots")
-             && check_size(&real, n, DEG, 1, "real") && check_size(&travels, n, 24, sizeof(double), "travels")
-             && check_size(&residual, n, DEG, sizeof(double), "residual")
-             && check_size(&residual_raw, n, DEG, sizeof(double), "residual_raw")
-             && check_size(&status, n, 1, sizeof(int), "status") && check_size(&path, n, 1, 1, "path");
-    if (ok) {
-        const double *Pd = P.buf, *ud = u.buf, *dd = d.buf;
-        double *ro = roots.buf, *tr = travels.buf, *res = residual.buf, *raw = residual_raw.buf;
-        signed char *re = real.buf, *pa = path.buf;
-        int *st = status.buf;
+    Py_ssize_t n = -1;
+    int got = 0;
+    while (got < N_ARGS && get_buffer(obj[got], got, &n, &view[got])) ++got;
+    if (got == N_ARGS) {
         Py_BEGIN_ALLOW_THREADS
-        for (Py_ssize_t row = 0; row < n; ++row) {
-            Problem pr;
-            memcpy(pr.P, Pd + 9 * row, sizeof pr.P);
-            memcpy(pr.u, ud + 9 * row, sizeof pr.u);
-            memcpy(pr.d, dd + 3 * row, sizeof pr.d);
-            RowResult r;
-            st[row] = solve_row(&pr, cga, &r);
-            int done = st[row] == ROW_OK;
-            pa[row] = (signed char)(done ? r.path : 0);
-            int order[DEG];
-            for (int k = 0; k < DEG; ++k) order[k] = k;
-            if (done)
-                for (int k = 1; k < DEG; ++k)  /* insertion sort of 8 slots */
-                    for (int j = k; j > 0 && before(&r, order[j], order[j - 1]); --j) {
-                        int tmp = order[j]; order[j] = order[j - 1]; order[j - 1] = tmp;
-                    }
-            for (int k = 0; k < DEG; ++k) {
-                int s = order[k], is_real = done && r.real[s];
-                ro[16 * row + 2 * k] = done ? creal(r.roots[s]) : NAN;
-                ro[16 * row + 2 * k + 1] = done ? cimag(r.roots[s]) : NAN;
-                re[8 * row + k] = (signed char)is_real;
-                for (int c = 0; c < 3; ++c) tr[24 * row + 3 * k + c] = is_real ? r.travels[s][c] : NAN;
-                res[8 * row + k] = is_real ? r.residual[s] : NAN;
-                raw[8 * row + k] = is_real ? r.residual_raw[s] : NAN;
-            }
-        }
+        ppsfda_solve_rows((size_t)n, view[0].buf, view[1].buf, view[2].buf, cga, view[3].buf, view[4].buf,
+                          view[5].buf, view[6].buf, view[7].buf, view[8].buf, view[9].buf);
         Py_END_ALLOW_THREADS
     }
-    PyBuffer_Release(&P); PyBuffer_Release(&u); PyBuffer_Release(&d);
-    PyBuffer_Release(&roots); PyBuffer_Release(&real); PyBuffer_Release(&travels); PyBuffer_Release(&residual);
-    PyBuffer_Release(&residual_raw); PyBuffer_Release(&status); PyBuffer_Release(&path);
-    if (!ok) return NULL;
+    for (int k = 0; k < got; ++k) PyBuffer_Release(&view[k]);
+    if (got < N_ARGS) return NULL;
     Py_RETURN_NONE;
 }
 
 static PyMethodDef methods[] = {
     {"solve_rows", solve_rows, METH_VARARGS,
-     "solve_rows(P, u, d, cga, roots, real, travels, residual, residual_raw, status, path)"},
+     "solve_rows(P, u, d, cga, roots, real, travels, residual, residual_raw, status, path)\n\n"
+     "libppsfda's ppsfda_solve_rows on n rows: P, u (n, 3, 3) and d (n, 3) float64 in; roots (n, 8)\n"
+     "complex128, real (n, 8) int8, travels (n, 8, 3), residual and residual_raw (n, 8) float64,\n"
+     "status (n,) intc and path (n,) int8 out (C-contiguous, writable)."},
     {NULL, NULL, 0, NULL},
 };
 
-static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_fastmodes", "Compiled assembly modes.", -1, methods};
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_fastmodes",
+                                    "Compiled assembly modes: the CPython binding of libppsfda.", -1, methods,
+                                    NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__fastmodes(void) { return PyModule_Create(&module); }

@@ -76,6 +76,8 @@ class OneLineErrors(click.Group):
             fail(exc.format_message())
         except click.Abort:
             fail("aborted")
+        except PpsfdaError as exc:  # a refusal raised outside refusals()
+            fail(str(exc))
 
 
 #: rows (steps or grid points) from which a progress bar is drawn, on a terminal only

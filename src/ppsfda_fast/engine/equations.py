@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ppsfda_fast.generated.contracts import SIDES
+from ppsfda_fast.generated.contracts import POLISH_STEPS, SIDES
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -66,7 +66,7 @@ def side_error(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray) -> np
 
 
 def polish_travels(
-    P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, steps: int = 8
+    P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray, steps: int = POLISH_STEPS
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Newton steps from travels ``t`` (K, 3) on problems ``P, u`` (K, 3, 3), ``d`` (K, 3).
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ppsfda_fast.engine.equations import cross, distance_equations, side_vectors
-from ppsfda_fast.generated.contracts import H_MAX, LIPSCHITZ, NEWTON_STEPS
+from ppsfda_fast.generated.contracts import H_MAX, INVERSE_DEFECT_MAX, LIPSCHITZ, NEWTON_STEPS
 
 EPS = float(np.finfo(float).eps)
 
@@ -81,7 +81,7 @@ def _test(
     )
     beta = (size / (1 - delta) + noise) * (1 + 8 * EPS)
     h = K * LIPSCHITZ * beta
-    verified = (delta < 0.5) & (h <= H_MAX) & np.isfinite(h)
+    verified = (delta < INVERSE_DEFECT_MAX) & (h <= H_MAX) & np.isfinite(h)
     root = np.sqrt(np.maximum(1 - 2 * h, 0.0))
     r_exist = np.where(verified, 2 * beta / (1 + root), np.inf)  # (1 - root) / (K L), without cancellation
     r_unique = np.where(verified, (1 + root) / (K * LIPSCHITZ), 0.0)

@@ -41,6 +41,7 @@ from ppsfda_fast.generated.contracts import (
     DEGREE,
     PARALLEL_TOL,
     PATH_EXACT,
+    TINY,
 )
 
 
@@ -74,7 +75,7 @@ def problem_scale(P: np.ndarray, d: np.ndarray, travels: np.ndarray | None = Non
     if travels is not None:
         finite = np.where(np.isfinite(travels), np.abs(travels), 0.0).reshape(scale.shape[0], -1)
         scale = np.maximum(scale, finite.max(axis=1, initial=0.0))
-    return np.maximum(scale, 1e-300)
+    return np.maximum(scale, TINY)
 
 
 def parallel_axes(u: np.ndarray) -> np.ndarray:

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ppsfda_fast.generated.contracts import CENTROID_WEIGHT, GRID_BITS
+from ppsfda_fast.generated.contracts import CENTROID_WEIGHT, GRID_BITS, TINY
 
 
 @dataclass(frozen=True)
@@ -62,7 +62,7 @@ def on_grid(x: np.ndarray, size: np.ndarray) -> np.ndarray:
     row's ``size`` (N,): any origin serves, and one with few bits keeps the exact
     rationals of the preconditioned problem as short as the user's own (a shift of
     ``1e-300`` beside ``1`` would give every coordinate a 1000-bit denominator)."""
-    step = np.exp2(np.floor(np.log2(np.maximum(size, 1e-300))) - GRID_BITS)[:, None]
+    step = np.exp2(np.floor(np.log2(np.maximum(size, TINY))) - GRID_BITS)[:, None]
     return np.round(x / step) * step
 
 
@@ -74,5 +74,5 @@ def precondition(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Preconditioned:
     shift = on_grid(shift, np.maximum(np.abs(shift).max(axis=-1), np.abs(d).max(axis=-1)))
     Q = P + shift[..., None] * u - v[:, None, :]
     size = np.maximum(np.abs(d).max(axis=-1), np.abs(Q).max(axis=(-2, -1)))
-    factor = np.exp2(np.round(np.log2(np.maximum(size, 1e-300))))
+    factor = np.exp2(np.round(np.log2(np.maximum(size, TINY))))
     return Preconditioned(Q=Q / factor[:, None, None], u=u, d=d / factor[:, None], shift=shift, factor=factor, origin=v)

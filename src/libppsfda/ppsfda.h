@@ -1,0 +1,90 @@
+/* libppsfda: forward displacement analysis of 3-PPS parallel mechanisms in C99.
+ *
+ * The floating-point solver of ppsfda_fast.engine.modes, row by row: one row is
+ * one mechanism at one input, given as three lines B_i = P_i + t_i u_i (the
+ * spherical joints B_i run on them when the actuated joints are fixed) and the
+ * platform's sides d1 = |B1 B2|, d2 = |B2 B3|, d3 = |B3 B1| (the side order of
+ * PPSFDA_SIDE_I / PPSFDA_SIDE_J in contracts.h).  The solver finds all 8 roots of
+ * the octic in t2 (Eq. 37 of Huang, Ma and Su 2019), verifies 8 distinct zeros
+ * of the distance equations over C^3 by Kantorovich's test, decides which are
+ * real, and polishes the real ones by Newton on the user's lines.
+ *
+ * Build: this header, ppsfda.c and the generated headers (generated/contracts.h,
+ * universal_octic.h, cga_octic.h) on the include path; C99 and libm only, no
+ * Python.  The CPython extension ppsfda_fast.engine._fastmodes is a thin
+ * binding of ppsfda_solve_rows.  Its results are reproduced bit for bit when
+ * this library is compiled with the extension's flags (setup.py:
+ * -std=c99 -O3 -fcx-limited-range -fno-math-errno): the complex quotients
+ * round differently without -fcx-limited-range.
+ *
+ * Threads: the library has no global or static mutable state and every row is
+ * independent.  Both functions are reentrant: calls on distinct rows (e.g.
+ * ppsfda_solve_rows on disjoint row ranges, with every pointer offset by the
+ * range's first row) may run concurrently.
+ */
+#ifndef PPSFDA_H
+#define PPSFDA_H
+
+#include <stddef.h>
+
+#include "contracts.h"  /* PPSFDA_DEGREE, the PPSFDA_ROW_* statuses, the PPSFDA_PATH_* codes */
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Status of a row, returned by ppsfda_solve_row and written by
+ * ppsfda_solve_rows (enum ppsfda_row of contracts.h):
+ *
+ *   PPSFDA_ROW_OK         decided in floating point: the 8 roots, the real flags,
+ *                         and for every real mode its travels and residuals are
+ *                         written.
+ *   PPSFDA_ROW_EXACT      UNDECIDED.  Floating point could not decide this row
+ *                         (roots not found, a zero not verified, two zeros not
+ *                         separated, or realness not decided): near a singular
+ *                         configuration or a double root.  Nothing is written
+ *                         (NaN).  In Python the exact path (python-flint) takes
+ *                         over; a C user must treat the row as undecided, not as
+ *                         "no real modes" (a controller would hold its last pose).
+ *   PPSFDA_ROW_NOT_FINITE the octic's coefficients are not finite (overflow, NaN
+ *                         or infinite inputs): degenerate, nothing is written.
+ *   PPSFDA_ROW_PARALLEL   all three axes u_i are parallel to rounding
+ *                         (PPSFDA_PARALLEL_TOL): degenerate, nothing is written.
+ */
+
+/* One solved row.  The modes are ordered: real modes first by t2, then the
+ * complex roots by (real part, imaginary part). */
+typedef struct {
+    double roots[PPSFDA_DEGREE][2];         /* roots of the octic in t2: {re, im}; a real mode's is its polished t2 */
+    signed char real[PPSFDA_DEGREE];        /* 1 when the root is a real assembly mode, else 0 */
+    double travels[PPSFDA_DEGREE][3];       /* (t1, t2, t3) of a real mode: B_i = P_i + t_i u_i; NaN otherwise */
+    double residual[PPSFDA_DEGREE];         /* max_k | |B_i - B_j| - d_k | after polishing; NaN when not real */
+    double residual_raw[PPSFDA_DEGREE];     /* the same before polishing (at the octic's root); NaN when not real */
+    int path;                               /* PPSFDA_PATH_DIRECT or PPSFDA_PATH_BRANCHES when status is OK, else 0 */
+    int status;                             /* a PPSFDA_ROW_* status, as returned */
+} ppsfda_row_result;
+
+/* Solve one row: the lines' points P[i] and unit directions u[i] (rows, i = limb)
+ * and the sides d.  cga != 0 uses the CGA octic (generated/cga_octic.h, valid on
+ * the paper base only: all A_i = 0, z_i = e_i, cyclic frames, l actuated);
+ * cga == 0 the universal octic (any 3-PPS).  Fills *out (entries that are not
+ * defined are NaN, real flags 0) and returns its status, a PPSFDA_ROW_*. */
+int ppsfda_solve_row(const double P[3][3], const double u[3][3], const double d[3], int cga,
+                     ppsfda_row_result *out);
+
+/* Solve n rows; every array is C-contiguous, row-major:
+ *   inputs   P (n, 3, 3), u (n, 3, 3), d (n, 3)
+ *   outputs  roots (n, 8) complex, as 16 doubles per row (re, im, re, im, ...),
+ *            real (n, 8), travels (n, 8, 3), residual (n, 8), residual_raw (n, 8),
+ *            status (n) (PPSFDA_ROW_*), path (n) (PPSFDA_PATH_* when OK, else 0).
+ * Row r of the outputs is ppsfda_solve_row on row r of the inputs.  The rows are
+ * independent: to split them across threads, call it on disjoint ranges. */
+void ppsfda_solve_rows(size_t n, const double *P, const double *u, const double *d, int cga,
+                       double *roots, signed char *real, double *travels, double *residual,
+                       double *residual_raw, int *status, signed char *path);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* PPSFDA_H */
