@@ -16,7 +16,8 @@ setup(
             include_dirs=["generated", "src/libppsfda"],
             # complex products and quotients without the overflow guards of Annex G:
             # the moduli here are far from the limits of double
-            extra_compile_args=["-O3", "-std=c99", "-fcx-limited-range", "-fno-math-errno"],
+            extra_compile_args=["-O3", "-std=c99", "-fcx-limited-range", "-fno-math-errno", "-pthread"],
+            extra_link_args=["-pthread"],
             optional=True,
         )
     ]

@@ -10,6 +10,9 @@
 #include <Python.h>
 #include <stdio.h>
 #include <string.h>
+#ifndef _WIN32
+#include <pthread.h>
+#endif
 
 #include "ppsfda.h"
 
@@ -19,7 +22,7 @@ typedef struct {
     const char *name, *code, *dtype;
     Py_ssize_t itemsize;
     int ndim;  /* including the leading n */
-    Py_ssize_t tail[2];
+    Py_ssize_t tail[3];
     int writable;
 } Spec;
 
@@ -36,6 +39,28 @@ static const Spec SPECS[] = {
     {"path", "b", "int8", sizeof(signed char), 1, {0, 0}, 1},
 };
 enum { N_ARGS = sizeof SPECS / sizeof SPECS[0] };
+
+/* solve_inputs: the design (one mechanism) and the batch's inputs and outputs */
+static const Spec DESIGN_SPECS[] = {
+    {"A", "d", "float64", sizeof(double), 2, {3, 0}, 0},
+    {"w", "d", "float64", sizeof(double), 2, {3, 0}, 0},
+    {"z", "d", "float64", sizeof(double), 2, {3, 0}, 0},
+    {"d", "d", "float64", sizeof(double), 1, {0, 0}, 0},
+};
+static const Spec BATCH_SPECS[] = {
+    {"inputs", "d", "float64", sizeof(double), 2, {3, 0}, 0},
+    {"roots", "Zd", "complex128", 2 * sizeof(double), 2, {PPSFDA_DEGREE, 0}, 1},
+    {"real", "b", "int8", sizeof(signed char), 2, {PPSFDA_DEGREE, 0}, 1},
+    {"n_real", "i", "intc", sizeof(int), 1, {0, 0}, 1},
+    {"t", "d", "float64", sizeof(double), 3, {PPSFDA_DEGREE, 3}, 1},
+    {"l", "d", "float64", sizeof(double), 3, {PPSFDA_DEGREE, 3}, 1},
+    {"B", "d", "float64", sizeof(double), 4, {PPSFDA_DEGREE, 3, 3}, 1},
+    {"residual", "d", "float64", sizeof(double), 2, {PPSFDA_DEGREE, 0}, 1},
+    {"residual_raw", "d", "float64", sizeof(double), 2, {PPSFDA_DEGREE, 0}, 1},
+    {"status", "i", "intc", sizeof(int), 1, {0, 0}, 1},
+    {"path", "b", "int8", sizeof(signed char), 1, {0, 0}, 1},
+};
+enum { N_DESIGN = sizeof DESIGN_SPECS / sizeof DESIGN_SPECS[0], N_BATCH = sizeof BATCH_SPECS / sizeof BATCH_SPECS[0] };
 
 /* "(5, 8, 3)" / "(5,)" into buf; with unknown_n the first dimension is "n" */
 static void format_shape(char *buf, size_t size, int ndim, const Py_ssize_t *shape, int unknown_n)
@@ -75,9 +100,8 @@ static int format_is(const char *format, const char *code)
 }
 
 /* get and check buffer k of SPECS; n < 0: take n from its first dimension */
-static int get_buffer(PyObject *obj, int k, Py_ssize_t *n, Py_buffer *view)
+static int get_buffer(PyObject *obj, const Spec *s, Py_ssize_t *n, Py_buffer *view)
 {
-    const Spec *s = &SPECS[k];
     int flags = PyBUF_FORMAT | PyBUF_ND | PyBUF_C_CONTIGUOUS | (s->writable ? PyBUF_WRITABLE : 0);
     if (PyObject_GetBuffer(obj, view, flags) < 0) {
         PyObject *text = take_error_text();
@@ -92,7 +116,7 @@ static int get_buffer(PyObject *obj, int k, Py_ssize_t *n, Py_buffer *view)
                      s->name, s->dtype, s->code, s->itemsize, view->format ? view->format : "B", view->itemsize);
         goto fail;
     }
-    Py_ssize_t want[3] = {*n, s->tail[0], s->tail[1]};
+    Py_ssize_t want[4] = {*n, s->tail[0], s->tail[1], s->tail[2]};
     int ok = view->ndim == s->ndim;
     if (ok && *n < 0) want[0] = view->shape[0];
     for (int c = 0; ok && c < s->ndim; ++c) ok = view->shape[c] == want[c];
@@ -123,7 +147,7 @@ static PyObject *solve_rows(PyObject *self, PyObject *args)
         return NULL;
     Py_ssize_t n = -1;
     int got = 0;
-    while (got < N_ARGS && get_buffer(obj[got], got, &n, &view[got])) ++got;
+    while (got < N_ARGS && get_buffer(obj[got], &SPECS[got], &n, &view[got])) ++got;
     if (got == N_ARGS) {
         Py_BEGIN_ALLOW_THREADS
         ppsfda_solve_rows((size_t)n, view[0].buf, view[1].buf, view[2].buf, cga, view[3].buf, view[4].buf,
@@ -135,7 +159,111 @@ static PyObject *solve_rows(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* one thread's share of a batch: rows [first, first + count) */
+typedef struct {
+    const ppsfda_design *design;
+    const double *inputs;
+    const ppsfda_batch *out;
+    size_t first, count;
+} Share;
+
+static void *solve_share(void *arg)
+{
+    const Share *sh = arg;
+    ppsfda_solve_inputs(sh->design, sh->inputs, sh->first, sh->count, sh->out);
+    return NULL;
+}
+
+/* rows split into `threads` contiguous ranges, one thread each (the caller's thread
+ * takes the first); a row's result does not depend on the split */
+static void solve_threaded(const ppsfda_design *design, const double *inputs, size_t n, int threads,
+                           const ppsfda_batch *out)
+{
+    enum { MAX_THREADS = 256 };
+    if (threads < 1) threads = 1;
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    if ((size_t)threads > n) threads = n > 0 ? (int)n : 1;
+    Share shares[MAX_THREADS];
+    size_t at = 0;
+    for (int k = 0; k < threads; ++k) {
+        size_t count = n / (size_t)threads + ((size_t)k < n % (size_t)threads);
+        shares[k] = (Share){design, inputs, out, at, count};
+        at += count;
+    }
+#ifndef _WIN32
+    pthread_t ids[MAX_THREADS];
+    int started[MAX_THREADS] = {0};
+    for (int k = 1; k < threads; ++k) started[k] = pthread_create(&ids[k], NULL, solve_share, &shares[k]) == 0;
+    solve_share(&shares[0]);
+    for (int k = 1; k < threads; ++k) {
+        if (started[k]) pthread_join(ids[k], NULL);
+        else solve_share(&shares[k]);  /* no thread to be had: this one does it */
+    }
+#else
+    for (int k = 0; k < threads; ++k) solve_share(&shares[k]);
+#endif
+}
+
+/* a float64 array of the design: its data copied into dst (count doubles) */
+static int design_array(PyObject *obj, const Spec *s, Py_ssize_t len, double *dst)
+{
+    Py_buffer view;
+    Py_ssize_t n = s->ndim == 1 ? len : 3;
+    if (!get_buffer(obj, s, &n, &view)) return 0;
+    memcpy(dst, view.buf, (size_t)view.len);
+    PyBuffer_Release(&view);
+    return 1;
+}
+
+static PyObject *solve_inputs(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *A, *w, *z, *d, *obj[N_BATCH];
+    int actuated_t, cga, threads;
+    if (!PyArg_ParseTuple(args, "OOOOppiOOOOOOOOOOO:solve_inputs", &A, &w, &z, &d, &actuated_t, &cga, &threads,
+                          &obj[0], &obj[1], &obj[2], &obj[3], &obj[4], &obj[5], &obj[6], &obj[7], &obj[8], &obj[9],
+                          &obj[10]))
+        return NULL;
+    ppsfda_design design;
+    design.actuated_t = actuated_t;
+    design.cga = cga;
+    if (!design_array(A, &DESIGN_SPECS[0], 3, &design.A[0][0]) || !design_array(w, &DESIGN_SPECS[1], 3, &design.w[0][0])
+        || !design_array(z, &DESIGN_SPECS[2], 3, &design.z[0][0]) || !design_array(d, &DESIGN_SPECS[3], 3, design.d))
+        return NULL;
+    Py_buffer view[N_BATCH];
+    void *buf[N_BATCH] = {NULL};
+    int held[N_BATCH] = {0}, ok = 1;
+    Py_ssize_t n = -1;
+    for (int k = 0; k < N_BATCH && ok; ++k) {
+        if (obj[k] == Py_None && k > 0 && BATCH_SPECS[k].writable) continue;  /* a field not wanted */
+        ok = get_buffer(obj[k], &BATCH_SPECS[k], &n, &view[k]);
+        held[k] = ok;
+        if (ok) buf[k] = view[k].buf;
+    }
+    if (ok && buf[9] == NULL) {
+        PyErr_SetString(PyExc_ValueError, "status: required (a row that is not OK needs the exact path)");
+        ok = 0;
+    }
+    if (ok) {
+        ppsfda_batch out = {buf[1], buf[2], buf[3], buf[4], buf[5], buf[6], buf[7], buf[8], buf[9], buf[10]};
+        Py_BEGIN_ALLOW_THREADS
+        solve_threaded(&design, buf[0], (size_t)n, threads, &out);
+        Py_END_ALLOW_THREADS
+    }
+    for (int k = 0; k < N_BATCH; ++k)
+        if (held[k]) PyBuffer_Release(&view[k]);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
+    {"solve_inputs", solve_inputs, METH_VARARGS,
+     "solve_inputs(A, w, z, d, actuated_t, cga, threads, inputs, roots, real, n_real, t, l, B, residual,\n"
+     "             residual_raw, status, path)\n\n"
+     "libppsfda's ppsfda_solve_inputs on the n rows of inputs (n, 3) of one design (A, w, z (3, 3), d (3,)),\n"
+     "split over `threads` threads, the GIL released: roots (n, 8) complex128, real (n, 8) int8, n_real (n,)\n"
+     "intc, t, l (n, 8, 3), B (n, 8, 3, 3), residual, residual_raw (n, 8) float64, path (n,) int8 out; any\n"
+     "output but status may be None (not written)."},
     {"solve_rows", solve_rows, METH_VARARGS,
      "solve_rows(P, u, d, cga, roots, real, travels, residual, residual_raw, status, path)\n\n"
      "libppsfda's ppsfda_solve_rows on n rows: P, u (n, 3, 3) and d (n, 3) float64 in; roots (n, 8)\n"

@@ -670,3 +670,42 @@ void ppsfda_solve_rows(size_t n, const double *P, const double *u, const double 
         memcpy(residual_raw + PPSFDA_DEGREE * row, r.residual_raw, sizeof r.residual_raw);
     }
 }
+
+void ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
+                         const ppsfda_batch *out)
+{
+    const double (*moving)[3] = design->actuated_t ? design->z : design->w;
+    const double (*fixed)[3] = design->actuated_t ? design->w : design->z;
+    for (size_t row = first; row < first + count; ++row) {
+        const double *x = inputs + 3 * row;
+        double P[3][3];
+        for (int i = 0; i < 3; ++i)
+            for (int c = 0; c < 3; ++c) P[i][c] = design->A[i][c] + x[i] * moving[i][c];
+        ppsfda_row_result r;
+        int status = ppsfda_solve_row((const double (*)[3])P, fixed, design->d, design->cga, &r);
+        if (out->status) out->status[row] = status;
+        if (out->path) out->path[row] = (signed char)r.path;
+        if (out->roots) memcpy(out->roots + 2 * PPSFDA_DEGREE * row, r.roots, sizeof r.roots);
+        if (out->real) memcpy(out->real + PPSFDA_DEGREE * row, r.real, sizeof r.real);
+        if (out->residual) memcpy(out->residual + PPSFDA_DEGREE * row, r.residual, sizeof r.residual);
+        if (out->residual_raw) memcpy(out->residual_raw + PPSFDA_DEGREE * row, r.residual_raw, sizeof r.residual_raw);
+        if (out->n_real) {
+            int k = 0;
+            for (int s = 0; s < PPSFDA_DEGREE; ++s) k += r.real[s];
+            out->n_real[row] = (signed char)k;
+        }
+        for (int s = 0; s < PPSFDA_DEGREE; ++s) {
+            const double *passive = r.travels[s];
+            double *t = out->t ? out->t + 3 * (PPSFDA_DEGREE * row + s) : NULL;
+            double *l = out->l ? out->l + 3 * (PPSFDA_DEGREE * row + s) : NULL;
+            double *B = out->B ? out->B + 9 * (PPSFDA_DEGREE * row + s) : NULL;
+            for (int i = 0; i < 3; ++i) {
+                double *in = design->actuated_t ? t : l, *pa = design->actuated_t ? l : t;
+                if (in) in[i] = x[i];
+                if (pa) pa[i] = passive[i];
+                if (B)
+                    for (int c = 0; c < 3; ++c) B[3 * i + c] = P[i][c] + passive[i] * fixed[i][c];
+            }
+        }
+    }
+}

@@ -83,6 +83,38 @@ void ppsfda_solve_rows(size_t n, const double *P, const double *u, const double 
                        double *roots, signed char *real, double *travels, double *residual,
                        double *residual_raw, int *status, signed char *path);
 
+/* One mechanism's design, for solving many inputs (ppsfda_solve_inputs): the base
+ * points A[i], the axes w[i] = cos gamma_i x_i + sin gamma_i y_i and z[i] of limb i's
+ * two prismatic joints, the sides d, which joint is actuated, and the octic. */
+typedef struct {
+    double A[3][3], w[3][3], z[3][3], d[3];
+    int actuated_t;  /* 0: the l_i are the inputs (B_i runs along z_i); 1: the t_i are (along w_i) */
+    int cga;         /* as in ppsfda_solve_row */
+} ppsfda_design;
+
+/* Where ppsfda_solve_inputs writes; every array has a leading row axis n and is
+ * C-contiguous.  A NULL pointer is a field that is not wanted: it is not written. */
+typedef struct {
+    double *roots;         /* (n, 8) complex, as 16 doubles per row */
+    signed char *real;     /* (n, 8) */
+    int *n_real;           /* (n) the number of real modes */
+    double *t, *l;         /* (n, 8, 3) both joints of every limb; NaN where a slot is not real
+                              (the input joint is written in every slot) */
+    double *B;             /* (n, 8, 3, 3) the platform's vertices B_i = P_i + passive_i u_i */
+    double *residual;      /* (n, 8) */
+    double *residual_raw;  /* (n, 8) */
+    int *status;           /* (n) PPSFDA_ROW_* (never NULL in practice: a row not OK needs attention) */
+    signed char *path;     /* (n) */
+} ppsfda_batch;
+
+/* Rows first .. first + count - 1 of the n rows of inputs (n, 3) (the actuated l_i or
+ * t_i of each row): the lines B_i = A_i + input_i moving_i + passive_i fixed_i, then
+ * ppsfda_solve_row, written at the same rows of *out.  Disjoint ranges may run
+ * concurrently (that is how the binding uses threads); the result of a row does not
+ * depend on the range it was solved in. */
+void ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
+                         const ppsfda_batch *out);
+
 #ifdef __cplusplus
 }
 #endif

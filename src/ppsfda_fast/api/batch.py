@@ -11,8 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ppsfda_fast.engine import cga_path
-from ppsfda_fast.engine.choice import mode_finder
+from ppsfda_fast.engine import cga_path, compiled
+from ppsfda_fast.engine.choice import ModeFinder, engine_in_use, mode_finder, threads_in_use
+from ppsfda_fast.engine.modes import find_modes
+from ppsfda_fast.generated.contracts import ROW_DEGENERATE, ROW_EXACT
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.model.mechanism import Mechanism
 
@@ -48,37 +50,74 @@ def as_inputs(values: np.ndarray, name: str = "inputs") -> np.ndarray:
     return a
 
 
+def _numpy_part(mech: Mechanism, values: np.ndarray, cga: bool, finder: ModeFinder) -> BatchResult:
+    """One chunk through ``finder`` (the NumPy engine, or ``--certify``'s proof)."""
+    P, u = mech.lines(values)
+    d = np.broadcast_to(mech.d, (P.shape[0], 3))
+    modes = finder(P, u, d, cga)
+    t, l = mech.joints(modes.passive, values[:, None, :])
+    return BatchResult(
+        roots=modes.roots,
+        n_real=modes.n_real,
+        t=t,
+        l=l,
+        B=P[:, None] + modes.passive[..., None] * u[:, None],
+        residual=modes.residual,
+        degenerate=modes.degenerate,
+        method=modes.method,
+    )
+
+
+def _compiled_part(mech: Mechanism, values: np.ndarray, cga: bool, threads: int) -> BatchResult:
+    """One chunk in C (lines, modes, joints and ``B`` together, over ``threads``); the rows
+    the C solver leaves undecided go to the exact path."""
+    w, z = mech.axes()
+    fields_, status, _ = compiled.solve_inputs(mech.A, w, z, mech.d, mech.actuated == "t", cga, values, threads,
+                                               wanted=("roots", "n_real", "t", "l", "B", "residual"))
+    part = BatchResult(
+        roots=fields_["roots"],
+        n_real=fields_["n_real"].astype(np.int64),
+        t=fields_["t"],
+        l=fields_["l"],
+        B=fields_["B"],
+        residual=fields_["residual"],
+        degenerate=np.asarray(ROW_DEGENERATE)[status],
+        method=np.full(len(values), "cga" if cga else "universal", dtype=object),
+    )
+    exact = np.flatnonzero(status == ROW_EXACT)
+    if exact.size:
+        P, u = mech.lines(values[exact])
+        d = np.broadcast_to(mech.d, (exact.size, 3))
+        sub = _numpy_part(mech, values[exact], cga,
+                          lambda P, u, d, cga: find_modes(P, u, d, cga, exact_rows=np.arange(exact.size)))
+        for f in fields(BatchResult):
+            getattr(part, f.name)[exact] = getattr(sub, f.name)
+    return part
+
+
 def iter_batch(
     mech: Mechanism,
     inputs: np.ndarray,
     method: str = "auto",
     engine: str = "auto",
     chunk: int = CHUNK,
+    threads: int | None = None,
 ) -> Iterator[tuple[slice, BatchResult]]:
-    """Solve ``inputs`` (N, 3) chunk by chunk, yielding ``(rows, result of those rows)``."""
+    """Solve ``inputs`` (N, 3) chunk by chunk, yielding ``(rows, result of those rows)``.
+    The compiled engine splits each chunk over ``threads`` (default: every core); the
+    result does not depend on ``threads`` or ``chunk``."""
     inputs = as_inputs(inputs)
-    solver = mode_finder(engine)
+    in_use = engine_in_use(engine)
+    n_threads = threads_in_use(threads)
+    finder = mode_finder(engine)
     cga = cga_path.uses_cga(mech, method)  # refuses a method that cannot serve
     for start in range(0, inputs.shape[0], chunk):
         rows = slice(start, min(start + chunk, inputs.shape[0]))
         values = inputs[rows]
-        P, u = mech.lines(values)
-        d = np.broadcast_to(mech.d, (P.shape[0], 3))
-        modes = solver(P, u, d, cga)
-        t, l = mech.joints(modes.passive, values[:, None, :])
-        yield (
-            rows,
-            BatchResult(
-                roots=modes.roots,
-                n_real=modes.n_real,
-                t=t,
-                l=l,
-                B=P[:, None] + modes.passive[..., None] * u[:, None],
-                residual=modes.residual,
-                degenerate=modes.degenerate,
-                method=modes.method,
-            ),
-        )
+        if in_use == "compiled":
+            yield rows, _compiled_part(mech, values, cga, n_threads)
+        else:
+            yield rows, _numpy_part(mech, values, cga, finder)
 
 
 def solve_batch(
@@ -88,13 +127,15 @@ def solve_batch(
     engine: str = "auto",
     chunk: int = CHUNK,
     progress: Callable[[int], None] | None = None,
+    threads: int | None = None,
 ) -> BatchResult:
     """All roots and real modes for each row of ``inputs`` (N, 3): the actuated ``l_i``
     (or ``t_i``).  ``engine``: ``"compiled"`` (the C extension), ``"numpy"``, or
     ``"auto"`` (compiled when it is built).  ``progress`` is called with the number
-    of rows done after each chunk."""
+    of rows done after each chunk.  ``threads``: the compiled engine's threads (default:
+    every core); results are the same for any number."""
     parts = []
-    for rows, part in iter_batch(mech, inputs, method, engine, chunk):
+    for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads):
         parts.append(part)
         if progress is not None:
             progress(rows.stop)
@@ -111,6 +152,7 @@ def write_npz(
     engine: str = "auto",
     chunk: int = CHUNK,
     progress: Callable[[int], None] | None = None,
+    threads: int | None = None,
 ) -> None:
     """Solve ``inputs`` and write ``roots, n_real, t, l, B, residual, degenerate`` to the
     ``.npz`` at ``path``.  Each chunk is appended to its own ``.npy`` file as it is
@@ -140,7 +182,7 @@ def write_npz(
             }
             np.lib.format.write_array_header_2_0(handle, header)
             handles[name] = handle
-        for rows, part in iter_batch(mech, inputs, method, engine, chunk):
+        for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads):
             for name, (_, dtype) in layout.items():
                 handles[name].write(np.ascontiguousarray(getattr(part, name), dtype=dtype).tobytes())
             if progress is not None:

@@ -7,6 +7,7 @@ contracts; rows either engine cannot decide in floating point go to the exact pa
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Callable
 
 import numpy as np
@@ -28,6 +29,23 @@ def engine_in_use(engine: str) -> str:
     if engine == "compiled" and not compiled.AVAILABLE:
         raise InputError("engine: the compiled extension is not built (install with a C compiler)")
     return "compiled" if engine != "numpy" and compiled.AVAILABLE else "numpy"
+
+
+def default_threads() -> int:
+    """The cores this process may run on (all of them, unless an affinity mask says less)."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except AttributeError:  # not on Linux
+        return max(os.cpu_count() or 1, 1)
+
+
+def threads_in_use(threads: int | None) -> int:
+    """``threads`` validated; None means :func:`default_threads`."""
+    if threads is None:
+        return default_threads()
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise InputError(f"threads: must be a whole number of at least 1, got {threads!r}")
+    return int(threads)
 
 
 def mode_finder(engine: str = "auto", certify: bool = False) -> ModeFinder:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ppsfda_fast.engine.modes import Modes, find_modes, merge_rows
-from ppsfda_fast.generated.contracts import PATH_EXACT, ROW_DEGENERATE, ROW_EXACT, ROW_OK
+from ppsfda_fast.generated.contracts import DEGREE, PATH_EXACT, ROW_DEGENERATE, ROW_EXACT, ROW_OK
 
 try:
     from ppsfda_fast.engine import _fastmodes  # type: ignore[attr-defined]
@@ -19,6 +19,54 @@ except ImportError:  # built without a C compiler
 
 AVAILABLE = _fastmodes is not None
 _DEGENERATE = np.array(ROW_DEGENERATE)
+
+#: what :func:`solve_inputs` can write: name -> (shape after the row axis, dtype)
+BATCH_FIELDS: dict[str, tuple[tuple[int, ...], type]] = {
+    "roots": ((DEGREE,), np.complex128),
+    "real": ((DEGREE,), np.int8),
+    "n_real": ((), np.intc),
+    "t": ((DEGREE, 3), np.float64),
+    "l": ((DEGREE, 3), np.float64),
+    "B": ((DEGREE, 3, 3), np.float64),
+    "residual": ((DEGREE,), np.float64),
+    "residual_raw": ((DEGREE,), np.float64),
+}
+
+
+def solve_inputs(
+    A: np.ndarray,
+    w: np.ndarray,
+    z: np.ndarray,
+    d: np.ndarray,
+    actuated_t: bool,
+    cga: bool,
+    inputs: np.ndarray,
+    threads: int,
+    wanted: tuple[str, ...] = tuple(BATCH_FIELDS),
+) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
+    """One design (base points ``A``, axes ``w``, ``z`` (3, 3), sides ``d``) at every row of
+    ``inputs`` (N, 3), in C: the lines, the modes, the joints and ``B``, split over
+    ``threads`` threads with the GIL released.  Returns the ``wanted`` fields of
+    :data:`BATCH_FIELDS`, the row statuses (``ROW_*``) and paths.  Rows whose status is
+    ``ROW_EXACT`` are left for the exact path (NaN here)."""
+    if not AVAILABLE:
+        raise RuntimeError("the compiled extension is not built")
+    n = inputs.shape[0]
+    out = {name: np.empty((n, *shape), dtype) for name, (shape, dtype) in BATCH_FIELDS.items() if name in wanted}
+    status = np.empty(n, np.intc)
+    path = np.empty(n, np.int8)
+    design = [np.ascontiguousarray(a, dtype=np.float64) for a in (A, w, z, d)]
+    _fastmodes.solve_inputs(
+        *design,
+        bool(actuated_t),
+        bool(cga),
+        int(threads),
+        np.ascontiguousarray(inputs, dtype=np.float64),
+        *(out.get(name) for name in BATCH_FIELDS),
+        status,
+        path,
+    )
+    return out, status, path
 
 
 def find_modes_compiled(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool = False) -> Modes:
