@@ -39,6 +39,7 @@ from ppsfda_fast.engine.roots import batched_roots
 from ppsfda_fast.generated.contracts import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, SIDES
 from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
 from ppsfda_tools.machine import machine
+from ppsfda_tools.targets import Target, format_targets, measure_targets
 
 if TYPE_CHECKING:
     import sympy
@@ -70,10 +71,11 @@ class Sizes:
     dixon: int = 2  # poses by the Dixon resultant (about a second each)
     resultant: int = 5  # poses by sympy.resultant
     repeats: int = 5  # best of this many, for every method but the SymPy ones
+    process: int = 1_000_000  # rows of the whole-process `ppsfda batch` of the targets
 
 
 FULL = Sizes()
-QUICK = Sizes(compiled=2000, numpy=1000, loop=50, dixon=1, resultant=1, repeats=1)
+QUICK = Sizes(compiled=2000, numpy=1000, loop=50, dixon=1, resultant=1, repeats=1, process=20000)
 
 
 @dataclass(frozen=True)
@@ -491,7 +493,8 @@ def command_line(sizes: Sizes, seed: int) -> str:
     )
 
 
-def report(rows: Sequence[Row], stages: Sequence[Stage], sizes: Sizes, seed: int) -> str:
+def report(rows: Sequence[Row], stages: Sequence[Stage], sizes: Sizes, seed: int,
+           targets: Sequence[Target] = ()) -> str:
     """The whole report in Markdown: date, command, inputs, machine and both tables."""
     mech = load_mechanism(MECHANISM)
     facts = machine()
@@ -515,6 +518,8 @@ def report(rows: Sequence[Row], stages: Sequence[Stage], sizes: Sizes, seed: int
             "",
             format_split(stages),
             "",
+            *(["The speed targets (issue \"Fast at every size\"), measured in the same run:", "",
+               format_targets(list(targets)), ""] if targets else []),
         ]
     )
 
@@ -570,7 +575,12 @@ def bench_command(
     sizes = replace(sizes, **{key: value for key, value in given.items() if value is not None})
     measured = run_benchmarks(sizes, seed, progress=lambda name: click.echo(f"measuring: {name}", err=True))
     click.echo("measuring: time split", err=True)
-    text = report(measured, time_split(sizes, seed), sizes, seed)
+    stages = time_split(sizes, seed)
+    click.echo("measuring: targets", err=True)
+    mech = load_mechanism(MECHANISM)
+    inputs = random_inputs(mech, max(sizes.compiled, sizes.loop), seed)
+    targets = measure_targets(inputs, min(sizes.compiled, CHUNK * 5), sizes.loop, sizes.process, sizes.repeats)
+    text = report(measured, stages, sizes, seed, targets)
     click.echo(text)
     if markdown is not None:
         markdown.write_text(text, encoding="utf-8")

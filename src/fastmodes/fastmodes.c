@@ -55,6 +55,8 @@ static const Spec BATCH_SPECS[] = {
     {"t", "d", "float64", sizeof(double), 3, {PPSFDA_DEGREE, 3}, 1},
     {"l", "d", "float64", sizeof(double), 3, {PPSFDA_DEGREE, 3}, 1},
     {"B", "d", "float64", sizeof(double), 4, {PPSFDA_DEGREE, 3, 3}, 1},
+    {"rotation", "d", "float64", sizeof(double), 4, {PPSFDA_DEGREE, 3, 3}, 1},
+    {"position", "d", "float64", sizeof(double), 3, {PPSFDA_DEGREE, 3}, 1},
     {"residual", "d", "float64", sizeof(double), 2, {PPSFDA_DEGREE, 0}, 1},
     {"residual_raw", "d", "float64", sizeof(double), 2, {PPSFDA_DEGREE, 0}, 1},
     {"status", "i", "intc", sizeof(int), 1, {0, 0}, 1},
@@ -220,9 +222,9 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
     (void)self;
     PyObject *A, *w, *z, *d, *obj[N_BATCH];
     int actuated_t, cga, threads;
-    if (!PyArg_ParseTuple(args, "OOOOppiOOOOOOOOOOO:solve_inputs", &A, &w, &z, &d, &actuated_t, &cga, &threads,
+    if (!PyArg_ParseTuple(args, "OOOOppiOOOOOOOOOOOOO:solve_inputs", &A, &w, &z, &d, &actuated_t, &cga, &threads,
                           &obj[0], &obj[1], &obj[2], &obj[3], &obj[4], &obj[5], &obj[6], &obj[7], &obj[8], &obj[9],
-                          &obj[10]))
+                          &obj[10], &obj[11], &obj[12]))
         return NULL;
     ppsfda_design design;
     design.actuated_t = actuated_t;
@@ -240,12 +242,13 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
         held[k] = ok;
         if (ok) buf[k] = view[k].buf;
     }
-    if (ok && buf[9] == NULL) {
+    if (ok && buf[11] == NULL) {
         PyErr_SetString(PyExc_ValueError, "status: required (a row that is not OK needs the exact path)");
         ok = 0;
     }
     if (ok) {
-        ppsfda_batch out = {buf[1], buf[2], buf[3], buf[4], buf[5], buf[6], buf[7], buf[8], buf[9], buf[10]};
+        ppsfda_batch out = {buf[1], buf[2], buf[3], buf[4], buf[5], buf[6], buf[7], buf[8], buf[9], buf[10], buf[11],
+                            buf[12]};
         Py_BEGIN_ALLOW_THREADS
         solve_threaded(&design, buf[0], (size_t)n, threads, &out);
         Py_END_ALLOW_THREADS
@@ -258,11 +261,13 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
 
 static PyMethodDef methods[] = {
     {"solve_inputs", solve_inputs, METH_VARARGS,
-     "solve_inputs(A, w, z, d, actuated_t, cga, threads, inputs, roots, real, n_real, t, l, B, residual,\n"
+     "solve_inputs(A, w, z, d, actuated_t, cga, threads, inputs, roots, real, n_real, t, l, B, rotation,\n"
+     "             position, residual,\n"
      "             residual_raw, status, path)\n\n"
      "libppsfda's ppsfda_solve_inputs on the n rows of inputs (n, 3) of one design (A, w, z (3, 3), d (3,)),\n"
      "split over `threads` threads, the GIL released: roots (n, 8) complex128, real (n, 8) int8, n_real (n,)\n"
-     "intc, t, l (n, 8, 3), B (n, 8, 3, 3), residual, residual_raw (n, 8) float64, path (n,) int8 out; any\n"
+     "intc, t, l (n, 8, 3), B, rotation (n, 8, 3, 3), position (n, 8, 3), residual, residual_raw (n, 8)\n"
+     "float64, status (n,) intc, path (n,) int8 out; any\n"
      "output but status may be None (not written)."},
     {"solve_rows", solve_rows, METH_VARARGS,
      "solve_rows(P, u, d, cga, roots, real, travels, residual, residual_raw, status, path)\n\n"

@@ -671,6 +671,18 @@ void ppsfda_solve_rows(size_t n, const double *P, const double *u, const double 
     }
 }
 
+/* the platform frame on B (rows B1, B2, B3): axes as the columns of R, origin B1 */
+static void platform_frame(const double B[3][3], double R[3][3], double origin[3])
+{
+    double x[3], e[3], z[3], y[3];
+    for (int c = 0; c < 3; ++c) { x[c] = B[1][c] - B[0][c]; e[c] = B[2][c] - B[0][c]; origin[c] = B[0][c]; }
+    z[0] = x[1] * e[2] - x[2] * e[1]; z[1] = x[2] * e[0] - x[0] * e[2]; z[2] = x[0] * e[1] - x[1] * e[0];
+    double nx = sqrt(dot3(x, x)), nz = sqrt(dot3(z, z));
+    for (int c = 0; c < 3; ++c) { x[c] /= nx; z[c] /= nz; }
+    y[0] = z[1] * x[2] - z[2] * x[1]; y[1] = z[2] * x[0] - z[0] * x[2]; y[2] = z[0] * x[1] - z[1] * x[0];
+    for (int r = 0; r < 3; ++r) { R[r][0] = x[r]; R[r][1] = y[r]; R[r][2] = z[r]; }
+}
+
 void ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
                          const ppsfda_batch *out)
 {
@@ -699,12 +711,19 @@ void ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size
             double *t = out->t ? out->t + 3 * (PPSFDA_DEGREE * row + s) : NULL;
             double *l = out->l ? out->l + 3 * (PPSFDA_DEGREE * row + s) : NULL;
             double *B = out->B ? out->B + 9 * (PPSFDA_DEGREE * row + s) : NULL;
+            double vertices[3][3];
             for (int i = 0; i < 3; ++i) {
                 double *in = design->actuated_t ? t : l, *pa = design->actuated_t ? l : t;
                 if (in) in[i] = x[i];
                 if (pa) pa[i] = passive[i];
-                if (B)
-                    for (int c = 0; c < 3; ++c) B[3 * i + c] = P[i][c] + passive[i] * fixed[i][c];
+                for (int c = 0; c < 3; ++c) vertices[i][c] = P[i][c] + passive[i] * fixed[i][c];
+            }
+            if (B) memcpy(B, vertices, sizeof vertices);
+            if (out->rotation || out->position) {
+                double R[3][3], origin[3];
+                platform_frame((const double (*)[3])vertices, R, origin);
+                if (out->rotation) memcpy(out->rotation + 9 * (PPSFDA_DEGREE * row + s), R, sizeof R);
+                if (out->position) memcpy(out->position + 3 * (PPSFDA_DEGREE * row + s), origin, sizeof origin);
             }
         }
     }

@@ -101,6 +101,9 @@ typedef struct {
     double *t, *l;         /* (n, 8, 3) both joints of every limb; NaN where a slot is not real
                               (the input joint is written in every slot) */
     double *B;             /* (n, 8, 3, 3) the platform's vertices B_i = P_i + passive_i u_i */
+    double *rotation;      /* (n, 8, 3, 3) the platform frame's axes as columns: x along B2 - B1, z along
+                              (B2 - B1) x (B3 - B1), y = z x x; NaN where a slot is not real */
+    double *position;      /* (n, 8, 3) the platform frame's origin, B1 */
     double *residual;      /* (n, 8) */
     double *residual_raw;  /* (n, 8) */
     int *status;           /* (n) PPSFDA_ROW_* (never NULL in practice: a row not OK needs attention) */

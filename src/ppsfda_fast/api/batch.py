@@ -14,8 +14,8 @@ import numpy as np
 from ppsfda_fast.engine import cga_path, compiled
 from ppsfda_fast.engine.choice import ModeFinder, engine_in_use, mode_finder, threads_in_use
 from ppsfda_fast.engine.modes import find_modes
-from ppsfda_fast.generated.contracts import ROW_DEGENERATE, ROW_EXACT
 from ppsfda_fast.errors import InputError
+from ppsfda_fast.generated.contracts import ROW_DEGENERATE, ROW_EXACT
 from ppsfda_fast.model.mechanism import Mechanism
 
 #: rows solved together; about 25 kB of working memory per row

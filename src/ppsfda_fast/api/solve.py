@@ -11,11 +11,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ppsfda_fast.engine import cga_path
+from ppsfda_fast.engine import cga_path, compiled
 from ppsfda_fast.engine.choice import mode_finder
 from ppsfda_fast.engine.equations import cross
 from ppsfda_fast.errors import DegenerateError
-from ppsfda_fast.generated.contracts import DEGENERATE_COPLANAR, DEGENERATE_FIELDS, DEGENERATE_TEXT, DEGENERATE_UNSOLVED
+from ppsfda_fast.generated.contracts import (
+    DEGENERATE_COPLANAR,
+    DEGENERATE_FIELDS,
+    DEGENERATE_TEXT,
+    DEGENERATE_UNSOLVED,
+    ROW_OK,
+)
 from ppsfda_fast.model.mechanism import Mechanism
 
 
@@ -59,6 +65,29 @@ def platform_frames(B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([x, cross(z, x), z], axis=-1), B[..., 0, :].copy()
 
 
+_POSE_FIELDS = ("roots", "real", "t", "l", "B", "rotation", "position", "residual", "residual_raw")
+
+
+def _compiled_solution(mech: Mechanism, cga: bool) -> Solution | None:
+    """The row in C, lines to platform frames in one call: the lean path of a single
+    solve.  None when the C solver did not decide the row (``ROW_OK``): the general
+    path then runs (the exact path, or the refusal of a degenerate machine)."""
+    w, z = mech.axes()
+    f, status, _ = compiled.solve_inputs(mech.A, w, z, mech.d, mech.actuated == "t", cga, mech.inputs[None], 1,
+                                         wanted=_POSE_FIELDS)
+    if status[0] != ROW_OK:
+        return None
+    real = np.flatnonzero(f["real"][0])
+    poses = [
+        Pose(t=f["t"][0, s], l=f["l"][0, s], B=f["B"][0, s], rotation=f["rotation"][0, s],
+             position=f["position"][0, s], residual=float(f["residual"][0, s]),
+             residual_raw=float(f["residual_raw"][0, s]))
+        for s in real
+    ]
+    notes = [] if poses else ["no real assembly mode at these inputs"]
+    return Solution(roots=f["roots"][0], poses=poses, method="cga" if cga else "universal", notes=notes)
+
+
 def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto", certify: bool = False) -> Solution:
     """All 8 roots of the octic in ``t2`` and every real assembly mode of ``mech``.
 
@@ -73,8 +102,12 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
     infinity, which are noted."""
     if inputs is not None:
         mech = mech.with_inputs(inputs)
-    P, u = mech.lines()
     cga = cga_path.uses_cga(mech, method)
+    if compiled.AVAILABLE and not certify and mech.inputs is not None:
+        decided = _compiled_solution(mech, cga)
+        if decided is not None:
+            return decided
+    P, u = mech.lines()  # refuses a mechanism without inputs
     modes = mode_finder("auto", certify)(P[None], u[None], mech.d[None], cga)
     code = int(modes.degenerate[0])
     if code in DEGENERATE_UNSOLVED:

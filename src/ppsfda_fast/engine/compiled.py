@@ -28,6 +28,8 @@ BATCH_FIELDS: dict[str, tuple[tuple[int, ...], type]] = {
     "t": ((DEGREE, 3), np.float64),
     "l": ((DEGREE, 3), np.float64),
     "B": ((DEGREE, 3, 3), np.float64),
+    "rotation": ((DEGREE, 3, 3), np.float64),
+    "position": ((DEGREE, 3), np.float64),
     "residual": ((DEGREE,), np.float64),
     "residual_raw": ((DEGREE,), np.float64),
 }

@@ -52,11 +52,15 @@ class Mechanism:
     X: np.ndarray | None = None  # (3, 3) explicit x_i axes, else the default rule
     name: str = "mechanism"
     frames: np.ndarray = field(init=False, repr=False, compare=False)  # (3, 3, 3) rows x_i, y_i, z_i
+    _axes: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)  # (w, z), from the frames
 
     def __post_init__(self) -> None:
         if self.actuated not in ACTUATED:
             raise MechanismError(f"actuated: must be 'l' or 't', got {self.actuated!r}")
         object.__setattr__(self, "frames", limb_frames(self.Z, self.X))
+        x, y, z = self.frames[:, 0], self.frames[:, 1], self.frames[:, 2]
+        w = np.cos(self.gamma)[:, None] * x + np.sin(self.gamma)[:, None] * y
+        object.__setattr__(self, "_axes", (w, z))
 
     def with_inputs(self, values: Any) -> Mechanism:
         """The same design with the actuated joints at ``values`` (validated).  A copy,
@@ -84,8 +88,7 @@ class Mechanism:
     def axes(self) -> tuple[np.ndarray, np.ndarray]:
         """``w_i = cos gamma_i x_i + sin gamma_i y_i`` and ``z_i`` (rows, (3, 3) each): the
         axes of the two prismatic joints of every limb."""
-        x, y, z = self.frames[:, 0], self.frames[:, 1], self.frames[:, 2]
-        return np.cos(self.gamma)[:, None] * x + np.sin(self.gamma)[:, None] * y, z
+        return self._axes
 
     def joints(self, passive: np.ndarray, inputs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(t, l)`` of every limb from the passive joints and the inputs (broadcast)."""
