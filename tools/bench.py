@@ -493,8 +493,9 @@ def command_line(sizes: Sizes, seed: int) -> str:
     )
 
 
-def report(rows: Sequence[Row], stages: Sequence[Stage], sizes: Sizes, seed: int,
-           targets: Sequence[Target] = ()) -> str:
+def report(
+    rows: Sequence[Row], stages: Sequence[Stage], sizes: Sizes, seed: int, targets: Sequence[Target] = ()
+) -> str:
     """The whole report in Markdown: date, command, inputs, machine and both tables."""
     mech = load_mechanism(MECHANISM)
     facts = machine()
@@ -518,8 +519,16 @@ def report(rows: Sequence[Row], stages: Sequence[Stage], sizes: Sizes, seed: int
             "",
             format_split(stages),
             "",
-            *(["The speed targets (issue \"Fast at every size\"), measured in the same run:", "",
-               format_targets(list(targets)), ""] if targets else []),
+            *(
+                [
+                    'The speed targets (issue "Fast at every size"), measured in the same run:',
+                    "",
+                    format_targets(list(targets)),
+                    "",
+                ]
+                if targets
+                else []
+            ),
         ]
     )
 

@@ -101,19 +101,42 @@ def measure_targets(inputs: np.ndarray, rows: int, loop: int, process_rows: int,
             Target("C core, random rows, 1 thread", random_core * 1e6, 0.6, "µs", False),
             Target("C core, rows in sweep order, 1 thread", sweep_core * 1e6, 0.4, "µs", False),
             Target("solve_batch(threads=1)", one * 1e6, 1.0, "µs", False),
-            Target("solve_batch(threads=1) against the numpy.roots loop", roots_loop / one, 30.0, "x", True,
-                   f"numpy.roots loop given the coefficients: {roots_loop * 1e6:.3g} µs per octic"),
+            Target(
+                "solve_batch(threads=1) against the numpy.roots loop",
+                roots_loop / one,
+                30.0,
+                "x",
+                True,
+                f"numpy.roots loop given the coefficients: {roots_loop * 1e6:.3g} µs per octic",
+            ),
             Target("solve_batch, 2 threads against 1", one / two, 1.8, "x", True, f"2 threads: {two * 1e6:.3g} µs"),
         ]
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "inputs.npy"
             big = mech.inputs + np.random.default_rng(1).uniform(-1.0, 1.0, (process_rows, 3))
             np.save(path, big)
-            batch = [sys.executable, "-m", "ppsfda_fast", "batch", "example1", "--inputs", str(path),
-                     "--out", str(Path(tmp) / "out.npz")]
+            batch = [
+                sys.executable,
+                "-m",
+                "ppsfda_fast",
+                "batch",
+                "example1",
+                "--inputs",
+                str(path),
+                "--out",
+                str(Path(tmp) / "out.npz"),
+            ]
             seconds = _process_seconds(batch) / process_rows
-        out.append(Target(f"whole process `ppsfda batch`, {process_rows} rows, against the numpy.roots loop",
-                          roots_loop / seconds, 15.0, "x", True, f"{seconds * 1e6:.3g} µs per pose"))
+        out.append(
+            Target(
+                f"whole process `ppsfda batch`, {process_rows} rows, against the numpy.roots loop",
+                roots_loop / seconds,
+                15.0,
+                "x",
+                True,
+                f"{seconds * 1e6:.3g} µs per pose",
+            )
+        )
     numpy_rows = x[: max(len(x) // 10, 1)]
     numpy_engine = _best(lambda: solve_batch(mech, numpy_rows, engine="numpy"), repeats) / len(numpy_rows)
     single = _best(lambda: [solve(mech, r) for r in inputs[:loop]], repeats) / loop
@@ -122,10 +145,17 @@ def measure_targets(inputs: np.ndarray, rows: int, loop: int, process_rows: int,
         Target("one solve from the Python API", single * 1e6, 30.0, "µs", False),
     ]
     bare = min(_process_seconds([sys.executable, "-c", "import numpy, click"]) for _ in range(3))
-    command = min(_process_seconds([sys.executable, "-m", "ppsfda_fast", "solve", "example1"])
-                  for _ in range(3))
-    out.append(Target("`ppsfda solve FILE` process against `python -c \"import numpy, click\"`", command / bare,
-                      2.0, "x (at most)", False, f"{command * 1e3:.0f} ms against {bare * 1e3:.0f} ms"))
+    command = min(_process_seconds([sys.executable, "-m", "ppsfda_fast", "solve", "example1"]) for _ in range(3))
+    out.append(
+        Target(
+            '`ppsfda solve FILE` process against `python -c "import numpy, click"`',
+            command / bare,
+            2.0,
+            "x (at most)",
+            False,
+            f"{command * 1e3:.0f} ms against {bare * 1e3:.0f} ms",
+        )
+    )
     try:
         import sympy  # noqa: F401  (the derive extra)
 
@@ -142,6 +172,7 @@ def format_targets(targets: list[Target]) -> str:
     lines = ["| target | measured | goal | met | note |", "|---|---:|---:|---|---|"]
     for t in targets:
         goal = f"{'>=' if t.at_least else '<='} {t.goal:g} {t.unit.split()[0]}"
-        lines.append(f"| {t.name} | {t.measured:.3g} {t.unit.split()[0]} | {goal} | {'yes' if t.met else 'NO'} "
-                     f"| {t.note} |")
+        lines.append(
+            f"| {t.name} | {t.measured:.3g} {t.unit.split()[0]} | {goal} | {'yes' if t.met else 'NO'} " f"| {t.note} |"
+        )
     return "\n".join(lines)

@@ -72,8 +72,17 @@ def _compiled_part(mech: Mechanism, values: np.ndarray, cga: bool, threads: int)
     """One chunk in C (lines, modes, joints and ``B`` together, over ``threads``); the rows
     the C solver leaves undecided go to the exact path."""
     w, z = mech.axes()
-    fields_, status, _ = compiled.solve_inputs(mech.A, w, z, mech.d, mech.actuated == "t", cga, values, threads,
-                                               wanted=("roots", "n_real", "t", "l", "B", "residual"))
+    fields_, status, _ = compiled.solve_inputs(
+        mech.A,
+        w,
+        z,
+        mech.d,
+        mech.actuated == "t",
+        cga,
+        values,
+        threads,
+        wanted=("roots", "n_real", "t", "l", "B", "residual"),
+    )
     part = BatchResult(
         roots=fields_["roots"],
         n_real=fields_["n_real"].astype(np.int64),
@@ -86,10 +95,9 @@ def _compiled_part(mech: Mechanism, values: np.ndarray, cga: bool, threads: int)
     )
     exact = np.flatnonzero(status == ROW_EXACT)
     if exact.size:
-        P, u = mech.lines(values[exact])
-        d = np.broadcast_to(mech.d, (exact.size, 3))
-        sub = _numpy_part(mech, values[exact], cga,
-                          lambda P, u, d, cga: find_modes(P, u, d, cga, exact_rows=np.arange(exact.size)))
+        sub = _numpy_part(
+            mech, values[exact], cga, lambda P, u, d, cga: find_modes(P, u, d, cga, exact_rows=np.arange(exact.size))
+        )
         for f in fields(BatchResult):
             getattr(part, f.name)[exact] = getattr(sub, f.name)
     return part

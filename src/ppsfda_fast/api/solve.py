@@ -73,15 +73,22 @@ def _compiled_solution(mech: Mechanism, cga: bool) -> Solution | None:
     solve.  None when the C solver did not decide the row (``ROW_OK``): the general
     path then runs (the exact path, or the refusal of a degenerate machine)."""
     w, z = mech.axes()
-    f, status, _ = compiled.solve_inputs(mech.A, w, z, mech.d, mech.actuated == "t", cga, mech.inputs[None], 1,
-                                         wanted=_POSE_FIELDS)
+    f, status, _ = compiled.solve_inputs(
+        mech.A, w, z, mech.d, mech.actuated == "t", cga, mech.inputs[None], 1, wanted=_POSE_FIELDS
+    )
     if status[0] != ROW_OK:
         return None
     real = np.flatnonzero(f["real"][0])
     poses = [
-        Pose(t=f["t"][0, s], l=f["l"][0, s], B=f["B"][0, s], rotation=f["rotation"][0, s],
-             position=f["position"][0, s], residual=float(f["residual"][0, s]),
-             residual_raw=float(f["residual_raw"][0, s]))
+        Pose(
+            t=f["t"][0, s],
+            l=f["l"][0, s],
+            B=f["B"][0, s],
+            rotation=f["rotation"][0, s],
+            position=f["position"][0, s],
+            residual=float(f["residual"][0, s]),
+            residual_raw=float(f["residual_raw"][0, s]),
+        )
         for s in real
     ]
     notes = [] if poses else ["no real assembly mode at these inputs"]

@@ -43,7 +43,7 @@ def threads_in_use(threads: int | None) -> int:
     """``threads`` validated; None means :func:`default_threads`."""
     if threads is None:
         return default_threads()
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+    if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
         raise InputError(f"threads: must be a whole number of at least 1, got {threads!r}")
     return int(threads)
 
