@@ -68,13 +68,13 @@ def platform_frames(B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 _POSE_FIELDS = ("roots", "real", "t", "l", "B", "rotation", "position", "residual", "residual_raw")
 
 
-def _compiled_solution(mech: Mechanism, cga: bool) -> Solution | None:
+def _compiled_solution(mech: Mechanism, inputs: np.ndarray, cga: bool) -> Solution | None:
     """The row in C, lines to platform frames in one call: the lean path of a single
     solve.  None when the C solver did not decide the row (``ROW_OK``): the general
     path then runs (the exact path, or the refusal of a degenerate machine)."""
     w, z = mech.axes()
     f, status, _ = compiled.solve_inputs(
-        mech.A, w, z, mech.d, mech.actuated == "t", cga, mech.inputs[None], 1, wanted=_POSE_FIELDS
+        mech.A, w, z, mech.d, mech.actuated == "t", cga, inputs[None], 1, wanted=_POSE_FIELDS
     )
     if status[0] != ROW_OK:
         return None
@@ -111,7 +111,7 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
         mech = mech.with_inputs(inputs)
     cga = cga_path.uses_cga(mech, method)
     if compiled.AVAILABLE and not certify and mech.inputs is not None:
-        decided = _compiled_solution(mech, cga)
+        decided = _compiled_solution(mech, mech.inputs, cga)
         if decided is not None:
             return decided
     P, u = mech.lines()  # refuses a mechanism without inputs
