@@ -63,8 +63,17 @@ PAPER_BASE_TOL = 1e-12
 #: condition number of the passive Jacobian above which a tracked pose is near a fold
 COND_TOL = 1000000.0
 
+#: a tracked pose approaches a fold when the passive Jacobian's smallest singular value, falling as it falls now, would vanish within this many steps
+FOLD_WARN_STEPS = 10
+
+#: halvings of a map's grid edge where the mode count changes: the singularity curve is found to 2^-24 of the edge
+BISECTION_STEPS = 24
+
 #: relative distance at which two tracked modes are about to merge
 CLOSE_TOL = 1e-06
+
+#: version of the documents ppsfda writes (solve --json, track, batch .zarr attributes)
+SCHEMA_VERSION = 2
 
 #: a known mode is missed when no reported mode lies within this (relative)
 MISS_TOL = 1e-07

@@ -126,7 +126,23 @@ CONSTANTS: tuple[Constant, ...] = (
         "how far A, z_i and the limb frames may be from the paper base's for the CGA octic to serve",
     ),
     Constant("COND_TOL", 1e6, "condition number of the passive Jacobian above which a tracked pose is near a fold"),
+    Constant(
+        "FOLD_WARN_STEPS",
+        10,
+        "a tracked pose approaches a fold when the passive Jacobian's smallest singular value, falling as it "
+        "falls now, would vanish within this many steps",
+    ),
+    Constant(
+        "BISECTION_STEPS",
+        24,
+        "halvings of a map's grid edge where the mode count changes: the singularity "
+        "curve is found to 2^-24 of the edge",
+    ),
     Constant("CLOSE_TOL", 1e-6, "relative distance at which two tracked modes are about to merge"),
+    # outputs
+    Constant(
+        "SCHEMA_VERSION", 2, "version of the documents ppsfda writes (solve --json, track, batch .zarr attributes)"
+    ),
     # checks of answers (the sweep and the tests): relative to the problem's scale
     Constant("MISS_TOL", 1e-7, "a known mode is missed when no reported mode lies within this (relative)"),
     Constant("RESIDUAL_TOL", 1e-9, "a reported mode is false when its residual exceeds this (relative)"),

@@ -7,6 +7,7 @@ assembly modes, each checked by inverse kinematics: the three distances
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -22,6 +23,7 @@ from ppsfda_fast.generated.contracts import (
     DEGENERATE_UNSOLVED,
     ROW_OK,
 )
+from ppsfda_fast.model.kinematics import Jacobians, jacobians
 from ppsfda_fast.model.mechanism import Mechanism
 
 
@@ -44,7 +46,10 @@ class Pose:
 
 @dataclass(frozen=True)
 class Solution:
-    """All roots of the octic in ``t2`` and the real assembly modes."""
+    """All roots of the octic and the real assembly modes of ``mechanism`` at its inputs.
+
+    The octic's unknown is limb 2's passive joint (:attr:`unknown`): ``t2`` when ``l`` is
+    actuated, ``l2`` when ``t`` is."""
 
     roots: np.ndarray  # (8,) complex, real modes first; inf for a root at infinity
     poses: list[Pose]
@@ -53,6 +58,20 @@ class Solution:
     singular: bool = False  # two assembly modes coincide (proved)
     notes: list[str] = field(default_factory=list)
     at_infinity: int = 0  # roots of the octic at infinity (decided exactly)
+    mechanism: Mechanism | None = field(default=None, repr=False, compare=False)  # at the solved inputs
+
+    @property
+    def unknown(self) -> str:
+        """The octic's unknown: ``"t2"`` (``l`` actuated) or ``"l2"`` (``t`` actuated)."""
+        return "l2" if self.mechanism is not None and self.mechanism.actuated == "t" else "t2"
+
+    @functools.cached_property
+    def jacobians(self) -> Jacobians:
+        """The Jacobians, velocity maps and distances to a singular pose of :attr:`poses`
+        (:func:`ppsfda_fast.model.kinematics.jacobians`), computed when first asked for."""
+        if self.mechanism is None:
+            raise ValueError("jacobians: the solution does not hold its mechanism")
+        return jacobians(self.mechanism, np.array([p.B for p in self.poses]).reshape(-1, 3, 3))
 
 
 def platform_frames(B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -92,7 +111,7 @@ def _compiled_solution(mech: Mechanism, inputs: np.ndarray, cga: bool) -> Soluti
         for s in real
     ]
     notes = [] if poses else ["no real assembly mode at these inputs"]
-    return Solution(roots=f["roots"][0], poses=poses, method="cga" if cga else "universal", notes=notes)
+    return Solution(roots=f["roots"][0], poses=poses, method="cga" if cga else "universal", notes=notes, mechanism=mech)
 
 
 def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto", certify: bool = False) -> Solution:
@@ -157,4 +176,5 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
         singular=bool(modes.singular[0]),
         notes=notes,
         at_infinity=int(modes.at_infinity[0]),
+        mechanism=mech,
     )

@@ -11,9 +11,12 @@ Events (the step's ``event`` field):
 - ``fold``: the number of real modes drops and the tracked mode is one that is left
   unmatched: it met another mode between steps ``k - 1`` and ``k`` and both left the
   real modes (a double root of the octic).  Tracking stops; later steps have no pose.
-- ``singular``: at step ``k`` the constraint Jacobian (the three distance equations,
-  :func:`ppsfda_fast.engine.equations.distance_equations`) is close to losing rank, or another
-  real mode is within ``CLOSE_TOL`` of the tracked one.  A double root ``t2`` alone is
+- ``approaching a fold``: the smallest singular value of the passive Jacobian
+  (:func:`ppsfda_fast.model.kinematics.jacobians`), falling as it falls between the last two
+  steps, would vanish within ``FOLD_WARN_STEPS`` steps: a fold is ahead.  Marked at the
+  first step of each approach.
+- ``singular``: at step ``k`` the passive Jacobian (the three distance equations) is
+  close to losing rank, or another real mode is within ``CLOSE_TOL`` of the tracked one.  A double root ``t2`` alone is
   not a meeting: two distinct poses may share ``t2`` (Example 2 at ``l1 = l2``).
 """
 
@@ -28,9 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from ppsfda_fast.api.batch import BatchResult, as_inputs, solve_batch
-from ppsfda_fast.engine.equations import distance_equations
 from ppsfda_fast.errors import InputError
-from ppsfda_fast.generated.contracts import CLOSE_TOL, COND_TOL, DEGENERATE_TEXT
+from ppsfda_fast.generated.contracts import CLOSE_TOL, COND_TOL, DEGENERATE_TEXT, FOLD_WARN_STEPS, SCHEMA_VERSION
+from ppsfda_fast.model.kinematics import jacobians
 from ppsfda_fast.model.mechanism import Mechanism
 
 #: steps between two progress reports while matching
@@ -47,7 +50,8 @@ class Track:
     l: np.ndarray  # (N, 3)
     B: np.ndarray  # (N, 3, 3)
     n_real: np.ndarray  # (N,) real modes at each step
-    cond: np.ndarray  # (N,) condition number of the constraint Jacobian at the tracked pose
+    cond: np.ndarray  # (N,) condition number of the passive Jacobian at the tracked pose
+    sigma_min: np.ndarray  # (N,) its smallest singular value: the distance to a singular pose
     events: dict[int, str]  # step -> what happened there
     lost_at: int | None  # first step without the tracked mode
 
@@ -175,6 +179,24 @@ def _singular(mech: Mechanism, kept: np.ndarray, cond: np.ndarray, nearest: np.n
     return events
 
 
+def _approaching(kept: np.ndarray, sigma_min: np.ndarray) -> dict[int, str]:
+    """The first step of each run of steps where ``sigma_min``, falling as it fell from the
+    previous step, would reach 0 within ``FOLD_WARN_STEPS`` steps."""
+    events: dict[int, str] = {}
+    warned = False
+    for k in range(1, len(kept)):
+        drop = sigma_min[k - 1] - sigma_min[k] if kept[k] and kept[k - 1] else 0.0
+        ahead = drop > 0 and sigma_min[k] <= FOLD_WARN_STEPS * drop
+        if ahead and not warned:
+            events[k] = (
+                f"approaching a fold: the passive Jacobian's smallest singular value fell from "
+                f"{sigma_min[k - 1]:.3g} to {sigma_min[k]:.3g}, at this rate 0 in about "
+                f"{sigma_min[k] / drop:.1f} step(s)"
+            )
+        warned = bool(ahead)
+    return events
+
+
 def track(
     mech: Mechanism,
     inputs: np.ndarray,
@@ -197,15 +219,14 @@ def track(
     t, l, B = (a[steps, pick] for a in (result.t, result.l, result.B))  # copies
     for a in (t, l, B):
         a[~kept] = np.nan
-    P, u = mech.lines(inputs)
-    _, jac = distance_equations(P, u, mech.d, np.nan_to_num(t if mech.actuated == "l" else l))
-    cond = np.where(kept, np.linalg.cond(jac), np.nan)
+    kin = jacobians(mech, B)
+    cond, sigma_min = np.where(kept, kin.condition, np.nan), np.where(kept, kin.sigma_min, np.nan)
     others = np.linalg.norm(result.B - B[:, None], axis=(-2, -1))  # NaN at slots without a real mode
     others[steps, pick] = np.nan
     nearest = np.where(np.isnan(others), np.inf, others).min(axis=1)
     if progress is not None:
         progress(1.0)
-    events = {**_singular(mech, kept, cond, nearest), **lost}
+    events = {**_approaching(kept, sigma_min), **_singular(mech, kept, cond, nearest), **lost}
     return Track(
         inputs=inputs,
         slot=slot,
@@ -214,6 +235,7 @@ def track(
         B=B,
         n_real=result.n_real,
         cond=cond,
+        sigma_min=sigma_min,
         events=dict(sorted(events.items())),
         lost_at=next(iter(lost), None),
     )
@@ -240,9 +262,11 @@ def track_to_json(tr: Track, mech: Mechanism) -> dict:
                 "slot": int(tr.slot[k]) if kept else None,
                 "n_real": int(tr.n_real[k]),
                 "cond": _finite(tr.cond[k]),
+                "sigma_min": _finite(tr.sigma_min[k]),
             }
         )
     return {
+        "schema_version": SCHEMA_VERSION,
         "mechanism": mech.name,
         "actuated": mech.actuated,
         "start_slot": int(tr.slot[0]),

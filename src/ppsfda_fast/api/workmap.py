@@ -1,8 +1,13 @@
-"""Workspace maps: the number of real assembly modes over a grid of two inputs.
+"""Workspace maps: the number of real assembly modes over a grid of two inputs, and the
+singularity curves where it changes.
 
-The count changes where two real modes meet and leave (or enter) the real modes,
-on the singularity curves; the heat map draws them at the grid's resolution, as the
-boundaries of the regions with at least ``c`` real modes for each count ``c`` present.
+The count changes where two real modes merge and leave (or enter) the real modes: there
+the passive Jacobian is singular (:mod:`ppsfda_fast.model.kinematics`).  Every grid edge
+whose two ends have different counts is bisected (``BISECTION_STEPS`` halvings, all
+edges at once through the batch solver) to the point where the count changes, so the
+curves are found to far below the grid's resolution; within each grid cell the points
+on its edges are joined into segments (marching squares), which draws the curves
+smooth at any grid.
 """
 
 from __future__ import annotations
@@ -16,12 +21,8 @@ import numpy as np
 
 from ppsfda_fast.api.batch import iter_batch
 from ppsfda_fast.errors import InputError
-from ppsfda_fast.generated.contracts import DEGENERATE_UNSOLVED
+from ppsfda_fast.generated.contracts import BISECTION_STEPS, DEGENERATE_UNSOLVED
 from ppsfda_fast.model.mechanism import Mechanism
-from ppsfda_fast.viz.plot import Picture, new_figure, save_png
-
-#: size of the map picture, inches
-MAP_INCHES = (7.0, 5.6)
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,9 @@ class WorkMap:
     fixed_name: str
     fixed: float
     counts: np.ndarray
+    boundary: np.ndarray  # (K, 2) points (x, y) of the singularity curves, one per grid edge crossed
+    segments: np.ndarray  # (S, 2, 2) the curves, joined within the grid cells
+    length_unit: str = ""
 
 
 #: grid points along one axis of a map, at most
@@ -81,13 +85,8 @@ def count_map(
     grid = np.empty((len(x), len(y), 3))
     grid[..., axes[0]], grid[..., axes[1]] = np.meshgrid(x, y, indexing="ij")
     grid[..., third] = fixed
-    rows = grid.reshape(-1, 3)
-    counts = np.empty(len(rows), int)
-    for done, part in iter_batch(mech, rows):
-        # code 1 (roots at infinity) is solved; only unsolvable rows are marked -1
-        counts[done] = np.where(np.isin(part.degenerate, DEGENERATE_UNSOLVED), -1, part.n_real)
-        if progress is not None:
-            progress(done.stop / len(rows))
+    counts = _counts(mech, grid.reshape(-1, 3), progress, 0.5).reshape(len(x), len(y))
+    edges, points = _crossings(mech, grid, counts, progress)
     names = (f"{mech.actuated}{axes[0] + 1}", f"{mech.actuated}{axes[1] + 1}")
     return WorkMap(
         mechanism=mech.name,
@@ -96,8 +95,65 @@ def count_map(
         y=np.asarray(y, float),
         fixed_name=f"{mech.actuated}{third + 1}",
         fixed=float(fixed),
-        counts=counts.reshape(len(x), len(y)),
+        counts=counts,
+        boundary=points[:, list(axes)],
+        segments=_segments(edges, points[:, list(axes)], counts.shape),
+        length_unit=mech.length_unit,
     )
+
+
+def _counts(mech: Mechanism, rows: np.ndarray, progress: Callable[[float], None] | None, share: float) -> np.ndarray:
+    """Real modes at each row of inputs; -1 where the octic is degenerate and unsolved
+    (roots at infinity are solved)."""
+    counts = np.empty(len(rows), int)
+    for done, part in iter_batch(mech, rows):
+        counts[done] = np.where(np.isin(part.degenerate, DEGENERATE_UNSOLVED), -1, part.n_real)
+        if progress is not None:
+            progress(share * done.stop / len(rows))
+    return counts
+
+
+def _crossings(
+    mech: Mechanism, grid: np.ndarray, counts: np.ndarray, progress: Callable[[float], None] | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The grid edges (E, 2, 2) (their two ends' indices) whose counts differ, and on each
+    the point (E, 3) of inputs where the count changes, by bisection."""
+    ends = []
+    for axis in (0, 1):
+        a = counts[:-1, :] if axis == 0 else counts[:, :-1]
+        b = counts[1:, :] if axis == 0 else counts[:, 1:]
+        i, j = np.nonzero((a != b) & (a >= 0) & (b >= 0))
+        step = np.array([1, 0]) if axis == 0 else np.array([0, 1])
+        first = np.stack([i, j], axis=-1)
+        ends.append(np.stack([first, first + step], axis=1))
+    edges = np.concatenate(ends) if ends else np.empty((0, 2, 2), int)
+    lo, hi = grid[edges[:, 0, 0], edges[:, 0, 1]], grid[edges[:, 1, 0], edges[:, 1, 1]]
+    c_lo = counts[edges[:, 0, 0], edges[:, 0, 1]]
+    for k in range(BISECTION_STEPS if len(edges) else 0):
+        mid = (lo + hi) / 2
+        same = _counts(mech, mid, None, 1.0) == c_lo
+        lo, hi = np.where(same[:, None], mid, lo), np.where(same[:, None], hi, mid)
+        if progress is not None:
+            progress(0.5 + 0.5 * (k + 1) / BISECTION_STEPS)
+    return edges, (lo + hi) / 2
+
+
+def _segments(edges: np.ndarray, points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Marching squares: in each grid cell the crossing points on its edges, joined in
+    pairs (two crossings: one segment; four: two, each corner's pair)."""
+    cells: dict[tuple[int, int], list[tuple[int, int]]] = {}
+    for e, ((i0, j0), (i1, _)) in enumerate(edges):
+        horizontal = i1 != i0  # an edge along the first axis bounds the cells below and above it
+        for cell in ((i0, j0 - 1), (i0, j0)) if horizontal else ((i0 - 1, j0), (i0, j0)):
+            if 0 <= cell[0] < shape[0] - 1 and 0 <= cell[1] < shape[1] - 1:
+                side = (0 if cell[1] == j0 else 2) if horizontal else (3 if cell[0] == i0 else 1)
+                cells.setdefault(cell, []).append((side, e))
+    segments = []
+    for crossings in cells.values():
+        crossings.sort()  # sides in order bottom 0, right 1, top 2, left 3
+        pairs = [(0, 1)] if len(crossings) == 2 else [(0, 3), (1, 2)] if len(crossings) == 4 else []
+        segments += [(points[crossings[a][1]], points[crossings[b][1]]) for a, b in pairs]
+    return np.array(segments, dtype=float).reshape(-1, 2, 2)
 
 
 def save_npz(wm: WorkMap, path: str | Path) -> None:
@@ -109,34 +165,9 @@ def save_npz(wm: WorkMap, path: str | Path) -> None:
         wm.names[1]: wm.y,
         wm.fixed_name: np.array(wm.fixed),
         "counts": wm.counts,
+        "boundary": wm.boundary,
+        "segments": wm.segments,
         "axes": np.array(wm.names),
         "mechanism": np.array(wm.mechanism),
     }
     np.savez(path, **arrays)
-
-
-def render_map(wm: WorkMap, out: str | Path) -> Picture:
-    """The heat map of ``counts`` with the curves where the count changes, as PNG."""
-    fig = new_figure(*MAP_INCHES)  # first: it says so when matplotlib is missing
-    from matplotlib import colormaps
-    from matplotlib.colors import BoundaryNorm, ListedColormap
-
-    ax = fig.add_subplot()
-    values = np.unique(wm.counts)  # -1 (degenerate octic, grey), then counts out of 0..8
-    colors = ["0.6" if v < 0 else colormaps["viridis"](v / 8) for v in values]
-    edges = np.concatenate([[values[0] - 0.5], (values[:-1] + values[1:]) / 2, [values[-1] + 0.5]])
-    mesh = ax.pcolormesh(
-        wm.x, wm.y, wm.counts.T, cmap=ListedColormap(colors), norm=BoundaryNorm(edges, len(values)), shading="nearest"
-    )
-    for c in values[values >= 0][1:]:
-        ax.contour(wm.x, wm.y, (wm.counts >= c).T.astype(float), levels=[0.5], colors="k", linewidths=1.2)
-    bar = fig.colorbar(mesh, ax=ax, ticks=values)
-    bar.set_label("real assembly modes" + (" (-1: degenerate octic)" if values[0] < 0 else ""))
-    ax.set_xlabel(wm.names[0])
-    ax.set_ylabel(wm.names[1])
-    ax.set_title(
-        f"{wm.mechanism}: real assembly modes, {wm.fixed_name} = {wm.fixed:g}\n"
-        f"(black: singularity curves, where the count changes)",
-        fontsize=10,
-    )
-    return save_png(fig, out)

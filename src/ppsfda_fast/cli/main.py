@@ -14,51 +14,15 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ppsfda_fast.api.batch import as_inputs, write_npz
-from ppsfda_fast.api.solve import Solution, solve
+from ppsfda_fast.api.batch import CHUNK, as_inputs
+from ppsfda_fast.api.output import FIELDS, output_kind, parse_fields, write_batch
+from ppsfda_fast.api.solve import solve
+from ppsfda_fast.cli.solve_report import solution_table, solution_to_json
 from ppsfda_fast.cli.support import OneLineErrors, mechanism_with_inputs, progress_bar, refusals, write_output
 from ppsfda_fast.engine.cga_path import METHODS
 from ppsfda_fast.engine.choice import ENGINES
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES
-
-
-def solution_to_json(solution: Solution) -> dict:
-    """The JSON contract of geometry.md: ``roots`` as ``[re, im]`` and ``solutions``."""
-    return {
-        "method": solution.method,
-        "roots": [[float(r.real), float(r.imag)] if np.isfinite(r) else None for r in solution.roots],
-        "roots_at_infinity": solution.at_infinity,
-        "certified": solution.certified,
-        "singular": solution.singular,
-        "solutions": [
-            {
-                "t": p.t.tolist(),
-                "l": p.l.tolist(),
-                "B": p.B.tolist(),
-                "rotation": p.rotation.tolist(),
-                "position": p.position.tolist(),
-                "residual": p.residual,
-            }
-            for p in solution.poses
-        ],
-        "notes": solution.notes,
-    }
-
-
-def _table(name: str, solution: Solution) -> str:
-    lines = [f"{name}: {len(solution.poses)} real assembly mode(s) of 8 roots ({solution.method})", "", "roots t2:"]
-    lines += [f"  {r.real:+.10g} {r.imag:+.3g}i" if np.isfinite(r) else "  infinity" for r in solution.roots]
-    for k, p in enumerate(solution.poses, 1):
-        lines += [
-            "",
-            f"mode {k}: t = ({', '.join(f'{v:.6f}' for v in p.t)})  l = ({', '.join(f'{v:.6f}' for v in p.l)})"
-            f"  residual {p.residual:.2e}",
-            *(f"  B{i + 1} = ({', '.join(f'{v:10.5f}' for v in b)})" for i, b in enumerate(p.B)),
-        ]
-    lines += [f"note: {n}" for n in solution.notes]
-    return "\n".join(lines)
-
 
 #: commands whose modules load only when they run (pictures need matplotlib, the tools
 #: SciPy and SymPy): name -> (module, attribute)
@@ -109,9 +73,9 @@ def solve_command(
         mech = mechanism_with_inputs(mechanism, l, t)
         solution = solve(mech, method=method, certify=certify)
     if as_json:
-        click.echo(json.dumps(solution_to_json(solution), indent=2))
+        click.echo(json.dumps(solution_to_json(solution, mechanism), indent=2))
     else:
-        click.echo(_table(mech.name, solution))
+        click.echo(solution_table(mech.name, solution))
 
 
 def read_inputs(path: Path) -> np.ndarray:
@@ -146,7 +110,9 @@ def read_inputs(path: Path) -> np.ndarray:
     required=True,
     help="A .npy or .csv of N rows of inputs (three l, or three t when t is actuated).",
 )
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="The .npz to write.")
+@click.option(
+    "--out", type=click.Path(path_type=Path), required=True, help="The .npz or .zarr (a directory store) to write."
+)
 @click.option("--method", type=click.Choice(METHODS), default="auto", show_default=True)
 @click.option(
     "--engine",
@@ -155,17 +121,86 @@ def read_inputs(path: Path) -> np.ndarray:
     show_default=True,
     help="compiled: the C extension; numpy: the vectorised NumPy path.",
 )
-def batch_command(mechanism: str, inputs_path: Path, out: Path, method: str, engine: str) -> None:
+@click.option(
+    "--fields",
+    default=None,
+    metavar="NAME,NAME,...",
+    help=f"The fields to write (default all): {', '.join(FIELDS)}.",
+)
+@click.option(
+    "--threads",
+    type=click.IntRange(1),
+    default=None,
+    help="The compiled engine's threads (default: every core; with --scheduler, 1 per task).",
+)
+@click.option(
+    "--chunk",
+    type=click.IntRange(1),
+    default=CHUNK,
+    show_default=True,
+    help="Rows solved together: the memory bound, the Zarr chunk, a dask task.",
+)
+@click.option("--compress", is_flag=True, help="Deflate the .npz members (a .zarr is always compressed).")
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS|local",
+    help="Solve on the dask cluster at ADDRESS (or a new local one); writes a .zarr (the [dask] extra).",
+)
+def batch_command(
+    mechanism: str,
+    inputs_path: Path,
+    out: Path,
+    method: str,
+    engine: str,
+    fields: str | None,
+    threads: int | None,
+    chunk: int,
+    compress: bool,
+    scheduler: str | None,
+) -> None:
     """Solve FILE for every row of inputs; write roots (N, 8), n_real (N,), t, l (N, 8, 3),
-    B (N, 8, 3, 3), residual (N, 8), degenerate (N,) to OUT.npz, real modes first and NaN
-    where a slot has no real mode.  Works in chunks: memory stays bounded."""
+    B (N, 8, 3, 3), residual (N, 8), degenerate (N,) (or the --fields chosen) to OUT.npz or
+    OUT.zarr, real modes first and NaN where a slot has no real mode.  Works in chunks:
+    memory stays bounded.  The values written are the same whatever --threads, --chunk,
+    --scheduler and the format."""
     with refusals():
+        kind = output_kind(out)
+        names = parse_fields(fields)
+        if compress and kind != "npz":
+            raise InputError("--compress: only for .npz outputs (a .zarr is always compressed)")
         mech = mechanism_with_inputs(mechanism)
-        inputs = read_inputs(inputs_path)
-        with progress_bar(len(inputs), "solving") as progress:
-            callback = None if progress is None else (lambda done: progress(done / len(inputs)))
-            write_output(out, "--out", lambda path: write_npz(mech, inputs, path, method, engine, progress=callback))
-    click.echo(f"wrote {out}: {len(inputs)} rows")
+        if scheduler is not None:
+            from ppsfda_fast.api import distributed  # noqa: PLC0415 (dask loads only here)
+
+            if kind != "zarr":
+                raise InputError("--scheduler: the workers write a Zarr store; give --out NAME.zarr")
+            inputs = (
+                distributed.inputs_from_npy(inputs_path, chunk)
+                if inputs_path.suffix == ".npy" and inputs_path.is_file()
+                else read_inputs(inputs_path)
+            )
+            with distributed.client_for(scheduler) as client:
+                rows = write_output(
+                    out,
+                    "--out",
+                    lambda path: distributed.write_zarr_dask(
+                        mech, inputs, path, client, method, engine, chunk, threads, names
+                    ),
+                )
+        else:
+            inputs = read_inputs(inputs_path)
+            rows = len(inputs)
+            with progress_bar(rows, "solving") as progress:
+                callback = None if progress is None else (lambda done: progress(done / rows))
+                write_output(
+                    out,
+                    "--out",
+                    lambda path: write_batch(
+                        mech, inputs, path, method, engine, chunk, callback, threads, names, compress
+                    ),
+                )
+    click.echo(f"wrote {out}: {rows} rows")
 
 
 @main.command("examples")

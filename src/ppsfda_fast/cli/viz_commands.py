@@ -13,10 +13,11 @@ import click
 import numpy as np
 
 from ppsfda_fast.api.track import json_text, read_trajectory, track, track_to_json
-from ppsfda_fast.api.workmap import count_map, parse_range, render_map, save_npz
+from ppsfda_fast.api.workmap import count_map, parse_range, save_npz
 from ppsfda_fast.cli.support import mechanism_with_inputs, progress_bar, refusals, write_output
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.viz.maps import render_map
 from ppsfda_fast.viz.plot import plot_modes
 
 

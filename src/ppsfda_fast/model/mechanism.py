@@ -32,7 +32,7 @@ from ppsfda_fast.errors import MechanismError
 from ppsfda_fast.generated.contracts import MAX_MAGNITUDE
 from ppsfda_fast.model.frames import limb_frames
 
-_KEYS = {"name", "angle_unit", "actuated", "A", "Z", "X", "gamma", "d", "l", "t"}
+_KEYS = {"name", "angle_unit", "length_unit", "actuated", "A", "Z", "X", "gamma", "d", "l", "t"}
 ACTUATED = ("l", "t")
 #: the largest magnitude of any number in a mechanism: products of a few of them stay finite
 _ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
@@ -51,6 +51,7 @@ class Mechanism:
     actuated: str = "l"  # which joint of each limb is actuated: "l" or "t"
     X: np.ndarray | None = None  # (3, 3) explicit x_i axes, else the default rule
     name: str = "mechanism"
+    length_unit: str = ""  # the file's unit of length, for labels only ("" when not given)
     frames: np.ndarray = field(init=False, repr=False, compare=False)  # (3, 3, 3) rows x_i, y_i, z_i
     _axes: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)  # (w, z), from the frames
 
@@ -180,6 +181,9 @@ def mechanism_from_dict(data: dict[str, Any], name: str = "mechanism") -> Mechan
     label = data.get("name", name)
     if not isinstance(label, str):
         raise MechanismError(f"name: expected a string, got {label!r}")
+    length_unit = data.get("length_unit", "")
+    if not isinstance(length_unit, str) or len(length_unit) > 16 or "\n" in length_unit:
+        raise MechanismError(f'length_unit: expected a short name such as "mm", got {length_unit!r:.40}')
     Z = _unit_rows(_matrix(data["Z"], "Z"), "Z")
     X = None
     if "X" in data:
@@ -195,6 +199,7 @@ def mechanism_from_dict(data: dict[str, Any], name: str = "mechanism") -> Mechan
         actuated=actuated,
         X=X,
         name=label,
+        length_unit=length_unit,
     )
     return mech.with_inputs(data[actuated]) if actuated in data else mech
 

@@ -71,6 +71,7 @@ def _label_points(ax, points: np.ndarray, names: list[str], tol: float) -> None:
 
 def _draw_mode(ax, mech: Mechanism, C: np.ndarray, B: np.ndarray, limits: np.ndarray) -> None:
     """One panel: base, limbs ``A_i -> C_i -> B_i`` (``C_i`` between the joints), platform."""
+    from matplotlib.ticker import MaxNLocator
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     actuated_t = mech.actuated == "t"
@@ -93,7 +94,9 @@ def _draw_mode(ax, mech: Mechanism, C: np.ndarray, B: np.ndarray, limits: np.nda
     ax.set_xlabel("x", fontsize=8)
     ax.set_ylabel("y", fontsize=8)
     ax.set_zlabel("z", fontsize=8)
-    ax.tick_params(labelsize=6)
+    ax.tick_params(labelsize=7, pad=1)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(MaxNLocator(4))
 
 
 def _cube(points: np.ndarray) -> np.ndarray:
@@ -121,7 +124,7 @@ def plot_modes(mech: Mechanism, out: str | Path, inputs: np.ndarray | None = Non
     rows = -(-n // columns)
     height = PANEL_INCHES * rows + 0.4
     fig = new_figure(PANEL_INCHES * columns, height)
-    fig.subplots_adjust(left=0.02, right=0.96, bottom=0.02, top=1 - 0.5 / height, wspace=0.15, hspace=0.1)
+    fig.subplots_adjust(left=0.02, right=0.96, bottom=0.35 / height, top=1 - 0.5 / height, wspace=0.15, hspace=0.1)
     passive = "t" if mech.actuated == "l" else "l"
     fig.suptitle(
         f"{mech.name}: {n} real assembly mode(s) at {mech.actuated} = ({values})"
@@ -131,5 +134,14 @@ def plot_modes(mech: Mechanism, out: str | Path, inputs: np.ndarray | None = Non
     for k, (pose, C) in enumerate(zip(solution.poses, joints)):
         ax = fig.add_subplot(rows, columns, k + 1, projection="3d")
         _draw_mode(ax, mech, C, pose.B, limits)
-        ax.set_title(f"mode {k + 1}: t = ({', '.join(f'{v:.3f}' for v in pose.t)})", fontsize=8)
+        unknowns = pose.t if passive == "t" else pose.l  # the joints that tell the modes apart
+        ax.set_title(f"mode {k + 1}: {passive} = ({', '.join(f'{v:.3f}' for v in unknowns)})", fontsize=8)
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=c, lw=2, label=f"limb {i + 1}") for i, c in enumerate(_LIMB_COLORS)]
+    handles += [
+        Line2D([], [], color="0.3", lw=3, label=f"actuated joint {mech.actuated}"),
+        Line2D([], [], color="0.3", lw=1.2, ls="--", label=f"passive joint {passive}"),
+    ]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8, frameon=False)
     return save_png(fig, out)

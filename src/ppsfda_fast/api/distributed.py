@@ -1,0 +1,286 @@
+"""Batches on a dask cluster: the same solver, block by block, on many machines.
+
+Each block of rows is solved by :func:`ppsfda_fast.api.batch.solve_batch` on a worker,
+so the results are the same bytes as a local batch of the same rows, whatever the
+blocks, the workers or their threads.  Two ways in:
+
+- :func:`solve_dask`: dask arrays of the fields (lazy; one solve per block, shared by
+  every field), to reduce or store as you like;
+- :func:`write_zarr_dask` (``ppsfda batch --scheduler ADDRESS|local``): each block is
+  solved and written into its chunks of one Zarr store by the worker that solved it
+  (nothing goes back to the client); the store is the one :mod:`ppsfda_fast.api.output`
+  writes locally, renamed into place at the end (workers and client must see the same
+  file system).
+
+dask and distributed (the ``[dask]`` extra) are imported inside the functions only: the
+runtime imports without them.
+"""
+
+from __future__ import annotations
+
+import secrets
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ppsfda_fast.api import output
+from ppsfda_fast.api.batch import CHUNK, as_inputs, solve_batch
+from ppsfda_fast.engine import cga_path
+from ppsfda_fast.engine.choice import default_threads, engine_in_use, threads_in_use
+from ppsfda_fast.errors import InputError
+from ppsfda_fast.model.mechanism import Mechanism
+
+if TYPE_CHECKING:
+    import dask.array as da
+    from distributed import Client
+
+DASK_EXTRA = "pip install 'ppsfda[dask]'"
+
+#: how long an interrupted write waits for the blocks still running on the workers before
+#: it removes the partial store
+DRAIN_SECONDS = 120.0
+
+
+def _dask(flag: str = "--scheduler") -> Any:
+    """``dask.array``, or a one-line refusal naming the extra."""
+    try:
+        import dask  # noqa: F401, PLC0415 (an optional extra, loaded when used)
+        import dask.array as da  # noqa: PLC0415
+    except ImportError:
+        raise InputError(f"{flag}: running on dask needs dask and distributed: {DASK_EXTRA}") from None
+    return da
+
+
+def _distributed(flag: str = "--scheduler") -> Any:
+    _dask(flag)
+    try:
+        import distributed  # noqa: PLC0415
+    except ImportError:
+        raise InputError(f"{flag}: running on dask needs dask and distributed: {DASK_EXTRA}") from None
+    return distributed
+
+
+def _block_values(block: Any, start: int) -> np.ndarray:
+    """A block of inputs validated, its bad rows named by their row in the whole input."""
+    values = np.asarray(block)
+    if values.dtype.kind in "iuf" and values.ndim == 2:
+        bad = np.flatnonzero(~np.isfinite(values).all(axis=1))
+        if bad.size:
+            raise InputError(f"inputs: row {start + bad[0]} is not finite ({values[bad[0]].tolist()})")
+    return as_inputs(values)
+
+
+def _solve_block(
+    mech: Mechanism, block: Any, start: int, method: str, engine: str, threads: int, fields: Sequence[str]
+) -> dict[str, np.ndarray]:
+    """One block of rows through :func:`solve_batch`: the ``fields`` asked for."""
+    result = solve_batch(mech, _block_values(block, start), method, engine, threads=threads)
+    return {name: output._rows(result, name) for name in fields}
+
+
+def _store_block(
+    mech: Mechanism,
+    block: Any,
+    start: int,
+    method: str,
+    engine: str,
+    threads: int,
+    fields: Sequence[str],
+    store: str,
+) -> int:
+    """Solve one block and write its rows into the Zarr store at ``store`` (on the worker)."""
+    solved = _solve_block(mech, block, start, method, engine, threads, fields)
+    group = output.zarr_module().open_group(store, mode="r+")
+    for name, rows in solved.items():
+        group[name][start : start + len(rows)] = rows
+    return len(next(iter(solved.values())))
+
+
+def _read_npy_rows(path: str, start: int, stop: int) -> np.ndarray:
+    """Rows ``start:stop`` of a ``.npy`` (memory-mapped: only those rows are read)."""
+    return np.array(np.load(path, mmap_mode="r", allow_pickle=False)[start:stop], dtype=float)
+
+
+def inputs_from_npy(path: Path | str, chunk: int = CHUNK) -> da.Array:
+    """The rows of a ``.npy`` as a dask array of blocks of ``chunk`` rows, each block read
+    from the file where it is solved (the file must be on a file system the workers see).
+    The header is checked here; the values in each block, where it is read."""
+    _dask("--inputs")
+    import dask  # noqa: PLC0415
+    import dask.array as da  # noqa: PLC0415
+
+    path = Path(path).resolve()
+    try:
+        mapped = np.load(path, mmap_mode="r", allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"--inputs: cannot read {path} ({exc.__class__.__name__}: {exc})") from None
+    as_inputs(mapped[:0], "--inputs")  # the dtype and the shape, without reading the rows
+    n = mapped.shape[0]
+    if n == 0:
+        raise InputError("--inputs: no rows")
+    token = dask.base.tokenize(str(path), path.stat().st_mtime_ns, n, chunk)
+    read = dask.delayed(_read_npy_rows, pure=True)
+    blocks = [
+        da.from_delayed(
+            read(str(path), s, min(s + chunk, n), dask_key_name=f"ppsfda-read-{token}-{k}"),
+            shape=(min(s + chunk, n) - s, 3),
+            dtype=float,
+        )
+        for k, s in enumerate(range(0, n, chunk))
+    ]
+    return da.concatenate(blocks, axis=0)
+
+
+def _as_dask_inputs(inputs: Any, chunk: int | None) -> da.Array:
+    da = _dask("inputs")
+    if not isinstance(inputs, da.Array):
+        inputs = da.from_array(as_inputs(inputs), chunks=(chunk or CHUNK, 3))
+    if inputs.ndim != 2 or inputs.shape[1] != 3:
+        raise InputError(f"inputs: expected N rows of 3 values, got shape {inputs.shape}")
+    if inputs.dtype.kind not in "iuf":
+        raise InputError(f"inputs: expected real numbers, got an array of {inputs.dtype}")
+    if inputs.shape[0] == 0:
+        raise InputError("inputs: no rows")
+    rows = chunk if chunk is not None else inputs.chunks[0]
+    if rows != inputs.chunks[0] or inputs.chunks[1] != (3,):
+        inputs = inputs.rechunk((rows, 3))
+    return inputs
+
+
+def _checked(mech: Mechanism, method: str, engine: str, threads: int | None) -> int:
+    engine_in_use(engine)
+    cga_path.uses_cga(mech, method)
+    return 1 if threads is None else threads_in_use(threads)
+
+
+def solve_dask(
+    mech: Mechanism,
+    inputs: da.Array | np.ndarray,
+    method: str = "auto",
+    engine: str = "auto",
+    threads: int | None = None,
+    fields: str | Sequence[str] | None = None,
+) -> dict[str, da.Array]:
+    """``fields`` (default all of :data:`ppsfda_fast.api.output.FIELDS`) of every row of
+    ``inputs`` (a dask array (N, 3), chunked along the rows; a NumPy array is cut in
+    blocks of ``CHUNK`` rows) as dask arrays, lazily.  Each block is solved once, by
+    :func:`solve_batch` (the same bytes as a local batch), and every field is cut from that
+    one solve.  ``threads``: the compiled engine's threads per block (default 1: the
+    cluster's workers are the parallelism)."""
+    da = _dask("inputs")
+    import dask  # noqa: PLC0415
+
+    names = output.parse_fields(fields)
+    n_threads = _checked(mech, method, engine, threads)
+    inputs = _as_dask_inputs(inputs, None)
+    solve = dask.delayed(_solve_block, pure=True)
+    pieces: dict[str, list] = {name: [] for name in names}
+    start = 0
+    for block, rows in zip(inputs.to_delayed().ravel(), inputs.chunks[0]):
+        part = solve(mech, block, start, method, engine, n_threads, names)
+        for name in names:
+            tail, dtype = output.LAYOUT[name]
+            pieces[name].append(da.from_delayed(part[name], shape=(rows, *tail), dtype=dtype))
+        start += rows
+    return {name: da.concatenate(pieces[name], axis=0) for name in names}
+
+
+@contextmanager
+def client_for(scheduler: str) -> Iterator[Client]:
+    """A ``distributed.Client`` of the cluster at ``scheduler`` (an address such as
+    ``tcp://10.0.0.1:8786``), or of a new ``LocalCluster`` (``"local"``: one single-threaded
+    worker process per core), closed at the end."""
+    distributed = _distributed()
+    if scheduler == "local":
+        with (
+            distributed.LocalCluster(
+                n_workers=default_threads(), threads_per_worker=1, processes=True, dashboard_address=None
+            ) as cluster,
+            distributed.Client(cluster) as client,
+        ):
+            yield client
+        return
+    try:
+        client = distributed.Client(scheduler, timeout="20s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(f"--scheduler: cannot connect to {scheduler} ({exc.__class__.__name__}: {exc})") from None
+    with client:
+        yield client
+
+
+def _running(prefix: str) -> Any:
+    def keys(dask_worker: Any) -> int:
+        return sum(str(ts.key).startswith(prefix) for ts in dask_worker.state.executing)
+
+    return keys
+
+
+def _drain(client: Client, futures: list, prefix: str) -> None:
+    """Cancel ``futures`` and wait until no worker still runs one of them (a running task
+    cannot be stopped: it would write into the store after it is removed)."""
+    try:
+        client.cancel(futures)
+        deadline = time.monotonic() + DRAIN_SECONDS
+        while time.monotonic() < deadline and any(client.run(_running(prefix)).values()):
+            time.sleep(0.1)
+    except Exception:  # noqa: BLE001 (the cluster is gone: nothing runs there any more)
+        pass
+
+
+def write_zarr_dask(
+    mech: Mechanism,
+    inputs: da.Array | np.ndarray,
+    path: Path | str,
+    client: Client,
+    method: str = "auto",
+    engine: str = "auto",
+    chunk: int = CHUNK,
+    threads: int | None = None,
+    fields: str | Sequence[str] | None = None,
+) -> int:
+    """Solve ``inputs`` on ``client``'s cluster, ``chunk`` rows a task, and write ``fields``
+    to the Zarr store at ``path`` (chunked by ``chunk`` rows), atomically: the same store
+    as :func:`ppsfda_fast.api.output.write_zarr` of the same rows.  Each worker writes the
+    blocks it solved, so ``path``'s folder must be shared by the client and the workers.
+    On any failure or interrupt the blocks still running are waited for and the partial
+    store is removed.  Returns the number of rows."""
+    import dask  # noqa: PLC0415
+
+    path = Path(path)
+    if output.output_kind(path) != "zarr":
+        raise InputError(f"--out: {path} must end in .zarr when the work goes to a dask scheduler")
+    names = output.parse_fields(fields)
+    output.zarr_module()
+    output._check_target(path, "zarr")
+    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
+        raise InputError(f"chunk: must be a whole number of at least 1, got {chunk!r}")
+    n_threads = _checked(mech, method, engine, threads)
+    inputs = _as_dask_inputs(inputs, chunk)
+    n = inputs.shape[0]
+    attributes = output.zarr_attributes(mech, method, cga_path.uses_cga(mech, method), names, n, chunk)
+    prefix = f"ppsfda-store-{secrets.token_hex(6)}"
+    store = dask.delayed(_store_block, pure=False)
+    with output.atomic_path(path, directory=True) as partial:
+        output.create_zarr(partial, names, n, chunk, attributes)
+        tasks, start = [], 0
+        for k, (block, rows) in enumerate(zip(inputs.to_delayed().ravel(), inputs.chunks[0])):
+            tasks.append(
+                store(
+                    mech, block, start, method, engine, n_threads, names, str(partial.resolve()),
+                    dask_key_name=f"{prefix}-{k}",
+                )
+            )  # fmt: skip
+            start += rows
+        futures = client.compute(tasks)
+        try:
+            done = sum(client.gather(futures))
+        except BaseException:
+            _drain(client, futures, prefix)
+            raise
+        if done != n:
+            raise RuntimeError(f"{done} of {n} rows written")
+    return n

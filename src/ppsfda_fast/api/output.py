@@ -1,0 +1,493 @@
+"""The batch writers, in one place: ``.npz`` and Zarr, written chunk by chunk as the rows
+are solved (memory bounded by the chunk), atomically, with the fields the user chooses.
+
+**Fields.**  Any subset of :data:`FIELDS` (``roots, n_real, t, l, B, residual,
+degenerate``; default all); the layout of each is :data:`LAYOUT`.
+
+**Atomic.**  Every writer writes to a hidden sibling of the output
+(``.NAME.<random>.partial``) and renames it to the output at the end.  On any exception,
+``KeyboardInterrupt`` included, the sibling is removed: nothing partial is left behind.
+An existing output is replaced only by a complete one; an existing directory that is
+not a Zarr store is never replaced.
+
+**.npz, stored (the default).**  The archive is written straight into the output file,
+without a temporary folder: every member's size is known before the first row is solved
+(an ``.npy`` header, then ``N`` rows of a fixed width), so each member's place in the
+file is computed up front and each chunk of each field is written at its place as soon
+as it is solved.  Each field's chunks come in row order, so each member's CRC-32 runs
+along.  The local headers (with the CRCs) and the central directory are written last.
+The archive is ZIP64 with a fixed timestamp (1980-01-01): the same rows give the same
+bytes, whatever the threads or the chunk.
+
+**.npz, deflated** (``compress=True``).  A compressed member's size is known only once
+it is complete, and ZIP members are contiguous, so the fields cannot all be streamed in
+place: the first member is (its header is rewritten at the end), the others are
+compressed as they come into anonymous temporary files next to the output (unlinked at
+once: nothing is left behind even if the process is killed) and copied in after it.
+Peak disk use is about twice the compressed size.
+
+**Zarr** (``OUT.zarr``, a directory store; needs the ``[zarr]`` extra).  One array per
+field, chunked along the rows by the batch chunk, each chunk written as solved, compressed
+with zarr's default codec (zstd in zarr 3: on Example 1, 470 bytes a row of the 1168
+stored, in about half the solver's time on one core; Blosc zstd with shuffle saves 6%
+more at three times the time).  The group's attributes say what it is
+(:func:`zarr_attributes`).  Big outputs belong here: chunks are independent, so many
+processes can write one store (:mod:`ppsfda_fast.api.distributed`).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+import secrets
+import shutil
+import struct
+import tempfile
+import zlib
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from types import ModuleType
+from typing import IO, Any
+
+import numpy as np
+
+from ppsfda_fast.api.batch import CHUNK, as_inputs, iter_batch
+from ppsfda_fast.engine import cga_path
+from ppsfda_fast.engine.choice import engine_in_use, threads_in_use
+from ppsfda_fast.errors import InputError
+from ppsfda_fast.model.mechanism import Mechanism
+
+#: the fields a batch can write, in this order
+FIELDS = ("roots", "n_real", "t", "l", "B", "residual", "degenerate")
+
+#: each field's shape per row and dtype
+LAYOUT: dict[str, tuple[tuple[int, ...], np.dtype]] = {
+    "roots": ((8,), np.dtype(np.complex128)),
+    "n_real": ((), np.dtype(np.int64)),
+    "t": ((8, 3), np.dtype(np.float64)),
+    "l": ((8, 3), np.dtype(np.float64)),
+    "B": ((8, 3, 3), np.dtype(np.float64)),
+    "residual": ((8,), np.dtype(np.float64)),
+    "degenerate": ((), np.dtype(np.int64)),
+}
+
+#: the names of each field's axes (Zarr ``dimension_names``, xarray's ``_ARRAY_DIMENSIONS``)
+DIMENSIONS = {
+    "roots": ("row", "slot"),
+    "n_real": ("row",),
+    "t": ("row", "slot", "limb"),
+    "l": ("row", "slot", "limb"),
+    "B": ("row", "slot", "point", "xyz"),
+    "residual": ("row", "slot"),
+    "degenerate": ("row",),
+}
+
+#: the version of the Zarr attributes and layout
+SCHEMA_VERSION = "1"
+
+#: the output suffixes, and what they are
+SUFFIXES = {".npz": "npz", ".zarr": "zarr"}
+
+ZARR_EXTRA = "pip install 'ppsfda[zarr]'"
+
+
+def parse_fields(fields: str | Sequence[str] | None, flag: str = "--fields") -> tuple[str, ...]:
+    """The fields to write, in :data:`FIELDS` order: ``None`` (all), a comma-separated
+    string or names.  Unknown or no names are refused in one line naming ``flag``."""
+    if fields is None:
+        return FIELDS
+    names = [n.strip() for n in fields.split(",")] if isinstance(fields, str) else [str(n).strip() for n in fields]
+    unknown = [n for n in names if n not in FIELDS]
+    if unknown or not any(names):
+        what = f"unknown field {unknown[0]!r}" if unknown else "no field given"
+        raise InputError(f"{flag}: {what}; choose from {', '.join(FIELDS)}")
+    return tuple(n for n in FIELDS if n in names)
+
+
+def output_kind(path: Path | str, flag: str = "--out") -> str:
+    """``"npz"`` or ``"zarr"`` by the suffix of ``path``; anything else is refused in one line.
+    URLs (``s3://...``) are refused too: an object store cannot rename, so it cannot be
+    written atomically; write to a shared file system."""
+    text = str(path)
+    if re.match(r"^[A-Za-z][A-Za-z0-9+.-]+:/", text):
+        raise InputError(f"{flag}: {text} is a URL; write to a local or shared file system path")
+    kind = SUFFIXES.get(Path(text).suffix.lower())
+    if kind is None:
+        raise InputError(f"{flag}: {text} must end in .npz or .zarr")
+    return kind
+
+
+def _check_target(path: Path, kind: str, flag: str = "--out") -> None:
+    """Refuse, before anything is solved, an output that could not be replaced."""
+    if not path.parent.is_dir():
+        raise InputError(f"{flag}: cannot write {path} (its folder {path.parent} does not exist)")
+    if kind == "npz" and path.is_dir():
+        raise InputError(f"{flag}: {path} is a directory")
+    if kind == "zarr" and path.exists():
+        if not path.is_dir():
+            raise InputError(f"{flag}: {path} exists and is not a Zarr store (a directory)")
+        if not any((path / marker).exists() for marker in ("zarr.json", ".zgroup", ".zarray")):
+            raise InputError(f"{flag}: {path} exists and is not a Zarr store; it is not replaced")
+
+
+def _sibling(path: Path, what: str = "partial") -> Path:
+    return path.with_name(f".{path.name}.{secrets.token_hex(4)}.{what}")
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        path.unlink(missing_ok=True)
+
+
+@contextmanager
+def atomic_path(path: Path, directory: bool = False) -> Iterator[Path]:
+    """A hidden sibling of ``path`` to write (a new directory when ``directory``), renamed
+    to ``path`` when the block ends normally and removed on any exception."""
+    partial = _sibling(path)
+    try:
+        if directory:
+            partial.mkdir()
+        yield partial
+        if directory and path.exists():  # a directory cannot be replaced in one rename
+            old = _sibling(path, "old")
+            path.rename(old)
+            try:
+                partial.rename(path)
+            except BaseException:
+                old.rename(path)
+                raise
+            _remove(old)
+        else:
+            os.replace(partial, path)
+    except BaseException:
+        _remove(partial)
+        raise
+
+
+def _checked(
+    mech: Mechanism, inputs: Any, method: str, engine: str, threads: int | None, chunk: int
+) -> tuple[np.ndarray, bool]:
+    """Everything refusable is refused before a file is made."""
+    inputs = as_inputs(inputs)
+    if inputs.shape[0] == 0:
+        raise InputError("inputs: no rows")
+    engine_in_use(engine)
+    threads_in_use(threads)
+    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
+        raise InputError(f"chunk: must be a whole number of at least 1, got {chunk!r}")
+    return inputs, cga_path.uses_cga(mech, method)
+
+
+def _rows(part: Any, name: str) -> np.ndarray:
+    _, dtype = LAYOUT[name]
+    return np.ascontiguousarray(getattr(part, name), dtype=dtype)
+
+
+# ---------------------------------------------------------------------------- .npz
+
+
+def _npy_header(shape: tuple[int, ...], dtype: np.dtype) -> bytes:
+    buffer = io.BytesIO()
+    header = {"descr": np.lib.format.dtype_to_descr(dtype), "fortran_order": False, "shape": shape}
+    np.lib.format.write_array_header_1_0(buffer, header)
+    return buffer.getvalue()
+
+
+_STORED, _DEFLATED = 0, 8
+_ZIP64 = 45  # the version needed to extract a ZIP64 member
+_DOS_DATE = (0 << 9) | (1 << 5) | 1  # 1980-01-01, 00:00: the same bytes every run
+_SIZES_IN_ZIP64 = 0xFFFFFFFF
+
+
+def _local_header(name: bytes, method: int, crc: int, csize: int, usize: int) -> bytes:
+    extra = struct.pack("<HHQQ", 0x0001, 16, usize, csize)
+    return (
+        struct.pack(
+            "<IHHHHHIIIHH", 0x04034B50, _ZIP64, 0, method, 0, _DOS_DATE, crc,
+            _SIZES_IN_ZIP64, _SIZES_IN_ZIP64, len(name), len(extra),
+        )
+        + name
+        + extra
+    )  # fmt: skip
+
+
+def _central_header(name: bytes, method: int, crc: int, csize: int, usize: int, offset: int) -> bytes:
+    extra = struct.pack("<HHQQQ", 0x0001, 24, usize, csize, offset)
+    return (
+        struct.pack(
+            "<IHHHHHHIIIHHHHHII", 0x02014B50, (3 << 8) | _ZIP64, _ZIP64, 0, method, 0, _DOS_DATE, crc,
+            _SIZES_IN_ZIP64, _SIZES_IN_ZIP64, len(name), len(extra), 0, 0, 0, 0o100644 << 16, _SIZES_IN_ZIP64,
+        )
+        + name
+        + extra
+    )  # fmt: skip
+
+
+def _end_records(count: int, cd_offset: int, cd_size: int) -> bytes:
+    zip64_end = struct.pack(
+        "<IQHHIIQQQQ", 0x06064B50, 44, (3 << 8) | _ZIP64, _ZIP64, 0, 0, count, count, cd_size, cd_offset
+    )
+    locator = struct.pack("<IIQI", 0x07064B50, 0, cd_offset + cd_size, 1)
+    end = struct.pack(
+        "<IHHHHIIH", 0x06054B50, 0, 0, count, count,
+        min(cd_size, _SIZES_IN_ZIP64), min(cd_offset, _SIZES_IN_ZIP64), 0,
+    )  # fmt: skip
+    return zip64_end + locator + end
+
+
+class _Member:
+    """One ``.npy`` member: its header, its size, its running CRC-32."""
+
+    def __init__(self, name: str, n: int) -> None:
+        tail, dtype = LAYOUT[name]
+        self.name = f"{name}.npy".encode()
+        self.header = _npy_header((n, *tail), dtype)
+        self.usize = len(self.header) + n * int(np.prod(tail, dtype=np.int64)) * dtype.itemsize
+        self.crc = zlib.crc32(self.header)
+        self.written = len(self.header)
+        self.csize = 0
+        self.offset = 0
+        self.position = 0  # where the next stored byte goes
+
+    def local_size(self) -> int:
+        return len(_local_header(self.name, 0, 0, 0, 0))
+
+
+class NpzStream:
+    """A ZIP64 ``.npz`` written into ``handle`` field by field, chunk by chunk (rows in
+    order for each field), stored in place or deflated (module docstring)."""
+
+    def __init__(
+        self, handle: IO[bytes], fields: Sequence[str], n: int, compress: bool = False, spill_dir: Path | None = None
+    ) -> None:
+        self.handle = handle
+        self.method = _DEFLATED if compress else _STORED
+        self.members = {name: _Member(name, n) for name in fields}
+        self.spills: dict[str, IO[bytes]] = {}
+        self.deflaters: dict[str, Any] = {}
+        offset = 0
+        for k, member in enumerate(self.members.values()):
+            member.offset = offset
+            start = offset + member.local_size()
+            if self.method == _STORED:
+                member.position = start + len(member.header)
+                handle.seek(start)
+                handle.write(member.header)
+                offset = start + member.usize
+            else:
+                deflater = zlib.compressobj(6, zlib.DEFLATED, -15)
+                self.deflaters[member.name.decode()] = deflater
+                if k == 0:  # the first member goes straight into the output
+                    handle.seek(start)
+                else:
+                    self.spills[member.name.decode()] = tempfile.TemporaryFile(dir=spill_dir)
+                self._deflate(member, member.header)
+
+    def _deflate(self, member: _Member, data: bytes | memoryview) -> None:
+        key = member.name.decode()
+        out = self.spills.get(key, self.handle)
+        packed = self.deflaters[key].compress(data)
+        out.write(packed)
+        member.csize += len(packed)
+
+    def write(self, name: str, rows: np.ndarray) -> None:
+        """Append ``rows`` (contiguous, the member's dtype) to the field ``name``."""
+        member = self.members[name]
+        data = memoryview(rows).cast("B")
+        member.crc = zlib.crc32(data, member.crc)
+        member.written += len(data)
+        if member.written > member.usize:
+            raise ValueError(f"{name}: more rows than the archive was laid out for")
+        if self.method == _STORED:
+            self.handle.seek(member.position)
+            self.handle.write(data)
+            member.position += len(data)
+        else:
+            self._deflate(member, data)
+
+    def close(self) -> None:
+        """The rest of the archive: spilled members, local headers, central directory."""
+        members = list(self.members.values())
+        for member in members:
+            if member.written != member.usize:
+                raise ValueError(f"{member.name.decode()}: {member.written} of {member.usize} bytes written")
+        if self.method == _STORED:
+            for member in members:
+                member.csize = member.usize
+            end = members[-1].offset + members[-1].local_size() + members[-1].csize
+        else:
+            first = members[0]
+            tail = self.deflaters[first.name.decode()].flush()
+            self.handle.seek(first.offset + first.local_size() + first.csize)
+            self.handle.write(tail)
+            first.csize += len(tail)
+            end = first.offset + first.local_size() + first.csize
+            for member in members[1:]:
+                spill = self.spills.pop(member.name.decode())
+                tail = self.deflaters[member.name.decode()].flush()
+                spill.write(tail)
+                member.csize += len(tail)
+                member.offset = end
+                self.handle.seek(end + member.local_size())
+                spill.seek(0)
+                shutil.copyfileobj(spill, self.handle, 1 << 22)
+                spill.close()
+                end += member.local_size() + member.csize
+        for member in members:
+            self.handle.seek(member.offset)
+            self.handle.write(_local_header(member.name, self.method, member.crc, member.csize, member.usize))
+        central = b"".join(_central_header(m.name, self.method, m.crc, m.csize, m.usize, m.offset) for m in members)
+        self.handle.seek(end)
+        self.handle.write(central)
+        self.handle.write(_end_records(len(members), end, len(central)))
+        self.handle.truncate()
+
+    def discard(self) -> None:
+        for spill in self.spills.values():
+            spill.close()
+        self.spills.clear()
+
+
+def write_npz(
+    mech: Mechanism,
+    inputs: np.ndarray,
+    path: Path | str,
+    method: str = "auto",
+    engine: str = "auto",
+    chunk: int = CHUNK,
+    progress: Callable[[int], None] | None = None,
+    threads: int | None = None,
+    fields: str | Sequence[str] | None = None,
+    compress: bool = False,
+) -> None:
+    """Solve ``inputs`` (N, 3) and write ``fields`` (default all of :data:`FIELDS`) to the
+    ``.npz`` at ``path``, chunk by chunk: stored members straight into the file, or
+    ``compress``ed (ZIP_DEFLATED) with all but the first member spilled compressed to
+    anonymous temporary files (the module docstring says why).  Atomic; ``progress`` is
+    called with the rows done after each chunk."""
+    path = Path(path)
+    if output_kind(path) != "npz":
+        raise InputError(f"--out: {path} must end in .npz")
+    names = parse_fields(fields)
+    _check_target(path, "npz")
+    inputs, _ = _checked(mech, inputs, method, engine, threads, chunk)
+    with atomic_path(path) as partial, open(partial, "wb") as handle:
+        archive = NpzStream(handle, names, inputs.shape[0], compress, spill_dir=path.parent)
+        try:
+            for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads):
+                for name in names:
+                    archive.write(name, _rows(part, name))
+                if progress is not None:
+                    progress(rows.stop)
+            archive.close()
+        finally:
+            archive.discard()
+
+
+# ---------------------------------------------------------------------------- Zarr
+
+
+def zarr_module(flag: str = "--out") -> ModuleType:
+    """``zarr``, or a one-line refusal naming the extra."""
+    try:
+        import zarr  # noqa: PLC0415 (an optional extra, loaded when a .zarr is written)
+    except ImportError:
+        raise InputError(f"{flag}: writing .zarr needs the zarr package: {ZARR_EXTRA}") from None
+    return zarr
+
+
+def zarr_attributes(mech: Mechanism, method: str, cga: bool, fields: Sequence[str], n: int, chunk: int) -> dict:
+    """The group attributes of a batch store (schema :data:`SCHEMA_VERSION`)."""
+    return {
+        "ppsfda_schema": SCHEMA_VERSION,
+        "mechanism": mech.name,
+        "actuation": mech.actuated,
+        "method": method,
+        "octic": "cga" if cga else "universal",
+        "fields": list(fields),
+        "rows": int(n),
+        "chunk": int(chunk),
+    }
+
+
+def create_zarr(path: Path, fields: Sequence[str], n: int, chunk: int, attributes: dict) -> dict[str, Any]:
+    """A new Zarr group at ``path`` with one empty array per field, chunked by ``chunk`` rows
+    (zarr 3 writes the v3 format, zarr 2 the v2 format)."""
+    zarr = zarr_module()
+    group = zarr.open_group(str(path), mode="w")
+    arrays = {}
+    for name in fields:
+        tail, dtype = LAYOUT[name]
+        shape, chunks = (n, *tail), (min(chunk, n), *tail)
+        if int(zarr.__version__.split(".")[0]) >= 3:
+            arrays[name] = group.create_array(
+                name, shape=shape, chunks=chunks, dtype=dtype, fill_value=0, dimension_names=DIMENSIONS[name]
+            )
+        else:  # pragma: no cover (zarr 2: the v2 format, xarray's dimension names)
+            arrays[name] = group.create_dataset(name, shape=shape, chunks=chunks, dtype=dtype, fill_value=0)
+            arrays[name].attrs["_ARRAY_DIMENSIONS"] = list(DIMENSIONS[name])
+    group.attrs.update(attributes)
+    return arrays
+
+
+def write_zarr(
+    mech: Mechanism,
+    inputs: np.ndarray,
+    path: Path | str,
+    method: str = "auto",
+    engine: str = "auto",
+    chunk: int = CHUNK,
+    progress: Callable[[int], None] | None = None,
+    threads: int | None = None,
+    fields: str | Sequence[str] | None = None,
+) -> None:
+    """Solve ``inputs`` (N, 3) and write ``fields`` to the Zarr directory store at ``path``
+    (one array per field, chunked by ``chunk`` rows, each chunk written as solved).  Atomic."""
+    path = Path(path)
+    if output_kind(path) != "zarr":
+        raise InputError(f"--out: {path} must end in .zarr")
+    names = parse_fields(fields)
+    zarr_module()
+    _check_target(path, "zarr")
+    inputs, cga = _checked(mech, inputs, method, engine, threads, chunk)
+    n = inputs.shape[0]
+    with atomic_path(path, directory=True) as partial:
+        arrays = create_zarr(partial, names, n, chunk, zarr_attributes(mech, method, cga, names, n, chunk))
+        for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads):
+            for name in names:
+                arrays[name][rows] = _rows(part, name)
+            if progress is not None:
+                progress(rows.stop)
+
+
+def write_batch(
+    mech: Mechanism,
+    inputs: np.ndarray,
+    path: Path | str,
+    method: str = "auto",
+    engine: str = "auto",
+    chunk: int = CHUNK,
+    progress: Callable[[int], None] | None = None,
+    threads: int | None = None,
+    fields: str | Sequence[str] | None = None,
+    compress: bool = False,
+) -> None:
+    """:func:`write_npz` or :func:`write_zarr`, by the suffix of ``path``."""
+    if output_kind(path) == "npz":
+        write_npz(mech, inputs, path, method, engine, chunk, progress, threads, fields, compress)
+    else:
+        write_zarr(mech, inputs, path, method, engine, chunk, progress, threads, fields)
+
+
+def read_output(path: Path | str) -> dict[str, np.ndarray]:
+    """Every field of a batch output (``.npz`` or ``.zarr``), loaded."""
+    path = Path(path)
+    if output_kind(path, "path") == "npz":
+        with np.load(path, allow_pickle=False) as data:
+            return {name: data[name] for name in data.files}
+    group = zarr_module("path").open_group(str(path), mode="r")
+    return {name: group[name][...] for name in group.attrs["fields"]}

@@ -1,0 +1,71 @@
+"""First-order kinematics of a pose: the Jacobians of the distance equations and the
+distance to a singular configuration.
+
+Limb ``i`` puts ``B_i = A_i + x_i m_i + q_i f_i``: ``x_i`` is the actuated joint (``l_i``
+or ``t_i``) moving along ``m_i``, ``q_i`` the passive one along ``f_i`` (``m = w``,
+``f = z`` when ``l`` is actuated, the other way round when ``t`` is).  The constraints
+are the distance equations of the sides ``k = (i, j)`` (Eqs. 23, 29, 30)
+
+    F_k = |B_i - B_j|^2 - d_k^2 = 0,
+
+so that, with ``e_k = B_i - B_j``,
+
+    dF_k / dq_n = 2 e_k . (delta_ni f_i - delta_nj f_j)     (the passive Jacobian Jq)
+    dF_k / dx_n = 2 e_k . (delta_ni m_i - delta_nj m_j)     (the input Jacobian Jx)
+
+and along the solutions ``dq / dx = -Jq^-1 Jx`` (the velocity map).  ``Jq`` is singular
+exactly where two assembly modes merge (a fold of the forward kinematics, where the
+octic has a double root that is one pose); its smallest singular value, in the units
+of length of the mechanism, is the distance to that singularity, and its condition
+number the same without units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ppsfda_fast.generated.contracts import SIDES
+from ppsfda_fast.model.mechanism import Mechanism
+
+
+@dataclass(frozen=True)
+class Jacobians:
+    """The first-order kinematics of poses (leading axes ``...``); NaN where a pose is NaN."""
+
+    passive: np.ndarray  # (..., 3, 3) dF_k / dq_n: the side k's row, the passive joint n's column
+    inputs: np.ndarray  # (..., 3, 3) dF_k / dx_n
+    velocity: np.ndarray  # (..., 3, 3) dq_i / dx_n = -(Jq^-1 Jx)
+    sigma_min: np.ndarray  # (...,) smallest singular value of Jq (a length): 0 at a singular pose
+    condition: np.ndarray  # (...,) sigma_max / sigma_min of Jq (inf at a singular pose)
+
+
+def _rows(e: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """``2 e_k . (delta_ni a_i - delta_nj a_j)`` (..., 3, 3) for the side vectors ``e`` (..., 3, 3)
+    and the joint axes ``a`` (3, 3)."""
+    jac = np.zeros(e.shape)
+    for k, (i, j) in enumerate(SIDES):
+        jac[..., k, i] = 2 * e[..., k, :] @ axes[i]
+        jac[..., k, j] = -2 * e[..., k, :] @ axes[j]
+    return jac
+
+
+def jacobians(mech: Mechanism, B: np.ndarray) -> Jacobians:
+    """The Jacobians of the poses ``B`` (..., 3, 3) (rows ``B1, B2, B3``) of ``mech``."""
+    w, z = mech.axes()
+    moving, fixed = (w, z) if mech.actuated == "l" else (z, w)
+    B = np.asarray(B, dtype=float)
+    e = np.stack([B[..., i, :] - B[..., j, :] for i, j in SIDES], axis=-2)
+    jq, jx = _rows(e, fixed), _rows(e, moving)
+    finite = np.isfinite(jq).all(axis=(-2, -1))
+    safe = np.where(finite[..., None, None], jq, np.eye(3))
+    sigma = np.linalg.svd(safe, compute_uv=False)
+    sigma_min = np.where(finite, sigma[..., -1], np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        condition = np.where(finite, sigma[..., 0] / sigma[..., -1], np.nan)
+        solvable = finite & (sigma[..., -1] > 0)
+        velocity = np.full(jq.shape, np.nan)
+        if solvable.any():
+            velocity[solvable] = -np.linalg.solve(jq[solvable], jx[solvable])
+    return Jacobians(passive=jq, inputs=jx, velocity=velocity, sigma_min=sigma_min, condition=condition)
