@@ -57,6 +57,12 @@ SEPARATION_BITS = 1024
 #: largest magnitude of any input number: its squares and products stay finite in double
 MAX_MAGNITUDE = 1e+150
 
+#: an input value or key echoed in a message is cut to this many characters
+ECHO_CHARS = 200
+
+#: an explicit x_i whose dot product with z_i is at most this (an X typed to 6 decimals) is re-orthogonalised, with a note; beyond it, refused
+X_PERPENDICULAR_TOL = 1e-05
+
 #: how far A, z_i and the limb frames may be from the paper base's for the CGA octic to serve
 PAPER_BASE_TOL = 1e-12
 

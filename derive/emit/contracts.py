@@ -120,6 +120,13 @@ CONSTANTS: tuple[Constant, ...] = (
     Constant(
         "MAX_MAGNITUDE", 1e150, "largest magnitude of any input number: its squares and products stay finite in double"
     ),
+    Constant("ECHO_CHARS", 200, "an input value or key echoed in a message is cut to this many characters"),
+    Constant(
+        "X_PERPENDICULAR_TOL",
+        1e-5,
+        "an explicit x_i whose dot product with z_i is at most this (an X typed to 6 decimals) is "
+        "re-orthogonalised, with a note; beyond it, refused",
+    ),
     Constant(
         "PAPER_BASE_TOL",
         1e-12,

@@ -4,7 +4,31 @@ The octic and the back substitution are generated from the CGA derivation of
 Huang, Ma and Su, Mech. Mach. Theory 137 (2019) 280-296 (see ``derive/``).
 """
 
-from ppsfda_fast.api.solve import Pose, Solution, solve
-from ppsfda_fast.model.mechanism import Mechanism, MechanismError, load_mechanism
+from importlib import metadata
 
-__all__ = ["Mechanism", "MechanismError", "Pose", "Solution", "load_mechanism", "solve"]
+from ppsfda_fast.api.batch import BatchResult, solve_batch
+from ppsfda_fast.api.solve import Pose, Solution, solve
+from ppsfda_fast.errors import DegenerateError, InputError, MechanismError, PpsfdaError
+from ppsfda_fast.model.mechanism import Mechanism, load_mechanism, mechanism_from_arrays, mechanism_from_dict
+
+try:
+    __version__ = metadata.version("ppsfda")
+except metadata.PackageNotFoundError:  # run from a checkout that is not installed
+    __version__ = "0+unknown"
+
+__all__ = [
+    "BatchResult",
+    "DegenerateError",
+    "InputError",
+    "Mechanism",
+    "MechanismError",
+    "Pose",
+    "PpsfdaError",
+    "Solution",
+    "__version__",
+    "load_mechanism",
+    "mechanism_from_arrays",
+    "mechanism_from_dict",
+    "solve",
+    "solve_batch",
+]

@@ -6,6 +6,21 @@ command line prints it on one line and exits with code 2.
 
 from __future__ import annotations
 
+from typing import Any
+
+from ppsfda_fast.generated.contracts import ECHO_CHARS
+
+
+def cut(text: str) -> str:
+    """``text`` for a message, cut to ``ECHO_CHARS`` characters (a 50 MB value must not
+    come back as a 50 MB line)."""
+    return text if len(text) <= ECHO_CHARS else f"{text[:ECHO_CHARS]}... ({len(text)} characters)"
+
+
+def shown(value: Any) -> str:
+    """``repr(value)``, cut (:func:`cut`)."""
+    return cut(repr(value))
+
 
 class PpsfdaError(ValueError):
     """Something ppsfda refuses; the message names the field."""

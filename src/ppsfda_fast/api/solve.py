@@ -110,7 +110,7 @@ def _compiled_solution(mech: Mechanism, inputs: np.ndarray, cga: bool) -> Soluti
         )
         for s in real
     ]
-    notes = [] if poses else ["no real assembly mode at these inputs"]
+    notes = [*mech.notes] + ([] if poses else ["no real assembly mode at these inputs"])
     return Solution(roots=f["roots"][0], poses=poses, method="cga" if cga else "universal", notes=notes, mechanism=mech)
 
 
@@ -138,7 +138,7 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
     code = int(modes.degenerate[0])
     if code in DEGENERATE_UNSOLVED:
         raise DegenerateError(f"{DEGENERATE_FIELDS[code]}: {DEGENERATE_TEXT[code]}")
-    notes = []
+    notes = [*mech.notes]
     if code == DEGENERATE_COPLANAR:
         notes.append(f"{DEGENERATE_TEXT[code]} ({int(modes.at_infinity[0])} of 8)")
     real = np.flatnonzero(modes.real[0])

@@ -14,6 +14,7 @@ from pathlib import Path
 import click
 import numpy as np
 
+from ppsfda_fast import __version__
 from ppsfda_fast.api.batch import CHUNK, as_inputs
 from ppsfda_fast.api.output import FIELDS, output_kind, parse_fields, write_batch
 from ppsfda_fast.api.solve import solve
@@ -37,6 +38,7 @@ LAZY_COMMANDS = {
 
 
 @click.group(cls=OneLineErrors, lazy_commands=LAZY_COMMANDS)
+@click.version_option(__version__, "--version", prog_name="ppsfda", message="%(prog)s %(version)s")
 def main() -> None:
     """Forward displacement analysis of 3-PPS parallel mechanisms (Huang, Ma, Su 2019)."""
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -28,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from ppsfda_fast.errors import MechanismError
-from ppsfda_fast.generated.contracts import MAX_MAGNITUDE
+from ppsfda_fast.errors import MechanismError, cut, shown
+from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, X_PERPENDICULAR_TOL
 from ppsfda_fast.model.frames import limb_frames
 
 _KEYS = {"name", "angle_unit", "length_unit", "actuated", "A", "Z", "X", "gamma", "d", "l", "t"}
@@ -52,12 +53,25 @@ class Mechanism:
     X: np.ndarray | None = None  # (3, 3) explicit x_i axes, else the default rule
     name: str = "mechanism"
     length_unit: str = ""  # the file's unit of length, for labels only ("" when not given)
+    notes: tuple[str, ...] = ()  # what was done to the data on the way in (an X re-orthogonalised)
     frames: np.ndarray = field(init=False, repr=False, compare=False)  # (3, 3, 3) rows x_i, y_i, z_i
     _axes: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)  # (w, z), from the frames
 
     def __post_init__(self) -> None:
+        """Validated as a file is: three base points, three non-zero axes (normalised), a
+        proper triangle of sides, three angles, and ``X`` (if given) perpendicular to ``Z``."""
         if self.actuated not in ACTUATED:
-            raise MechanismError(f"actuated: must be 'l' or 't', got {self.actuated!r}")
+            raise MechanismError(f"actuated: must be 'l' or 't', got {shown(self.actuated)}")
+        object.__setattr__(self, "A", _matrix(self.A, "A"))
+        object.__setattr__(self, "Z", _unit_rows(_matrix(self.Z, "Z"), "Z"))
+        object.__setattr__(self, "gamma", _vector(self.gamma, "gamma", positive=False))
+        object.__setattr__(self, "d", _triangle(_vector(self.d, "d", positive=True)))
+        if self.inputs is not None:
+            object.__setattr__(self, "inputs", _vector(self.inputs, self.actuated, positive=False))
+        if self.X is not None:
+            X, notes = _perpendicular(_unit_rows(_matrix(self.X, "X"), "X"), self.Z)
+            object.__setattr__(self, "X", X)
+            object.__setattr__(self, "notes", (*self.notes, *notes))
         object.__setattr__(self, "frames", limb_frames(self.Z, self.X))
         x, y, z = self.frames[:, 0], self.frames[:, 1], self.frames[:, 2]
         w = np.cos(self.gamma)[:, None] * x + np.sin(self.gamma)[:, None] * y
@@ -102,13 +116,13 @@ class Mechanism:
 
 def _number(value: Any, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise MechanismError(f"{name}: expected a number, got {type(value).__name__} {value!r}")
+        raise MechanismError(f"{name}: expected a number, got {type(value).__name__} {shown(value)}")
     try:
         out = float(value)
     except OverflowError:  # an integer beyond the range of float
         out = math.inf
     if not math.isfinite(out):
-        raise MechanismError(f"{name}: must be finite, got {value!r:.40}")
+        raise MechanismError(f"{name}: must be finite, got {shown(value)}")
     if abs(out) > MAX_MAGNITUDE:
         raise MechanismError(
             f"{name}: must be at most {MAX_MAGNITUDE:g} in magnitude (its square would overflow "
@@ -119,7 +133,7 @@ def _number(value: Any, name: str) -> float:
 
 def _vector(value: Any, name: str, positive: bool) -> np.ndarray:
     if not isinstance(value, list | tuple | np.ndarray) or len(value) != 3:
-        raise MechanismError(f"{name}: expected a list of 3 numbers, got {value!r}")
+        raise MechanismError(f"{name}: expected a list of 3 numbers, got {shown(value)}")
     out = np.array([_number(v, f"{name}[{i}]") for i, v in enumerate(value)])
     if positive:
         for i, v in enumerate(out):
@@ -130,7 +144,7 @@ def _vector(value: Any, name: str, positive: bool) -> np.ndarray:
 
 def _matrix(value: Any, name: str) -> np.ndarray:
     if not isinstance(value, list | tuple | np.ndarray) or len(value) != 3:
-        raise MechanismError(f"{name}: expected 3 rows of 3 numbers, got {value!r}")
+        raise MechanismError(f"{name}: expected 3 rows of 3 numbers, got {shown(value)}")
     return np.array([_vector(row, f"{name}[{i}]", positive=False) for i, row in enumerate(value)])
 
 
@@ -147,6 +161,25 @@ def _unit_rows(m: np.ndarray, name: str) -> np.ndarray:
     return out
 
 
+def _perpendicular(X: np.ndarray, Z: np.ndarray) -> tuple[np.ndarray, list[str]]:
+    """Unit ``X`` rows made exactly perpendicular to the unit ``Z`` rows when they are so to
+    ``X_PERPENDICULAR_TOL`` (an ``X`` typed to 6 decimals), with a note; refused beyond."""
+    out, notes = X.copy(), []
+    for i in range(3):
+        dot = float(X[i] @ Z[i])
+        if abs(dot) > X_PERPENDICULAR_TOL:
+            raise MechanismError(
+                f"X[{i}]: not perpendicular to Z[{i}] (dot product {dot:.3g}; at most {X_PERPENDICULAR_TOL:g} "
+                "is re-orthogonalised)"
+            )
+        if dot != 0.0:
+            row = X[i] - dot * Z[i]
+            out[i] = row / np.linalg.norm(row)
+        if abs(dot) > 8 * np.finfo(float).eps:  # more than the rounding of two unit vectors
+            notes.append(f"X[{i}] was {abs(dot):.2g} from perpendicular to Z[{i}]: re-orthogonalised")
+    return out, notes
+
+
 def _triangle(d: np.ndarray) -> np.ndarray:
     """``d`` when the sides make a proper triangle; the platform's joints are never collinear."""
     for k, name in enumerate(("d1", "d2", "d3")):
@@ -159,49 +192,86 @@ def _triangle(d: np.ndarray) -> np.ndarray:
 
 
 def mechanism_from_dict(data: dict[str, Any], name: str = "mechanism") -> Mechanism:
-    """Build and validate a :class:`Mechanism` from the TOML format of geometry.md."""
-    unknown = sorted(set(data) - _KEYS)
+    """Build and validate a :class:`Mechanism` from a dict in the file format
+    (``docs/mechanism-format.md``): the keys ``A``, ``Z``, ``gamma``, ``d`` and optionally
+    ``X``, ``angle_unit`` (``"deg"``, the default, or ``"rad"``), ``actuated``, ``l`` or
+    ``t``, ``name``, ``length_unit``.  Refuses what a file would be refused for."""
+    if not isinstance(data, dict):
+        raise MechanismError(f"mechanism: expected a table of keys, got {type(data).__name__}")
+    unknown = sorted(set(data) - _KEYS, key=str)
     if unknown:
-        key = unknown[0] if unknown[0].isprintable() else repr(unknown[0])
+        key = cut(unknown[0] if isinstance(unknown[0], str) and unknown[0].isprintable() else repr(unknown[0]))
         raise MechanismError(f"{key}: unknown key (allowed: {', '.join(sorted(_KEYS))})")
     for key in ("A", "Z", "gamma", "d"):
         if key not in data:
             raise MechanismError(f"{key}: missing")
     unit = data.get("angle_unit", "deg")
     if not isinstance(unit, str) or unit not in _ANGLE_UNITS:
-        raise MechanismError(f"angle_unit: must be 'deg' or 'rad', got {unit!r}")
+        raise MechanismError(f"angle_unit: must be 'deg' or 'rad', got {shown(unit)}")
     actuated = data.get("actuated", "l")
     if (
         not isinstance(actuated, str) or actuated not in ACTUATED
     ):  # checked here too: the message below needs a valid value
-        raise MechanismError(f"actuated: must be 'l' or 't', got {actuated!r}")
+        raise MechanismError(f"actuated: must be 'l' or 't', got {shown(actuated)}")
     idle = "t" if actuated == "l" else "l"
     if idle in data:
         raise MechanismError(f'{idle}: given, but the actuated joints are {actuated} (set actuated = "{idle}")')
     label = data.get("name", name)
     if not isinstance(label, str):
-        raise MechanismError(f"name: expected a string, got {label!r}")
+        raise MechanismError(f"name: expected a string, got {shown(label)}")
     length_unit = data.get("length_unit", "")
     if not isinstance(length_unit, str) or len(length_unit) > 16 or "\n" in length_unit:
-        raise MechanismError(f'length_unit: expected a short name such as "mm", got {length_unit!r:.40}')
-    Z = _unit_rows(_matrix(data["Z"], "Z"), "Z")
-    X = None
-    if "X" in data:
-        X = _unit_rows(_matrix(data["X"], "X"), "X")
-        for i in range(3):
-            if abs(X[i] @ Z[i]) > 1e-9:
-                raise MechanismError(f"X[{i}]: not perpendicular to Z[{i}] (dot product {X[i] @ Z[i]:.3g})")
+        raise MechanismError(f'length_unit: expected a short name such as "mm", got {shown(length_unit)}')
     mech = Mechanism(
         A=_matrix(data["A"], "A"),
-        Z=Z,
+        Z=_matrix(data["Z"], "Z"),
         gamma=_vector(data["gamma"], "gamma", positive=False) * _ANGLE_UNITS[unit],
         d=_triangle(_vector(data["d"], "d", positive=True)),
         actuated=actuated,
-        X=X,
+        X=_matrix(data["X"], "X") if "X" in data else None,
         name=label,
         length_unit=length_unit,
     )
     return mech.with_inputs(data[actuated]) if actuated in data else mech
+
+
+def mechanism_from_arrays(
+    A: Any,
+    Z: Any,
+    gamma: Any,
+    d: Any,
+    *,
+    angle_unit: str,
+    inputs: Any = None,
+    actuated: str = "l",
+    X: Any = None,
+    name: str = "mechanism",
+    length_unit: str = "",
+) -> Mechanism:
+    """A :class:`Mechanism` from arrays (lists, tuples or NumPy): base points ``A`` and axes
+    ``Z`` (3, 3), angles ``gamma`` (3,) in ``angle_unit`` (``"deg"`` or ``"rad"``: required,
+    so that no angle is read in the wrong unit), sides ``d`` (3,), and optionally the
+    actuated joints' ``inputs``, ``X``.  Validated exactly as a file is."""
+    data: dict[str, Any] = {
+        "A": _listed(A),
+        "Z": _listed(Z),
+        "gamma": _listed(gamma),
+        "d": _listed(d),
+        "angle_unit": angle_unit,
+        "actuated": actuated,
+        "name": name,
+        "length_unit": length_unit,
+    }
+    if X is not None:
+        data["X"] = _listed(X)
+    if inputs is not None:
+        data[actuated if actuated in ACTUATED else "l"] = _listed(inputs)
+    return mechanism_from_dict(data, name)
+
+
+def _listed(value: Any) -> Any:
+    """NumPy arrays as nested lists of Python floats (what the validators read)."""
+    return np.asarray(value).tolist() if isinstance(value, np.ndarray) else value
 
 
 def load_mechanism(source: str | Path) -> Mechanism:
@@ -211,13 +281,19 @@ def load_mechanism(source: str | Path) -> Mechanism:
         name = str(source)
     else:
         path = Path(source)
+        if not path.exists() and not path.suffix and os.sep not in str(source):
+            raise MechanismError(
+                f"{cut(str(source))}: no such file, and not a built-in example (built-ins: {', '.join(BUILTIN_EXAMPLES)})"
+            )
         try:
-            text = path.read_text(encoding="utf-8")
+            text = path.read_text(encoding="utf-8-sig")
         except (OSError, UnicodeDecodeError) as exc:
             raise MechanismError(f"{path}: cannot read ({exc.__class__.__name__}: {exc})") from None
         name = path.stem
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise MechanismError(f"{name}: not valid TOML ({exc})") from None
+        raise MechanismError(f"{name}: not valid TOML ({cut(str(exc))})") from None
+    except RecursionError:
+        raise MechanismError(f"{name}: not a mechanism file (values nested too deeply)") from None
     return mechanism_from_dict(data, name)
