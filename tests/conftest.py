@@ -1,14 +1,23 @@
-"""Shared fixtures: the repository root and exact random design points."""
+"""Fixtures and the markers of the layers.
+
+The tests are grouped by layer (docs/architecture.md, "Tests by layer"):
+``tests/runtime`` and ``tests/c`` need the runtime (``pip install ".[test]"``) and gcc;
+``tests/derive`` (marker ``derive``) needs the ``[derive]`` extra; ``tests/tools``
+(marker ``tools``) the tools.  The markers are set here from the folder, so
+``-m "not derive and not tools"`` deselects them.  Shared helpers live in
+``tests/helpers``, never in a test module.
+"""
 
 from __future__ import annotations
 
-import random
-from fractions import Fraction
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+TESTS = ROOT / "tests"
+#: folder -> marker of its tests (runtime and c have none: they run everywhere)
+LAYERS = {"runtime": None, "c": None, "derive": pytest.mark.derive, "tools": pytest.mark.tools}
 
 
 @pytest.fixture(scope="session")
@@ -16,18 +25,14 @@ def root() -> Path:
     return ROOT
 
 
-def rational_angle(rng: random.Random) -> tuple[Fraction, Fraction]:
-    """``(cos, sin)`` of an angle, exactly rational: ``u = tan(gamma/2)``."""
-    u = Fraction(rng.randint(-40, 40), rng.randint(1, 20))
-    return (1 - u * u) / (1 + u * u), 2 * u / (1 + u * u)
-
-
-def random_paper_design(rng: random.Random) -> dict[str, list[Fraction]]:
-    """A random paper-base design with exact rational ``d, c, s, l``."""
-    angles = [rational_angle(rng) for _ in range(3)]
-    return {
-        "d": [Fraction(rng.randint(20, 200), 10) for _ in range(3)],
-        "c": [a[0] for a in angles],
-        "s": [a[1] for a in angles],
-        "l": [Fraction(rng.randint(5, 150), 10) for _ in range(3)],
-    }
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        try:
+            parts = item.path.resolve().relative_to(TESTS).parts
+        except ValueError:
+            continue  # a test outside tests/ (given on the command line): no layer
+        if len(parts) < 2 or parts[0] not in LAYERS:
+            raise pytest.UsageError(f"{item.nodeid}: a test belongs in one of tests/{{{', '.join(LAYERS)}}}/")
+        marker = LAYERS[parts[0]]
+        if marker is not None:
+            item.add_marker(marker)

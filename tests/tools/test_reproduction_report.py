@@ -1,13 +1,24 @@
-"""docs/paper-reproduction.md is what derive/reproduction.py computes (timings aside)."""
+"""docs/paper-reproduction.md is what ppsfda_tools.reproduction computes (timings aside).
+
+The report runs the derivation (the appendix diff): it needs the ``[derive]`` extra and
+skips without it.
+"""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from derive.paper.appendix import derived_octic
-from derive.paper.tables import CLAIMED_TIMINGS, TABLE2, TABLE3
-from ppsfda_tools.reproduction import (
+from ppsfda_fast import load_mechanism
+from ppsfda_fast.generated.contracts import SIDES
+
+pytest.importorskip("sympy")
+pytest.importorskip("galgebra")
+
+from derive.paper.appendix import derived_octic  # noqa: E402
+from derive.paper.tables import CLAIMED_TIMINGS, TABLE2, TABLE3  # noqa: E402
+from ppsfda_tools.reproduction import (  # noqa: E402
     REPORT,
     TIMINGS_BEGIN,
     TIMINGS_END,
@@ -18,7 +29,6 @@ from ppsfda_tools.reproduction import (
     report,
     strip_timings,
 )
-from ppsfda_fast import load_mechanism
 
 
 @pytest.fixture(scope="module")
@@ -59,10 +69,33 @@ def _misprints(table) -> dict[int, list[int]]:
     return {r.index: list(r.misprinted) for r in cmp.rows if r.misprinted}
 
 
+#: A REGRESSION PIN, not an oracle: the misprinted entries of each table as
+#: ``compare_table`` found them (row -> entries; 0 = t2, then B1 x, y, z (1-3), B2 (4-6),
+#: B3 (7-9)).  The rows are checked independently in
+#: test_pinned_misprinted_rows_are_the_rows_violating_the_constraints.
+PINNED_MISPRINTS = {"Table 2": {1: [0, 4]}, "Table 3": {1: [1, 9], 2: [1, 9], 5: [1, 9], 6: [1, 9]}}
+
+
 def test_table_misprints_are_the_known_ones():
-    # entries: 0 = t2, then B1 x, y, z (1-3), B2 (4-6), B3 (7-9)
-    assert _misprints(TABLE2) == {1: [0, 4]}
-    assert _misprints(TABLE3) == {1: [1, 9], 2: [1, 9], 5: [1, 9], 6: [1, 9]}
+    assert _misprints(TABLE2) == PINNED_MISPRINTS["Table 2"]
+    assert _misprints(TABLE3) == PINNED_MISPRINTS["Table 3"]
+
+
+def _printed_row_violation(table, row) -> float:
+    """How far the printed row is from a pose, from its numbers alone: the sides against
+    ``d``, each B_i's distance from line i, and t2 against B2's travel along line 2."""
+    mech = load_mechanism(table.example)
+    P, u = mech.lines()
+    B = np.array(row.B)
+    sides = [abs(np.linalg.norm(B[i] - B[j]) - mech.d[k]) for k, (i, j) in enumerate(SIDES)]
+    off_line = [np.linalg.norm((B[i] - P[i]) - ((B[i] - P[i]) @ u[i]) * u[i]) for i in range(3)]
+    return max(*sides, *off_line, abs((B[1] - P[1]) @ u[1] - row.t2))
+
+
+@pytest.mark.parametrize("table", [TABLE2, TABLE3], ids=lambda t: t.name)
+def test_pinned_misprinted_rows_are_the_rows_violating_the_constraints(table):
+    violating = {k for k, row in enumerate(table.rows, 1) if _printed_row_violation(table, row) > table.tolerance}
+    assert violating == set(PINNED_MISPRINTS[table.name])
 
 
 def test_example_listings():
@@ -73,4 +106,5 @@ def test_example_listings():
     assert not printed.t2_column and printed.comparison.within < 40
     best = max(listings.values(), key=lambda x: x.comparison.within)
     assert (best.d, best.l) == ((8.0, 10.0, 10.0), (10.0, 8.0, 10.0)) and best.t2_column
-    assert best.comparison.within == 72
+    # every entry of Table 3 but the pinned misprints: 8 rows of 10, less 8
+    assert best.comparison.within == 10 * len(TABLE3.rows) - sum(map(len, PINNED_MISPRINTS["Table 3"].values()))

@@ -1,52 +1,23 @@
-"""generated/ is an artefact of the derivation: drift, determinism, C against NumPy."""
+"""The generated C headers compiled by gcc: the octics against their NumPy twins, and
+contracts.h against contracts.py; and the argument names of every generated function.
+
+These need gcc and generated/ only (not the derivation).
+"""
 
 from __future__ import annotations
 
 import ctypes
 import inspect
-import os
 import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from derive.emit.render import diff_tree
-from derive.emit.targets import generated_files
 from ppsfda_fast.generated import cga_octic, contracts, universal_octic
+from tests.helpers.tolerances import C_HEADER_TOL
 
 GENERATED_MODULES = {"cga_octic": cga_octic, "universal_octic": universal_octic}
-
-
-@pytest.fixture(scope="module")
-def derived(tmp_path_factory):
-    """The derivation run now, written to a temporary folder."""
-    out = tmp_path_factory.mktemp("generated")
-    subprocess.run([sys.executable, "-m", "derive", "--out", str(out)], check=True, capture_output=True,
-                   env={**os.environ, "PYTHONHASHSEED": "12345"})
-    return out
-
-
-def test_generated_has_not_drifted(root, derived):
-    files = {p.name: p.read_text() for p in derived.iterdir() if p.is_file()}
-    diff = diff_tree(files, root / "generated")
-    assert not diff, "generated/ differs from the derivation; run `make derive`:\n" + diff
-
-
-def test_derivation_is_deterministic(derived):
-    """In-process (another hash seed) the bytes equal those of the subprocess run."""
-    for name, text in generated_files().items():
-        assert (derived / name).read_bytes() == text.encode("utf-8"), name
-
-
-def test_every_generated_file_has_a_do_not_edit_header(root):
-    for path in sorted((root / "generated").iterdir()):
-        if path.is_file():
-            head = path.read_text().splitlines()[:3]
-            assert "DO NOT EDIT" in head[0] and "make derive" in head[0], path
-            assert "derive/emit/templates/" in head[1], path
-            assert "Operation count:" in head[2], path
 
 
 def _c_wrapper(module_name: str, module) -> tuple[str, dict[str, tuple[int, int]]]:
@@ -83,7 +54,7 @@ def test_c_header_agrees_with_numpy(root, tmp_path, module_name):
             out = np.zeros(expected.size)
             fn(x.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), out.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
             scale = np.max(np.abs(expected))
-            assert np.max(np.abs(out - expected)) <= 1e-12 * scale, (name, x)
+            assert np.max(np.abs(out - expected)) <= C_HEADER_TOL * scale, (name, x)
 
 
 def test_contract_arguments_are_the_generated_signatures():

@@ -7,12 +7,11 @@ import numpy as np
 import pytest
 
 from ppsfda_fast import load_mechanism
-from ppsfda_fast.engine import compiled, kantorovich
+from ppsfda_fast.engine import kantorovich
 from ppsfda_fast.engine.modes import find_modes
-from ppsfda_fast.generated.contracts import PATH_DIRECT
 from ppsfda_fast.engine.precondition import precondition
-
-ENGINES = ["numpy", "compiled"] if compiled.AVAILABLE else ["numpy"]
+from ppsfda_fast.generated.contracts import PATH_DIRECT
+from tests.helpers.mechanisms import ENGINES, finder
 
 #: a random design of the sweep (seed 11, row 16633): besides 2 real modes it has a complex
 #: pair whose t2 has |Im| = 2.9e-8, decided on the direct path; reported as real, it would
@@ -31,8 +30,7 @@ TINY_PAIR = (
 @pytest.mark.parametrize("engine", ENGINES)
 def test_complex_pair_with_a_tiny_imaginary_part_is_not_real(engine):
     P, u, d = TINY_PAIR
-    solver = compiled.find_modes_compiled if engine == "compiled" else find_modes
-    modes = solver(P[None], u[None], d[None])
+    modes = finder(engine)(P[None], u[None], d[None])
     assert modes.path[0] == PATH_DIRECT  # decided by the balls, not sent to the exact path
     assert modes.n_real[0] == 2
     pair = modes.roots[0, ~modes.real[0]]

@@ -1,4 +1,4 @@
-"""The msolve oracle itself (tests/msolve_reference.py), on cases with known answers."""
+"""The msolve oracle itself (tests/helpers/msolve_reference.py), on cases with known answers."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from tests import msolve_reference as mr
+from tests.helpers import msolve_reference as mr
 
 pytestmark = pytest.mark.skipif(
     mr.MSOLVE is None,

@@ -1,6 +1,6 @@
-"""The reproducers of the issue "No silent misses", through every door: the table and
-the JSON of ``ppsfda solve``, ``--certify``, ``solve_batch`` on both engines, ``batch``
-and ``track``.  Before the fix each gave a wrong answer without a warning."""
+"""Hard inputs (the reproducers of the issue "No silent misses") through every interface:
+the table and the JSON of ``ppsfda solve``, ``--certify``, ``solve_batch`` on both
+engines, ``batch`` and ``track``.  Before the fix each gave a wrong answer without a warning."""
 
 from __future__ import annotations
 
@@ -11,11 +11,10 @@ import pytest
 from click.testing import CliRunner
 
 from ppsfda_fast import load_mechanism
-from ppsfda_fast.engine import compiled
 from ppsfda_fast.api.batch import solve_batch
 from ppsfda_fast.cli.main import main
-
-ENGINES = ["numpy", "compiled"] if compiled.AVAILABLE else ["numpy"]
+from ppsfda_fast.generated.contracts import RESIDUAL_GOAL
+from tests.helpers.mechanisms import ENGINES
 
 LONG_RAILS = """A = [[-10, 0, 0], [0, -10, 0], [0, 0, -10]]
 Z = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
@@ -59,11 +58,11 @@ def test_solve_table_and_json(tmp_path, name, inputs, count, certify):
     args = [path_of(name, tmp_path), *(["--l", *inputs] if inputs else []), *(["--certify"] if certify else [])]
     table = run("solve", *args)
     assert f": {count} real assembly mode(s)" in table.splitlines()[0]
-    assert "singular" not in table and "undecided" not in table
+    assert "singular configuration" not in table and "undecided" not in table
     result = json.loads(run("solve", *args, "--json"))
     assert len(result["solutions"]) == count
     assert result["certified"] is certify and result["singular"] is False
-    assert max(s["residual"] for s in result["solutions"]) < 1e-12
+    assert max(s["residual"] for s in result["solutions"]) < RESIDUAL_GOAL
 
 
 @pytest.mark.parametrize("engine", ENGINES)

@@ -41,9 +41,9 @@ import pytest
 from click.testing import CliRunner
 
 from ppsfda_fast.cli.main import main
+from ppsfda_fast.engine.cga_path import METHODS
 from ppsfda_fast.model.frames import limb_frames
 from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES, Mechanism, MechanismError, load_mechanism, mechanism_from_dict
-from ppsfda_fast.engine.cga_path import METHODS
 
 SEED = 20190606
 CLI_CASES = 2000
@@ -92,7 +92,7 @@ def toml_value(value: Any) -> str:
         return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf") if math.isinf(value) else repr(value)
     if isinstance(value, str):
         return json.dumps(value)  # JSON's escapes are TOML's
-    if isinstance(value, (datetime.date, datetime.time)):
+    if isinstance(value, datetime.date | datetime.time):
         return value.isoformat()
     if isinstance(value, list):
         return "[" + ", ".join(toml_value(v) for v in value) + "]"
@@ -153,7 +153,7 @@ def _element(rng: random.Random, data: dict[str, Any]) -> str:
 def _scaled(value: Any, factor: float) -> Any:
     if isinstance(value, list):
         return [_scaled(v, factor) for v in value]
-    return value * factor if isinstance(value, (int, float)) and not isinstance(value, bool) else value
+    return value * factor if isinstance(value, int | float) and not isinstance(value, bool) else value
 
 
 def _scale_key(rng: random.Random, data: dict[str, Any]) -> str:
@@ -234,7 +234,7 @@ def _axes(rng: random.Random, data: dict[str, Any]) -> str:
     elif kind == "parallel":
         Z = [copy.deepcopy(Z[0]) for _ in range(3)]
     elif kind == "coplanar":
-        Z[2] = [a + b for a, b in zip(Z[0], Z[1])] if all(isinstance(v, (int, float)) for v in Z[0] + Z[1]) else Z[2]
+        Z[2] = [a + b for a, b in zip(Z[0], Z[1])] if all(isinstance(v, int | float) for v in Z[0] + Z[1]) else Z[2]
     else:
         Z[row] = _scaled(Z[(row + 1) % 3], -1.0)
     data["Z"] = Z
@@ -357,7 +357,7 @@ def _numbers(value: Any) -> list[float]:
         return [x for v in value for x in _numbers(v)]
     if isinstance(value, dict):
         return [x for v in value.values() for x in _numbers(v)]
-    return [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else []
+    return [value] if isinstance(value, int | float) and not isinstance(value, bool) else []
 
 
 def run_case(case: Case, path: Path) -> list[str]:
@@ -514,7 +514,7 @@ def test_loader_fuzz(tmp_path: Path) -> None:
             data[rng.choice(sorted(data) or ["d"])] = rng.choice([None, (1, 2, 3), ((0, 0, 1),) * 3])
             done.append("python value")
         problems = load_problems(partial(mechanism_from_dict, data, "fuzz"))
-        if all(isinstance(v, (str, int, float, bool, list, dict, datetime.date, datetime.time)) for v in data.values()):
+        if all(isinstance(v, str | int | float | bool | list | dict | datetime.date | datetime.time) for v in data.values()):
             path = tmp_path / "fuzz.toml"
             path.write_text(toml_text(data), encoding="utf-8")
             problems += load_problems(partial(load_mechanism, path))

@@ -7,11 +7,11 @@ import pytest
 from click.testing import CliRunner
 
 from ppsfda_fast import load_mechanism, solve
-from ppsfda_fast.engine import compiled
 from ppsfda_fast.api.batch import solve_batch
 from ppsfda_fast.cli.main import main
-
-needs_compiled = pytest.mark.skipif(not compiled.AVAILABLE, reason="the C extension is not built")
+from ppsfda_fast.generated.contracts import MATCH_TOL, RESIDUAL_GOAL
+from ppsfda_fast.model.mechanism import mechanism_from_dict
+from tests.helpers.mechanisms import needs_compiled, random_mechanism
 
 
 def _inputs(name: str, n: int, seed: int) -> tuple:
@@ -20,8 +20,8 @@ def _inputs(name: str, n: int, seed: int) -> tuple:
 
 
 def _same_roots(a: np.ndarray, b: np.ndarray) -> bool:
-    """Equal as multisets, each root to 1e-9 relative."""
-    return all(np.min(np.abs(b - r)) <= 1e-9 * max(1.0, abs(r)) for r in a)
+    """Equal as multisets, each root to ``MATCH_TOL`` relative."""
+    return all(np.min(np.abs(b - r)) <= MATCH_TOL * max(1.0, abs(r)) for r in a)
 
 
 @needs_compiled
@@ -32,18 +32,15 @@ def test_compiled_and_numpy_agree(name):
     b = solve_batch(mech, inputs, engine="numpy")
     np.testing.assert_array_equal(a.n_real, b.n_real)
     scale = np.nanmax(np.abs(b.t))
-    np.testing.assert_allclose(a.t, b.t, rtol=0, atol=1e-9 * scale, equal_nan=True)
-    np.testing.assert_allclose(a.B, b.B, rtol=0, atol=1e-9 * scale, equal_nan=True)
+    np.testing.assert_allclose(a.t, b.t, rtol=0, atol=MATCH_TOL * scale, equal_nan=True)
+    np.testing.assert_allclose(a.B, b.B, rtol=0, atol=MATCH_TOL * scale, equal_nan=True)
     for ra, rb in zip(a.roots, b.roots):
         assert _same_roots(ra, rb)
-    assert np.nanmax(a.residual) < 1e-12 * scale
+    assert np.nanmax(a.residual) < RESIDUAL_GOAL * scale
 
 
 @needs_compiled
 def test_compiled_on_random_mechanisms_agrees_with_numpy():
-    from test_universal import random_mechanism  # noqa: PLC0415 (a test helper)
-    from ppsfda_fast.model.mechanism import mechanism_from_dict
-
     rng = np.random.default_rng(8)
     for _ in range(30):
         data, _ = random_mechanism(rng, rng.choice(["l", "t"]), bool(rng.integers(2)))
@@ -52,7 +49,7 @@ def test_compiled_on_random_mechanisms_agrees_with_numpy():
         a = solve_batch(mech, inputs, engine="compiled")
         b = solve_batch(mech, inputs, engine="numpy")
         np.testing.assert_array_equal(a.n_real, b.n_real)
-        np.testing.assert_allclose(a.B, b.B, rtol=0, atol=1e-9 * np.nanmax(np.abs(b.B)), equal_nan=True)
+        np.testing.assert_allclose(a.B, b.B, rtol=0, atol=MATCH_TOL * np.nanmax(np.abs(b.B)), equal_nan=True)
 
 
 def test_batch_rows_equal_single_solves():
@@ -61,7 +58,7 @@ def test_batch_rows_equal_single_solves():
     for row, values in enumerate(inputs):
         single = solve(mech, values)
         assert batch.n_real[row] == len(single.poses)
-        np.testing.assert_allclose(batch.B[row, : len(single.poses)], [p.B for p in single.poses], atol=1e-9)
+        np.testing.assert_allclose(batch.B[row, : len(single.poses)], [p.B for p in single.poses], atol=MATCH_TOL)
         assert np.all(np.isnan(batch.t[row, len(single.poses):]))
 
 

@@ -10,11 +10,12 @@ from __future__ import annotations
 import random
 
 import numpy as np
-import sympy as sp
+import pytest
 
 from ppsfda_fast.generated import cga_octic as generated
+from tests.helpers.mechanisms import random_paper_design
 
-from conftest import random_paper_design
+sp = pytest.importorskip("sympy")
 
 t1, t2, t3 = sp.symbols("t1 t2 t3")
 

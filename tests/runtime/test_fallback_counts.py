@@ -16,12 +16,11 @@ import pytest
 
 from ppsfda_fast import load_mechanism
 from ppsfda_fast.engine import compiled
+from ppsfda_fast.generated.contracts import MATCH_TOL, PATH_BRANCHES, PATH_DIRECT, PATH_EXACT
 from ppsfda_tools.bench import random_inputs
-from ppsfda_fast.engine.modes import find_modes
-from ppsfda_fast.generated.contracts import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT
 from ppsfda_tools.sweep import DRAWS, decode, problems, solve_rows
+from tests.helpers.mechanisms import ENGINES, finder
 
-ENGINES = ["numpy", "compiled"] if compiled.AVAILABLE else ["numpy"]
 #: the largest share of Example 1 rows allowed off the direct path
 EXAMPLE1_SHARE = 1e-3
 #: the largest shares of random designs allowed to need every branch, or the exact path
@@ -41,8 +40,7 @@ def test_example1_rows_stay_on_the_direct_path(engine, inputs):
     n = 20_000
     x = random_inputs(mech, n) if inputs == "bench" else np.random.default_rng(1).uniform(0, 18, (n, 3))
     P, u = mech.lines(x)
-    solver = compiled.find_modes_compiled if engine == "compiled" else find_modes
-    modes = solver(P, u, np.broadcast_to(mech.d, (n, 3)))
+    modes = finder(engine)(P, u, np.broadcast_to(mech.d, (n, 3)))
     seen = counts(modes.path)
     assert seen["branches"] + seen["exact"] <= EXAMPLE1_SHARE * n, seen
     assert not modes.undecided.any()
@@ -74,4 +72,4 @@ def test_both_engines_decide_the_same_rows_the_same_way():
         ta, tb = a.passive[k, a.real[k]], b.passive[k, b.real[k]]
         scale = max(np.abs(d[k]).max(), np.abs(ta).max(initial=0.0))
         for mode in ta:
-            assert np.min(np.abs(tb - mode).max(axis=1)) <= 1e-9 * scale
+            assert np.min(np.abs(tb - mode).max(axis=1)) <= MATCH_TOL * scale

@@ -122,7 +122,7 @@ Poly = dict[Monomial, Fraction]
 
 
 def _exact(x) -> Fraction:
-    if isinstance(x, (Fraction, int)) and not isinstance(x, bool):
+    if isinstance(x, Fraction | int) and not isinstance(x, bool):
         return Fraction(x)
     if isinstance(x, Rational):
         return Fraction(x.numerator, x.denominator)
@@ -384,7 +384,7 @@ def solve(P, u, d, *, precision: int = 128, max_precision: int = 2048, timeout: 
     if degree > 8 or distinct > degree or len(boxes) > distinct:
         raise MsolveError(f"impossible counts from msolve: degree {degree}, distinct {distinct}, real {len(boxes)}")
     mids = [tuple((lo + hi) / 2 for lo, hi in box) for box in boxes]
-    for box, mid in zip(boxes, mids):
+    for mid in mids:
         for k, f in enumerate(polys):
             val, mag = _eval(f, mid)
             if abs(val) > Fraction(1, 2**40) * max(mag, Fraction(1)):

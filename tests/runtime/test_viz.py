@@ -1,4 +1,4 @@
-"""Issue 7: plot, track and map (the commands and the functions under them)."""
+"""Plot, track and map: the commands and the functions under them (plots need matplotlib)."""
 
 from __future__ import annotations
 
@@ -12,11 +12,26 @@ from click.testing import CliRunner
 from ppsfda_fast import load_mechanism, solve
 from ppsfda_fast.api import track as track_module
 from ppsfda_fast.api.track import read_trajectory, track
-from ppsfda_fast.cli.viz_commands import map_command, plot_command, track_command
 from ppsfda_fast.api.workmap import count_map, parse_range, save_npz
+from ppsfda_fast.cli.viz_commands import map_command, plot_command, track_command
+from ppsfda_fast.generated.contracts import MATCH_TOL
 
 #: example1 with l2 = l3 = 5: two real modes meet and leave between l1 = 13.09 and 13.10
 FOLD_PATH = np.column_stack([np.linspace(12.9, 13.2, 31), np.full(31, 5.0), np.full(31, 5.0)])
+
+
+#: how a track's early warning of a fold begins (it does not stop the tracking)
+APPROACHING = "approaching a fold"
+
+
+def warnings(events: dict[int, str]) -> dict[int, str]:
+    """The early warnings among a track's events."""
+    return {k: e for k, e in events.items() if e.startswith(APPROACHING)}
+
+
+def stops(events: dict[int, str]) -> dict[int, str]:
+    """A track's events other than the early warnings (folds, singular steps)."""
+    return {k: e for k, e in events.items() if not e.startswith(APPROACHING)}
 
 
 def png_size(path) -> tuple[int, int]:
@@ -62,7 +77,7 @@ def test_far_from_singularities_one_mode_small_steps():
     assert steps.max() < 0.05
     assert np.all(tr.cond < 10)
     for k in (0, 19, 20, 30):
-        assert nearest_solved(mech, FOLD_PATH[k], tr.B[k]) < 1e-9
+        assert nearest_solved(mech, FOLD_PATH[k], tr.B[k]) < MATCH_TOL
 
 
 def test_start_pose_picks_the_nearest_mode():
@@ -81,7 +96,8 @@ def test_fold_is_reported_at_the_step_where_the_mode_leaves(start):
     drop = next(k for k in range(1, len(counts)) if counts[k] < counts[k - 1])
     assert (counts[drop - 1], counts[drop]) == (4, 2)
     tr = track(mech, FOLD_PATH, start_index=start)
-    assert list(tr.events) == [drop] and tr.events[drop].startswith("fold between steps")
+    assert list(stops(tr.events)) == [drop] and tr.events[drop].startswith("fold between steps")
+    assert all(k < drop for k in warnings(tr.events))  # an 'approaching a fold' warning comes before it
     assert tr.lost_at == drop
     assert np.isnan(tr.B[drop:]).all() and np.isfinite(tr.B[:drop]).all()
 
@@ -90,7 +106,7 @@ def test_ill_conditioned_jacobian_is_marked_singular(monkeypatch):
     """Just before the fold the Jacobian's condition number climbs (about 34, then 67)."""
     monkeypatch.setattr(track_module, "COND_TOL", 50.0)
     tr = track(load_mechanism("example1"), FOLD_PATH, start_index=0)
-    assert list(tr.events) == [19, 20]
+    assert list(stops(tr.events)) == [19, 20]
     assert tr.events[19].startswith("singular: the constraint Jacobian")
 
 
@@ -134,7 +150,7 @@ def test_commands_write_their_files(tmp_path):
     assert result.exit_code == 0, result.output
     assert "step 20: fold" in result.output
     doc = json.loads(out.read_text())
-    assert doc["lost_at"] == 20 and [e["index"] for e in doc["events"]] == [20]
+    assert doc["lost_at"] == 20 and [e["index"] for e in doc["events"] if not e["event"].startswith(APPROACHING)] == [20]
     step = doc["steps"][3]
     assert set(step) >= {"index", "inputs", "t", "l", "B", "event"} and step["event"] is None
     assert np.allclose(step["inputs"], FOLD_PATH[3]) and np.array(step["B"]).shape == (3, 3)
@@ -194,4 +210,4 @@ def test_track_with_actuated_t(tmp_path):
     assert tr.events == {} and np.allclose(tr.t, path)
     assert np.linalg.norm(np.diff(tr.B, axis=0), axis=(1, 2)).max() < 0.5
     for k in (0, 20, 39):
-        assert nearest_solved(mech, path[k], tr.B[k]) < 1e-9
+        assert nearest_solved(mech, path[k], tr.B[k]) < MATCH_TOL

@@ -1,4 +1,6 @@
-"""Issue 5, item 4: the benchmark runs and reports every method (no assertion on time)."""
+"""The benchmark (``ppsfda bench``) runs and reports every method (no assertion on time).
+
+Rows needing SciPy or SymPy (the ``[bench]`` extra) say they are skipped without them."""
 
 from __future__ import annotations
 
