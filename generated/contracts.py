@@ -57,6 +57,12 @@ SEPARATION_BITS = 1024
 #: largest magnitude of any input number: its squares and products stay finite in double
 MAX_MAGNITUDE = 1e+150
 
+#: |e3 x z_i| below this: z_i is vertical and the default limb frame takes x_i = e1 (Eqs. 16-19)
+VERTICAL_AXIS_TOL = 1e-12
+
+#: relative widening of an Arb ball built from a float bound (the float rounding of the bound)
+BALL_WIDENING = 1e-09
+
 #: an input value or key echoed in a message is cut to this many characters
 ECHO_CHARS = 200
 

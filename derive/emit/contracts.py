@@ -120,6 +120,16 @@ CONSTANTS: tuple[Constant, ...] = (
     Constant(
         "MAX_MAGNITUDE", 1e150, "largest magnitude of any input number: its squares and products stay finite in double"
     ),
+    Constant(
+        "VERTICAL_AXIS_TOL",
+        1e-12,
+        "|e3 x z_i| below this: z_i is vertical and the default limb frame takes x_i = e1 (Eqs. 16-19)",
+    ),
+    Constant(
+        "BALL_WIDENING",
+        1e-9,
+        "relative widening of an Arb ball built from a float bound (the float rounding of the bound)",
+    ),
     Constant("ECHO_CHARS", 200, "an input value or key echoed in a message is cut to this many characters"),
     Constant(
         "X_PERPENDICULAR_TOL",

@@ -86,9 +86,16 @@ IMPORT_EACH = _blocking(
 
 def test_every_runtime_module_imports_with_the_extras_and_upper_layers_blocked(tmp_path):
     modules = runtime_modules()
-    expected = {"ppsfda_fast.cli.main", "ppsfda_fast.cli.viz_commands", "ppsfda_fast.cli.appendix_command",
-                "ppsfda_fast.viz.plot", "ppsfda_fast.engine.certify", "ppsfda_fast.api.batch",
-                "ppsfda_fast.generated.contracts", "ppsfda_fast.generated.cga_octic"}
+    expected = {
+        "ppsfda_fast.cli.main",
+        "ppsfda_fast.cli.viz_commands",
+        "ppsfda_fast.cli.appendix_command",
+        "ppsfda_fast.viz.plot",
+        "ppsfda_fast.engine.certify",
+        "ppsfda_fast.api.batch",
+        "ppsfda_fast.generated.contracts",
+        "ppsfda_fast.generated.cga_octic",
+    }
     assert expected <= set(modules), "the walk missed modules"
     out = run_python(IMPORT_EACH, json.dumps(modules), cwd=tmp_path)
     assert out.returncode == 0, out.stderr
@@ -229,14 +236,26 @@ def sys_path_uses(files: list[Path]) -> list[str]:
     found = []
     for path in files:
         tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
-        aliases = {"sys"} | {a.asname for n in ast.walk(tree) if isinstance(n, ast.Import)
-                             for a in n.names if a.name == "sys" and a.asname}
+        aliases = {"sys"} | {
+            a.asname
+            for n in ast.walk(tree)
+            if isinstance(n, ast.Import)
+            for a in n.names
+            if a.name == "sys" and a.asname
+        }
         for node in ast.walk(tree):
             hit = (
-                (isinstance(node, ast.Attribute) and node.attr == "path"
-                 and isinstance(node.value, ast.Name) and node.value.id in aliases)
-                or (isinstance(node, ast.ImportFrom) and node.module == "sys"
-                    and any(a.name == "path" for a in node.names))
+                (
+                    isinstance(node, ast.Attribute)
+                    and node.attr == "path"
+                    and isinstance(node.value, ast.Name)
+                    and node.value.id in aliases
+                )
+                or (
+                    isinstance(node, ast.ImportFrom)
+                    and node.module == "sys"
+                    and any(a.name == "path" for a in node.names)
+                )
                 or (isinstance(node, ast.Attribute) and node.attr == "addsitedir")
                 or (isinstance(node, ast.Constant) and node.value == "PYTHONPATH")
             )
@@ -283,7 +302,13 @@ def _number(node: ast.AST) -> float | int | None:
         if left is None or right is None or (isinstance(node.op, ast.Pow) and abs(right) > 1100):
             return None
         try:
-            return left**right if isinstance(node.op, ast.Pow) else left * right if isinstance(node.op, ast.Mult) else left / right
+            return (
+                left**right
+                if isinstance(node.op, ast.Pow)
+                else left * right
+                if isinstance(node.op, ast.Mult)
+                else left / right
+            )
         except (ArithmeticError, ValueError):
             return None
     return None
@@ -307,21 +332,15 @@ def tolerance_literals(files: list[Path]) -> list[tuple[str, str | None, float, 
 #: reported (not silently whitelisted): (file, function, value) -> why.  A new literal
 #: fails the test, and so does an entry that no longer occurs.
 KNOWN_LITERALS = {
-    ("src/ppsfda_fast/engine/certify.py", "_branches", 1e-09):
-        "REPORTED: relative widening of an arb ball (float rounding of the discriminant's bound)",
-    ("src/ppsfda_fast/engine/certify.py", "_branches", 1e-300):
-        "REPORTED: floor of an arb ball's radius (keeps a zero discriminant's ball non-empty)",
-    ("src/ppsfda_fast/model/frames.py", "default_x_axis", 1e-12):
-        "REPORTED: z_i vertical to rounding, the default frame rule's special case (not PAPER_BASE_TOL)",
-    ("src/ppsfda_fast/viz/plot.py", "_draw_mode", 1e-09):
-        "a drawing tolerance: labels of points that coincide in the picture",
-    ("src/ppsfda_fast/viz/plot.py", "_cube", 1e-09):
-        "a drawing size: the smallest half-width of the plotted cube",
+    (
+        "src/ppsfda_fast/viz/plot.py",
+        "_draw_mode",
+        1e-09,
+    ): "a drawing tolerance: labels of points that coincide in the picture",
+    ("src/ppsfda_fast/viz/plot.py", "_cube", 1e-09): "a drawing size: the smallest half-width of the plotted cube",
     ("tools/bench.py", "_duration", 1e-06): "unit: microseconds",
     ("tools/bench.py", "_duration", 1e-09): "unit: nanoseconds",
     ("tools/reproduction.py", "_timings_section", 1000000.0): "unit: microseconds",
-    ("tools/reproduction.py", "_residuals", 1e-09):
-        "REPORTED: this is RESIDUAL_TOL (every mode meets the constraints to 1e-9) and should read it",
     ("tools/sweep.py", "format_report", 1000000.0): "unit: microseconds",
     ("tools/sweep.py", "format_summary", 1000000.0): "unit: microseconds",
     ("tools/targets.py", "measure_targets", 1000000.0): "unit: microseconds",
@@ -331,8 +350,11 @@ KNOWN_LITERALS = {
 def test_contract_tolerances_are_not_repeated_as_literals():
     found = tolerance_literals(python_files(RUNTIME, ROOT / "tools"))
     names = contract_tolerances()
-    new = [f"{f}:{fn or '<module>'}: {src} (the value of {names[v]})" for f, fn, v, src in found
-           if (f, fn, v) not in KNOWN_LITERALS]
+    new = [
+        f"{f}:{fn or '<module>'}: {src} (the value of {names[v]})"
+        for f, fn, v, src in found
+        if (f, fn, v) not in KNOWN_LITERALS
+    ]
     assert not new, "contract tolerances written as literals (use ppsfda_fast.generated.contracts):\n" + "\n".join(new)
     stale = set(KNOWN_LITERALS) - {(f, fn, v) for f, fn, v, _ in found}
     assert not stale, f"KNOWN_LITERALS entries that no longer occur: {sorted(stale)}"

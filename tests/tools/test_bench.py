@@ -35,8 +35,21 @@ def test_missing_scipy_and_sympy_skip_their_rows(monkeypatch):
 
 def test_command_prints_and_writes_the_report(tmp_path):
     out = tmp_path / "bench.md"
-    args = ["--rows", "200", "200", "--loops", "5", "--dixon", "0", "--resultant", "0", "--repeats", "1",
-            "--markdown", str(out)]
+    args = [
+        "--rows",
+        "200",
+        "200",
+        "--loops",
+        "5",
+        "--dixon",
+        "0",
+        "--resultant",
+        "0",
+        "--repeats",
+        "1",
+        "--markdown",
+        str(out),
+    ]
     result = CliRunner().invoke(bench_command, args)
     assert result.exit_code == 0, result.output
     text = out.read_text(encoding="utf-8")

@@ -22,6 +22,7 @@ from ppsfda_tools.reproduction import (  # noqa: E402
     REPORT,
     TIMINGS_BEGIN,
     TIMINGS_END,
+    TIMINGS_FILE,
     compare_table,
     example1_is_as_printed,
     example2_listings,
@@ -38,16 +39,31 @@ def computed() -> str:
 
 def test_report_is_what_the_code_computes(computed):
     checked_in = REPORT.read_text(encoding="utf-8")
-    assert strip_timings(checked_in) == strip_timings(computed), (
-        "docs/paper-reproduction.md has drifted: run `python -m ppsfda_tools.reproduction`")
+    assert strip_timings(checked_in) == strip_timings(
+        computed
+    ), "docs/paper-reproduction.md has drifted: run `python -m ppsfda_tools.reproduction`"
 
 
-def test_report_names_the_machine_and_every_claimed_timing():
+def test_report_lists_every_claimed_timing_and_no_measured_one():
+    """The tracked report holds the paper's timings and no figure of this machine (so that
+    `make reproduction` leaves a clean tree)."""
     text = REPORT.read_text(encoding="utf-8")
-    timings = text[text.index(TIMINGS_BEGIN):text.index(TIMINGS_END)]
-    assert "logical CPUs" in timings and "CPython" in timings
+    timings = text[text.index(TIMINGS_BEGIN) : text.index(TIMINGS_END)]
     for claim in CLAIMED_TIMINGS:
         assert f"| {claim.seconds:g} s |" in timings
+    assert "logical CPUs" not in timings and " ms per " not in timings and TIMINGS_FILE in timings
+
+
+def test_measured_timings_name_the_machine_and_every_claim(tmp_path):
+    """`make reproduction` writes the measured timings, with the machine, to their own file."""
+    out, measured = tmp_path / "report.md", tmp_path / "timings.md"
+    result = CliRunner().invoke(main, ["--out", str(out), "--timings", str(measured)])
+    assert result.exit_code == 0, result.output
+    text = measured.read_text(encoding="utf-8")
+    assert "logical CPUs" in text and "CPython" in text and " ms per `solve`" in text
+    for claim in CLAIMED_TIMINGS:
+        assert f"| {claim.seconds:g} s |" in text
+    assert out.read_text(encoding="utf-8") == REPORT.read_text(encoding="utf-8")
 
 
 def test_check_ignores_timings_but_not_the_rest(tmp_path, computed):

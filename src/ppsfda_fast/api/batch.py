@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-import tempfile
-import zipfile
 from collections.abc import Callable, Iterator
-from contextlib import ExitStack
 from dataclasses import dataclass, fields
-from pathlib import Path
 
 import numpy as np
 
@@ -150,54 +146,3 @@ def solve_batch(
     if not parts:
         raise InputError("inputs: no rows")
     return BatchResult(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(BatchResult)))
-
-
-def write_npz(
-    mech: Mechanism,
-    inputs: np.ndarray,
-    path: Path,
-    method: str = "auto",
-    engine: str = "auto",
-    chunk: int = CHUNK,
-    progress: Callable[[int], None] | None = None,
-    threads: int | None = None,
-) -> None:
-    """Solve ``inputs`` and write ``roots, n_real, t, l, B, residual, degenerate`` to the
-    ``.npz`` at ``path``.  Each chunk is appended to its own ``.npy`` file as it is
-    solved, then the files are stored into the archive: memory stays bounded by
-    the chunk, whatever the number of rows."""
-    inputs = as_inputs(inputs)
-    n = inputs.shape[0]
-    if n == 0:
-        raise InputError("inputs: no rows")
-    layout = {
-        "roots": ((8,), np.complex128),
-        "n_real": ((), np.int64),
-        "t": ((8, 3), np.float64),
-        "l": ((8, 3), np.float64),
-        "B": ((8, 3, 3), np.float64),
-        "residual": ((8,), np.float64),
-        "degenerate": ((), np.int64),
-    }
-    with tempfile.TemporaryDirectory(dir=path.parent) as tmp, ExitStack() as files:
-        handles = {}
-        for name, (shape, dtype) in layout.items():
-            handle = files.enter_context(open(Path(tmp) / f"{name}.npy", "wb"))
-            header = {
-                "descr": np.lib.format.dtype_to_descr(np.dtype(dtype)),
-                "fortran_order": False,
-                "shape": (n, *shape),
-            }
-            np.lib.format.write_array_header_2_0(handle, header)
-            handles[name] = handle
-        for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads):
-            for name, (_, dtype) in layout.items():
-                handles[name].write(np.ascontiguousarray(getattr(part, name), dtype=dtype).tobytes())
-            if progress is not None:
-                progress(rows.stop)
-        files.close()
-        partial = path.with_name(path.name + ".partial")
-        with zipfile.ZipFile(partial, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as archive:
-            for name in layout:
-                archive.write(Path(tmp) / f"{name}.npy", arcname=f"{name}.npy")
-        partial.replace(path)

@@ -18,8 +18,10 @@ runtime imports without them.
 
 from __future__ import annotations
 
+import logging
 import secrets
 import time
+import warnings
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -64,6 +66,12 @@ def _distributed(flag: str = "--scheduler") -> Any:
     return distributed
 
 
+def require() -> None:
+    """Refuse in one line, before any work, when dask, distributed or zarr is missing."""
+    _distributed()
+    output.zarr_module()
+
+
 def _block_values(block: Any, start: int) -> np.ndarray:
     """A block of inputs validated, its bad rows named by their row in the whole input."""
     values = np.asarray(block)
@@ -101,15 +109,19 @@ def _store_block(
 
 
 def _read_npy_rows(path: str, start: int, stop: int) -> np.ndarray:
-    """Rows ``start:stop`` of a ``.npy`` (memory-mapped: only those rows are read)."""
-    return np.array(np.load(path, mmap_mode="r", allow_pickle=False)[start:stop], dtype=float)
+    """Rows ``start:stop`` of a ``.npy`` (memory-mapped: only those rows are read), checked."""
+    rows = np.array(np.load(path, mmap_mode="r", allow_pickle=False)[start:stop], dtype=float)
+    bad = np.flatnonzero(~np.isfinite(rows).all(axis=1))
+    if bad.size:
+        raise InputError(f"--inputs: row {start + bad[0]} is not finite ({rows[bad[0]].tolist()})")
+    return rows
 
 
 def inputs_from_npy(path: Path | str, chunk: int = CHUNK) -> da.Array:
     """The rows of a ``.npy`` as a dask array of blocks of ``chunk`` rows, each block read
     from the file where it is solved (the file must be on a file system the workers see).
     The header is checked here; the values in each block, where it is read."""
-    _dask("--inputs")
+    _dask()
     import dask  # noqa: PLC0415
     import dask.array as da  # noqa: PLC0415
 
@@ -196,16 +208,20 @@ def client_for(scheduler: str) -> Iterator[Client]:
     worker process per core), closed at the end."""
     distributed = _distributed()
     if scheduler == "local":
-        with (
-            distributed.LocalCluster(
-                n_workers=default_threads(), threads_per_worker=1, processes=True, dashboard_address=None
-            ) as cluster,
-            distributed.Client(cluster) as client,
-        ):
+        with warnings.catch_warnings():  # its HTTP port taken by another cluster: it takes another, say nothing
+            warnings.filterwarnings("ignore", message="Port .* is already in use")
+            cluster = distributed.LocalCluster(
+                n_workers=default_threads(),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.CRITICAL,  # a refused row is one line from the client, not a worker's traceback
+            )
+        with cluster, distributed.Client(cluster) as client:
             yield client
         return
     try:
-        client = distributed.Client(scheduler, timeout="20s")
+        client = distributed.Client(scheduler, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"--scheduler: cannot connect to {scheduler} ({exc.__class__.__name__}: {exc})") from None
     with client:

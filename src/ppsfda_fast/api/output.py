@@ -49,7 +49,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from types import ModuleType
-from typing import IO, Any
+from typing import IO, Any, cast
 
 import numpy as np
 
@@ -297,7 +297,7 @@ class NpzStream:
     def write(self, name: str, rows: np.ndarray) -> None:
         """Append ``rows`` (contiguous, the member's dtype) to the field ``name``."""
         member = self.members[name]
-        data = memoryview(rows).cast("B")
+        data = memoryview(cast(Any, rows)).cast("B")  # numpy arrays are buffers
         member.crc = zlib.crc32(data, member.crc)
         member.written += len(data)
         if member.written > member.usize:

@@ -28,12 +28,16 @@ from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES
 #: commands whose modules load only when they run (pictures need matplotlib, the tools
 #: SciPy and SymPy): name -> (module, attribute)
 LAZY_COMMANDS = {
-    "plot": ("ppsfda_fast.cli.viz_commands", "plot_command"),
-    "track": ("ppsfda_fast.cli.viz_commands", "track_command"),
-    "map": ("ppsfda_fast.cli.viz_commands", "map_command"),
-    "appendix-diff": ("ppsfda_fast.cli.appendix_command", "appendix_diff_command"),
-    "bench": ("ppsfda_tools.bench", "bench_command"),
-    "sweep": ("ppsfda_tools.sweep", "sweep_command"),
+    "plot": ("ppsfda_fast.cli.viz_commands", "plot_command", "Draw every real assembly mode (needs matplotlib)."),
+    "track": ("ppsfda_fast.cli.viz_commands", "track_command", "Follow one assembly mode along a trajectory."),
+    "map": ("ppsfda_fast.cli.viz_commands", "map_command", "Real modes and singularity curves over two inputs."),
+    "appendix-diff": (
+        "ppsfda_fast.cli.appendix_command",
+        "appendix_diff_command",
+        "Diff the paper's appendix (Eq. 37) against the derived octic.",
+    ),
+    "bench": ("ppsfda_tools.bench", "bench_command", "Time every FDA method and the speed targets."),
+    "sweep": ("ppsfda_tools.sweep", "sweep_command", "Random and hard mechanisms around known poses."),
 }
 
 
@@ -177,6 +181,7 @@ def batch_command(
 
             if kind != "zarr":
                 raise InputError("--scheduler: the workers write a Zarr store; give --out NAME.zarr")
+            distributed.require()
             inputs = (
                 distributed.inputs_from_npy(inputs_path, chunk)
                 if inputs_path.suffix == ".npy" and inputs_path.is_file()

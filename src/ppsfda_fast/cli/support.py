@@ -32,10 +32,11 @@ class OneLineErrors(click.Group):
     """A command group whose usage errors (a value click itself refuses, an unknown
     option) are one ``error:`` line and exit code 2, like every other refusal.
 
-    ``lazy_commands`` (name -> (module, attribute)) are imported when they are run or
-    listed, not when the group is: ``ppsfda solve`` loads neither matplotlib nor the tools."""
+    ``lazy_commands`` (name -> (module, attribute, short help)) are imported when they
+    run, not when the group is or lists them: ``ppsfda solve`` and ``ppsfda --help`` load
+    neither matplotlib nor the tools."""
 
-    def __init__(self, *args: Any, lazy_commands: dict[str, tuple[str, str]] | None = None, **kwargs: Any) -> None:
+    def __init__(self, *args: Any, lazy_commands: dict[str, tuple[str, str, str]] | None = None, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.lazy_commands = dict(lazy_commands or {})
 
@@ -44,9 +45,23 @@ class OneLineErrors(click.Group):
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         if cmd_name in self.lazy_commands:
-            module, attribute = self.lazy_commands[cmd_name]
+            module, attribute, _ = self.lazy_commands[cmd_name]
             return getattr(importlib.import_module(module), attribute)
         return super().get_command(ctx, cmd_name)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The commands and their short help; the lazy ones' from ``lazy_commands``."""
+        rows = []
+        for name in self.list_commands(ctx):
+            if name in self.lazy_commands:
+                rows.append((name, self.lazy_commands[name][2]))
+            else:
+                command = super().get_command(ctx, name)
+                if command is not None and not command.hidden:
+                    rows.append((name, command.get_short_help_str(formatter.width - 6 - len(name))))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
 
     def main(self, *args, **kwargs):  # noqa: D102 (click's signature)
         kwargs["standalone_mode"] = False

@@ -39,7 +39,16 @@ import numpy as np
 from ppsfda_fast.engine.equations import side_error
 from ppsfda_fast.engine.invariants import conic1, conic2, conic3, invariants, octic
 from ppsfda_fast.engine.precondition import precondition
-from ppsfda_fast.generated.contracts import INFLATIONS, MAX_BITS, PRECISIONS, SEPARATION_BITS, SIDES, TIGHTEN_PRECISION
+from ppsfda_fast.generated.contracts import (
+    BALL_WIDENING,
+    INFLATIONS,
+    MAX_BITS,
+    PRECISIONS,
+    SEPARATION_BITS,
+    SIDES,
+    TIGHTEN_PRECISION,
+    TINY,
+)
 
 
 @dataclass(frozen=True)
@@ -307,7 +316,7 @@ def _branches(n, b, c, exact_zero: bool) -> tuple[list, bool]:
         return [(-b + root) / (2 * n), (-b - root) / (2 * n)], True
     if disc < 0:
         return [], False
-    half = flint.arb(0, float(abs(disc).upper()) ** 0.5 * (1 + 1e-9) + 1e-300) / (2 * n)
+    half = flint.arb(0, float(abs(disc).upper()) ** 0.5 * (1 + BALL_WIDENING) + TINY) / (2 * n)
     return [-b / (2 * n) + half], False
 
 

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ppsfda_fast.generated.contracts import VERTICAL_AXIS_TOL
+
 
 def default_x_axis(z: np.ndarray) -> np.ndarray:
     """``x_i`` of the default rule for the unit axis ``z`` (Eqs. 16-19)."""
     x = np.cross([0.0, 0.0, 1.0], z)
     norm = np.linalg.norm(x)
-    if norm < 1e-12:
+    if norm < VERTICAL_AXIS_TOL:
         return np.array([1.0, 0.0, 0.0])
     x = x / norm
     return -x if x[0] < 0 else x
