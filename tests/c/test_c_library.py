@@ -50,12 +50,20 @@ DEG = C.DEGREE
 # Example 1 (src/ppsfda_fast/examples/example1.toml), l actuated: P_i = A_i + l_i w_i, u_i = z_i;
 # w and z as in examples/c/controller.c (Mechanism.axes(), printed with %.17g)
 A = np.array([[2, 2, 1], [11, 7, 1], [2, 12, 2]], dtype=float)
-W = np.array([[0.65310080024337258, -0.10468722541930819, -0.74999995303698075],
-              [0.3123242681566375, -0.41841218618752524, -0.85286856781698595],
-              [0.56759428169726833, -0.33961270915101871, 0.74999995944511089]])
-Z = np.array([[0.66341412462368177, 0.55667010457160226, 0.50000009392602651],
-              [0.92541669518213476, 0.33682388905545002, 0.17364794280306861],
-              [0.15038002439457437, -0.8528691383520165, -0.50000008110976979]])
+W = np.array(
+    [
+        [0.65310080024337258, -0.10468722541930819, -0.74999995303698075],
+        [0.3123242681566375, -0.41841218618752524, -0.85286856781698595],
+        [0.56759428169726833, -0.33961270915101871, 0.74999995944511089],
+    ]
+)
+Z = np.array(
+    [
+        [0.66341412462368177, 0.55667010457160226, 0.50000009392602651],
+        [0.92541669518213476, 0.33682388905545002, 0.17364794280306861],
+        [0.15038002439457437, -0.8528691383520165, -0.50000008110976979],
+    ]
+)
 D = np.array([10.0, 10.0, 10.0])
 
 
@@ -92,26 +100,49 @@ def controller_output(build, static_library) -> str:
 @pytest.fixture(scope="module")
 def shared_library(build) -> ctypes.CDLL:
     so = build / "libppsfda.so"
-    _run([GCC, *STRICT, *EXTENSION_FLAGS, "-shared", "-fPIC", *INCLUDES, str(LIBRARY / "ppsfda.c"), "-o", str(so),
-          "-lm"])
+    _run(
+        [GCC, *STRICT, *EXTENSION_FLAGS, "-shared", "-fPIC", *INCLUDES, str(LIBRARY / "ppsfda.c"), "-o", str(so), "-lm"]
+    )
     lib = ctypes.CDLL(str(so))
     ptr = np.ctypeslib.ndpointer
     lib.ppsfda_solve_rows.restype = None
     lib.ppsfda_solve_rows.argtypes = [
-        ctypes.c_size_t, ptr(np.float64, flags="C"), ptr(np.float64, flags="C"), ptr(np.float64, flags="C"),
-        ctypes.c_int, ptr(np.complex128, flags="C"), ptr(np.int8, flags="C"), ptr(np.float64, flags="C"),
-        ptr(np.float64, flags="C"), ptr(np.float64, flags="C"), ptr(np.intc, flags="C"), ptr(np.int8, flags="C")]
+        ctypes.c_size_t,
+        ptr(np.float64, flags="C"),
+        ptr(np.float64, flags="C"),
+        ptr(np.float64, flags="C"),
+        ctypes.c_int,
+        ptr(np.complex128, flags="C"),
+        ptr(np.int8, flags="C"),
+        ptr(np.float64, flags="C"),
+        ptr(np.float64, flags="C"),
+        ptr(np.float64, flags="C"),
+        ptr(np.intc, flags="C"),
+        ptr(np.int8, flags="C"),
+    ]
     lib.ppsfda_solve_row.restype = ctypes.c_int
-    lib.ppsfda_solve_row.argtypes = [ptr(np.float64, flags="C"), ptr(np.float64, flags="C"),
-                                     ptr(np.float64, flags="C"), ctypes.c_int, ctypes.POINTER(RowResult)]
+    lib.ppsfda_solve_row.argtypes = [
+        ptr(np.float64, flags="C"),
+        ptr(np.float64, flags="C"),
+        ptr(np.float64, flags="C"),
+        ctypes.c_int,
+        ctypes.POINTER(RowResult),
+    ]
     return lib
 
 
 class RowResult(ctypes.Structure):
     """ppsfda_row_result of ppsfda.h"""
-    _fields_ = [("roots", ctypes.c_double * 2 * DEG), ("real", ctypes.c_byte * DEG),
-                ("travels", ctypes.c_double * 3 * DEG), ("residual", ctypes.c_double * DEG),
-                ("residual_raw", ctypes.c_double * DEG), ("path", ctypes.c_int), ("status", ctypes.c_int)]
+
+    _fields_ = [
+        ("roots", ctypes.c_double * 2 * DEG),
+        ("real", ctypes.c_byte * DEG),
+        ("travels", ctypes.c_double * 3 * DEG),
+        ("residual", ctypes.c_double * DEG),
+        ("residual_raw", ctypes.c_double * DEG),
+        ("path", ctypes.c_int),
+        ("status", ctypes.c_int),
+    ]
 
 
 def example1_rows() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -128,9 +159,15 @@ def example1_rows() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def outputs(n: int) -> dict[str, np.ndarray]:
-    return dict(roots=np.empty((n, DEG), complex), real=np.empty((n, DEG), np.int8),
-                travels=np.empty((n, DEG, 3)), residual=np.empty((n, DEG)), residual_raw=np.empty((n, DEG)),
-                status=np.empty(n, np.intc), path=np.empty(n, np.int8))
+    return dict(
+        roots=np.empty((n, DEG), complex),
+        real=np.empty((n, DEG), np.int8),
+        travels=np.empty((n, DEG, 3)),
+        residual=np.empty((n, DEG)),
+        residual_raw=np.empty((n, DEG)),
+        status=np.empty(n, np.intc),
+        path=np.empty(n, np.int8),
+    )
 
 
 def python_modes(l: np.ndarray) -> np.ndarray | None:
@@ -138,6 +175,7 @@ def python_modes(l: np.ndarray) -> np.ndarray | None:
     None when the package cannot be used (it may be mid-restructure)."""
     try:
         from ppsfda_fast import load_mechanism, solve
+
         mech = load_mechanism("example1")
         return np.array([pose.t for pose in solve(mech, l).poses])
     except Exception:  # noqa: BLE001 - any failure of the package: fall back, then skip
@@ -145,6 +183,7 @@ def python_modes(l: np.ndarray) -> np.ndarray | None:
     try:  # the NumPy engine directly
         from ppsfda_fast import load_mechanism
         from ppsfda_fast.engine.modes import find_modes
+
         P, u = load_mechanism("example1").lines(l)
         modes = find_modes(P[None], u[None], D[None])
         return modes.travels[0, modes.real[0]]
@@ -159,8 +198,9 @@ def extension():
         return importlib.import_module("ppsfda_fast.engine._fastmodes")
     except Exception:  # noqa: BLE001
         pass
-    for path in sorted((ROOT / "src" / "ppsfda_fast" / "engine").glob("_fastmodes*.so")) + \
-            sorted((ROOT / "src" / "ppsfda_fast" / "engine").glob("_fastmodes*.pyd")):
+    for path in sorted((ROOT / "src" / "ppsfda_fast" / "engine").glob("_fastmodes*.so")) + sorted(
+        (ROOT / "src" / "ppsfda_fast" / "engine").glob("_fastmodes*.pyd")
+    ):
         try:
             spec = importlib.util.spec_from_file_location("_fastmodes", path)
             module = importlib.util.module_from_spec(spec)
@@ -172,6 +212,7 @@ def extension():
 
 
 # --- (a), (b): the library alone ----------------------------------------------------------------
+
 
 def test_library_builds_strictly_without_python(static_library):
     assert static_library.stat().st_size > 0
@@ -187,8 +228,9 @@ def test_library_builds_strictly_without_python(static_library):
 
 # --- (c): the controller example ----------------------------------------------------------------
 
-TICK = re.compile(r"^tick +(\d+) l (\S+) (\S+) (\S+) roots (\d+) real (\d+) path (\d+) t (\S+) (\S+) (\S+) "
-                  r"residual (\S+)$")
+TICK = re.compile(
+    r"^tick +(\d+) l (\S+) (\S+) (\S+) roots (\d+) real (\d+) path (\d+) t (\S+) (\S+) (\S+) " r"residual (\S+)$"
+)
 
 
 def _ticks(output: str) -> list[tuple]:
@@ -203,8 +245,12 @@ def test_controller_runs_and_its_modes_are_sane(controller_output):
         assert int(tick[5]) == 4  # Example 1 keeps its 4 real modes along this path
         assert int(tick[6]) in (C.PATH_DIRECT, C.PATH_BRANCHES)
         assert float(tick[10]) < RESIDUAL_LIMIT
-    summary = re.search(r"^summary ticks (\d+) undecided (\d+) faults (\d+) roots (\d+)\.\.(\d+) real (\d+)\.\.(\d+) "
-                        r"max_residual (\S+) max_step (\S+)", controller_output, re.M)
+    summary = re.search(
+        r"^summary ticks (\d+) undecided (\d+) faults (\d+) roots (\d+)\.\.(\d+) real (\d+)\.\.(\d+) "
+        r"max_residual (\S+) max_step (\S+)",
+        controller_output,
+        re.M,
+    )
     assert summary, controller_output
     n, undecided, faults, rmin, rmax, _, _, worst, step = summary.groups()
     assert (int(n), int(undecided), int(faults), int(rmin), int(rmax)) == (1000, 0, 0, DEG, DEG)
@@ -230,6 +276,7 @@ def test_controller_tracks_a_mode_of_the_python_solver(controller_output):
 
 
 # --- (d): ppsfda_solve_rows through ctypes ------------------------------------------------------
+
 
 def _solve_ctypes(lib, P, u, d, cga=0) -> dict[str, np.ndarray]:
     out = outputs(len(P))
@@ -284,23 +331,31 @@ def test_solve_rows_is_the_extension_byte_for_byte(shared_library):
 
 # --- the binding's checks -----------------------------------------------------------------------
 
+
 def _arguments(n: int) -> list:
     P, u, d = example1_rows()
     return [P[:n].copy(), u[:n].copy(), d[:n].copy(), False, *outputs(n).values()]
 
 
-@pytest.mark.parametrize("index, value, message", [
-    (6, np.empty((5, 8)), "travels: expected shape (5, 8, 3), got (5, 8)"),
-    (0, np.empty((5, 3)), "P: expected shape (n, 3, 3), got (5, 3)"),
-    (2, np.empty((4, 3)), "d: expected shape (5, 3), got (4, 3)"),
-    (1, np.empty((5, 3, 3), np.float32), "u: expected float64 (format 'd', itemsize 8), got format 'f' (itemsize 4)"),
-    (4, np.empty((5, 8)), "roots: expected complex128 (format 'Zd', itemsize 16), got format 'd' (itemsize 8)"),
-    (5, np.empty((5, 8), np.uint8), "real: expected int8 (format 'b', itemsize 1), got format 'B' (itemsize 1)"),
-    (9, np.empty(5, np.int64), "status: expected intc (format 'i', itemsize 4), got format"),
-    (10, np.empty((5, 1), np.int8), "path: expected shape (5,), got (5, 1)"),
-    (7, np.empty((5, 16))[:, ::2], "residual: expected a writable C-contiguous float64 array"),
-    (8, None, "residual_raw: expected a writable C-contiguous float64 array, got NoneType"),
-])
+@pytest.mark.parametrize(
+    "index, value, message",
+    [
+        (6, np.empty((5, 8)), "travels: expected shape (5, 8, 3), got (5, 8)"),
+        (0, np.empty((5, 3)), "P: expected shape (n, 3, 3), got (5, 3)"),
+        (2, np.empty((4, 3)), "d: expected shape (5, 3), got (4, 3)"),
+        (
+            1,
+            np.empty((5, 3, 3), np.float32),
+            "u: expected float64 (format 'd', itemsize 8), got format 'f' (itemsize 4)",
+        ),
+        (4, np.empty((5, 8)), "roots: expected complex128 (format 'Zd', itemsize 16), got format 'd' (itemsize 8)"),
+        (5, np.empty((5, 8), np.uint8), "real: expected int8 (format 'b', itemsize 1), got format 'B' (itemsize 1)"),
+        (9, np.empty(5, np.int64), "status: expected intc (format 'i', itemsize 4), got format"),
+        (10, np.empty((5, 1), np.int8), "path: expected shape (5,), got (5, 1)"),
+        (7, np.empty((5, 16))[:, ::2], "residual: expected a writable C-contiguous float64 array"),
+        (8, None, "residual_raw: expected a writable C-contiguous float64 array, got NoneType"),
+    ],
+)
 def test_the_extension_checks_every_buffer(index, value, message):
     module = extension()
     if module is None:

@@ -40,8 +40,21 @@ def test_c_header_agrees_with_numpy(root, tmp_path, module_name):
     (tmp_path / "wrap.c").write_text(source)
     lib_path = tmp_path / "wrap.so"
     subprocess.run(
-        ["gcc", "-std=c99", "-O2", "-Wall", "-Werror", "-shared", "-fPIC", "-I", str(root / "generated"),
-         str(tmp_path / "wrap.c"), "-o", str(lib_path), "-lm"],
+        [
+            "gcc",
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Werror",
+            "-shared",
+            "-fPIC",
+            "-I",
+            str(root / "generated"),
+            str(tmp_path / "wrap.c"),
+            "-o",
+            str(lib_path),
+            "-lm",
+        ],
         check=True,
     )
     lib = ctypes.CDLL(str(lib_path))
@@ -66,31 +79,65 @@ def test_contract_arguments_are_the_generated_signatures():
         params = tuple(inspect.signature(getattr(GENERATED_MODULES[module_name], function)).parameters)
         assert params == names, key
         group = contracts.CGA_PARAMETERS if module_name == "cga_octic" else contracts.UNIVERSAL_INVARIANTS
-        assert names[len(names) - len(group):] == group, key
+        assert names[len(names) - len(group) :] == group, key
         seen.add(key)
-    assert seen == {f"{name}.{f}" for name, m in GENERATED_MODULES.items()
-                    for f, _ in inspect.getmembers(m, inspect.isfunction)}
+    assert seen == {
+        f"{name}.{f}" for name, m in GENERATED_MODULES.items() for f, _ in inspect.getmembers(m, inspect.isfunction)
+    }
 
 
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
 def test_c_contracts_equal_the_python_contracts(root, tmp_path):
     """Every constant, code, the side order and the argument indices that contracts.h
     defines have the values of contracts.py (compiled and printed by gcc)."""
-    constants = [name for name in ("DEGREE", "BRANCH_STARTS", "ABERTH_MAX_ITER", "CENTROID_WEIGHT", "GRID_BITS",
-                                   "PARALLEL_TOL", "NEWTON_STEPS", "LIPSCHITZ", "H_MAX")]
-    codes = [name for name in dir(contracts) if name.split("_")[0] in ("ROW", "PATH", "DEGENERATE")
-             and isinstance(getattr(contracts, name), int)]
-    lines = ['#include <stdio.h>', '#include "contracts.h"', "int main(void) {",
-             "int si[] = PPSFDA_SIDE_I, sj[] = PPSFDA_SIDE_J, rd[] = PPSFDA_ROW_DEGENERATE;"]
+    constants = [
+        name
+        for name in (
+            "DEGREE",
+            "BRANCH_STARTS",
+            "ABERTH_MAX_ITER",
+            "CENTROID_WEIGHT",
+            "GRID_BITS",
+            "PARALLEL_TOL",
+            "NEWTON_STEPS",
+            "LIPSCHITZ",
+            "H_MAX",
+        )
+    ]
+    codes = [
+        name
+        for name in dir(contracts)
+        if name.split("_")[0] in ("ROW", "PATH", "DEGENERATE") and isinstance(getattr(contracts, name), int)
+    ]
+    lines = [
+        "#include <stdio.h>",
+        '#include "contracts.h"',
+        "int main(void) {",
+        "int si[] = PPSFDA_SIDE_I, sj[] = PPSFDA_SIDE_J, rd[] = PPSFDA_ROW_DEGENERATE;",
+    ]
     lines += [f'printf("{n} %.17g\\n", (double)PPSFDA_{n});' for n in constants + codes]
-    lines += ['for (int k = 0; k < 3; ++k) printf("SIDE %d %d\\n", si[k], sj[k]);',
-              'for (int k = 0; k < 4; ++k) printf("ROW_DEGENERATE %d\\n", rd[k]);']
+    lines += [
+        'for (int k = 0; k < 3; ++k) printf("SIDE %d %d\\n", si[k], sj[k]);',
+        'for (int k = 0; k < 4; ++k) printf("ROW_DEGENERATE %d\\n", rd[k]);',
+    ]
     for prefix, group in (("CGA", contracts.CGA_PARAMETERS), ("UNIVERSAL", contracts.UNIVERSAL_INVARIANTS)):
         lines += [f'printf("{prefix} {a} %d\\n", PPSFDA_{prefix}_{a.upper()});' for a in group]
     lines.append("return 0; }")
     (tmp_path / "c.c").write_text("\n".join(lines) + "\n")
-    subprocess.run(["gcc", "-std=c99", "-Wall", "-Werror", "-I", str(root / "generated"), str(tmp_path / "c.c"),
-                    "-o", str(tmp_path / "c")], check=True)
+    subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            "-Wall",
+            "-Werror",
+            "-I",
+            str(root / "generated"),
+            str(tmp_path / "c.c"),
+            "-o",
+            str(tmp_path / "c"),
+        ],
+        check=True,
+    )
     printed = subprocess.run([str(tmp_path / "c")], check=True, capture_output=True, text=True).stdout.splitlines()
     expected = [f"{n} {float(getattr(contracts, n)):.17g}" for n in constants + codes]
     expected += [f"SIDE {i} {j}" for i, j in contracts.SIDES]

@@ -104,7 +104,7 @@ def _perturbed(tmp_path, old: str, new: str):
     start = section.end()
     assert text.startswith(old, start)
     path = tmp_path / "perturbed.toml"
-    path.write_text(text[:start] + new + text[start + len(old):], encoding="utf-8")
+    path.write_text(text[:start] + new + text[start + len(old) :], encoding="utf-8")
     return path
 
 
@@ -166,7 +166,7 @@ def test_fully_transcribed_coefficients_agree_by_numbers():
         values = dict(zip(symbols, [*d, *c, *s, *l]))
         ours = np.asarray(cga_generated.coefficients(*d, *c, *s, *l), dtype=float)
         swapped = np.asarray(cga_generated.coefficients(*d, c[1], c[0], c[2], s[1], s[0], s[2], *l), dtype=float)
-        factor = -s[2] ** 4
+        factor = -(s[2] ** 4)
         assert ours[8] == pytest.approx(1.0, rel=COEFFICIENT_TOL)
         for name, (k, exchanged) in FULLY_TRANSCRIBED.items():
             paper = float(printed[name].subs(values))

@@ -35,12 +35,17 @@ def _numeric_limbs(mech: Mechanism) -> list[Limb]:
     limbs = []
     for i in range(3):
         ch, sh = sp.symbols(f"ch{i + 1} sh{i + 1}")
-        limbs.append(Limb(
-            base=tuple(sp.Float(v) for v in mech.A[i]),
-            frame=tuple(tuple(sp.Float(v) for v in row) for row in mech.frames[i]),
-            c=sp.Float(np.cos(mech.gamma[i])), s=sp.Float(np.sin(mech.gamma[i])),
-            ch=ch, sh=sh, l=sp.Float(mech.inputs[i]),
-        ))
+        limbs.append(
+            Limb(
+                base=tuple(sp.Float(v) for v in mech.A[i]),
+                frame=tuple(tuple(sp.Float(v) for v in row) for row in mech.frames[i]),
+                c=sp.Float(np.cos(mech.gamma[i])),
+                s=sp.Float(np.sin(mech.gamma[i])),
+                ch=ch,
+                sh=sh,
+                l=sp.Float(mech.inputs[i]),
+            )
+        )
     return limbs
 
 

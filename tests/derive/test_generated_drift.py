@@ -24,8 +24,12 @@ from derive.emit.targets import generated_files  # noqa: E402
 def derived(tmp_path_factory):
     """The derivation run now, written to a temporary folder."""
     out = tmp_path_factory.mktemp("generated")
-    subprocess.run([sys.executable, "-m", "derive", "--out", str(out)], check=True, capture_output=True,
-                   env={**os.environ, "PYTHONHASHSEED": "12345"})
+    subprocess.run(
+        [sys.executable, "-m", "derive", "--out", str(out)],
+        check=True,
+        capture_output=True,
+        env={**os.environ, "PYTHONHASHSEED": "12345"},
+    )
     return out
 
 

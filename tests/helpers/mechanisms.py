@@ -32,8 +32,14 @@ def finder(engine: str):
 def paper_base(gamma, d, l) -> Mechanism:
     """The paper base (Example 2's ``A``, ``Z``, ``X``) with the angles, sides and inputs given."""
     paper = load_mechanism("example2")
-    return Mechanism(A=paper.A, Z=paper.Z, X=paper.X, gamma=np.asarray(gamma, float), d=np.asarray(d, float),
-                     inputs=np.asarray(l, float))
+    return Mechanism(
+        A=paper.A,
+        Z=paper.Z,
+        X=paper.X,
+        gamma=np.asarray(gamma, float),
+        d=np.asarray(d, float),
+        inputs=np.asarray(l, float),
+    )
 
 
 def triangle_sides(rng: np.random.Generator, low: float, high: float) -> np.ndarray:

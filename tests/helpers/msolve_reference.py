@@ -103,7 +103,9 @@ def _find_msolve() -> str | None:
         base = sysconfig.get_paths().get(key)
         if base:
             candidates.append(os.path.join(base, "sage_wheels", "bin", "msolve"))
-    candidates += sorted(glob.glob(os.path.join(sys.prefix, "lib*", "python*", "site-packages", "sage_wheels", "bin", "msolve")))
+    candidates += sorted(
+        glob.glob(os.path.join(sys.prefix, "lib*", "python*", "site-packages", "sage_wheels", "bin", "msolve"))
+    )
     for c in candidates:
         if os.path.isfile(c) and os.access(c, os.X_OK):
             return c
@@ -322,7 +324,7 @@ def _interpret(data, text: str):
     # msolve may add a variable of its own (a linear form, named e.g. "A") at the end of
     # the list when no coordinate separates the solutions; its boxes then omit it
     extra = [n for n in names if n not in VARIABLES]
-    width = nvars - len(extra) if extra and list(names[-len(extra):]) == extra else nvars
+    width = nvars - len(extra) if extra and list(names[-len(extra) :]) == extra else nvars
     for box in boxes:
         if len(box) not in (nvars, width) or any(len(iv) != 2 or iv[0] > iv[1] for iv in box):
             raise MsolveError(f"malformed isolating box {box!r}")

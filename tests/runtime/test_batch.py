@@ -59,7 +59,7 @@ def test_batch_rows_equal_single_solves():
         single = solve(mech, values)
         assert batch.n_real[row] == len(single.poses)
         np.testing.assert_allclose(batch.B[row, : len(single.poses)], [p.B for p in single.poses], atol=MATCH_TOL)
-        assert np.all(np.isnan(batch.t[row, len(single.poses):]))
+        assert np.all(np.isnan(batch.t[row, len(single.poses) :]))
 
 
 @pytest.mark.parametrize("suffix", [".npy", ".csv"])

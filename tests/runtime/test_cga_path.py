@@ -33,8 +33,9 @@ def test_gamma3_zero_on_paper_base_is_solved(value):
     P, u = m.lines()
     ours = np.asarray(cga_generated.coefficients(*m.d, *np.cos(m.gamma), *np.sin(m.gamma), *m.inputs), dtype=float)
     ref = np.asarray(universal_generated.coefficients(*invariants(P, u, m.d)), dtype=float)
-    np.testing.assert_allclose(ours / ours[8], ref / ref[8], rtol=COEFFICIENT_TOL,
-                               atol=COEFFICIENT_TOL * np.max(np.abs(ref / ref[8])))
+    np.testing.assert_allclose(
+        ours / ours[8], ref / ref[8], rtol=COEFFICIENT_TOL, atol=COEFFICIENT_TOL * np.max(np.abs(ref / ref[8]))
+    )
 
 
 def test_paper_back_substitution_gives_the_modes():

@@ -36,13 +36,20 @@ def test_coplanar_directions_put_roots_at_infinity():
 
 def test_parallel_axes_are_refused_by_name(tmp_path):
     Z = np.array([[0.0, 0, 1], [0.0, 0, 1], [0.0, 0, -1]])
-    mech = Mechanism(A=np.array([[0.0, 0, 0], [5.0, 0, 0], [0, 5.0, 0]]), Z=Z, gamma=np.zeros(3),
-                     d=np.array([5.0, 7.0, 5.0]), inputs=np.ones(3))
+    mech = Mechanism(
+        A=np.array([[0.0, 0, 0], [5.0, 0, 0], [0, 5.0, 0]]),
+        Z=Z,
+        gamma=np.zeros(3),
+        d=np.array([5.0, 7.0, 5.0]),
+        inputs=np.ones(3),
+    )
     with pytest.raises(DegenerateError, match="all three axes are parallel"):
         solve(mech)
     path = tmp_path / "parallel.toml"
-    path.write_text('A = [[0, 0, 0], [5, 0, 0], [0, 5, 0]]\nZ = [[0, 0, 1], [0, 0, 1], [0, 0, -1]]\n'
-                    'gamma = [0, 0, 0]\nd = [5, 7, 5]\nl = [1, 1, 1]\n')
+    path.write_text(
+        "A = [[0, 0, 0], [5, 0, 0], [0, 5, 0]]\nZ = [[0, 0, 1], [0, 0, 1], [0, 0, -1]]\n"
+        "gamma = [0, 0, 0]\nd = [5, 7, 5]\nl = [1, 1, 1]\n"
+    )
     result = CliRunner().invoke(main, ["solve", str(path)])
     assert result.exit_code == 2
     assert result.output.count("\n") == 1 and "all three axes are parallel" in result.output

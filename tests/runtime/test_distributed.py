@@ -8,6 +8,7 @@ from __future__ import annotations
 import logging
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -109,6 +110,25 @@ def test_a_bad_row_on_a_worker_leaves_nothing(tmp_path, client, example1):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.npy"]
 
 
+def test_an_interrupt_leaves_nothing(tmp_path, monkeypatch, client, example1):
+    pytest.importorskip("zarr")
+    from ppsfda_fast.api.distributed import write_zarr_dask
+
+    mech, inputs = example1
+
+    def interrupted(futures):
+        futures[0].result()  # the first block is written, the others are queued or running
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(client, "gather", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_zarr_dask(mech, inputs, tmp_path / "x.zarr", client, chunk=10_000)
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.undo()
+    time.sleep(1.0)  # a block still running would have written by now
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_batch_command_on_a_local_cluster(tmp_path, example1, reference):
     pytest.importorskip("distributed")
     pytest.importorskip("zarr")
@@ -131,13 +151,17 @@ def test_batch_command_on_a_local_cluster(tmp_path, example1, reference):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in.npy", "out.zarr"]
 
 
-#: without dask, distributed and zarr: every module of the API and the CLI imports, and
+#: without dask, distributed and zarr: every module of the runtime imports, and
 #: ``--scheduler`` says what to install, in one line
 WITHOUT_DASK = """
 import sys
 for name in ("dask", "dask.array", "distributed", "zarr"):
     sys.modules[name] = None
-import ppsfda_fast.api.output, ppsfda_fast.api.distributed, ppsfda_fast.cli.main
+import importlib, pkgutil, ppsfda_fast
+for info in pkgutil.walk_packages(ppsfda_fast.__path__, "ppsfda_fast."):
+    if not info.name.endswith("__main__"):
+        importlib.import_module(info.name)
+assert "ppsfda_fast.api.distributed" in sys.modules and "ppsfda_fast.api.output" in sys.modules
 assert not {"dask", "distributed", "zarr"} & {m for m, v in sys.modules.items() if v is not None}
 from ppsfda_fast.cli.main import main
 sys.argv = ["ppsfda", "batch", "example1", "--inputs", "in.npy", "--out", "x.zarr", "--scheduler", "local"]

@@ -29,8 +29,10 @@ RANDOM_EXACT_SHARE = 2e-3
 
 
 def counts(path: np.ndarray) -> dict[str, int]:
-    return {name: int(np.sum(path == code)) for name, code in
-            (("direct", PATH_DIRECT), ("branches", PATH_BRANCHES), ("exact", PATH_EXACT))}
+    return {
+        name: int(np.sum(path == code))
+        for name, code in (("direct", PATH_DIRECT), ("branches", PATH_BRANCHES), ("exact", PATH_EXACT))
+    }
 
 
 @pytest.mark.parametrize("engine", ENGINES)

@@ -28,8 +28,13 @@ def test_universal_leading_coefficient_is_16_det_gram_squared():
     for _ in range(200):
         Z = rng.normal(size=(3, 3))
         Z /= np.linalg.norm(Z, axis=1)[:, None]
-        mech = Mechanism(A=rng.uniform(-10, 10, (3, 3)), Z=Z, gamma=rng.uniform(-np.pi, np.pi, 3),
-                         d=triangle_sides(rng, 1, 15), inputs=rng.uniform(-8, 8, 3))
+        mech = Mechanism(
+            A=rng.uniform(-10, 10, (3, 3)),
+            Z=Z,
+            gamma=rng.uniform(-np.pi, np.pi, 3),
+            d=triangle_sides(rng, 1, 15),
+            inputs=rng.uniform(-8, 8, 3),
+        )
         P, u = mech.lines()
         a = np.asarray(universal_generated.coefficients(*invariants(P, u, mech.d)), dtype=float)
         assert a[8] == pytest.approx(gram_leading(u), rel=COEFFICIENT_TOL)

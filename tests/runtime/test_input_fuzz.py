@@ -48,8 +48,9 @@ from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES, Mechanism, MechanismEr
 SEED = 20190606
 CLI_CASES = 2000
 LOADER_CASES = 2000
-EXAMPLES = {name: resources.files("ppsfda_fast").joinpath("examples", f"{name}.toml").read_text()
-            for name in BUILTIN_EXAMPLES}
+EXAMPLES = {
+    name: resources.files("ppsfda_fast").joinpath("examples", f"{name}.toml").read_text() for name in BUILTIN_EXAMPLES
+}
 NUMERIC_KEYS = ("A", "Z", "X", "gamma", "d", "l", "t")
 #: what an error line may name: a field of the file (with indices) or an option
 FIELD = re.compile(r"(?:--[a-z-]+|name|angle_unit|actuated|method|A|Z|X|gamma|d|l|t|inputs)(?:\[\d+\])*")
@@ -57,17 +58,80 @@ FIELD = re.compile(r"(?:--[a-z-]+|name|angle_unit|actuated|method|A|Z|X|gamma|d|
 QUOTED_OPTION = re.compile(r"'--[a-z-]+'")
 UNKNOWN_KEYS = ("colour", "D", "gamma2", "inputs", "", " ", "a b", "é", "x" * 300, "a\nb", "tab\tkey")
 WEIRD_VALUES: tuple[Any, ...] = (
-    "", "10", "abc", True, False, 0, -1, 1.5, [], [[]], [1, 2], [1, 2, 3, 4], [[1, 2, 3]] * 2, [[1, 2]] * 3,
-    [[1, 2, 3, 4]] * 3, [["a", 1, 2]] * 3, [[[1, 2, 3]]] * 3, [True, 1, 2], [1, "2", 3], {"x": 1}, {},
-    datetime.date(2019, 3, 25), datetime.time(12, 0), [datetime.date(2019, 3, 25)] * 3,
+    "",
+    "10",
+    "abc",
+    True,
+    False,
+    0,
+    -1,
+    1.5,
+    [],
+    [[]],
+    [1, 2],
+    [1, 2, 3, 4],
+    [[1, 2, 3]] * 2,
+    [[1, 2]] * 3,
+    [[1, 2, 3, 4]] * 3,
+    [["a", 1, 2]] * 3,
+    [[[1, 2, 3]]] * 3,
+    [True, 1, 2],
+    [1, "2", 3],
+    {"x": 1},
+    {},
+    datetime.date(2019, 3, 25),
+    datetime.time(12, 0),
+    [datetime.date(2019, 3, 25)] * 3,
 )
 SPECIAL_NUMBERS: tuple[Any, ...] = (
-    math.nan, math.inf, -math.inf, 0, 0.0, -0.0, -1, -1e-9, 1e308, 1.7976931348623157e308, 1e300, 1e200, 1e154,
-    1e100, 1e30, 1e-300, 5e-324, 1e-12, 2**63 - 1, -(2**63), 10**400, -(10**400), True, "1",
+    math.nan,
+    math.inf,
+    -math.inf,
+    0,
+    0.0,
+    -0.0,
+    -1,
+    -1e-9,
+    1e308,
+    1.7976931348623157e308,
+    1e300,
+    1e200,
+    1e154,
+    1e100,
+    1e30,
+    1e-300,
+    5e-324,
+    1e-12,
+    2**63 - 1,
+    -(2**63),
+    10**400,
+    -(10**400),
+    True,
+    "1",
 )
 SCALES = (0.0, -1.0, 1e-300, 1e-12, 1e12, 1e200, 1e300)
-CLI_VALUES = ("0", "-0", "1", "2.5", "-3", "10", "1e3", "1e-3", "nan", "inf", "-inf", "1e309", "1e-320", "1e300",
-              "abc", "", "1_0", " 5", "0x10", "1,5")
+CLI_VALUES = (
+    "0",
+    "-0",
+    "1",
+    "2.5",
+    "-3",
+    "10",
+    "1e3",
+    "1e-3",
+    "nan",
+    "inf",
+    "-inf",
+    "1e309",
+    "1e-320",
+    "1e300",
+    "abc",
+    "",
+    "1_0",
+    " 5",
+    "0x10",
+    "1,5",
+)
 
 
 @dataclass(frozen=True)
@@ -198,8 +262,18 @@ def _frames(rng: random.Random, data: dict[str, Any]) -> str:
     except (KeyError, TypeError, ValueError):
         X = np.eye(3)
         Z = np.roll(np.eye(3), 1, axis=1)
-    kind = rng.choice(["perpendicular", "not perpendicular", "nearly perpendicular", "zero", "tiny", "huge",
-                       "parallel to Z", "not unit"])
+    kind = rng.choice(
+        [
+            "perpendicular",
+            "not perpendicular",
+            "nearly perpendicular",
+            "zero",
+            "tiny",
+            "huge",
+            "parallel to Z",
+            "not unit",
+        ]
+    )
     row = rng.randrange(3)
     if kind == "not perpendicular":
         X[row] = X[row] + 0.5 * Z[row]
@@ -221,8 +295,11 @@ def _frames(rng: random.Random, data: dict[str, Any]) -> str:
 
 def _axes(rng: random.Random, data: dict[str, Any]) -> str:
     Z = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-    if (isinstance(data.get("Z"), list) and len(data["Z"]) == 3
-            and all(isinstance(r, list) and len(r) == 3 for r in data["Z"])):
+    if (
+        isinstance(data.get("Z"), list)
+        and len(data["Z"]) == 3
+        and all(isinstance(r, list) and len(r) == 3 for r in data["Z"])
+    ):
         Z = copy.deepcopy(data["Z"])
     kind = rng.choice(["zero", "tiny", "small", "huge", "parallel", "coplanar", "antiparallel"])
     row = rng.randrange(3)
@@ -252,8 +329,19 @@ def _sides(rng: random.Random, data: dict[str, Any]) -> str:
 
 
 MUTATIONS: tuple[Callable[[random.Random, dict[str, Any]], str], ...] = (
-    _delete_key, _unknown_key, _wrong_type, _element, _element, _element, _scale_key, _angle_unit, _actuated,
-    _frames, _axes, _name, _sides,
+    _delete_key,
+    _unknown_key,
+    _wrong_type,
+    _element,
+    _element,
+    _element,
+    _scale_key,
+    _angle_unit,
+    _actuated,
+    _frames,
+    _axes,
+    _name,
+    _sides,
 )
 
 
@@ -274,8 +362,19 @@ def mutated_bytes(rng: random.Random, text: str) -> tuple[bytes, str]:
     """``text`` as UTF-8, broken in one random way."""
     raw = text.encode()
     at = rng.randrange(len(raw) + 1)
-    kind = rng.choice(["truncate", "not UTF-8", "random bytes", "empty", "BOM", "duplicate line", "NUL", "CRLF",
-                       "replace a character"])
+    kind = rng.choice(
+        [
+            "truncate",
+            "not UTF-8",
+            "random bytes",
+            "empty",
+            "BOM",
+            "duplicate line",
+            "NUL",
+            "CRLF",
+            "replace a character",
+        ]
+    )
     if kind == "truncate":
         return raw[:at], kind
     if kind == "not UTF-8":
@@ -294,7 +393,7 @@ def mutated_bytes(rng: random.Random, text: str) -> tuple[bytes, str]:
         return raw[:at] + b"\x00" + raw[at:], kind
     if kind == "CRLF":
         return raw.replace(b"\n", b"\r\n"), kind
-    return raw[:at] + rng.choice(list(b'[]=,."\n#0123456789 e')).to_bytes(1, "big") + raw[at + 1:], kind
+    return raw[:at] + rng.choice(list(b'[]=,."\n#0123456789 e')).to_bytes(1, "big") + raw[at + 1 :], kind
 
 
 def random_args(rng: random.Random, data: dict[str, Any]) -> tuple[str, ...]:
@@ -380,7 +479,7 @@ def run_case(case: Case, path: Path) -> list[str]:
             problems.append(f"not one line on stderr: {result.stderr!r}")
         elif not lines[0].startswith("error: "):
             problems.append(f"no 'error: ' prefix: {lines[0]!r}")
-        elif not _names_a_field(lines[0][len("error: "):], path):
+        elif not _names_a_field(lines[0][len("error: ") :], path):
             problems.append(f"names no field: {lines[0]!r}")
     if result.exit_code == 0 and "--json" in case.args:
         try:
@@ -413,8 +512,9 @@ def load_problems(load: Callable[[], Mechanism]) -> list[str]:
 def mechanism_problems(mech: Mechanism) -> list[str]:
     """A loaded mechanism must have finite arrays and unit axes."""
     arrays = {"A": mech.A, "Z": mech.Z, "gamma": mech.gamma, "d": mech.d, "frames": mech.frames}
-    problems = [f"{name} is not finite: {value.tolist()}" for name, value in arrays.items()
-                if not np.isfinite(value).all()]
+    problems = [
+        f"{name} is not finite: {value.tolist()}" for name, value in arrays.items() if not np.isfinite(value).all()
+    ]
     norms = np.linalg.norm(mech.Z, axis=1)
     if not np.allclose(norms, 1.0):
         problems.append(f"Z rows are not unit after loading: norms {norms.tolist()}")
@@ -480,14 +580,18 @@ LOADER_REGRESSIONS = {
     "key with a newline": ("a two-line MechanismError", _example("example1", **{"a\nb": 1})),
     "angle_unit not hashable": ("TypeError (unhashable type: 'list')", _example("example1", angle_unit=["deg"])),
     "integer beyond a float": ("OverflowError", _example("example1", d=[10**400, 10, 10])),
-    "huge axis": ("the axis normalised to zero (a RuntimeWarning)",
-                  _example("example1", Z=[[1e200, 1e200, 0.5], [0, 1, 0], [0, 0, 1]])),
+    "huge axis": (
+        "the axis normalised to zero (a RuntimeWarning)",
+        _example("example1", Z=[[1e200, 1e200, 0.5], [0, 1, 0], [0, 0, 1]]),
+    ),
 }
 
 
 def report(case: Case, problems: list[str]) -> str:
-    return (f"mutations: {case.mutations}\nfile: {case.content!r}\ncommand: ppsfda solve FILE {' '.join(case.args)}\n"
-            + "\n".join(problems))
+    return (
+        f"mutations: {case.mutations}\nfile: {case.content!r}\ncommand: ppsfda solve FILE {' '.join(case.args)}\n"
+        + "\n".join(problems)
+    )
 
 
 # --- tests ----------------------------------------------------------------------------------
@@ -514,7 +618,9 @@ def test_loader_fuzz(tmp_path: Path) -> None:
             data[rng.choice(sorted(data) or ["d"])] = rng.choice([None, (1, 2, 3), ((0, 0, 1),) * 3])
             done.append("python value")
         problems = load_problems(partial(mechanism_from_dict, data, "fuzz"))
-        if all(isinstance(v, str | int | float | bool | list | dict | datetime.date | datetime.time) for v in data.values()):
+        if all(
+            isinstance(v, str | int | float | bool | list | dict | datetime.date | datetime.time) for v in data.values()
+        ):
             path = tmp_path / "fuzz.toml"
             path.write_text(toml_text(data), encoding="utf-8")
             problems += load_problems(partial(load_mechanism, path))

@@ -73,7 +73,9 @@ def test_command_line_inputs_are_validated(tmp_path):
 
 def test_command_line_inputs_override_the_file(tmp_path):
     a = json.loads(run(tmp_path, GOOD, "--json").output)
-    b = json.loads(run(tmp_path, GOOD.replace("l = [10, 8, 10]", "l = [1, 1, 1]"), "--json", "--l", "10", "8", "10").output)
+    b = json.loads(
+        run(tmp_path, GOOD.replace("l = [10, 8, 10]", "l = [1, 1, 1]"), "--json", "--l", "10", "8", "10").output
+    )
     assert a["roots"] == b["roots"]
 
 

@@ -110,7 +110,9 @@ def test_double_solution_is_listed_once():
 def test_exact_fraction_input():
     P, u = paper_base((10, 8, 10))
     Pq = [[Fraction(x) for x in row] for row in P]
-    assert np.array_equal(mr.real_solutions(np.array(Pq, dtype=object), u, (8, 10, 10)), mr.real_solutions(P, u, (8, 10, 10)))
+    assert np.array_equal(
+        mr.real_solutions(np.array(Pq, dtype=object), u, (8, 10, 10)), mr.real_solutions(P, u, (8, 10, 10))
+    )
 
 
 def test_positive_dimension_raises():

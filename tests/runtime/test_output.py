@@ -4,7 +4,7 @@ refusal is one line with exit code 2; a failed write leaves nothing behind."""
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import subprocess
 import sys
 import zipfile
@@ -22,7 +22,17 @@ from ppsfda_fast.engine import compiled
 from ppsfda_fast.errors import InputError
 
 needs_compiled = pytest.mark.skipif(not compiled.AVAILABLE, reason="the C extension is not built")
-needs_zarr = pytest.mark.skipif(importlib.util.find_spec("zarr") is None, reason="zarr (the [zarr] extra) is missing")
+
+
+def importable(name: str) -> bool:
+    try:
+        importlib.import_module(name)
+    except ImportError:
+        return False
+    return True
+
+
+needs_zarr = pytest.mark.skipif(not importable("zarr"), reason="zarr (the [zarr] extra) is missing")
 
 ROWS = 10_000
 

@@ -72,6 +72,8 @@ def test_example1_matches_table2():
     # row 1 of Table 2 prints t2 = 0.2414 and B2_x = 12.263; the constraints give these:
     last = poses[3]
     assert abs(last.t[1] - 0.0016016) < 1e-6
-    np.testing.assert_allclose(last.B, [[3.757, 0.211, -3.886], [12.563, 4.908, -3.264], [5.487, 6.62, 3.591]], atol=1.5e-3)
+    np.testing.assert_allclose(
+        last.B, [[3.757, 0.211, -3.886], [12.563, 4.908, -3.264], [5.487, 6.62, 3.591]], atol=1.5e-3
+    )
     for pose in poses:
         assert pose.residual < RESIDUAL_GOAL * 10  # the sides are 10

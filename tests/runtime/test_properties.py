@@ -60,8 +60,12 @@ def around_pose(data: dict, passive: np.ndarray) -> Mechanism:
     return mechanism_from_dict({**data, "d": pose_problem(data, passive)[2].tolist()})
 
 
-PAPER_BASE = {"A": np.zeros((3, 3)).tolist(), "Z": np.eye(3).tolist(), "X": np.roll(np.eye(3), 1, axis=1).tolist(),
-              "actuated": "l"}
+PAPER_BASE = {
+    "A": np.zeros((3, 3)).tolist(),
+    "Z": np.eye(3).tolist(),
+    "X": np.roll(np.eye(3), 1, axis=1).tolist(),
+    "actuated": "l",
+}
 
 
 @st.composite
@@ -77,8 +81,11 @@ def known_pose_mechanisms(draw: st.DrawFn) -> tuple[Mechanism, np.ndarray]:
         Z = np.array([draw(direction) for _ in range(3)])
         norms = np.linalg.norm(Z, axis=1)
         assume(norms.min() > 0.1)
-        data.update(A=(scale * np.array([draw(triple) for _ in range(3)])).tolist(), Z=Z.tolist(),
-                    actuated=draw(st.sampled_from(["l", "t"])))
+        data.update(
+            A=(scale * np.array([draw(triple) for _ in range(3)])).tolist(),
+            Z=Z.tolist(),
+            actuated=draw(st.sampled_from(["l", "t"])),
+        )
         if draw(st.booleans()):
             psi = draw(st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3))
             data["X"] = [perpendicular(z / n, p).tolist() for z, n, p in zip(Z, norms, psi)]
@@ -141,8 +148,18 @@ def test_paper_base_with_sin_gamma1_zero() -> None:
 def test_tiny_input_does_not_hang() -> None:
     """Inputs whose exact rationals have 1000-bit denominators (1e-300 beside 1), certified:
     root isolation took minutes before the problems were preconditioned."""
-    command = [sys.executable, "-c", "from ppsfda_fast.cli.main import main; main()", "solve", "example2",
-               "--l", "0", "1e-300", "0", "--certify"]
+    command = [
+        sys.executable,
+        "-c",
+        "from ppsfda_fast.cli.main import main; main()",
+        "solve",
+        "example2",
+        "--l",
+        "0",
+        "1e-300",
+        "0",
+        "--certify",
+    ]
     try:
         done = subprocess.run(command, capture_output=True, text=True, timeout=HANG_SECONDS, check=False)
     except subprocess.TimeoutExpired:
@@ -168,12 +185,20 @@ def test_close_doubtful_modes_are_both_kept() -> None:
     """A row found by the sweep (its exact lines and sides): two real roots 1e-4 of the
     scale apart; resolving the doubt, Newton carried the best branch of one to the other's
     pose, so both gave one pose (3 modes of 4, not singular, before the fix)."""
-    P = np.array([[95.20545995381137, -70.20694061830073, 257.1789671728347],
-                  [-123.93406765198719, -226.43370423057274, -40.7667431834427],
-                  [82.10390621845062, 70.93550279285424, -292.61375216996976]])
-    u = np.array([[-0.08657912674898244, 0.458617221217894, 0.8844061845180421],
-                  [0.1983271236211511, -0.4743892975678148, -0.8576835934010141],
-                  [0.06103297697011778, -0.289444672238312, 0.9552469614895517]])
+    P = np.array(
+        [
+            [95.20545995381137, -70.20694061830073, 257.1789671728347],
+            [-123.93406765198719, -226.43370423057274, -40.7667431834427],
+            [82.10390621845062, 70.93550279285424, -292.61375216996976],
+        ]
+    )
+    u = np.array(
+        [
+            [-0.08657912674898244, 0.458617221217894, 0.8844061845180421],
+            [0.1983271236211511, -0.4743892975678148, -0.8576835934010141],
+            [0.06103297697011778, -0.289444672238312, 0.9552469614895517],
+        ]
+    )
     d = np.array([486.50572490461406, 687.8630864189652, 967.718232811708])
     if MSOLVE is not None:
         assert real_solution_count(P, u, d) == 4
@@ -199,8 +224,12 @@ def test_example1_survives_scale(factor: float) -> None:
 
 def test_cluster_of_close_roots_is_in_doubt() -> None:
     degree = np.pi / 180
-    data = {**PAPER_BASE, "angle_unit": "rad", "gamma": [-0.5 * degree, 0.25 * degree, 0.0],
-            "l": [-0.25, 0.001953125, 0.0]}
+    data = {
+        **PAPER_BASE,
+        "angle_unit": "rad",
+        "gamma": [-0.5 * degree, 0.25 * degree, 0.0],
+        "l": [-0.25, 0.001953125, 0.0],
+    }
     mech = around_pose(data, np.array([0.5, -0.09375, 0.0]))
     P, u = mech.lines()
     if MSOLVE is not None:
@@ -220,12 +249,20 @@ def test_tiny_lengths_and_double_roots_keep_every_mode() -> None:
 
 def test_distinct_modes_sharing_t2_are_both_kept() -> None:
     """Row 91973 of ``ppsfda sweep --seed 1``, as its exact lines and sides."""
-    P = np.array([[-0.019551072847635787, -0.0028497598016281583, -0.010072351741148134],
-                  [0.0098577156986182, 0.028799083650504473, 0.012056864562577659],
-                  [0.008611024845316425, 0.03380088320212702, 0.010688729726675587]])
-    u = np.array([[0.5881773635635149, -0.7803947561935919, -0.21220606376118667],
-                  [0.3062518509257418, -0.05072360292147916, -0.9505981905680345],
-                  [0.6915015622738655, -0.6559485299629253, -0.302584063381204]])
+    P = np.array(
+        [
+            [-0.019551072847635787, -0.0028497598016281583, -0.010072351741148134],
+            [0.0098577156986182, 0.028799083650504473, 0.012056864562577659],
+            [0.008611024845316425, 0.03380088320212702, 0.010688729726675587],
+        ]
+    )
+    u = np.array(
+        [
+            [0.5881773635635149, -0.7803947561935919, -0.21220606376118667],
+            [0.3062518509257418, -0.05072360292147916, -0.9505981905680345],
+            [0.6915015622738655, -0.6559485299629253, -0.302584063381204],
+        ]
+    )
     d = np.array([0.050879523778700565, 0.014833153964015008, 0.047776644477479924])
     passive = np.array([-0.01778234153702843, -0.01346080200233918, -0.0013618985287558462])
     if MSOLVE is not None:

@@ -150,25 +150,40 @@ def test_commands_write_their_files(tmp_path):
     assert result.exit_code == 0, result.output
     assert "step 20: fold" in result.output
     doc = json.loads(out.read_text())
-    assert doc["lost_at"] == 20 and [e["index"] for e in doc["events"] if not e["event"].startswith(APPROACHING)] == [20]
+    assert doc["lost_at"] == 20 and [e["index"] for e in doc["events"] if not e["event"].startswith(APPROACHING)] == [
+        20
+    ]
     step = doc["steps"][3]
     assert set(step) >= {"index", "inputs", "t", "l", "B", "event"} and step["event"] is None
     assert np.allclose(step["inputs"], FOLD_PATH[3]) and np.array(step["B"]).shape == (3, 3)
     assert doc["steps"][25]["B"] is None
 
 
-@pytest.mark.parametrize("command, args, csv_text, needle", [
-    (track_command, ["--out", "o.json"], "t1,t2,t3\n1,2,3\n", "header must name l1, l2, l3"),
-    (track_command, ["--out", "o.json"], "l1,l2,l3\n1,2,abc\n", "line 2: l3 is not a number"),
-    (track_command, ["--out", "o.json"], "l1,l2,l3\n1,2\n", "line 2: expected 3 values"),
-    (track_command, ["--out", "o.json"], "10,8,10\n", "line 1: header must name"),
-    (track_command, ["--out", "o.json", "--start-index", "9"], "l1,l2,l3\n10,8,10\n", "start index: 9 is out of range"),
-    (map_command, ["--l1", "0:18", "--l2", "0:1:5", "-o", "m.png"], None, "--l1: expected a range A:B:N"),
-    (map_command, ["--l1", "0:18:1", "--l2", "0:1:5", "-o", "m.png"], None, "--l1: N of A:B:N must be from 2 to 4001"),
-    (map_command, ["--l1", "0:18:9", "-o", "m.png"], None, "exactly two of them (got 1)"),
-    (map_command, ["--t1", "0:1:3", "--t2", "0:1:3", "-o", "m.png"], None, "--t1: the actuated joints"),
-    (plot_command, ["-o", "p.png", "--t", "1", "2", "3"], None, "--t: the actuated joints"),
-])
+@pytest.mark.parametrize(
+    "command, args, csv_text, needle",
+    [
+        (track_command, ["--out", "o.json"], "t1,t2,t3\n1,2,3\n", "header must name l1, l2, l3"),
+        (track_command, ["--out", "o.json"], "l1,l2,l3\n1,2,abc\n", "line 2: l3 is not a number"),
+        (track_command, ["--out", "o.json"], "l1,l2,l3\n1,2\n", "line 2: expected 3 values"),
+        (track_command, ["--out", "o.json"], "10,8,10\n", "line 1: header must name"),
+        (
+            track_command,
+            ["--out", "o.json", "--start-index", "9"],
+            "l1,l2,l3\n10,8,10\n",
+            "start index: 9 is out of range",
+        ),
+        (map_command, ["--l1", "0:18", "--l2", "0:1:5", "-o", "m.png"], None, "--l1: expected a range A:B:N"),
+        (
+            map_command,
+            ["--l1", "0:18:1", "--l2", "0:1:5", "-o", "m.png"],
+            None,
+            "--l1: N of A:B:N must be from 2 to 4001",
+        ),
+        (map_command, ["--l1", "0:18:9", "-o", "m.png"], None, "exactly two of them (got 1)"),
+        (map_command, ["--t1", "0:1:3", "--t2", "0:1:3", "-o", "m.png"], None, "--t1: the actuated joints"),
+        (plot_command, ["-o", "p.png", "--t", "1", "2", "3"], None, "--t: the actuated joints"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(tmp_path, monkeypatch, command, args, csv_text, needle):
     monkeypatch.chdir(tmp_path)
     if csv_text is not None:
@@ -181,11 +196,14 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, monkeypatch, command, args, 
     assert "Traceback" not in result.output
 
 
-@pytest.mark.parametrize("command, args", [
-    (plot_command, ["missing.toml", "-o", "p.png"]),
-    (track_command, ["example1", "--inputs", "missing.csv", "--out", "o.json"]),
-    (map_command, ["missing.toml", "--l1", "0:1:3", "--l2", "0:1:3", "-o", "m.png"]),
-])
+@pytest.mark.parametrize(
+    "command, args",
+    [
+        (plot_command, ["missing.toml", "-o", "p.png"]),
+        (track_command, ["example1", "--inputs", "missing.csv", "--out", "o.json"]),
+        (map_command, ["missing.toml", "--l1", "0:1:3", "--l2", "0:1:3", "-o", "m.png"]),
+    ],
+)
 def test_missing_file_is_one_line_and_exit_2(tmp_path, monkeypatch, command, args):
     monkeypatch.chdir(tmp_path)
     result = CliRunner().invoke(command, args)

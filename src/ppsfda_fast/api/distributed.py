@@ -157,10 +157,7 @@ def _as_dask_inputs(inputs: Any, chunk: int | None) -> da.Array:
         raise InputError(f"inputs: expected real numbers, got an array of {inputs.dtype}")
     if inputs.shape[0] == 0:
         raise InputError("inputs: no rows")
-    rows = chunk if chunk is not None else inputs.chunks[0]
-    if rows != inputs.chunks[0] or inputs.chunks[1] != (3,):
-        inputs = inputs.rechunk((rows, 3))
-    return inputs
+    return inputs.rechunk((inputs.chunks[0] if chunk is None else chunk, 3))  # itself when already so
 
 
 def _checked(mech: Mechanism, method: str, engine: str, threads: int | None) -> int:
@@ -236,8 +233,10 @@ def _running(prefix: str) -> Any:
 
 
 def _drain(client: Client, futures: list, prefix: str) -> None:
-    """Cancel ``futures`` and wait until no worker still runs one of them (a running task
-    cannot be stopped: it would write into the store after it is removed)."""
+    """Cancel ``futures`` and wait until no worker still runs one of them: a running task
+    cannot be stopped.  (A block that ends after the partial store is removed cannot open
+    it, mode ``r+``, and writes nothing; this closes the window between its open and its
+    writes.)"""
     try:
         client.cancel(futures)
         deadline = time.monotonic() + DRAIN_SECONDS
