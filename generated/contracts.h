@@ -62,6 +62,12 @@ enum ppsfda_path {
     PPSFDA_PATH_EXACT = 2 /* the exact path (python-flint) */
 };
 
+/* the octic that served a row (the batch outputs' method field) */
+enum ppsfda_method {
+    PPSFDA_METHOD_UNIVERSAL = 0, /* the universal octic over the side invariants (any base) */
+    PPSFDA_METHOD_CGA = 1 /* the CGA octic of Eq. 37 (the paper base) */
+};
+
 /* why a row is degenerate; rows with DEGENERATE_COPLANAR are still solved (roots at infinity) */
 enum ppsfda_degenerate {
     PPSFDA_DEGENERATE_NONE = 0, /* a regular row */

@@ -116,6 +116,10 @@ PATH_DIRECT = 0  # one Newton start per root of the octic, all 8 zeros verified
 PATH_BRANCHES = 1  # every branch combination at every root (clusters)
 PATH_EXACT = 2  # the exact path (python-flint)
 
+# the octic that served a row (the batch outputs' method field)
+METHOD_UNIVERSAL = 0  # the universal octic over the side invariants (any base)
+METHOD_CGA = 1  # the CGA octic of Eq. 37 (the paper base)
+
 # why a row is degenerate; rows with DEGENERATE_COPLANAR are still solved (roots at infinity)
 DEGENERATE_NONE = 0  # a regular row
 DEGENERATE_COPLANAR = 1  # coplanar axes

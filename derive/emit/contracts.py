@@ -192,6 +192,14 @@ CODES: tuple[Codes, ...] = (
         ),
     ),
     Codes(
+        "METHOD",
+        "the octic that served a row (the batch outputs' method field)",
+        (
+            Code("METHOD_UNIVERSAL", 0, "the universal octic over the side invariants (any base)"),
+            Code("METHOD_CGA", 1, "the CGA octic of Eq. 37 (the paper base)"),
+        ),
+    ),
+    Codes(
         "DEGENERATE",
         "why a row is degenerate; rows with DEGENERATE_COPLANAR are still solved (roots at infinity)",
         (

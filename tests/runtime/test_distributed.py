@@ -47,10 +47,10 @@ def client():
         yield client
 
 
-def assert_holds(data: dict[str, np.ndarray], reference, names=output.FIELDS) -> None:
+def assert_holds(data: dict[str, np.ndarray], reference, names=output.DEFAULT_FIELDS) -> None:
     assert sorted(data) == sorted(names)
     for name in names:
-        expected = np.ascontiguousarray(getattr(reference, name), dtype=output.LAYOUT[name][1])
+        expected = output.field_rows(reference, name)
         assert data[name].dtype == expected.dtype and data[name].shape == expected.shape, name
         assert data[name].tobytes() == expected.tobytes(), name
 
@@ -86,7 +86,7 @@ def test_write_zarr_dask_is_write_zarr(tmp_path, client, example1, reference):
     assert write_zarr_dask(mech, inputs, tmp_path / "d.zarr", client, chunk=25_000) == ROWS
     output.write_zarr(mech, inputs, tmp_path / "l.zarr", chunk=25_000)
     assert_holds(output.read_output(tmp_path / "d.zarr"), reference)
-    for name in output.FIELDS:  # the same store: the same chunk files, byte for byte
+    for name in output.DEFAULT_FIELDS:  # the same store: the same chunk files, byte for byte
         chunks = sorted(
             p.relative_to(tmp_path / "d.zarr") for p in (tmp_path / "d.zarr" / name).rglob("*") if p.is_file()
         )

@@ -14,12 +14,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from ppsfda_fast import load_mechanism
+from ppsfda_fast import load_mechanism, solve
 from ppsfda_fast.api import output
-from ppsfda_fast.api.batch import BatchResult, solve_batch
+from ppsfda_fast.api.batch import EXTRA_FIELDS, BatchResult, solve_batch
 from ppsfda_fast.cli.main import main
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.errors import InputError
+from ppsfda_fast.generated.contracts import METHOD_UNIVERSAL, SCHEMA_VERSION
 
 needs_compiled = pytest.mark.skipif(not compiled.AVAILABLE, reason="the C extension is not built")
 
@@ -52,6 +53,9 @@ def reference(example1):
 def assert_same_result(a: BatchResult, b: BatchResult) -> None:
     for f in dataclass_fields(BatchResult):
         x, y = getattr(a, f.name), getattr(b, f.name)
+        if x is None or y is None:  # an extra neither computed
+            assert x is None and y is None, f.name
+            continue
         assert x.shape == y.shape and x.dtype == y.dtype, f.name
         if x.dtype == object:
             assert np.array_equal(x, y), f.name
@@ -59,10 +63,10 @@ def assert_same_result(a: BatchResult, b: BatchResult) -> None:
             assert x.tobytes() == y.tobytes(), f.name  # byte for byte: NaNs and signed zeros too
 
 
-def assert_holds(data: dict[str, np.ndarray], reference: BatchResult, names=output.FIELDS) -> None:
+def assert_holds(data: dict[str, np.ndarray], reference: BatchResult, names=output.DEFAULT_FIELDS) -> None:
     assert sorted(data) == sorted(names)
     for name in names:
-        expected = np.ascontiguousarray(getattr(reference, name), dtype=output.LAYOUT[name][1])
+        expected = output.field_rows(reference, name)
         assert data[name].dtype == expected.dtype and data[name].shape == expected.shape, name
         assert data[name].tobytes() == expected.tobytes(), name
 
@@ -86,6 +90,33 @@ def test_threads_and_chunk_do_not_change_a_bit(example1):
     assert_same_result(one, solve_batch(mech, inputs, engine="compiled", threads=2))
     assert_same_result(one, solve_batch(mech, inputs, engine="compiled", threads=1, chunk=777))
     assert_same_result(one, solve_batch(mech, inputs, engine="compiled", threads=2, chunk=777))
+    extras = solve_batch(mech, inputs[:2000], engine="compiled", threads=1, extras=EXTRA_FIELDS)
+    assert_same_result(
+        extras, solve_batch(mech, inputs[:2000], engine="compiled", threads=2, chunk=777, extras=EXTRA_FIELDS)
+    )
+
+
+def test_extra_fields_are_written_and_equal_solve(tmp_path, example1):
+    """``--fields`` with the extras writes the platform frames and the kinematics of every
+    real mode, equal to a single solve's, and the per-row certified, singular and method."""
+    mech, inputs = example1
+    out = tmp_path / "out.npz"
+    names = "n_real,certified,singular,method,rotation,position,velocity,sigma_min,condition"
+    np.save(tmp_path / "in.npy", inputs[:50])
+    result = run("example1", "--inputs", str(tmp_path / "in.npy"), "--out", str(out), "--fields", names)
+    assert result.exit_code == 0, result.output
+    data = output.read_output(out)
+    assert sorted(data) == sorted(names.split(","))
+    for row in (0, 17, 49):
+        solution = solve(mech, inputs[row])
+        k = len(solution.poses)
+        assert data["n_real"][row] == k and not data["certified"][row] and not data["singular"][row]
+        assert data["method"][row] == METHOD_UNIVERSAL
+        np.testing.assert_allclose(data["rotation"][row, :k], [p.rotation for p in solution.poses], atol=1e-12)
+        np.testing.assert_allclose(data["position"][row, :k], [p.position for p in solution.poses], atol=1e-12)
+        np.testing.assert_allclose(data["velocity"][row, :k], solution.jacobians.velocity, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(data["sigma_min"][row, :k], solution.jacobians.sigma_min, rtol=1e-9)
+        assert np.isnan(data["sigma_min"][row, k:]).all() and np.isnan(data["rotation"][row, k:]).all()
 
 
 # --- .npz ----------------------------------------------------------------------------------------
@@ -102,7 +133,7 @@ def test_npz_holds_exactly_solve_batch(tmp_path, example1, reference, compress):
         assert archive.testzip() is None  # every CRC right
         kinds = {info.compress_type for info in archive.infolist()}
         assert kinds == {zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED}
-        assert [info.filename for info in archive.infolist()] == [f"{n}.npy" for n in output.FIELDS]
+        assert [info.filename for info in archive.infolist()] == [f"{n}.npy" for n in output.DEFAULT_FIELDS]
     assert_holds(output.read_output(out), reference)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.npz"]
 
@@ -144,8 +175,9 @@ def test_zarr_holds_exactly_solve_batch(tmp_path, example1, reference):
     assert_holds(output.read_output(out), reference)
     group = zarr.open_group(str(out), mode="r")
     assert dict(group.attrs) == {
-        "ppsfda_schema": "1", "mechanism": "example1", "actuation": "l", "method": "auto", "octic": "universal",
-        "fields": list(output.FIELDS), "rows": ROWS, "chunk": 4000,
+        "ppsfda_schema": SCHEMA_VERSION, "method_codes": {"universal": 0, "cga": 1}, "mechanism": "example1",
+        "actuation": "l", "method": "auto", "octic": "universal", "fields": list(output.DEFAULT_FIELDS), "rows": ROWS,
+        "chunk": 4000,
     }  # fmt: skip
     assert group["B"].chunks == (4000, 8, 3, 3) and group["roots"].chunks == (4000, 8)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.zarr"]

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
+
+from typing import Any
 
 import numpy as np
 
@@ -12,15 +14,23 @@ from ppsfda_fast.engine.choice import ModeFinder, engine_in_use, mode_finder, th
 from ppsfda_fast.engine.modes import find_modes
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.generated.contracts import ROW_DEGENERATE, ROW_EXACT
+from ppsfda_fast.model.kinematics import jacobians, platform_frames
 from ppsfda_fast.model.mechanism import Mechanism
 
 #: rows solved together; about 25 kB of working memory per row
 CHUNK = 20_000
 
 
+#: fields computed only when asked for (``extras``): the platform frames and the
+#: first-order kinematics of every real mode (:mod:`ppsfda_fast.model.kinematics`)
+EXTRA_FIELDS = ("rotation", "position", "jacobian_passive", "jacobian_inputs", "velocity", "sigma_min", "condition")
+_FRAMES = ("rotation", "position")
+
+
 @dataclass(frozen=True)
 class BatchResult:
-    """``N`` rows of inputs; slots are real modes first, NaN where a slot has no real mode."""
+    """``N`` rows of inputs; slots are real modes first, NaN where a slot has no real mode.
+    The :data:`EXTRA_FIELDS` are None unless asked for."""
 
     roots: np.ndarray  # (N, 8) complex
     n_real: np.ndarray  # (N,) int
@@ -29,7 +39,35 @@ class BatchResult:
     B: np.ndarray  # (N, 8, 3, 3)
     residual: np.ndarray  # (N, 8)
     degenerate: np.ndarray  # (N,) int, a DEGENERATE_* code of ppsfda_fast.generated.contracts
-    method: np.ndarray  # (N,) str
+    method: np.ndarray  # (N,) str: "cga" or "universal"
+    certified: np.ndarray  # (N,) bool: the exact path proved every real mode of the row
+    singular: np.ndarray  # (N,) bool: a real mode is a multiple solution (proved)
+    rotation: np.ndarray | None = None  # (N, 8, 3, 3) platform frames' axes as columns
+    position: np.ndarray | None = None  # (N, 8, 3) their origins, B1
+    jacobian_passive: np.ndarray | None = None  # (N, 8, 3, 3)
+    jacobian_inputs: np.ndarray | None = None  # (N, 8, 3, 3)
+    velocity: np.ndarray | None = None  # (N, 8, 3, 3) d passive / d inputs
+    sigma_min: np.ndarray | None = None  # (N, 8) distance to a singular pose
+    condition: np.ndarray | None = None  # (N, 8)
+
+
+def _with_extras(part: BatchResult, mech: Mechanism, extras: tuple[str, ...]) -> BatchResult:
+    """``part`` with the kinematic extras asked for, computed from ``B`` (frames: only when
+    the engine did not give them)."""
+    more: dict[str, np.ndarray] = {}
+    if any(e in extras and getattr(part, e) is None for e in _FRAMES):
+        more["rotation"], more["position"] = platform_frames(part.B)
+    kinematic = [e for e in extras if e not in _FRAMES]
+    if kinematic:
+        kin = jacobians(mech, part.B)
+        more |= {
+            "jacobian_passive": kin.passive,
+            "jacobian_inputs": kin.inputs,
+            "velocity": kin.velocity,
+            "sigma_min": kin.sigma_min,
+            "condition": kin.condition,
+        }
+    return replace(part, **{name: value for name, value in more.items() if name in extras})
 
 
 def as_inputs(values: np.ndarray, name: str = "inputs") -> np.ndarray:
@@ -61,10 +99,14 @@ def _numpy_part(mech: Mechanism, values: np.ndarray, cga: bool, finder: ModeFind
         residual=modes.residual,
         degenerate=modes.degenerate,
         method=modes.method,
+        certified=modes.certified,
+        singular=modes.singular,
     )
 
 
-def _compiled_part(mech: Mechanism, values: np.ndarray, cga: bool, threads: int) -> BatchResult:
+def _compiled_part(
+    mech: Mechanism, values: np.ndarray, cga: bool, threads: int, extras: tuple[str, ...]
+) -> BatchResult:
     """One chunk in C (lines, modes, joints and ``B`` together, over ``threads``); the rows
     the C solver leaves undecided go to the exact path."""
     w, z = mech.axes()
@@ -77,7 +119,7 @@ def _compiled_part(mech: Mechanism, values: np.ndarray, cga: bool, threads: int)
         cga,
         values,
         threads,
-        wanted=("roots", "n_real", "t", "l", "B", "residual"),
+        wanted=("roots", "n_real", "t", "l", "B", "residual", *(e for e in extras if e in _FRAMES)),
     )
     part = BatchResult(
         roots=fields_["roots"],
@@ -88,14 +130,19 @@ def _compiled_part(mech: Mechanism, values: np.ndarray, cga: bool, threads: int)
         residual=fields_["residual"],
         degenerate=np.asarray(ROW_DEGENERATE)[status],
         method=np.full(len(values), "cga" if cga else "universal", dtype=object),
+        certified=np.zeros(len(values), dtype=bool),
+        singular=np.zeros(len(values), dtype=bool),
+        **{e: fields_[e] for e in extras if e in _FRAMES},
     )
     exact = np.flatnonzero(status == ROW_EXACT)
     if exact.size:
         sub = _numpy_part(
             mech, values[exact], cga, lambda P, u, d, cga: find_modes(P, u, d, cga, exact_rows=np.arange(exact.size))
         )
+        sub = _with_extras(sub, mech, tuple(e for e in extras if e in _FRAMES))
         for f in fields(BatchResult):
-            getattr(part, f.name)[exact] = getattr(sub, f.name)
+            if getattr(part, f.name) is not None:
+                getattr(part, f.name)[exact] = getattr(sub, f.name)
     return part
 
 
@@ -106,11 +153,16 @@ def iter_batch(
     engine: str = "auto",
     chunk: int = CHUNK,
     threads: int | None = None,
+    extras: tuple[str, ...] = (),
 ) -> Iterator[tuple[slice, BatchResult]]:
     """Solve ``inputs`` (N, 3) chunk by chunk, yielding ``(rows, result of those rows)``.
     The compiled engine splits each chunk over ``threads`` (default: every core); the
-    result does not depend on ``threads`` or ``chunk``."""
+    result does not depend on ``threads`` or ``chunk``.  ``extras``: the
+    :data:`EXTRA_FIELDS` to compute as well."""
     inputs = as_inputs(inputs)
+    unknown = [e for e in extras if e not in EXTRA_FIELDS]
+    if unknown:
+        raise InputError(f"extras: unknown field {unknown[0]!r}; choose from {', '.join(EXTRA_FIELDS)}")
     in_use = engine_in_use(engine)
     n_threads = threads_in_use(threads)
     finder = mode_finder(engine)
@@ -119,9 +171,10 @@ def iter_batch(
         rows = slice(start, min(start + chunk, inputs.shape[0]))
         values = inputs[rows]
         if in_use == "compiled":
-            yield rows, _compiled_part(mech, values, cga, n_threads)
+            part = _compiled_part(mech, values, cga, n_threads, extras)
         else:
-            yield rows, _numpy_part(mech, values, cga, finder)
+            part = _numpy_part(mech, values, cga, finder)
+        yield rows, _with_extras(part, mech, extras) if extras else part
 
 
 def solve_batch(
@@ -132,17 +185,23 @@ def solve_batch(
     chunk: int = CHUNK,
     progress: Callable[[int], None] | None = None,
     threads: int | None = None,
+    extras: tuple[str, ...] = (),
 ) -> BatchResult:
     """All roots and real modes for each row of ``inputs`` (N, 3): the actuated ``l_i``
     (or ``t_i``).  ``engine``: ``"compiled"`` (the C extension), ``"numpy"``, or
     ``"auto"`` (compiled when it is built).  ``progress`` is called with the number
     of rows done after each chunk.  ``threads``: the compiled engine's threads (default:
-    every core); results are the same for any number."""
+    every core); results are the same for any number.  ``extras``: the
+    :data:`EXTRA_FIELDS` to compute as well (platform frames, Jacobians)."""
     parts = []
-    for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads):
+    for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras):
         parts.append(part)
         if progress is not None:
             progress(rows.stop)
     if not parts:
         raise InputError("inputs: no rows")
-    return BatchResult(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(BatchResult)))
+    merged: dict[str, Any] = {
+        f.name: None if getattr(parts[0], f.name) is None else np.concatenate([getattr(p, f.name) for p in parts])
+        for f in fields(BatchResult)
+    }
+    return BatchResult(**merged)

@@ -86,8 +86,10 @@ def _solve_block(
     mech: Mechanism, block: Any, start: int, method: str, engine: str, threads: int, fields: Sequence[str]
 ) -> dict[str, np.ndarray]:
     """One block of rows through :func:`solve_batch`: the ``fields`` asked for."""
-    result = solve_batch(mech, _block_values(block, start), method, engine, threads=threads)
-    return {name: output._rows(result, name) for name in fields}
+    result = solve_batch(
+        mech, _block_values(block, start), method, engine, threads=threads, extras=output.extras_of(fields)
+    )
+    return {name: output.field_rows(result, name) for name in fields}
 
 
 def _store_block(

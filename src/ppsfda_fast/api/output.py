@@ -53,16 +53,19 @@ from typing import IO, Any, cast
 
 import numpy as np
 
-from ppsfda_fast.api.batch import CHUNK, as_inputs, iter_batch
+from ppsfda_fast.api.batch import CHUNK, EXTRA_FIELDS, as_inputs, iter_batch
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.choice import engine_in_use, threads_in_use
 from ppsfda_fast.errors import InputError
+from ppsfda_fast.generated.contracts import METHOD_CGA, METHOD_UNIVERSAL, SCHEMA_VERSION
 from ppsfda_fast.model.mechanism import Mechanism
 
-#: the fields a batch can write, in this order
-FIELDS = ("roots", "n_real", "t", "l", "B", "residual", "degenerate")
+#: the fields a batch writes by default, in this order
+DEFAULT_FIELDS = ("roots", "n_real", "t", "l", "B", "residual", "degenerate", "certified", "singular", "method")
+#: every field a batch can write: the defaults, then the extras (computed only when asked for)
+FIELDS = (*DEFAULT_FIELDS, *EXTRA_FIELDS)
 
-#: each field's shape per row and dtype
+#: each field's shape per row and dtype (``method``: a METHOD_* code of the contracts)
 LAYOUT: dict[str, tuple[tuple[int, ...], np.dtype]] = {
     "roots": ((8,), np.dtype(np.complex128)),
     "n_real": ((), np.dtype(np.int64)),
@@ -71,6 +74,16 @@ LAYOUT: dict[str, tuple[tuple[int, ...], np.dtype]] = {
     "B": ((8, 3, 3), np.dtype(np.float64)),
     "residual": ((8,), np.dtype(np.float64)),
     "degenerate": ((), np.dtype(np.int64)),
+    "certified": ((), np.dtype(np.bool_)),
+    "singular": ((), np.dtype(np.bool_)),
+    "method": ((), np.dtype(np.uint8)),
+    "rotation": ((8, 3, 3), np.dtype(np.float64)),
+    "position": ((8, 3), np.dtype(np.float64)),
+    "jacobian_passive": ((8, 3, 3), np.dtype(np.float64)),
+    "jacobian_inputs": ((8, 3, 3), np.dtype(np.float64)),
+    "velocity": ((8, 3, 3), np.dtype(np.float64)),
+    "sigma_min": ((8,), np.dtype(np.float64)),
+    "condition": ((8,), np.dtype(np.float64)),
 }
 
 #: the names of each field's axes (Zarr ``dimension_names``, xarray's ``_ARRAY_DIMENSIONS``)
@@ -82,10 +95,20 @@ DIMENSIONS = {
     "B": ("row", "slot", "point", "xyz"),
     "residual": ("row", "slot"),
     "degenerate": ("row",),
+    "certified": ("row",),
+    "singular": ("row",),
+    "method": ("row",),
+    "rotation": ("row", "slot", "xyz", "axis"),
+    "position": ("row", "slot", "xyz"),
+    "jacobian_passive": ("row", "slot", "side", "joint"),
+    "jacobian_inputs": ("row", "slot", "side", "joint"),
+    "velocity": ("row", "slot", "joint", "input"),
+    "sigma_min": ("row", "slot"),
+    "condition": ("row", "slot"),
 }
 
-#: the version of the Zarr attributes and layout
-SCHEMA_VERSION = "1"
+#: the METHOD_* code of each octic (the ``method`` field)
+METHOD_CODES = {"universal": METHOD_UNIVERSAL, "cga": METHOD_CGA}
 
 #: the output suffixes, and what they are
 SUFFIXES = {".npz": "npz", ".zarr": "zarr"}
@@ -97,7 +120,7 @@ def parse_fields(fields: str | Sequence[str] | None, flag: str = "--fields") -> 
     """The fields to write, in :data:`FIELDS` order: ``None`` (all), a comma-separated
     string or names.  Unknown or no names are refused in one line naming ``flag``."""
     if fields is None:
-        return FIELDS
+        return DEFAULT_FIELDS
     names = [n.strip() for n in fields.split(",")] if isinstance(fields, str) else [str(n).strip() for n in fields]
     unknown = [n for n in names if n not in FIELDS]
     if unknown or not any(names):
@@ -182,9 +205,19 @@ def _checked(
     return inputs, cga_path.uses_cga(mech, method)
 
 
-def _rows(part: Any, name: str) -> np.ndarray:
+def field_rows(part: Any, name: str) -> np.ndarray:
+    """Field ``name`` of a batch result as written: the dtype of :data:`LAYOUT`, ``method``
+    as its METHOD_* code."""
     _, dtype = LAYOUT[name]
-    return np.ascontiguousarray(getattr(part, name), dtype=dtype)
+    values = getattr(part, name)
+    if name == "method":
+        values = [METHOD_CODES[str(m)] for m in values]
+    return np.ascontiguousarray(values, dtype=dtype)
+
+
+def extras_of(names: Sequence[str]) -> tuple[str, ...]:
+    """The extras among ``names``: what the solver must compute besides the defaults."""
+    return tuple(n for n in names if n in EXTRA_FIELDS)
 
 
 # ---------------------------------------------------------------------------- .npz
@@ -378,9 +411,9 @@ def write_npz(
     with atomic_path(path) as partial, open(partial, "wb") as handle:
         archive = NpzStream(handle, names, inputs.shape[0], compress, spill_dir=path.parent)
         try:
-            for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads):
+            for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras_of(names)):
                 for name in names:
-                    archive.write(name, _rows(part, name))
+                    archive.write(name, field_rows(part, name))
                 if progress is not None:
                     progress(rows.stop)
             archive.close()
@@ -404,6 +437,7 @@ def zarr_attributes(mech: Mechanism, method: str, cga: bool, fields: Sequence[st
     """The group attributes of a batch store (schema :data:`SCHEMA_VERSION`)."""
     return {
         "ppsfda_schema": SCHEMA_VERSION,
+        "method_codes": {name: code for name, code in METHOD_CODES.items()},
         "mechanism": mech.name,
         "actuation": mech.actuated,
         "method": method,
@@ -457,9 +491,9 @@ def write_zarr(
     n = inputs.shape[0]
     with atomic_path(path, directory=True) as partial:
         arrays = create_zarr(partial, names, n, chunk, zarr_attributes(mech, method, cga, names, n, chunk))
-        for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads):
+        for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras_of(names)):
             for name in names:
-                arrays[name][rows] = _rows(part, name)
+                arrays[name][rows] = field_rows(part, name)
             if progress is not None:
                 progress(rows.stop)
 

@@ -14,7 +14,6 @@ import numpy as np
 
 from ppsfda_fast.engine import cga_path, compiled
 from ppsfda_fast.engine.choice import mode_finder
-from ppsfda_fast.engine.equations import cross
 from ppsfda_fast.errors import DegenerateError
 from ppsfda_fast.generated.contracts import (
     DEGENERATE_COPLANAR,
@@ -23,7 +22,7 @@ from ppsfda_fast.generated.contracts import (
     DEGENERATE_UNSOLVED,
     ROW_OK,
 )
-from ppsfda_fast.model.kinematics import Jacobians, jacobians
+from ppsfda_fast.model.kinematics import Jacobians, jacobians, platform_frames
 from ppsfda_fast.model.mechanism import Mechanism
 
 
@@ -72,16 +71,6 @@ class Solution:
         if self.mechanism is None:
             raise ValueError("jacobians: the solution does not hold its mechanism")
         return jacobians(self.mechanism, np.array([p.B for p in self.poses]).reshape(-1, 3, 3))
-
-
-def platform_frames(B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rotations (axes as columns, (..., 3, 3)) and positions (..., 3) of the platform
-    frames on ``B1, B2, B3`` (rows of ``B``, (..., 3, 3))."""
-    x = B[..., 1, :] - B[..., 0, :]
-    z = cross(x, B[..., 2, :] - B[..., 0, :])
-    x = x / np.linalg.norm(x, axis=-1, keepdims=True)
-    z = z / np.linalg.norm(z, axis=-1, keepdims=True)
-    return np.stack([x, cross(z, x), z], axis=-1), B[..., 0, :].copy()
 
 
 _POSE_FIELDS = ("roots", "real", "t", "l", "B", "rotation", "position", "residual", "residual_raw")

@@ -16,7 +16,8 @@ import numpy as np
 
 from ppsfda_fast import __version__
 from ppsfda_fast.api.batch import CHUNK, as_inputs
-from ppsfda_fast.api.output import FIELDS, output_kind, parse_fields, write_batch
+from ppsfda_fast.api.batch import EXTRA_FIELDS
+from ppsfda_fast.api.output import DEFAULT_FIELDS, output_kind, parse_fields, write_batch
 from ppsfda_fast.api.solve import solve
 from ppsfda_fast.cli.solve_report import solution_table, solution_to_json
 from ppsfda_fast.cli.support import OneLineErrors, mechanism_with_inputs, progress_bar, refusals, write_output
@@ -131,7 +132,7 @@ def read_inputs(path: Path) -> np.ndarray:
     "--fields",
     default=None,
     metavar="NAME,NAME,...",
-    help=f"The fields to write (default all): {', '.join(FIELDS)}.",
+    help=f"The fields to write (default: {', '.join(DEFAULT_FIELDS)}; also: {', '.join(EXTRA_FIELDS)}).",
 )
 @click.option(
     "--threads",

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ppsfda_fast.generated.contracts import POLISH_STEPS, SIDES
+from ppsfda_fast.model.kinematics import cross
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -37,13 +38,6 @@ def distance_equations(
         jac[..., k, i] = 2 * _dot(diff[..., k, :], u[..., i, :])
         jac[..., k, j] = -2 * _dot(diff[..., k, :], u[..., j, :])
     return f, jac
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a x b`` over the last axis (``numpy.cross`` costs more on small arrays)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _newton_step(jac: np.ndarray, f: np.ndarray) -> np.ndarray:

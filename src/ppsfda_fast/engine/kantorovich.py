@@ -29,8 +29,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ppsfda_fast.engine.equations import cross, distance_equations, side_vectors
+from ppsfda_fast.engine.equations import distance_equations, side_vectors
 from ppsfda_fast.generated.contracts import H_MAX, INVERSE_DEFECT_MAX, LIPSCHITZ, NEWTON_STEPS
+from ppsfda_fast.model.kinematics import cross
 
 EPS = float(np.finfo(float).eps)
 

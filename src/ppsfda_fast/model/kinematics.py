@@ -69,3 +69,20 @@ def jacobians(mech: Mechanism, B: np.ndarray) -> Jacobians:
         if solvable.any():
             velocity[solvable] = -np.linalg.solve(jq[solvable], jx[solvable])
     return Jacobians(passive=jq, inputs=jx, velocity=velocity, sigma_min=sigma_min, condition=condition)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` over the last axis (``numpy.cross`` costs more on small arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def platform_frames(B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotations (axes as columns, (..., 3, 3)) and positions (..., 3) of the platform
+    frames on ``B1, B2, B3`` (rows of ``B``, (..., 3, 3))."""
+    x = B[..., 1, :] - B[..., 0, :]
+    z = cross(x, B[..., 2, :] - B[..., 0, :])
+    x = x / np.linalg.norm(x, axis=-1, keepdims=True)
+    z = z / np.linalg.norm(z, axis=-1, keepdims=True)
+    return np.stack([x, cross(z, x), z], axis=-1), B[..., 0, :].copy()
