@@ -11,7 +11,8 @@ from click.testing import CliRunner
 
 from ppsfda_fast import load_mechanism, solve
 from ppsfda_fast.api import track as track_module
-from ppsfda_fast.api.track import read_trajectory, track
+from ppsfda_fast.api.track import track
+from ppsfda_fast.model.readers import read_inputs
 from ppsfda_fast.api.workmap import count_map, parse_range, save_npz
 from ppsfda_fast.cli.viz_commands import map_command, plot_command, track_command
 from ppsfda_fast.generated.contracts import MATCH_TOL
@@ -113,7 +114,7 @@ def test_ill_conditioned_jacobian_is_marked_singular(monkeypatch):
 def test_trajectory_csv_columns_by_name(tmp_path):
     path = tmp_path / "path.csv"
     path.write_text("l3, L1 ,l2\n\n5,1,2\n6,3,4\n")
-    assert read_trajectory(path, "l").tolist() == [[1, 2, 5], [3, 4, 6]]
+    assert read_inputs(path, "l").tolist() == [[1, 2, 5], [3, 4, 6]]
 
 
 def test_map_counts_agree_with_solve(tmp_path):
@@ -223,7 +224,7 @@ def test_track_with_actuated_t(tmp_path):
     del data["l"]
     mech = mechanism_from_dict({**data, "actuated": "t", "t": [4.1135, -13.5757, 18.8486]})
     write_csv(tmp_path / "path.csv", "t1,t2,t3", np.linspace([4.1135, -13.5757, 18.8486], [3.0, -12.0, 17.0], 40))
-    path = read_trajectory(tmp_path / "path.csv", "t")
+    path = read_inputs(tmp_path / "path.csv", "t")
     tr = track(mech, path, start_index=1)
     assert tr.events == {} and np.allclose(tr.t, path)
     assert np.linalg.norm(np.diff(tr.B, axis=0), axis=(1, 2)).max() < 0.5

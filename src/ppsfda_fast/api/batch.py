@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, fields, replace
-
 from typing import Any
 
 import numpy as np
@@ -13,7 +12,7 @@ from ppsfda_fast.engine import cga_path, compiled
 from ppsfda_fast.engine.choice import ModeFinder, engine_in_use, mode_finder, threads_in_use
 from ppsfda_fast.engine.modes import find_modes
 from ppsfda_fast.errors import InputError
-from ppsfda_fast.generated.contracts import ROW_DEGENERATE, ROW_EXACT
+from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, ROW_DEGENERATE, ROW_EXACT
 from ppsfda_fast.model.kinematics import jacobians, platform_frames
 from ppsfda_fast.model.mechanism import Mechanism
 
@@ -81,6 +80,12 @@ def as_inputs(values: np.ndarray, name: str = "inputs") -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
     if bad.size:
         raise InputError(f"{name}: row {bad[0]} is not finite ({a[bad[0]].tolist()})")
+    big = np.flatnonzero((np.abs(a) > MAX_MAGNITUDE).any(axis=1))
+    if big.size:
+        raise InputError(
+            f"{name}: row {big[0]} has a value beyond {MAX_MAGNITUDE:g} in magnitude ({a[big[0]].tolist()}): "
+            "its square would overflow"
+        )
     return a
 
 

@@ -22,11 +22,9 @@ Events (the step's ``event`` field):
 
 from __future__ import annotations
 
-import csv
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -54,43 +52,6 @@ class Track:
     sigma_min: np.ndarray  # (N,) its smallest singular value: the distance to a singular pose
     events: dict[int, str]  # step -> what happened there
     lost_at: int | None  # first step without the tracked mode
-
-
-def read_trajectory(path: str | Path, actuated: str) -> np.ndarray:
-    """Inputs ``(N, 3)`` from a CSV file whose header names the columns ``l1, l2, l3``
-    (or ``t1, t2, t3``, as ``actuated``), in any order; blank lines are skipped."""
-    names = [f"{actuated}{i}" for i in (1, 2, 3)]
-    expected = ", ".join(names)
-    try:
-        with open(path, newline="", encoding="utf-8") as handle:
-            lines = [(n, row) for n, row in enumerate(csv.reader(handle), 1) if any(c.strip() for c in row)]
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise InputError(f"{path}: cannot read ({exc.__class__.__name__}: {exc})") from None
-    if not lines:
-        raise InputError(f"{path}: empty (expected a header naming {expected}, then rows)")
-    line, header = lines[0]
-    header = [c.strip().lower() for c in header]
-    if sorted(header) != names:
-        other = "t" if actuated == "l" else "l"
-        hint = f"; the actuated joints are {actuated}" if sorted(header) == [f"{other}{i}" for i in (1, 2, 3)] else ""
-        raise InputError(f"{path}: line {line}: header must name {expected}, got {', '.join(header)!r}{hint}")
-    if len(lines) == 1:
-        raise InputError(f"{path}: no rows after the header")
-    order = [header.index(name) for name in names]
-    rows = []
-    for line, row in lines[1:]:
-        if len(row) != 3:
-            raise InputError(f"{path}: line {line}: expected 3 values ({expected}), got {len(row)}")
-        values = []
-        for name, k in zip(names, order):
-            try:
-                values.append(float(row[k]))
-            except ValueError:
-                raise InputError(f"{path}: line {line}: {name} is not a number ({row[k].strip()!r})") from None
-            if not np.isfinite(values[-1]):
-                raise InputError(f"{path}: line {line}: {name} is not finite ({row[k].strip()!r})")
-        rows.append(values)
-    return np.array(rows)
 
 
 def start_slot(B: np.ndarray, n_real: int, index: int | None = None, pose: np.ndarray | None = None) -> int:

@@ -7,16 +7,13 @@ naming the field, and exit with code 2.
 from __future__ import annotations
 
 import json
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
 import click
-import numpy as np
 
 from ppsfda_fast import __version__
-from ppsfda_fast.api.batch import CHUNK, as_inputs
-from ppsfda_fast.api.batch import EXTRA_FIELDS
+from ppsfda_fast.api.batch import CHUNK, EXTRA_FIELDS
 from ppsfda_fast.api.output import DEFAULT_FIELDS, output_kind, parse_fields, write_batch
 from ppsfda_fast.api.solve import solve
 from ppsfda_fast.cli.solve_report import solution_table, solution_to_json
@@ -25,6 +22,7 @@ from ppsfda_fast.engine.cga_path import METHODS
 from ppsfda_fast.engine.choice import ENGINES
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES
+from ppsfda_fast.model.readers import read_inputs
 
 #: commands whose modules load only when they run (pictures need matplotlib, the tools
 #: SciPy and SymPy): name -> (module, attribute)
@@ -83,29 +81,6 @@ def solve_command(
         click.echo(json.dumps(solution_to_json(solution, mechanism), indent=2))
     else:
         click.echo(solution_table(mech.name, solution))
-
-
-def read_inputs(path: Path) -> np.ndarray:
-    """N rows of 3 inputs from a ``.npy`` or a ``.csv`` (an optional header row)."""
-    try:
-        if path.suffix == ".npy":
-            values = np.load(path, mmap_mode="r", allow_pickle=False)
-        elif path.suffix == ".csv":
-            with path.open(encoding="utf-8") as handle:
-                first = handle.readline().split(",")
-            try:
-                [float(v) for v in first]
-                header = 0
-            except ValueError:
-                header = 1
-            with warnings.catch_warnings():  # an empty file warns, then fails the shape check
-                warnings.simplefilter("ignore")
-                values = np.loadtxt(path, delimiter=",", skiprows=header, ndmin=2)
-        else:
-            raise InputError(f"--inputs: {path} is neither .npy nor .csv")
-    except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise InputError(f"--inputs: cannot read {path} ({exc.__class__.__name__}: {exc})") from None
-    return as_inputs(values, "--inputs")
 
 
 @main.command("batch")
@@ -186,7 +161,7 @@ def batch_command(
             inputs = (
                 distributed.inputs_from_npy(inputs_path, chunk)
                 if inputs_path.suffix == ".npy" and inputs_path.is_file()
-                else read_inputs(inputs_path)
+                else read_inputs(inputs_path, mech.actuated)
             )
             with distributed.client_for(scheduler) as client:
                 rows = write_output(
@@ -195,9 +170,11 @@ def batch_command(
                     lambda path: distributed.write_zarr_dask(
                         mech, inputs, path, client, method, engine, chunk, threads, names
                     ),
+                    sources={"--inputs": inputs_path, "FILE": mechanism},
+                    atomic=False,
                 )
         else:
-            inputs = read_inputs(inputs_path)
+            inputs = read_inputs(inputs_path, mech.actuated)
             rows = len(inputs)
             with progress_bar(rows, "solving") as progress:
                 callback = None if progress is None else (lambda done: progress(done / rows))
@@ -207,6 +184,8 @@ def batch_command(
                     lambda path: write_batch(
                         mech, inputs, path, method, engine, chunk, callback, threads, names, compress
                     ),
+                    sources={"--inputs": inputs_path, "FILE": mechanism},
+                    atomic=False,
                 )
     click.echo(f"wrote {out}: {rows} rows")
 

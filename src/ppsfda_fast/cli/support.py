@@ -8,8 +8,11 @@ exits with code 2; nothing is written.
 from __future__ import annotations
 
 import importlib
+import os
+import secrets
+import signal
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, TypeVar
@@ -66,7 +69,11 @@ class OneLineErrors(click.Group):
     def main(self, *args, **kwargs):  # noqa: D102 (click's signature)
         kwargs["standalone_mode"] = False
         try:
-            return super().main(*args, **kwargs)
+            with interrupts_as_exceptions():
+                return super().main(*args, **kwargs)
+        except Interrupted as exc:  # one line, no leading blank line; the writers left nothing behind
+            click.echo(f"error: interrupted by {exc.name}; nothing was written", err=True)
+            sys.exit(128 + exc.signum)
         except click.exceptions.NoArgsIsHelpError as exc:  # bare `ppsfda`: the help, as click prints it
             click.echo(exc.ctx.get_help())
             sys.exit(0)
@@ -93,6 +100,42 @@ class OneLineErrors(click.Group):
             fail("aborted")
         except PpsfdaError as exc:  # a refusal raised outside refusals()
             fail(str(exc))
+
+
+class Interrupted(BaseException):
+    """SIGINT, SIGTERM or SIGHUP during a command.  A BaseException that click does not
+    catch (click turns KeyboardInterrupt into an Abort after printing a blank line); the
+    writers remove their partial files on any exception, so nothing is left behind."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+        self.name = signal.Signals(signum).name
+
+
+#: the signals a command is stopped by, where the platform has them
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
+
+
+@contextmanager
+def interrupts_as_exceptions() -> Iterator[None]:
+    """Within the block, :data:`STOP_SIGNALS` raise :class:`Interrupted` (in the main thread;
+    elsewhere the handlers cannot be set and the defaults stay)."""
+
+    def stop(signum: int, frame: object) -> None:
+        raise Interrupted(signum)
+
+    previous = {}
+    try:
+        for s in STOP_SIGNALS:
+            previous[s] = signal.signal(s, stop)
+    except ValueError:  # not the main thread
+        pass
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 #: rows (steps or grid points) from which a progress bar is drawn, on a terminal only
@@ -133,9 +176,36 @@ def mechanism_with_inputs(source: str, l: Sequence[float] | None = None, t: Sequ
 T = TypeVar("T")
 
 
-def write_output(out: Path, flag: str, writer: Callable[[Path], T]) -> T:
-    """``writer(out)``, refusing an unwritable path with a line naming ``flag``."""
+def _same_file(a: Path, b: Path) -> bool:
     try:
-        return writer(out)
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def write_output(
+    out: Path,
+    flag: str,
+    writer: Callable[[Path], T],
+    sources: Mapping[str, Path | str] | None = None,
+    atomic: bool = True,
+) -> T:
+    """``writer(out)``, refusing an output that is one of the command's ``sources`` (flag ->
+    path: an input file is never overwritten) and an unwritable path, each with a line
+    naming the flag.  ``atomic``: the writer writes a hidden sibling (same suffix), renamed
+    to ``out`` when it is complete and removed on any exception or interrupt (the batch
+    writers, atomic themselves, pass False)."""
+    for name, source in (sources or {}).items():
+        if _same_file(Path(out), Path(source)) or Path(out).resolve() == Path(source).resolve():
+            raise InputError(f"{flag}: {out} is the {name} file; it is not overwritten (choose another output)")
+    partial = out.with_name(f".{out.stem}.{secrets.token_hex(4)}.partial{out.suffix}") if atomic else out
+    try:
+        result = writer(partial)
+        if atomic:
+            os.replace(partial, out)
+        return result
     except OSError as exc:
         raise InputError(f"{flag}: cannot write {out} ({exc.__class__.__name__}: {exc.strerror or exc})") from None
+    finally:
+        if atomic and partial.exists():
+            partial.unlink()

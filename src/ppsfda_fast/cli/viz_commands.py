@@ -12,11 +12,12 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ppsfda_fast.api.track import json_text, read_trajectory, track, track_to_json
+from ppsfda_fast.api.track import json_text, track, track_to_json
 from ppsfda_fast.api.workmap import count_map, parse_range, save_npz
 from ppsfda_fast.cli.support import mechanism_with_inputs, progress_bar, refusals, write_output
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.model.readers import read_inputs
 from ppsfda_fast.viz.maps import render_map
 from ppsfda_fast.viz.plot import plot_modes
 
@@ -31,7 +32,7 @@ def plot_command(mechanism: str, out: Path, l: Sequence[float] | None, t: Sequen
     of 3D views: base triangle, each limb's two prismatic joints, moving platform."""
     with refusals():
         mech = mechanism_with_inputs(mechanism, l, t)
-        picture = write_output(out, "-o", lambda path: plot_modes(mech, path))
+        picture = write_output(out, "-o", lambda path: plot_modes(mech, path), sources={"FILE": mechanism})
     click.echo(f"wrote {out}: {picture.panels} mode(s), {picture.width}x{picture.height} px")
 
 
@@ -69,12 +70,21 @@ def track_command(
         if start_index is not None and start_pose is not None:
             raise InputError("--start-index, --start-pose: give one of them, not both")
         mech = mechanism_with_inputs(mechanism)
-        inputs = read_trajectory(inputs_path, mech.actuated)
+        inputs = read_inputs(inputs_path, mech.actuated)
         pose = None if start_pose is None else np.reshape(start_pose, (3, 3))
+        if pose is not None and not np.isfinite(pose).all():
+            raise InputError(
+                f"--start-pose: every value must be finite, got {', '.join(f'{v:g}' for v in pose.ravel())}"
+            )
         with progress_bar(len(inputs), "tracking") as progress:
             tr = track(mech, inputs, start_index=start_index, start_pose=pose, progress=progress)
         text = json_text(track_to_json(tr, mech))
-        write_output(out, "--out", lambda path: path.write_text(text, encoding="utf-8"))
+        write_output(
+            out,
+            "--out",
+            lambda path: path.write_text(text, encoding="utf-8"),
+            sources={"--inputs": inputs_path, "FILE": mechanism},
+        )
     click.echo(
         f"{mech.name}: followed the real mode of index {int(tr.slot[0])} at step 0 "
         f"(mode {int(tr.slot[0]) + 1} of the solve table) over {len(inputs)} step(s)"
@@ -136,9 +146,9 @@ def map_command(mechanism: str, out: Path, **given: str | None) -> None:
         axes, (x, y), fixed = _grid(mech, given)
         with progress_bar(len(x) * len(y), "mapping") as progress:
             wm = count_map(mech, axes, x, y, fixed, progress=progress)
-        write_output(out, "-o", lambda path: render_map(wm, path))
+        write_output(out, "-o", lambda path: render_map(wm, path), sources={"FILE": mechanism})
         npz = out.with_suffix(".npz")
-        write_output(npz, "-o", lambda path: save_npz(wm, path))
+        write_output(npz, "-o", lambda path: save_npz(wm, path), sources={"FILE": mechanism})
     values, counts = np.unique(wm.counts, return_counts=True)
     spread = ", ".join(f"{c} point(s) with {v}" for v, c in zip(values, counts))
     click.echo(f"{mech.name}: {wm.counts.size} grid points, {wm.fixed_name} = {fixed:g}: {spread} real mode(s)")
