@@ -28,6 +28,18 @@ def finder(engine: str):
 
 # --- designs ----------------------------------------------------------------------------------
 
+#: Example 1 with the t joints actuated at the t of its first mode: the unknowns are the l
+T_ACTUATED = {
+    "name": "example1-t",
+    "angle_unit": "deg",
+    "actuated": "t",
+    "A": [[2, 2, 1], [11, 7, 1], [2, 12, 2]],
+    "Z": [[0.663414, 0.55667, 0.5], [0.925417, 0.336824, 0.173648], [0.15038, -0.852869, -0.5]],
+    "gamma": [60, 60, 60],
+    "d": [10, 10, 10],
+    "t": [4.0, -13.0, 18.0],
+}
+
 
 def paper_base(gamma, d, l) -> Mechanism:
     """The paper base (Example 2's ``A``, ``Z``, ``X``) with the angles, sides and inputs given."""

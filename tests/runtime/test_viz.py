@@ -12,10 +12,10 @@ from click.testing import CliRunner
 from ppsfda_fast import load_mechanism, solve
 from ppsfda_fast.api import track as track_module
 from ppsfda_fast.api.track import track
-from ppsfda_fast.model.readers import read_inputs
 from ppsfda_fast.api.workmap import count_map, parse_range, save_npz
 from ppsfda_fast.cli.viz_commands import map_command, plot_command, track_command
 from ppsfda_fast.generated.contracts import MATCH_TOL
+from ppsfda_fast.model.readers import read_inputs
 
 #: example1 with l2 = l3 = 5: two real modes meet and leave between l1 = 13.09 and 13.10
 FOLD_PATH = np.column_stack([np.linspace(12.9, 13.2, 31), np.full(31, 5.0), np.full(31, 5.0)])

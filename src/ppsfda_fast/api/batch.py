@@ -12,9 +12,10 @@ from ppsfda_fast.engine import cga_path, compiled
 from ppsfda_fast.engine.choice import ModeFinder, engine_in_use, mode_finder, threads_in_use
 from ppsfda_fast.engine.modes import find_modes
 from ppsfda_fast.errors import InputError
-from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, ROW_DEGENERATE, ROW_EXACT
+from ppsfda_fast.generated.contracts import ROW_DEGENERATE, ROW_EXACT
 from ppsfda_fast.model.kinematics import jacobians, platform_frames
 from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.model.readers import as_inputs
 
 #: rows solved together; about 25 kB of working memory per row
 CHUNK = 20_000
@@ -67,26 +68,6 @@ def _with_extras(part: BatchResult, mech: Mechanism, extras: tuple[str, ...]) ->
             "condition": kin.condition,
         }
     return replace(part, **{name: value for name, value in more.items() if name in extras})
-
-
-def as_inputs(values: np.ndarray, name: str = "inputs") -> np.ndarray:
-    """Validate an ``(N, 3)`` array of finite inputs."""
-    raw = np.asarray(values)
-    if raw.dtype.kind not in "iuf":
-        raise InputError(f"{name}: expected real numbers, got an array of {raw.dtype}")
-    a = raw.astype(float)
-    if a.ndim != 2 or a.shape[1] != 3:
-        raise InputError(f"{name}: expected N rows of 3 values, got shape {a.shape}")
-    bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
-    if bad.size:
-        raise InputError(f"{name}: row {bad[0]} is not finite ({a[bad[0]].tolist()})")
-    big = np.flatnonzero((np.abs(a) > MAX_MAGNITUDE).any(axis=1))
-    if big.size:
-        raise InputError(
-            f"{name}: row {big[0]} has a value beyond {MAX_MAGNITUDE:g} in magnitude ({a[big[0]].tolist()}): "
-            "its square would overflow"
-        )
-    return a
 
 
 def _numpy_part(mech: Mechanism, values: np.ndarray, cga: bool, finder: ModeFinder) -> BatchResult:

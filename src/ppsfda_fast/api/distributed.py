@@ -30,11 +30,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ppsfda_fast.api import output
-from ppsfda_fast.api.batch import CHUNK, as_inputs, solve_batch
+from ppsfda_fast.api.batch import CHUNK, solve_batch
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.choice import default_threads, engine_in_use, threads_in_use
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.model.readers import as_inputs
 
 if TYPE_CHECKING:
     import dask.array as da

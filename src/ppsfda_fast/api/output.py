@@ -53,12 +53,13 @@ from typing import IO, Any, cast
 
 import numpy as np
 
-from ppsfda_fast.api.batch import CHUNK, EXTRA_FIELDS, as_inputs, iter_batch
+from ppsfda_fast.api.batch import CHUNK, EXTRA_FIELDS, iter_batch
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.choice import engine_in_use, threads_in_use
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.generated.contracts import METHOD_CGA, METHOD_UNIVERSAL, SCHEMA_VERSION
 from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.model.readers import as_inputs
 
 #: the fields a batch writes by default, in this order
 DEFAULT_FIELDS = ("roots", "n_real", "t", "l", "B", "residual", "degenerate", "certified", "singular", "method")

@@ -28,11 +28,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ppsfda_fast.api.batch import BatchResult, as_inputs, solve_batch
+from ppsfda_fast.api.batch import BatchResult, solve_batch
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.generated.contracts import CLOSE_TOL, COND_TOL, DEGENERATE_TEXT, FOLD_WARN_STEPS, SCHEMA_VERSION
 from ppsfda_fast.model.kinematics import jacobians
 from ppsfda_fast.model.mechanism import Mechanism
+from ppsfda_fast.model.readers import as_inputs
 
 #: steps between two progress reports while matching
 _REPORT_EVERY = 4096

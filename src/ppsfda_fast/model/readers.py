@@ -16,13 +16,36 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ppsfda_fast.errors import InputError, cut
+from ppsfda_fast.generated.contracts import MAX_MAGNITUDE
 
 #: the first bytes of a ZIP archive (an .npz)
 _ZIP_MAGIC = b"PK\x03\x04"
+
+
+def as_inputs(values: Any, name: str = "inputs") -> np.ndarray:
+    """``values`` as an ``(N, 3)`` float array of finite inputs of at most ``MAX_MAGNITUDE``
+    (a list, tuple or array); refused in one line naming ``name`` otherwise."""
+    raw = np.asarray(values)
+    if raw.dtype.kind not in "iuf":
+        raise InputError(f"{name}: expected real numbers, got an array of {raw.dtype}")
+    a = raw.astype(float)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise InputError(f"{name}: expected N rows of 3 values, got shape {a.shape}")
+    bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
+    if bad.size:
+        raise InputError(f"{name}: row {bad[0]} is not finite ({a[bad[0]].tolist()})")
+    big = np.flatnonzero((np.abs(a) > MAX_MAGNITUDE).any(axis=1))
+    if big.size:
+        raise InputError(
+            f"{name}: row {big[0]} has a value beyond {MAX_MAGNITUDE:g} in magnitude ({a[big[0]].tolist()}): "
+            "its square would overflow"
+        )
+    return a
 
 
 def read_inputs(path: str | Path, actuated: str, flag: str = "--inputs") -> np.ndarray:
@@ -43,8 +66,8 @@ def read_inputs(path: str | Path, actuated: str, flag: str = "--inputs") -> np.n
             values = np.load(path, mmap_mode="r", allow_pickle=False)
             if not isinstance(values, np.ndarray):
                 raise InputError(f"{flag}: {cut(str(path))} does not hold one array")
-            return values
-        return _read_csv(path, actuated, flag)
+            return as_inputs(values, flag)
+        return as_inputs(_read_csv(path, actuated, flag), flag)
     except (OSError, ValueError, UnicodeDecodeError, csv.Error) as exc:
         if isinstance(exc, InputError):
             raise
