@@ -406,3 +406,18 @@ def test_c_sources_do_not_repeat_the_contracts():
     assert {p.name for p in files} >= {"ppsfda.c", "ppsfda.h", "fastmodes.c"}
     assert {"PPSFDA_TINY", "TINY", "PPSFDA_PATH_EXACT", "DEGENERATE_COPLANAR"} <= contracts_h_names()
     assert c_problems(files) == []
+
+
+def test_every_package_directory_is_declared(root):
+    """``pip install .`` warns "Package ... is absent from the packages configuration" for a
+    directory of installed files that pyproject.toml does not list: every directory with
+    files under the installed trees is a declared package."""
+    import tomllib
+
+    config = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
+    declared = set(config["packages"])
+    for package, folder in config["package-dir"].items():
+        for path in (root / folder).rglob("*"):
+            if path.is_dir() and "__pycache__" not in path.parts and any(p.is_file() for p in path.iterdir()):
+                name = ".".join([package, *path.relative_to(root / folder).parts])
+                assert name in declared, f"{name} ({path.relative_to(root)}) is not in [tool.setuptools] packages"
