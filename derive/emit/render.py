@@ -87,7 +87,7 @@ def render_contracts(modules: Sequence[Module], backend: Backend) -> str:
             "doc": f"the design arguments of generated/{m.name}",
             "args": [str(s) for s in symbols],
         }
-    row_names = [m.name for m in contracts.CODES[0].members]
+    row_names = [m.name for m in next(g for g in contracts.CODES if g.name == "ROW").members]
     degenerate = next(g for g in contracts.CODES if g.name == "DEGENERATE").members
     return _render(
         backend.contracts_template,

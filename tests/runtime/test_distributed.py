@@ -19,14 +19,14 @@ from ppsfda_fast.api import output
 from ppsfda_fast.api.batch import solve_batch
 from ppsfda_fast.cli.main import main
 from ppsfda_fast.errors import InputError
+from tests.helpers.batches import assert_holds, example1_rows
 
 ROWS = 100_000
 
 
 @pytest.fixture(scope="module")
 def example1():
-    mech = load_mechanism("example1")
-    return mech, mech.inputs + np.random.default_rng(21).uniform(-1, 1, (ROWS, 3))
+    return example1_rows(ROWS, 21)
 
 
 @pytest.fixture(scope="module")
@@ -45,14 +45,6 @@ def client():
         distributed.Client(cluster) as client,
     ):
         yield client
-
-
-def assert_holds(data: dict[str, np.ndarray], reference, names=output.DEFAULT_FIELDS) -> None:
-    assert sorted(data) == sorted(names)
-    for name in names:
-        expected = output.field_rows(reference, name)
-        assert data[name].dtype == expected.dtype and data[name].shape == expected.shape, name
-        assert data[name].tobytes() == expected.tobytes(), name
 
 
 def test_solve_dask_is_solve_batch(client, example1, reference):

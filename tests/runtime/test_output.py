@@ -8,7 +8,6 @@ import importlib
 import subprocess
 import sys
 import zipfile
-from dataclasses import fields as dataclass_fields
 
 import numpy as np
 import pytest
@@ -16,11 +15,12 @@ from click.testing import CliRunner
 
 from ppsfda_fast import load_mechanism, solve
 from ppsfda_fast.api import output
-from ppsfda_fast.api.batch import EXTRA_FIELDS, BatchResult, solve_batch
+from ppsfda_fast.api.batch import EXTRA_FIELDS, solve_batch
 from ppsfda_fast.cli.main import main
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.generated.contracts import METHOD_UNIVERSAL, SCHEMA_VERSION
+from tests.helpers.batches import assert_holds, assert_same_result, example1_rows
 
 needs_compiled = pytest.mark.skipif(not compiled.AVAILABLE, reason="the C extension is not built")
 
@@ -40,35 +40,13 @@ ROWS = 10_000
 
 @pytest.fixture(scope="module")
 def example1():
-    mech = load_mechanism("example1")
-    return mech, mech.inputs + np.random.default_rng(11).uniform(-1, 1, (ROWS, 3))
+    return example1_rows(ROWS, 11)
 
 
 @pytest.fixture(scope="module")
 def reference(example1):
     mech, inputs = example1
     return solve_batch(mech, inputs)
-
-
-def assert_same_result(a: BatchResult, b: BatchResult) -> None:
-    for f in dataclass_fields(BatchResult):
-        x, y = getattr(a, f.name), getattr(b, f.name)
-        if x is None or y is None:  # an extra neither computed
-            assert x is None and y is None, f.name
-            continue
-        assert x.shape == y.shape and x.dtype == y.dtype, f.name
-        if x.dtype == object:
-            assert np.array_equal(x, y), f.name
-        else:
-            assert x.tobytes() == y.tobytes(), f.name  # byte for byte: NaNs and signed zeros too
-
-
-def assert_holds(data: dict[str, np.ndarray], reference: BatchResult, names=output.DEFAULT_FIELDS) -> None:
-    assert sorted(data) == sorted(names)
-    for name in names:
-        expected = output.field_rows(reference, name)
-        assert data[name].dtype == expected.dtype and data[name].shape == expected.shape, name
-        assert data[name].tobytes() == expected.tobytes(), name
 
 
 def run(*args: str):
