@@ -12,7 +12,6 @@ from pathlib import Path
 
 import click
 
-from ppsfda_fast import __version__
 from ppsfda_fast.api.batch import CHUNK, EXTRA_FIELDS
 from ppsfda_fast.api.output import DEFAULT_FIELDS, output_kind, parse_fields, write_batch
 from ppsfda_fast.api.solve import solve
@@ -41,7 +40,7 @@ LAZY_COMMANDS = {
 
 
 @click.group(cls=OneLineErrors, lazy_commands=LAZY_COMMANDS)
-@click.version_option(__version__, "--version", prog_name="ppsfda", message="%(prog)s %(version)s")
+@click.version_option(None, "--version", package_name="ppsfda", prog_name="ppsfda", message="%(prog)s %(version)s")
 def main() -> None:
     """Forward displacement analysis of 3-PPS parallel mechanisms (Huang, Ma, Su 2019)."""
 

@@ -26,10 +26,10 @@ parametrisation.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ppsfda_fast.engine.certify import Resolved, certify_problem, certify_zeros
 from ppsfda_fast.engine.equations import polish_travels, side_error
 from ppsfda_fast.engine.float_path import Zeros, float_path
 from ppsfda_fast.engine.precondition import Preconditioned, precondition
@@ -43,6 +43,9 @@ from ppsfda_fast.generated.contracts import (
     PATH_EXACT,
     TINY,
 )
+
+if TYPE_CHECKING:
+    from ppsfda_fast.engine.certify import Resolved
 
 
 @dataclass(frozen=True)
@@ -150,10 +153,12 @@ class _Table:
     def prove_zeros(self, zeros: Zeros, P: np.ndarray, u: np.ndarray, d: np.ndarray, pre: Preconditioned) -> np.ndarray:
         """Prove the verified zeros of each row (:func:`ppsfda_fast.engine.certify.certify_zeros`);
         returns the rows where that failed."""
+        from ppsfda_fast.engine import certify  # python-flint loads on the first row that needs it
+
         failed = []
         for k, row in enumerate(zeros.rows):
             t = zeros.x[k] * pre.factor[row] + pre.shift[row]
-            res = certify_zeros(P[row], u[row], d[row], t, zeros.real[k])
+            res = certify.certify_zeros(P[row], u[row], d[row], t, zeros.real[k])
             if res is None:
                 failed.append(row)
             else:
@@ -178,7 +183,9 @@ class _Table:
 
     def store_exact(self, row: int, P: np.ndarray, u: np.ndarray, d: np.ndarray) -> None:
         """Step 6: one row by the exact path."""
-        self.store_resolved(row, certify_problem(P, u, d))
+        from ppsfda_fast.engine import certify  # python-flint loads on the first row that needs it
+
+        self.store_resolved(row, certify.certify_problem(P, u, d))
         self.path[row], self.method[row] = PATH_EXACT, "universal"
 
     def modes(self) -> Modes:
