@@ -269,3 +269,15 @@ def test_inputs_may_be_lists_or_tuples():
     assert len(solve(m, [5, 5, 5]).poses) == len(solve(m, (5.0, 5.0, 5.0)).poses) == 4
     result = solve_batch(m, [[5, 5, 5], (5, 5.5, 5)])
     assert result.n_real.tolist()[0] == 4 and len(result.n_real) == 2
+
+
+def test_readme_python_snippets_run(root, tmp_path, monkeypatch):
+    """Every ```python block of the README and of docs/mechanism-format.md that uses no
+    placeholder runs as written (the README's snippet once used an undefined ``mech``)."""
+    text = (root / "README.md").read_text() + (root / "docs" / "mechanism-format.md").read_text()
+    blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+    runnable = [b for b in blocks if "..." not in b]
+    assert len(runnable) >= 2
+    monkeypatch.chdir(tmp_path)
+    for block in runnable:
+        exec(compile(block, "README.md", "exec"), {})

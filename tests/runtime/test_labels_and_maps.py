@@ -144,3 +144,26 @@ def test_progress_bar_on_a_terminal_only(tmp_path):
     assert b"mapping" in seen and b"%" in seen
     piped = subprocess.run([*PROGRESS, "-o", str(tmp_path / "n.png")], capture_output=True, text=True)
     assert piped.returncode == 0 and "mapping" not in piped.stderr and piped.stderr == ""
+
+
+def test_long_batch_draws_a_bar_on_a_terminal(tmp_path):
+    rows = tmp_path / "rows.npy"
+    np.save(rows, 5 + np.random.default_rng(0).uniform(-1, 1, (60_000, 3)))
+    args = [sys.executable, "-m", "ppsfda_fast", "batch", "example1", "--inputs", str(rows), "--out"]
+    pid, fd = pty.fork()
+    if pid == 0:
+        os.execv(sys.executable, [*args, str(tmp_path / "a.npz")])
+    seen = b""
+    while select.select([fd], [], [], 60)[0]:
+        try:
+            data = os.read(fd, 4096)
+        except OSError:
+            break
+        if not data:
+            break
+        seen += data
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0, seen
+    assert b"solving" in seen and b"%" in seen
+    piped = subprocess.run([*args, str(tmp_path / "b.npz")], capture_output=True, text=True)
+    assert piped.returncode == 0 and piped.stderr == ""
