@@ -13,6 +13,9 @@
 /* starts of the every-branch pass: 8 roots times the 4 branch combinations of (t1, t3) */
 #define PPSFDA_BRANCH_STARTS 32
 
+/* most threads a batch is split over */
+#define PPSFDA_MAX_THREADS 256
+
 /* iterations of the compiled Aberth-Ehrlich root finder before the row goes to the exact path */
 #define PPSFDA_ABERTH_MAX_ITER 500
 

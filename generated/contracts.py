@@ -9,6 +9,9 @@ DEGREE = 8
 #: starts of the every-branch pass: 8 roots times the 4 branch combinations of (t1, t3)
 BRANCH_STARTS = 32
 
+#: most threads a batch is split over
+MAX_THREADS = 256
+
 #: iterations of the compiled Aberth-Ehrlich root finder before the row goes to the exact path
 ABERTH_MAX_ITER = 500
 

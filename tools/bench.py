@@ -406,7 +406,7 @@ def time_split(sizes: Sizes = FULL, seed: int = SEED) -> list[Stage]:
         runs |= {
             "c call": lambda: compiled.find_modes_compiled(P, u, d),
             "c exact": lambda: find_modes(P[c_exact], u[c_exact], d[c_exact], exact_rows=np.arange(c_exact.size)),
-            "c total": lambda: solve_batch(mech, x, engine="compiled"),
+            "c total": lambda: solve_batch(mech, x, engine="compiled", threads=1),  # the C call's one thread
         }
     t = {key: seconds for key, (seconds, _) in best_of_each(runs, sizes.repeats).items()}
 

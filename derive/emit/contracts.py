@@ -53,6 +53,7 @@ CONSTANTS: tuple[Constant, ...] = (
         "starts of the every-branch pass: 8 roots times the 4 branch combinations of (t1, t3)",
         c=True,
     ),
+    Constant("MAX_THREADS", 256, "most threads a batch is split over", c=True),
     Constant(
         "ABERTH_MAX_ITER",
         500,

@@ -181,11 +181,10 @@ static void *solve_share(void *arg)
 static void solve_threaded(const ppsfda_design *design, const double *inputs, size_t n, int threads,
                            const ppsfda_batch *out)
 {
-    enum { MAX_THREADS = 256 };
     if (threads < 1) threads = 1;
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    if (threads > PPSFDA_MAX_THREADS) threads = PPSFDA_MAX_THREADS;
     if ((size_t)threads > n) threads = n > 0 ? (int)n : 1;
-    Share shares[MAX_THREADS];
+    Share shares[PPSFDA_MAX_THREADS];
     size_t at = 0;
     for (int k = 0; k < threads; ++k) {
         size_t count = n / (size_t)threads + ((size_t)k < n % (size_t)threads);
@@ -193,8 +192,8 @@ static void solve_threaded(const ppsfda_design *design, const double *inputs, si
         at += count;
     }
 #ifndef _WIN32
-    pthread_t ids[MAX_THREADS];
-    int started[MAX_THREADS] = {0};
+    pthread_t ids[PPSFDA_MAX_THREADS];
+    int started[PPSFDA_MAX_THREADS] = {0};
     for (int k = 1; k < threads; ++k) started[k] = pthread_create(&ids[k], NULL, solve_share, &shares[k]) == 0;
     solve_share(&shares[0]);
     for (int k = 1; k < threads; ++k) {

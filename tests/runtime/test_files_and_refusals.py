@@ -281,3 +281,84 @@ def test_readme_python_snippets_run(root, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for block in runnable:
         exec(compile(block, "README.md", "exec"), {})
+
+
+# --- found by the review of this change -------------------------------------------------------
+
+SINGULAR_TOML = """angle_unit = "deg"
+A = [[0, 0, 0], [0, 0, 0], [0, 0, 0]]
+Z = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
+X = [[0, 1, 0], [0, 0, 1], [1, 0, 0]]
+gamma = [0, 0, 0]
+d = [4, 7, 7]
+l = [3, 4, 6]
+"""
+
+
+def test_undecided_rows_are_flagged_everywhere(tmp_path):
+    """A row the exact path cannot resolve (inputs of 1e40 beside 5) is not a row with no
+    modes: batch, the outputs, solve's notes and table, and the map all say undecided."""
+    mech = load_mechanism("example1")
+    result = solve_batch(mech, [[1e40, 5, 5], [5, 5, 5]])
+    assert result.undecided.tolist() == [True, False] and result.n_real.tolist() == [0, 4]
+    solution = solve(mech, [1e40, 5, 5])
+    assert solution.undecided and not any("no real assembly mode" in n for n in solution.notes)
+    table = CliRunner().invoke(main, ["solve", "example1", "--l", "1e40", "5", "5"]).stdout
+    assert "undecided" in table and "infinity" not in table
+    np.save(tmp_path / "rows.npy", np.array([[1e40, 5, 5], [5, 5, 5]]))
+    assert batch("example1", "--inputs", str(tmp_path / "rows.npy"), "--out", str(tmp_path / "o.npz")).exit_code == 0
+    assert np.load(tmp_path / "o.npz")["undecided"].tolist() == [True, False]
+    from ppsfda_fast.api.workmap import count_map
+
+    wm = count_map(mech, (0, 1), np.array([5.0, 1e40]), np.array([5.0, 6.0]), 5.0)
+    assert wm.counts[1].tolist() == [-1, -1] and (wm.counts[0] >= 0).all()
+
+
+def test_numpy_scalars_are_numbers():
+    m = Mechanism(
+        A=np.zeros((3, 3), int),
+        Z=np.eye(3),
+        gamma=np.zeros(3, np.float32),
+        d=np.array([4, 7, 7]),
+        inputs=np.array([3, 4, 6]),
+    )
+    assert solve(m).poses
+    ex2 = load_mechanism("example2")
+    assert len(solve(ex2, np.array([10, 8, 10])).poses) == len(solve(ex2, np.array([10, 8, 10], np.float32)).poses) == 8
+
+
+def test_json_has_no_nan_at_a_singular_pose(tmp_path):
+    import json
+
+    (tmp_path / "s.toml").write_text(SINGULAR_TOML)
+    text = CliRunner().invoke(main, ["solve", str(tmp_path / "s.toml"), "--json"]).stdout
+    doc = json.loads(text, parse_constant=lambda c: pytest.fail(f"bare {c} in the JSON"))
+    assert doc["singular"] and any(None in sum(p["velocity"], []) for p in doc["solutions"])
+
+
+def test_map_checks_both_outputs_first_and_writes_both_or_none(tmp_path):
+    (tmp_path / "m.npz").mkdir()
+    result = CliRunner().invoke(
+        main, ["map", "example1", "--l1", "0:18:11", "--l2", "0:18:11", "-o", str(tmp_path / "m.png")]
+    )
+    one_line_error(result, "-o: ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.npz"]
+
+
+def test_a_builtin_name_is_not_an_input_file(tmp_path, root, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(
+        main, ["track", "example1", "--inputs", str(root / "docs" / "example1-fold.csv"), "--out", "example1"]
+    )
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "example1").is_file()
+
+
+@pytest.mark.parametrize("args, start", [(["--threads", "99999999999"], "threads: "), (["--chunk", "0"], "--chunk: ")])
+def test_threads_and_chunk_out_of_range_are_one_line(tmp_path, args, start):
+    np.save(tmp_path / "rows.npy", np.full((2, 3), 5.0))
+    one_line_error(
+        batch("example1", "--inputs", str(tmp_path / "rows.npy"), "--out", str(tmp_path / "o.npz"), *args), start
+    )
+    with pytest.raises(ppsfda_fast.InputError, match="chunk: must be a whole number"):
+        solve_batch(load_mechanism("example1"), [[5, 5, 5]], chunk=0)

@@ -42,6 +42,7 @@ class BatchResult:
     method: np.ndarray  # (N,) str: "cga" or "universal"
     certified: np.ndarray  # (N,) bool: the exact path proved every real mode of the row
     singular: np.ndarray  # (N,) bool: a real mode is a multiple solution (proved)
+    undecided: np.ndarray  # (N,) bool: not even the exact path resolved the row: real modes may be missing
     rotation: np.ndarray | None = None  # (N, 8, 3, 3) platform frames' axes as columns
     position: np.ndarray | None = None  # (N, 8, 3) their origins, B1
     jacobian_passive: np.ndarray | None = None  # (N, 8, 3, 3)
@@ -87,6 +88,7 @@ def _numpy_part(mech: Mechanism, values: np.ndarray, cga: bool, finder: ModeFind
         method=modes.method,
         certified=modes.certified,
         singular=modes.singular,
+        undecided=modes.undecided,
     )
 
 
@@ -118,6 +120,7 @@ def _compiled_part(
         method=np.full(len(values), "cga" if cga else "universal", dtype=object),
         certified=np.zeros(len(values), dtype=bool),
         singular=np.zeros(len(values), dtype=bool),
+        undecided=np.zeros(len(values), dtype=bool),
         **{e: fields_[e] for e in extras if e in _FRAMES},
     )
     exact = np.flatnonzero(status == ROW_EXACT)
@@ -146,6 +149,8 @@ def iter_batch(
     result does not depend on ``threads`` or ``chunk``.  ``extras``: the
     :data:`EXTRA_FIELDS` to compute as well."""
     inputs = as_inputs(inputs)
+    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
+        raise InputError(f"chunk: must be a whole number of at least 1, got {chunk!r}")
     unknown = [e for e in extras if e not in EXTRA_FIELDS]
     if unknown:
         raise InputError(f"extras: unknown field {unknown[0]!r}; choose from {', '.join(EXTRA_FIELDS)}")

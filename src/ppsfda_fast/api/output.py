@@ -62,7 +62,19 @@ from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import as_inputs
 
 #: the fields a batch writes by default, in this order
-DEFAULT_FIELDS = ("roots", "n_real", "t", "l", "B", "residual", "degenerate", "certified", "singular", "method")
+DEFAULT_FIELDS = (
+    "roots",
+    "n_real",
+    "t",
+    "l",
+    "B",
+    "residual",
+    "degenerate",
+    "certified",
+    "singular",
+    "undecided",
+    "method",
+)
 #: every field a batch can write: the defaults, then the extras (computed only when asked for)
 FIELDS = (*DEFAULT_FIELDS, *EXTRA_FIELDS)
 
@@ -77,6 +89,7 @@ LAYOUT: dict[str, tuple[tuple[int, ...], np.dtype]] = {
     "degenerate": ((), np.dtype(np.int64)),
     "certified": ((), np.dtype(np.bool_)),
     "singular": ((), np.dtype(np.bool_)),
+    "undecided": ((), np.dtype(np.bool_)),
     "method": ((), np.dtype(np.uint8)),
     "rotation": ((8, 3, 3), np.dtype(np.float64)),
     "position": ((8, 3), np.dtype(np.float64)),
@@ -98,6 +111,7 @@ DIMENSIONS = {
     "degenerate": ("row",),
     "certified": ("row",),
     "singular": ("row",),
+    "undecided": ("row",),
     "method": ("row",),
     "rotation": ("row", "slot", "xyz", "axis"),
     "position": ("row", "slot", "xyz"),

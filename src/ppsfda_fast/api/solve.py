@@ -57,6 +57,7 @@ class Solution:
     singular: bool = False  # two assembly modes coincide (proved)
     notes: list[str] = field(default_factory=list)
     at_infinity: int = 0  # roots of the octic at infinity (decided exactly)
+    undecided: bool = False  # not even the exact path resolved every real root: real modes may be missing
     mechanism: Mechanism | None = field(default=None, repr=False, compare=False)  # at the solved inputs
 
     @property
@@ -155,7 +156,7 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
         notes.append(
             "undecided: the exact path could not resolve every real root of the octic; " "real modes may be missing"
         )
-    if not poses:
+    if not poses and not modes.undecided[0]:
         notes.append("no real assembly mode at these inputs")
     return Solution(
         roots=modes.roots[0],
@@ -165,5 +166,6 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
         singular=bool(modes.singular[0]),
         notes=notes,
         at_infinity=int(modes.at_infinity[0]),
+        undecided=bool(modes.undecided[0]),
         mechanism=mech,
     )

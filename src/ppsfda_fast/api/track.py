@@ -114,6 +114,8 @@ def _follow(
         dist = np.linalg.norm(rows[:, None] - result.B[k, None, :current], axis=(-2, -1))
         slot = _match(dist, slots[k - 1]) if current else None
         if slot is None:
+            if result.undecided[k]:
+                return slots, {k: "undecided: the exact path could not resolve this step; tracking stops"}
             if result.degenerate[k]:
                 return slots, {k: f"degenerate octic ({DEGENERATE_TEXT[int(result.degenerate[k])]}); tracking stops"}
             return slots, {
@@ -172,6 +174,8 @@ def track(
     inputs = as_inputs(inputs)
     n = len(inputs)
     result = solve_batch(mech, inputs, progress=None if progress is None else lambda rows: progress(rows / (2 * n)))
+    if result.undecided[0]:
+        raise InputError("inputs: the first step is undecided (the exact path could not resolve it); start elsewhere")
     first = start_slot(result.B[0], int(result.n_real[0]), start_index, start_pose)
     slots, lost = _follow(result, inputs, first, progress)
     slot = np.full(n, -1)

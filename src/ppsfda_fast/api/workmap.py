@@ -28,7 +28,8 @@ from ppsfda_fast.model.mechanism import Mechanism
 @dataclass(frozen=True)
 class WorkMap:
     """``counts[i, j]``: real modes at ``x[i]``, ``y[j]`` (inputs ``names[0]``, ``names[1]``),
-    the third input ``fixed_name`` at ``fixed``; -1 where the octic is degenerate."""
+    the third input ``fixed_name`` at ``fixed``; -1 where a row is not solved (a degenerate
+    octic, or undecided)."""
 
     mechanism: str
     names: tuple[str, str]
@@ -103,11 +104,12 @@ def count_map(
 
 
 def _counts(mech: Mechanism, rows: np.ndarray, progress: Callable[[float], None] | None, share: float) -> np.ndarray:
-    """Real modes at each row of inputs; -1 where the octic is degenerate and unsolved
-    (roots at infinity are solved)."""
+    """Real modes at each row of inputs; -1 where the row is not solved: a degenerate octic
+    (roots at infinity are solved), or a row the exact path left undecided."""
     counts = np.empty(len(rows), int)
     for done, part in iter_batch(mech, rows):
-        counts[done] = np.where(np.isin(part.degenerate, DEGENERATE_UNSOLVED), -1, part.n_real)
+        unsolved = np.isin(part.degenerate, DEGENERATE_UNSOLVED) | part.undecided
+        counts[done] = np.where(unsolved, -1, part.n_real)
         if progress is not None:
             progress(share * done.stop / len(rows))
     return counts

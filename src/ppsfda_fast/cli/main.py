@@ -77,7 +77,7 @@ def solve_command(
         mech = mechanism_with_inputs(mechanism, l, t)
         solution = solve(mech, method=method, certify=certify)
     if as_json:
-        click.echo(json.dumps(solution_to_json(solution, mechanism), indent=2))
+        click.echo(json.dumps(solution_to_json(solution, mechanism), indent=2, allow_nan=False))
     else:
         click.echo(solution_table(mech.name, solution))
 

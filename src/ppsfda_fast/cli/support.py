@@ -183,6 +183,53 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
+def _refuse_target(out: Path, flag: str, sources: Mapping[str, Path | str]) -> None:
+    for name, source in sources.items():
+        if Path(source).is_file() and (_same_file(out, Path(source)) or out.resolve() == Path(source).resolve()):
+            raise InputError(f"{flag}: {out} is the {name} file; it is not overwritten (choose another output)")
+
+
+def check_outputs(targets: Sequence[tuple[Path, str]], sources: Mapping[str, Path | str] | None = None) -> None:
+    """Refuse, before any work, an output ``(out, flag)`` that is one of ``sources`` or a
+    directory, or whose folder does not exist."""
+    for out, flag in targets:
+        _refuse_target(out, flag, sources or {})
+        if out.is_dir():
+            raise InputError(f"{flag}: {out} is a directory")
+        if not out.resolve().parent.is_dir():
+            raise InputError(f"{flag}: cannot write {out} (its folder does not exist)")
+
+
+def write_outputs(
+    items: Sequence[tuple[Path, str, Callable[[Path], Any]]], sources: Mapping[str, Path | str] | None = None
+) -> list[Any]:
+    """Each ``writer(path)`` of ``(out, flag, writer)``, all or nothing: every output is
+    checked first (not one of the command's ``sources``, flag -> path, so an input file is
+    never overwritten; not a directory), then each writer writes a hidden sibling (same
+    suffix), and the siblings are renamed to the outputs only when every one is complete.
+    On any exception or interrupt the siblings are removed; nothing partial is left."""
+    check_outputs([(out, flag) for out, flag, _ in items], sources)
+    partials: list[Path] = []
+    try:
+        results = []
+        for out, flag, writer in items:
+            partial = out.with_name(f".{out.stem}.{secrets.token_hex(4)}.partial{out.suffix}")
+            partials.append(partial)
+            try:
+                results.append(writer(partial))
+            except OSError as exc:
+                raise InputError(
+                    f"{flag}: cannot write {out} ({exc.__class__.__name__}: {exc.strerror or exc})"
+                ) from None
+        for partial, (out, _, _) in zip(partials, items):
+            os.replace(partial, out)
+        return results
+    finally:
+        for partial in partials:
+            if partial.exists():
+                partial.unlink()
+
+
 def write_output(
     out: Path,
     flag: str,
@@ -190,22 +237,12 @@ def write_output(
     sources: Mapping[str, Path | str] | None = None,
     atomic: bool = True,
 ) -> T:
-    """``writer(out)``, refusing an output that is one of the command's ``sources`` (flag ->
-    path: an input file is never overwritten) and an unwritable path, each with a line
-    naming the flag.  ``atomic``: the writer writes a hidden sibling (same suffix), renamed
-    to ``out`` when it is complete and removed on any exception or interrupt (the batch
-    writers, atomic themselves, pass False)."""
-    for name, source in (sources or {}).items():
-        if _same_file(Path(out), Path(source)) or Path(out).resolve() == Path(source).resolve():
-            raise InputError(f"{flag}: {out} is the {name} file; it is not overwritten (choose another output)")
-    partial = out.with_name(f".{out.stem}.{secrets.token_hex(4)}.partial{out.suffix}") if atomic else out
+    """One output (:func:`write_outputs`).  ``atomic=False``: ``writer`` writes ``out``
+    itself (the batch writers, atomic on their own); the checks are the same."""
+    if atomic:
+        return write_outputs([(out, flag, writer)], sources)[0]
+    _refuse_target(out, flag, sources or {})
     try:
-        result = writer(partial)
-        if atomic:
-            os.replace(partial, out)
-        return result
+        return writer(out)
     except OSError as exc:
         raise InputError(f"{flag}: cannot write {out} ({exc.__class__.__name__}: {exc.strerror or exc})") from None
-    finally:
-        if atomic and partial.exists():
-            partial.unlink()

@@ -14,7 +14,14 @@ import numpy as np
 
 from ppsfda_fast.api.track import json_text, track, track_to_json
 from ppsfda_fast.api.workmap import count_map, parse_range, save_npz
-from ppsfda_fast.cli.support import mechanism_with_inputs, progress_bar, refusals, write_output
+from ppsfda_fast.cli.support import (
+    check_outputs,
+    mechanism_with_inputs,
+    progress_bar,
+    refusals,
+    write_output,
+    write_outputs,
+)
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import read_inputs
@@ -144,11 +151,14 @@ def map_command(mechanism: str, out: Path, **given: str | None) -> None:
             raise InputError(f"-o: {out} is where the picture goes; the numbers go beside it as .npz")
         mech = mechanism_with_inputs(mechanism)
         axes, (x, y), fixed = _grid(mech, given)
+        npz = out.with_suffix(".npz")
+        check_outputs([(out, "-o"), (npz, "-o")], {"FILE": mechanism})
         with progress_bar(len(x) * len(y), "mapping") as progress:
             wm = count_map(mech, axes, x, y, fixed, progress=progress)
-        write_output(out, "-o", lambda path: render_map(wm, path), sources={"FILE": mechanism})
-        npz = out.with_suffix(".npz")
-        write_output(npz, "-o", lambda path: save_npz(wm, path), sources={"FILE": mechanism})
+        write_outputs(
+            [(out, "-o", lambda path: render_map(wm, path)), (npz, "-o", lambda path: save_npz(wm, path))],
+            sources={"FILE": mechanism},
+        )
     values, counts = np.unique(wm.counts, return_counts=True)
     spread = ", ".join(f"{c} point(s) with {v}" for v, c in zip(values, counts))
     click.echo(f"{mech.name}: {wm.counts.size} grid points, {wm.fixed_name} = {fixed:g}: {spread} real mode(s)")

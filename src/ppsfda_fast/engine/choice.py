@@ -15,6 +15,7 @@ import numpy as np
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine.modes import Modes, find_modes
 from ppsfda_fast.errors import InputError
+from ppsfda_fast.generated.contracts import MAX_THREADS
 
 #: ``compiled``: the C solver; ``numpy``: the vectorised NumPy engine; ``auto``: compiled when built
 ENGINES = ("auto", "compiled", "numpy")
@@ -43,8 +44,8 @@ def threads_in_use(threads: int | None) -> int:
     """``threads`` validated; None means :func:`default_threads`."""
     if threads is None:
         return default_threads()
-    if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
-        raise InputError(f"threads: must be a whole number of at least 1, got {threads!r}")
+    if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or not 1 <= threads <= MAX_THREADS:
+        raise InputError(f"threads: must be a whole number from 1 to {MAX_THREADS}, got {threads!r}")
     return int(threads)
 
 

@@ -115,7 +115,7 @@ class Mechanism:
 
 
 def _number(value: Any, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.integer | np.floating):
         raise MechanismError(f"{name}: expected a number, got {type(value).__name__} {shown(value)}")
     try:
         out = float(value)

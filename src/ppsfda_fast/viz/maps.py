@@ -39,7 +39,7 @@ def render_map(wm: WorkMap, out: str | Path) -> Picture:
     ax.set_xlim(wm.x.min(), wm.x.max())
     ax.set_ylim(wm.y.min(), wm.y.max())
     bar = fig.colorbar(mesh, ax=ax, ticks=values)
-    bar.set_label("real assembly modes" + (" (-1: degenerate octic)" if values[0] < 0 else ""))
+    bar.set_label("real assembly modes" + (" (-1: not solved: degenerate or undecided)" if values[0] < 0 else ""))
     ax.set_xlabel(_axis_label(wm.names[0], wm.length_unit))
     ax.set_ylabel(_axis_label(wm.names[1], wm.length_unit))
     ax.set_title(
