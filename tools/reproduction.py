@@ -422,7 +422,7 @@ def _closing(tables: Sequence[TableComparison], listings: Sequence[Listing], res
             lines.append(
                 f"- Appendix: {', '.join(agreeing)} agree with ours (where read) only after relabeling "
                 f"{relabeling} (our index to the paper's): the appendix's indices are not those of the "
-                "paper base of geometry.md, B1 = (t1, l1 c1, l1 s1), B2 = (l2 s2, t2, l2 c2), "
+                "paper base (docs/mechanism-format.md), B1 = (t1, l1 c1, l1 s1), B2 = (l2 s2, t2, l2 c2), "
                 "B3 = (l3 c3, l3 s3, t3)."
             )
     for c in result.coefficients:

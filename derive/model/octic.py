@@ -2,7 +2,7 @@
 
 Eq. 34 expands to Eq. 35, ``a1 k3^2 + a2 k3 + a3 = 0``, with ``k3^2 = q(t2)``
 (Eq. 28).  The printed Eq. 36 is garbled; the squaring that removes ``k3`` is
-``(a1 q + a3)^2 - a2^2 q = 0`` (geometry.md), an octic in ``t2`` (Eq. 37) once its
+``(a1 q + a3)^2 - a2^2 q = 0`` (README, "Where the paper disagrees"), an octic in ``t2`` (Eq. 37) once its
 content, the factor free of ``t2``, is divided out.
 
 Polynomials are reduced modulo ``s_i^2 + c_i^2 = 1`` to the normal form of

@@ -1,6 +1,6 @@
 """The derivation on the paper's symbolic base: octic and back substitution.
 
-The base of the appendix (geometry.md): every ``A_i = 0``, ``z_i = e_i`` and the
+The base of the appendix (docs/mechanism-format.md): every ``A_i = 0``, ``z_i = e_i`` and the
 cyclic limb frames ``x_i = e_(i+1)``, ``y_i = e_(i+2)``.  The design ``d_i``,
 ``gamma_i`` (as ``c_i, s_i``) and the inputs ``l_i`` stay symbolic.
 """

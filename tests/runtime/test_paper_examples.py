@@ -1,5 +1,5 @@
 """The paper's examples: Example 1 (Sec. 5.1, Table 2) on its general base, and Example 2
-on the paper base (Sec. 5.2, Table 3), with geometry.md's exchanged labels.  The printed
+on the paper base (Sec. 5.2, Table 3), with limbs 1 and 2 exchanged (docs/paper-reproduction.md).  The printed
 tables are the oracle (misprints named where the constraints disagree with them)."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The generated CGA octic and back substitution on the paper's base (paper Sec. 4).
 
-The paper base (geometry.md): all ``A_i = 0``, ``z_i = e_i``, limb frames
+The paper base (docs/mechanism-format.md): all ``A_i = 0``, ``z_i = e_i``, limb frames
 ``x_i = e_(i+1)``, ``y_i = e_(i+2)``, with ``l`` actuated.  The coefficients of
 Eq. 37 and the back substitution of Sec. 4.6 come from
 ``ppsfda_fast.generated.cga_octic``.  Arrays have a leading batch axis ``N``.

@@ -1,4 +1,4 @@
-"""Limb frames ``x_i, y_i, z_i`` (paper Eqs. 16-17, geometry.md).
+"""Limb frames ``x_i, y_i, z_i`` (paper Eqs. 16-17; docs/mechanism-format.md).
 
 Default rule: rotate about ``z`` by ``beta_i`` (Eq. 17), then about the new ``x``
 by ``alpha_i`` (Eq. 16), so ``x_i = normalize(e3 x z_i)`` with a non-negative
