@@ -50,7 +50,7 @@ class Solution:
     The octic's unknown is limb 2's passive joint (:attr:`unknown`): ``t2`` when ``l`` is
     actuated, ``l2`` when ``t`` is."""
 
-    roots: np.ndarray  # (8,) complex, real modes first; inf for a root at infinity
+    roots: np.ndarray  # (8,) complex, real modes first; inf for a root at infinity, NaN when undecided
     poses: list[Pose]
     method: str
     certified: bool = False  # the exact path proved every real mode (python-flint)
