@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from ppsfda_fast.cli.appendix_command import appendix_diff_command
+from derive.paper.command import appendix_diff_command
 from ppsfda_fast.generated import cga_octic as cga_generated
 from tests.helpers.tolerances import COEFFICIENT_TOL
 

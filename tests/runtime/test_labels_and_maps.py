@@ -4,9 +4,6 @@ where two real modes merge; long jobs draw progress bars on a terminal only."""
 from __future__ import annotations
 
 import json
-import os
-import pty
-import select
 import subprocess
 import sys
 
@@ -19,6 +16,7 @@ from ppsfda_fast.api.workmap import count_map
 from ppsfda_fast.cli.main import main
 from ppsfda_fast.generated.contracts import BISECTION_STEPS
 from tests.helpers.mechanisms import T_ACTUATED
+from tests.helpers.terminal import run_on_a_terminal
 
 
 def test_t_actuated_table_and_json_name_the_l_unknown(tmp_path):
@@ -123,24 +121,8 @@ def test_progress_bar_on_a_terminal_only(tmp_path):
     """A long map draws a bar on stderr when stderr is a terminal (a pseudo-terminal here),
     and none when it is not."""
     pytest.importorskip("matplotlib")
-    out = tmp_path / "m.png"
-    pid, fd = pty.fork()
-    if pid == 0:  # the child: stderr (and stdout) on the pseudo-terminal
-        os.execv(sys.executable, [*PROGRESS, "-o", str(out)])
-    seen = b""
-    while True:
-        ready, _, _ = select.select([fd], [], [], 60)
-        if not ready:
-            break
-        try:
-            data = os.read(fd, 4096)
-        except OSError:
-            break
-        if not data:
-            break
-        seen += data
-    _, status = os.waitpid(pid, 0)
-    assert os.waitstatus_to_exitcode(status) == 0, seen
+    code, seen = run_on_a_terminal([*PROGRESS[1:], "-o", str(tmp_path / "m.png")])
+    assert code == 0, seen
     assert b"mapping" in seen and b"%" in seen
     piped = subprocess.run([*PROGRESS, "-o", str(tmp_path / "n.png")], capture_output=True, text=True)
     assert piped.returncode == 0 and "mapping" not in piped.stderr and piped.stderr == ""
@@ -150,20 +132,8 @@ def test_long_batch_draws_a_bar_on_a_terminal(tmp_path):
     rows = tmp_path / "rows.npy"
     np.save(rows, 5 + np.random.default_rng(0).uniform(-1, 1, (60_000, 3)))
     args = [sys.executable, "-m", "ppsfda_fast", "batch", "example1", "--inputs", str(rows), "--out"]
-    pid, fd = pty.fork()
-    if pid == 0:
-        os.execv(sys.executable, [*args, str(tmp_path / "a.npz")])
-    seen = b""
-    while select.select([fd], [], [], 60)[0]:
-        try:
-            data = os.read(fd, 4096)
-        except OSError:
-            break
-        if not data:
-            break
-        seen += data
-    _, status = os.waitpid(pid, 0)
-    assert os.waitstatus_to_exitcode(status) == 0, seen
+    code, seen = run_on_a_terminal([*args[1:], str(tmp_path / "a.npz")])
+    assert code == 0, seen
     assert b"solving" in seen and b"%" in seen
     piped = subprocess.run([*args, str(tmp_path / "b.npz")], capture_output=True, text=True)
     assert piped.returncode == 0 and piped.stderr == ""

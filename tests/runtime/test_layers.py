@@ -89,7 +89,6 @@ def test_every_runtime_module_imports_with_the_extras_and_upper_layers_blocked(t
     expected = {
         "ppsfda_fast.cli.main",
         "ppsfda_fast.cli.viz_commands",
-        "ppsfda_fast.cli.appendix_command",
         "ppsfda_fast.viz.plot",
         "ppsfda_fast.engine.certify",
         "ppsfda_fast.api.batch",
@@ -211,14 +210,13 @@ def imported_modules(node: ast.AST) -> list[str]:
 
 
 def upper_layer_imports(files: list[Path]) -> list[str]:
-    """Imports of ``derive`` or ``ppsfda_tools`` in runtime modules, except the lazy ones
-    (inside a function) of the CLI's commands."""
+    """Imports of ``derive`` or ``ppsfda_tools`` in runtime modules, at module level or in a
+    function: none (the upper layers' commands are plugins, found by entry point)."""
     found = []
     for path in files:
-        in_cli = path.parent.name == "cli"
         for node, function in scopes(ast.parse(path.read_text(encoding="utf-8"), str(path))):
             for module in imported_modules(node):
-                if module.split(".")[0] in UPPER_LAYERS and not (in_cli and function is not None):
+                if module.split(".")[0] in UPPER_LAYERS:
                     where = f"in {function}()" if function else "at module level"
                     found.append(f"{relative(path)}:{node.lineno}: imports {module} {where}")
     return found

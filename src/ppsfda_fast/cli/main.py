@@ -23,23 +23,8 @@ from ppsfda_fast.errors import InputError
 from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES
 from ppsfda_fast.model.readers import read_inputs
 
-#: commands whose modules load only when they run (pictures need matplotlib, the tools
-#: SciPy and SymPy): name -> (module, attribute)
-LAZY_COMMANDS = {
-    "plot": ("ppsfda_fast.cli.viz_commands", "plot_command", "Draw every real assembly mode (needs matplotlib)."),
-    "track": ("ppsfda_fast.cli.viz_commands", "track_command", "Follow one assembly mode along a trajectory."),
-    "map": ("ppsfda_fast.cli.viz_commands", "map_command", "Real modes and singularity curves over two inputs."),
-    "appendix-diff": (
-        "ppsfda_fast.cli.appendix_command",
-        "appendix_diff_command",
-        "Diff the paper's appendix (Eq. 37) against the derived octic.",
-    ),
-    "bench": ("ppsfda_tools.bench", "bench_command", "Time every FDA method and the speed targets."),
-    "sweep": ("ppsfda_tools.sweep", "sweep_command", "Random and hard mechanisms around known poses."),
-}
 
-
-@click.group(cls=OneLineErrors, lazy_commands=LAZY_COMMANDS)
+@click.group(cls=OneLineErrors)
 @click.version_option(None, "--version", package_name="ppsfda", prog_name="ppsfda", message="%(prog)s %(version)s")
 def main() -> None:
     """Forward displacement analysis of 3-PPS parallel mechanisms (Huang, Ma, Su 2019)."""

@@ -7,7 +7,7 @@ exits with code 2; nothing is written.
 
 from __future__ import annotations
 
-import importlib
+import functools
 import os
 import secrets
 import signal
@@ -15,12 +15,15 @@ import sys
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
 from ppsfda_fast.errors import InputError, PpsfdaError
 from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
+
+if TYPE_CHECKING:
+    from importlib.metadata import EntryPoint
 
 
 def fail(message: str) -> None:
@@ -31,40 +34,33 @@ def fail(message: str) -> None:
     sys.exit(2)
 
 
+#: the entry-point group of the commands other packages add to ``ppsfda``
+PLUGIN_GROUP = "ppsfda.commands"
+
+
 class OneLineErrors(click.Group):
     """A command group whose usage errors (a value click itself refuses, an unknown
     option) are one ``error:`` line and exit code 2, like every other refusal.
 
-    ``lazy_commands`` (name -> (module, attribute, short help)) are imported when they
-    run, not when the group is or lists them: ``ppsfda solve`` and ``ppsfda --help`` load
-    neither matplotlib nor the tools."""
+    Besides its own commands it has the plugins of the entry-point group
+    :data:`PLUGIN_GROUP` (pyproject.toml): each is imported only when it is named or the
+    commands are listed, so ``ppsfda solve`` loads neither matplotlib nor the tools, and
+    the runtime names no upper layer."""
 
-    def __init__(self, *args: Any, lazy_commands: dict[str, tuple[str, str, str]] | None = None, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self.lazy_commands = dict(lazy_commands or {})
+    @functools.cached_property
+    def plugins(self) -> dict[str, EntryPoint]:
+        from importlib import metadata  # 20 ms: only when a plugin is named or the commands listed
+
+        return {ep.name: ep for ep in metadata.entry_points(group=PLUGIN_GROUP)}
 
     def list_commands(self, ctx: click.Context) -> list[str]:
-        return sorted([*super().list_commands(ctx), *self.lazy_commands])
+        return sorted({*super().list_commands(ctx), *self.plugins})
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
-        if cmd_name in self.lazy_commands:
-            module, attribute, _ = self.lazy_commands[cmd_name]
-            return getattr(importlib.import_module(module), attribute)
-        return super().get_command(ctx, cmd_name)
-
-    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
-        """The commands and their short help; the lazy ones' from ``lazy_commands``."""
-        rows = []
-        for name in self.list_commands(ctx):
-            if name in self.lazy_commands:
-                rows.append((name, self.lazy_commands[name][2]))
-            else:
-                command = super().get_command(ctx, name)
-                if command is not None and not command.hidden:
-                    rows.append((name, command.get_short_help_str(formatter.width - 6 - len(name))))
-        if rows:
-            with formatter.section("Commands"):
-                formatter.write_dl(rows)
+        command = super().get_command(ctx, cmd_name)
+        if command is None and cmd_name in self.plugins:
+            command = self.plugins[cmd_name].load()
+        return command
 
     def main(self, *args, **kwargs):  # noqa: D102 (click's signature)
         kwargs["standalone_mode"] = False

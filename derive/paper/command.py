@@ -1,8 +1,10 @@
 """``ppsfda appendix-diff``: the paper's appendix (Eq. 37) against the derived octic.
 
-The comparison is :mod:`derive.paper.appendix`, installed with the package; it needs
-SymPy and galgebra (the ``[derive]`` extra), which the runtime does not, so it is
-imported only when the command runs.
+The command is a plugin of the ``ppsfda`` command line (the entry-point group
+``ppsfda.commands`` in pyproject.toml): the runtime never names ``derive``.  This module
+needs only click; the comparison, :mod:`derive.paper.appendix`, needs SymPy and galgebra
+(the ``[derive]`` extra), so it is imported when the command runs, and without the extra
+the command says so in one line.
 """
 
 from __future__ import annotations
