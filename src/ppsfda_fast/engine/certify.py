@@ -39,12 +39,12 @@ import numpy as np
 from ppsfda_fast.engine.equations import side_error
 from ppsfda_fast.engine.invariants import conic1, conic2, conic3, invariants, octic
 from ppsfda_fast.engine.precondition import precondition
+from ppsfda_fast.engine.surds import Surd, quadratic_roots
 from ppsfda_fast.generated.contracts import (
     BALL_WIDENING,
     INFLATIONS,
     MAX_BITS,
     PRECISIONS,
-    SEPARATION_BITS,
     SIDES,
     TIGHTEN_PRECISION,
     TINY,
@@ -291,17 +291,10 @@ def _discriminant(function, inv):
     return (b * b - 4 * n * c).numer()
 
 
-def _vanishes_at(factor, discriminant, root) -> bool | None:
-    """Whether ``discriminant`` vanishes exactly at ``root``, a root of the squarefree
-    integer polynomial ``factor``: True, False, or None when the precision cannot tell."""
-    if discriminant.is_zero():
-        return True
-    common = factor.gcd(discriminant)
-    if common.degree() < 1:
-        return False
-    if not common(root).contains(0):
-        return False
-    return True if not (factor // common)(root).contains(0) else None
+def _meet_at(factor, discriminant) -> bool:
+    """Whether ``discriminant`` vanishes at the roots of the irreducible integer polynomial
+    ``factor`` (the two branches meet there): exactly when ``factor`` divides it."""
+    return discriminant.is_zero() or factor.gcd(discriminant).degree() >= 1
 
 
 def _branches(n, b, c, exact_zero: bool) -> tuple[list, bool]:
@@ -321,12 +314,10 @@ def _branches(n, b, c, exact_zero: bool) -> tuple[list, bool]:
 
 
 def _fibre(Q, u, d, inv, t2, multiplicity: int, double: tuple, others: list) -> tuple[list | None, bool]:
-    """The real solutions over the real root ``t2`` (an arb ball): a list of points (3 arb)
-    and whether the root is singular; None when this precision does not resolve it.
-    ``double``: whether the branches of ``t1`` and of ``t3`` meet exactly there;
+    """The real solutions over the irrational real root ``t2`` (an arb ball): a list of
+    points (3 arb) and whether the root is singular; None when this precision does not
+    resolve it.  ``double``: whether the branches of ``t1`` and of ``t3`` meet exactly there;
     ``others``: the other real roots (a zero's ``t2`` is one of the real roots)."""
-    if None in double:
-        return None, False
     n1, a1, b1 = (_arb(x) for x in conic1(t2, inv))
     n3, a3, b3 = (_arb(x) for x in conic2(t2, inv))
     t1s, real1 = _branches(n1, a1, b1, double[0])
@@ -363,26 +354,69 @@ def _fibre(Q, u, d, inv, t2, multiplicity: int, double: tuple, others: list) -> 
     return None, False
 
 
-def _separation_bits(numerator) -> float:
-    """A lower bound on ``-log2`` of the distance between two roots of the squarefree part
-    of ``numerator`` (Mahler: ``sep >= sqrt(3 |disc|) n^-(n+2)/2 ||g||_2^-(n-1)``)."""
-    worst = 0.0
-    _, factors = numerator.factor_squarefree()
-    for g, _ in factors:
-        n = g.degree()
-        if n < 2:
-            continue
-        disc = int(abs(g.discriminant()))
-        norm = max(int(abs(c)).bit_length() for c in g.coeffs()) + 0.5 * np.log2(n + 1)
-        bound = 0.5 * (np.log2(3) + disc.bit_length() - 1) - (n + 2) / 2 * np.log2(n) - (n - 1) * norm
-        worst = max(worst, -bound)
-    return worst
+def _exact_fibre(Q, u, d, inv, t2: flint.fmpq) -> list[tuple[list, bool]]:
+    """Every real solution over the exact rational root ``t2``, each with whether it is a
+    multiple solution: ``[(point (3 Surd), singular)]``.
+
+    The proof is exact.  Every solution with this ``t2`` has ``f1(t1, t2) = 0`` and
+    ``f2(t2, t3) = 0``: ``t1`` and ``t3`` are roots of rational quadratics, ``p +- q sqrt(D)``
+    (:func:`ppsfda_fast.engine.surds.quadratic_roots`; none real when ``D < 0``).  A
+    combination is a solution exactly when the three distance equations vanish there, in
+    ``Q(sqrt(D1), sqrt(D3))`` (:class:`~ppsfda_fast.engine.surds.Surd`); a solution is
+    multiple (a singular configuration, two or more modes merged) exactly when the
+    determinant of its Jacobian vanishes, else it is simple."""
+    n1, a1, b1 = (flint.fmpq(np.asarray(x, dtype=object).item()) for x in conic1(t2, inv))
+    n3, a3, b3 = (flint.fmpq(np.asarray(x, dtype=object).item()) for x in conic2(t2, inv))
+    (t1s, D1), (t3s, D3) = quadratic_roots(n1, a1, b1), quadratic_roots(n3, a3, b3)
+    found = []
+    for (p1, q1), (p3, q3) in itertools.product(t1s, t3s):
+        point = [Surd((p1, q1, 0, 0), D1, D3), Surd((t2, 0, 0, 0), D1, D3), Surd((p3, 0, q3, 0), D1, D3)]
+        f, jac = _distances(Q, u, d, point, flint.fmpq, list)
+        if all(v.is_zero() for v in f):
+            found.append((point, _det3(jac).is_zero()))
+    return found
 
 
-def _roots_of(numerator) -> list:
-    """``(root, multiplicity, squarefree factor)`` of an integer polynomial at the current precision."""
-    _, factors = numerator.factor_squarefree()
-    return [(root, int(m), g) for g, m in factors for root, _ in g.complex_roots()]
+def _det3(m: list) -> Any:
+    """The determinant of a 3x3 matrix (rows of ring elements)."""
+    return (
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    )
+
+
+def _isolate(factor, bits: int) -> list[tuple[Any, bool]] | None:
+    """Isolating balls (acb) of the roots of the irreducible integer polynomial ``factor``
+    (degree at least 2, so no root is rational), each with whether it is real; None when
+    the current precision does not isolate them.  The work is bounded: Arb's
+    Durand-Kerner iteration and its validation (``acb_poly.roots``) up to the current
+    precision and no further (``complex_roots`` raises its precision until it succeeds,
+    without a bound).  A root ball is real when its mirror image meets no other ball: the
+    mirror image of its one root is a root, in some ball, so in this one, and is the root."""
+    prec = flint.ctx.prec
+    try:
+        flint.ctx.prec = max(prec, bits + 64)  # the coefficients exactly
+        poly = flint.acb_poly(factor)
+    finally:
+        flint.ctx.prec = prec
+    coeffs = factor.coeffs()
+    lead = abs(int(coeffs[-1]))
+    # Cauchy: every root is at most 1 + max |a_k / a_n|; the balls are refined to 2^-(prec - 8) of it
+    size = 1 + flint.fmpq(max(abs(int(c)) for c in coeffs[:-1]), lead)
+    try:
+        balls = poly.roots(tol=flint.arb(size * flint.fmpq(1, 2**prec)).upper(), maxprec=2 * prec)
+    except ValueError:
+        return None
+    out = []
+    for k, z in enumerate(balls):
+        if not z.imag.contains(0):
+            out.append((z, False))
+        elif any(z.conjugate().overlaps(w) for j, w in enumerate(balls) if j != k):
+            return None
+        else:
+            out.append((flint.acb(z.real), True))
+    return out
 
 
 def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
@@ -405,13 +439,7 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
     degree = poly.degree()
     numerator = poly.numer()
     bits = max(int(abs(c)).bit_length() for c in numerator.coeffs())
-    separation = _separation_bits(numerator) if bits <= MAX_BITS else 0.0
-    if bits > MAX_BITS or separation > SEPARATION_BITS:
-        why = (
-            f"{bits}-bit coefficients (more than {MAX_BITS})"
-            if bits > MAX_BITS
-            else f"roots that may lie within 2^-{separation:.0f} of each other"
-        )
+    if bits > MAX_BITS:
         return Resolved(
             roots=np.full(8, np.nan + 0j),
             passive=np.empty((0, 3)),
@@ -420,8 +448,14 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
             certified=False,
             singular=False,
             at_infinity=8 - degree,
-            notes=[f"the exact octic has {why}: not isolated"],
+            notes=[f"the exact octic has {bits}-bit coefficients (more than {MAX_BITS}): not isolated"],
         )
+    # irreducible factors over Z: a factor of degree 1 is an exact rational root, solved
+    # exactly; the roots of the others are irrational, isolated by Arb
+    factors = [(g, int(m)) for g, m in numerator.factor()[1]]
+    rational = [(flint.fmpq(-g[0], g[1]), m) for g, m in factors if g.degree() == 1]
+    irrational = [(g, m) for g, m in factors if g.degree() > 1]
+    exact = [found for root, _ in rational for found in _exact_fibre(Q, ux, dx, inv, root)]
     discriminants = [_discriminant(conic1, inv), _discriminant(conic2, inv)]
     saved = flint.ctx.prec
     points: list[list[Any]] = []
@@ -431,13 +465,17 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
         ladder = list(PRECISIONS)
         for prec in ladder:
             flint.ctx.prec = prec
-            roots = _roots_of(numerator) if degree > 0 else []
+            isolated = [(_isolate(g, bits), m, g) for g, m in irrational]
+            if any(balls is None for balls, _, _ in isolated):
+                continue
+            roots = [(z, m, g) for balls, m, g in isolated for z, _ in balls or []]
+            real = [(z.real, m, g) for balls, m, g in isolated for z, is_real in balls or [] if is_real]
+            real_rational = [flint.arb(root) for root, _ in rational]
             Qa, ua, da = _balls(Q, ux, dx)
             points, singular, resolved = [], False, True
-            real = [(flint.arb(root.real), m, g) for root, m, g in roots if root.imag == 0]
-            for k, (t2, m, squarefree) in enumerate(real):
-                double = tuple(_vanishes_at(squarefree, disc, t2) for disc in discriminants)
-                others = [r for j, (r, _, _) in enumerate(real) if j != k]
+            for k, (t2, m, g) in enumerate(real):
+                double = tuple(_meet_at(g, disc) for disc in discriminants)
+                others = [r for j, (r, _, _) in enumerate(real) if j != k] + real_rational
                 found, multiple = _fibre(Qa, ua, da, inv, t2, m, double, others)
                 if found is None:
                     resolved = False
@@ -453,6 +491,8 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
                 ladder[ladder.index(prec) + 1 :] = [TIGHTEN_PRECISION]
         flint.ctx.prec = max(flint.ctx.prec, TIGHTEN_PRECISION)
         points = [_tighten(*_balls(Q, ux, dx), p) for p in points]
+        points += [[x.arb() for x in point] for point, _ in exact]
+        singular |= any(multiple for _, multiple in exact)
         if len(points) > degree:  # never: a bug, not an answer
             points, certified = [], False
         notes = (
@@ -469,7 +509,7 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
             complex(float((r.real * fx + sx[1]).mid()), float((r.imag * fx).mid()))
             for r, m, _ in roots
             for _ in range(m)
-        ]
+        ] + [float(flint.arb(root * factor + s[1]).mid()) + 0j for root, m in rational for _ in range(m)]
     finally:
         flint.ctx.prec = saved
     order = np.argsort(travels[:, 1], kind="stable")
@@ -480,6 +520,7 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
         if rest:
             rest.pop(int(np.argmin([abs(r - mode[1]) for r in rest])))
     rest.sort(key=lambda r: (r.real, r.imag))
+    rest += [complex(np.nan, np.nan)] * (degree - len(travels) - len(rest))  # roots never isolated
     all_roots = np.concatenate(
         [travels[:, 1].astype(complex), np.array(rest, dtype=complex), np.full(8 - degree, np.inf + 0j)]
     )[:8]
