@@ -55,7 +55,7 @@ enum ppsfda_row {
     PPSFDA_ROW_OK = 0, /* decided in floating point, the answer is written */
     PPSFDA_ROW_EXACT = 1, /* floating point could not decide: the row needs the exact path */
     PPSFDA_ROW_NOT_FINITE = 2, /* the octic's coefficients are not finite */
-    PPSFDA_ROW_PARALLEL = 3 /* all three axes are parallel to rounding */
+    PPSFDA_ROW_PARALLEL = 3 /* all three axes are parallel to rounding: undecided, the modes are not computable in doubles */
 };
 
 /* how a row was decided */

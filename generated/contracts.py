@@ -54,9 +54,6 @@ INFLATIONS = (4.0, 64.0, 1024.0)
 #: largest coefficient size (bits) of an exact octic the exact path takes on; beyond it the row is undecided
 MAX_BITS = 16384
 
-#: roots Mahler's bound allows closer than 2^-SEPARATION_BITS leave the row undecided
-SEPARATION_BITS = 1024
-
 #: largest magnitude of any input number: its squares and products stay finite in double
 MAX_MAGNITUDE = 1e+150
 
@@ -112,7 +109,7 @@ SIDES = ((0, 1), (1, 2), (2, 0))
 ROW_OK = 0  # decided in floating point, the answer is written
 ROW_EXACT = 1  # floating point could not decide: the row needs the exact path
 ROW_NOT_FINITE = 2  # the octic's coefficients are not finite
-ROW_PARALLEL = 3  # all three axes are parallel to rounding
+ROW_PARALLEL = 3  # all three axes are parallel to rounding: undecided, the modes are not computable in doubles
 
 # how a row was decided
 PATH_DIRECT = 0  # one Newton start per root of the octic, all 8 zeros verified
@@ -134,7 +131,7 @@ DEGENERATE_TEXT = {
     DEGENERATE_NONE: '',
     DEGENERATE_COPLANAR: 'the leading coefficient a8 = 16 det(Gram(u1, u2, u3))^2 vanishes: the three line directions are coplanar and some roots are at infinity',
     DEGENERATE_NOT_FINITE: "the octic's coefficients are not finite",
-    DEGENERATE_PARALLEL: 'all three axes are parallel: the platform slides along them freely (infinitely many solutions)',
+    DEGENERATE_PARALLEL: 'all three axes are parallel to rounding (|u_i x u_j| <= 4 eps): the modes are not computable in doubles (and the platform may slide along the axes freely)',
 }
 
 #: the input fields each DEGENERATE code points at

@@ -114,9 +114,6 @@ CONSTANTS: tuple[Constant, ...] = (
         16384,
         "largest coefficient size (bits) of an exact octic the exact path takes on; beyond it the row is undecided",
     ),
-    Constant(
-        "SEPARATION_BITS", 1024, "roots Mahler's bound allows closer than 2^-SEPARATION_BITS leave the row undecided"
-    ),
     # input validation and tracking
     Constant(
         "MAX_MAGNITUDE", 1e150, "largest magnitude of any input number: its squares and products stay finite in double"
@@ -180,7 +177,7 @@ CODES: tuple[Codes, ...] = (
             Code("ROW_OK", 0, "decided in floating point, the answer is written"),
             Code("ROW_EXACT", 1, "floating point could not decide: the row needs the exact path"),
             Code("ROW_NOT_FINITE", 2, "the octic's coefficients are not finite"),
-            Code("ROW_PARALLEL", 3, "all three axes are parallel to rounding"),
+            Code("ROW_PARALLEL", 3, "all three axes are parallel to rounding: undecided, the modes are not computable in doubles"),
         ),
     ),
     Codes(
@@ -225,7 +222,8 @@ CODES: tuple[Codes, ...] = (
                 "DEGENERATE_PARALLEL",
                 3,
                 "parallel axes",
-                "all three axes are parallel: the platform slides along them freely (infinitely many solutions)",
+                "all three axes are parallel to rounding (|u_i x u_j| <= 4 eps): the modes are not computable "
+                "in doubles (and the platform may slide along the axes freely)",
                 "Z, X, gamma",
                 solved=False,
             ),

@@ -10,7 +10,7 @@ import numpy as np
 
 from ppsfda_fast.engine import cga_path, compiled
 from ppsfda_fast.engine.choice import ModeFinder, engine_in_use, mode_finder, threads_in_use
-from ppsfda_fast.engine.modes import find_modes
+from ppsfda_fast.engine.modes import find_modes, unsolved
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.generated.contracts import ROW_DEGENERATE, ROW_EXACT
 from ppsfda_fast.model.kinematics import jacobians, platform_frames
@@ -42,7 +42,9 @@ class BatchResult:
     method: np.ndarray  # (N,) str: "cga" or "universal"
     certified: np.ndarray  # (N,) bool: the exact path proved every real mode of the row
     singular: np.ndarray  # (N,) bool: a real mode is a multiple solution (proved)
-    undecided: np.ndarray  # (N,) bool: not even the exact path resolved the row: real modes may be missing
+    undecided: (
+        np.ndarray
+    )  # (N,) bool: not even the exact path resolved the row, or a degenerate row not solved: real modes may be missing
     rotation: np.ndarray | None = None  # (N, 8, 3, 3) platform frames' axes as columns
     position: np.ndarray | None = None  # (N, 8, 3) their origins, B1
     jacobian_passive: np.ndarray | None = None  # (N, 8, 3, 3)
@@ -120,7 +122,7 @@ def _compiled_part(
         method=np.full(len(values), "cga" if cga else "universal", dtype=object),
         certified=np.zeros(len(values), dtype=bool),
         singular=np.zeros(len(values), dtype=bool),
-        undecided=np.zeros(len(values), dtype=bool),
+        undecided=unsolved(np.asarray(ROW_DEGENERATE)[status]),
         **{e: fields_[e] for e in extras if e in _FRAMES},
     )
     exact = np.flatnonzero(status == ROW_EXACT)

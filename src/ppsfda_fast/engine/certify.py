@@ -62,7 +62,7 @@ class Resolved:
     certified: bool  # every real root resolved: these are all the real modes, each proved
     singular: bool  # a real mode is a multiple solution (proved)
     at_infinity: int  # 8 - degree of the exact octic
-    infinite: bool = False  # the octic vanishes identically: infinitely many solutions
+    infinite: bool = False  # the octic vanishes identically: infinitely many solutions, or none
     notes: list[str] = field(default_factory=list)
 
 
@@ -405,7 +405,7 @@ def _isolate(factor, bits: int) -> list[tuple[Any, bool]] | None:
     # Cauchy: every root is at most 1 + max |a_k / a_n|; the balls are refined to 2^-(prec - 8) of it
     size = 1 + flint.fmpq(max(abs(int(c)) for c in coeffs[:-1]), lead)
     try:
-        balls = poly.roots(tol=flint.arb(size * flint.fmpq(1, 2**prec)).upper(), maxprec=2 * prec)
+        balls = poly.roots(tol=flint.arb(size * flint.fmpq(1, 2 ** (prec // 2))).upper(), maxprec=prec)
     except ValueError:
         return None
     out = []
@@ -431,7 +431,7 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
             passive=np.empty((0, 3)),
             residual_raw=np.empty(0),
             residual=np.empty(0),
-            certified=True,
+            certified=False,  # no mode is proved: the row is degenerate (undecided, never "no mode")
             singular=False,
             at_infinity=0,
             infinite=True,

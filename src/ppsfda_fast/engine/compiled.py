@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ppsfda_fast.engine.modes import Modes, find_modes, merge_rows
+from ppsfda_fast.engine.modes import Modes, find_modes, merge_rows, unsolved
 from ppsfda_fast.generated.contracts import DEGREE, PATH_EXACT, ROW_DEGENERATE, ROW_EXACT, ROW_OK
 
 try:
@@ -99,7 +99,7 @@ def find_modes_compiled(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool =
         certified=np.zeros(n, dtype=bool),
         singular=np.zeros(n, dtype=bool),
         path=np.where(status == ROW_OK, path, PATH_EXACT).astype(np.int8),
-        undecided=np.zeros(n, dtype=bool),
+        undecided=unsolved(_DEGENERATE[status]),
         at_infinity=np.zeros(n, dtype=int),
     )
     rows = np.flatnonzero(status == ROW_EXACT)

@@ -38,6 +38,7 @@ from ppsfda_fast.generated.contracts import (
     DEGENERATE_NONE,
     DEGENERATE_NOT_FINITE,
     DEGENERATE_PARALLEL,
+    DEGENERATE_UNSOLVED,
     DEGREE,
     PARALLEL_TOL,
     PATH_EXACT,
@@ -64,7 +65,7 @@ class Modes:
     certified: np.ndarray  # (N,) bool: the exact path proved every real mode (python-flint)
     singular: np.ndarray  # (N,) bool: a real mode is a multiple solution (proved)
     path: np.ndarray  # (N,) int8: PATH_DIRECT, PATH_BRANCHES or PATH_EXACT
-    undecided: np.ndarray  # (N,) bool: not even the exact path resolved every real root
+    undecided: np.ndarray  # (N,) bool: not even the exact path resolved every real root, or an unsolved degenerate row
     at_infinity: np.ndarray  # (N,) int: roots at infinity (decided exactly)
 
     @property
@@ -85,6 +86,12 @@ def parallel_axes(u: np.ndarray) -> np.ndarray:
     """Rows (N, 3, 3) whose three line directions are parallel to rounding."""
     sine = np.abs(np.cross(u, np.roll(u, -1, axis=1))).max(axis=-1)
     return (sine <= PARALLEL_TOL).all(axis=-1)
+
+
+def unsolved(degenerate: np.ndarray) -> np.ndarray:
+    """Rows (N,) whose ``DEGENERATE_*`` code is one that is not solved (parallel axes,
+    an octic that is not finite): they are undecided, never "no real mode"."""
+    return np.isin(degenerate, DEGENERATE_UNSOLVED)
 
 
 def merge_rows(n: int, parts: list[tuple[np.ndarray, Modes]]) -> Modes:
@@ -242,4 +249,5 @@ def find_modes(
                 exact = np.union1d(exact, table.prove_zeros(zeros, P, u, d, pre))
         for row in exact:  # rare rows, one by one
             table.store_exact(int(row), P[row], u[row], d[row])
+        table.undecided |= unsolved(table.degenerate)
         return table.modes()
