@@ -54,6 +54,9 @@ INFLATIONS = (4.0, 64.0, 1024.0)
 #: largest coefficient size (bits) of an exact octic the exact path takes on; beyond it the row is undecided
 MAX_BITS = 16384
 
+#: a factor whose roots Mahler's bound keeps 2^-SEPARATION_BITS apart is isolated by Arb's complex_roots; the others by the precision ladder alone (bounded work)
+SEPARATION_BITS = 1024
+
 #: largest magnitude of any input number: its squares and products stay finite in double
 MAX_MAGNITUDE = 1e+150
 

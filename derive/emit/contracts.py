@@ -114,6 +114,12 @@ CONSTANTS: tuple[Constant, ...] = (
         16384,
         "largest coefficient size (bits) of an exact octic the exact path takes on; beyond it the row is undecided",
     ),
+    Constant(
+        "SEPARATION_BITS",
+        1024,
+        "a factor whose roots Mahler's bound keeps 2^-SEPARATION_BITS apart is isolated by Arb's complex_roots; "
+        "the others by the precision ladder alone (bounded work)",
+    ),
     # input validation and tracking
     Constant(
         "MAX_MAGNITUDE", 1e150, "largest magnitude of any input number: its squares and products stay finite in double"

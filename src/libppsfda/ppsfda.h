@@ -48,8 +48,10 @@ extern "C" {
  *                         "no real modes" (a controller would hold its last pose).
  *   PPSFDA_ROW_NOT_FINITE the octic's coefficients are not finite (overflow, NaN
  *                         or infinite inputs): degenerate, nothing is written.
- *   PPSFDA_ROW_PARALLEL   all three axes u_i are parallel to rounding
- *                         (PPSFDA_PARALLEL_TOL): degenerate, nothing is written.
+ *   PPSFDA_ROW_PARALLEL   UNDECIDED too.  All three axes u_i are parallel to
+ *                         rounding (PPSFDA_PARALLEL_TOL): the modes are not
+ *                         computable in doubles (the platform may also slide
+ *                         freely).  Nothing is written: not "no real modes".
  */
 
 /* One solved row.  The modes are ordered: real modes first by t2, then the

@@ -45,6 +45,7 @@ from ppsfda_fast.generated.contracts import (
     INFLATIONS,
     MAX_BITS,
     PRECISIONS,
+    SEPARATION_BITS,
     SIDES,
     TIGHTEN_PRECISION,
     TINY,
@@ -386,14 +387,28 @@ def _det3(m: list) -> Any:
     )
 
 
-def _isolate(factor, bits: int) -> list[tuple[Any, bool]] | None:
+def _separation_bits(factor) -> float:
+    """A lower bound on ``-log2`` of the distance between two roots of the squarefree integer
+    polynomial ``factor`` (Mahler: ``sep >= sqrt(3 |disc|) n^-(n+2)/2 ||g||_2^-(n-1)``)."""
+    n = factor.degree()
+    disc = int(abs(factor.discriminant()))
+    norm = max(int(abs(c)).bit_length() for c in factor.coeffs()) + 0.5 * np.log2(n + 1)
+    return -(0.5 * (np.log2(3) + disc.bit_length() - 1) - (n + 2) / 2 * np.log2(n) - (n - 1) * norm)
+
+
+def _isolate(factor, bits: int, separated: bool) -> list[tuple[Any, bool]] | None:
     """Isolating balls (acb) of the roots of the irreducible integer polynomial ``factor``
     (degree at least 2, so no root is rational), each with whether it is real; None when
-    the current precision does not isolate them.  The work is bounded: Arb's
-    Durand-Kerner iteration and its validation (``acb_poly.roots``) up to the current
-    precision and no further (``complex_roots`` raises its precision until it succeeds,
-    without a bound).  A root ball is real when its mirror image meets no other ball: the
-    mirror image of its one root is a root, in some ball, so in this one, and is the root."""
+    the current precision does not isolate them.  The work is bounded either way.
+    ``separated``: Mahler's bound keeps the roots ``2^-SEPARATION_BITS`` apart, so Arb's
+    ``complex_roots`` (which raises its own precision until the roots are isolated, exactly
+    real or not) stops within about that many bits.  Otherwise Arb's Durand-Kerner iteration
+    and its validation (``acb_poly.roots``) run up to the current precision and no further
+    (Mahler's bound is pessimistic by thousands of bits on far or near-parallel frames);
+    a root ball is real when its mirror image meets no other ball: the mirror image of its
+    one root is a root, in some ball, so in this one, and is the root."""
+    if separated:
+        return [(z, z.imag == 0) for z, _ in factor.complex_roots()]
     prec = flint.ctx.prec
     try:
         flint.ctx.prec = max(prec, bits + 64)  # the coefficients exactly
@@ -402,7 +417,7 @@ def _isolate(factor, bits: int) -> list[tuple[Any, bool]] | None:
         flint.ctx.prec = prec
     coeffs = factor.coeffs()
     lead = abs(int(coeffs[-1]))
-    # Cauchy: every root is at most 1 + max |a_k / a_n|; the balls are refined to 2^-(prec - 8) of it
+    # Cauchy: every root is at most 1 + max |a_k / a_n|; the balls are refined to 2^-(prec/2) of it
     size = 1 + flint.fmpq(max(abs(int(c)) for c in coeffs[:-1]), lead)
     try:
         balls = poly.roots(tol=flint.arb(size * flint.fmpq(1, 2 ** (prec // 2))).upper(), maxprec=prec)
@@ -454,7 +469,7 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
     # exactly; the roots of the others are irrational, isolated by Arb
     factors = [(g, int(m)) for g, m in numerator.factor()[1]]
     rational = [(flint.fmpq(-g[0], g[1]), m) for g, m in factors if g.degree() == 1]
-    irrational = [(g, m) for g, m in factors if g.degree() > 1]
+    irrational = [(g, m, _separation_bits(g) <= SEPARATION_BITS) for g, m in factors if g.degree() > 1]
     exact = [found for root, _ in rational for found in _exact_fibre(Q, ux, dx, inv, root)]
     discriminants = [_discriminant(conic1, inv), _discriminant(conic2, inv)]
     saved = flint.ctx.prec
@@ -465,7 +480,7 @@ def certify_problem(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Resolved:
         ladder = list(PRECISIONS)
         for prec in ladder:
             flint.ctx.prec = prec
-            isolated = [(_isolate(g, bits), m, g) for g, m in irrational]
+            isolated = [(_isolate(g, bits, separated), m, g) for g, m, separated in irrational]
             if any(balls is None for balls, _, _ in isolated):
                 continue
             roots = [(z, m, g) for balls, m, g in isolated for z, _ in balls or []]
