@@ -183,7 +183,11 @@ CODES: tuple[Codes, ...] = (
             Code("ROW_OK", 0, "decided in floating point, the answer is written"),
             Code("ROW_EXACT", 1, "floating point could not decide: the row needs the exact path"),
             Code("ROW_NOT_FINITE", 2, "the octic's coefficients are not finite"),
-            Code("ROW_PARALLEL", 3, "all three axes are parallel to rounding: undecided, the modes are not computable in doubles"),
+            Code(
+                "ROW_PARALLEL",
+                3,
+                "all three axes are parallel to rounding: undecided, the modes are not computable in doubles",
+            ),
         ),
     ),
     Codes(
