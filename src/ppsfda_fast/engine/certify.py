@@ -6,20 +6,26 @@ The mechanism's floats are exact binary rationals, and so are the preconditioned
 1. the universal octic (``ppsfda_fast.generated.universal_octic``; integer constants only, so
    it runs on ``flint.fmpq``) is formed exactly.  Its degree ``D`` is exact: ``8 - D``
    roots are at infinity.  An octic that vanishes identically is a machine with
-   infinitely many solutions.
-2. Its squarefree factors are isolated by FLINT/Arb (``complex_roots``): every root
-   is a ball, real roots exactly real, each with its multiplicity ``m``.
-3. The octic is ``prod f3(t3, t1)`` over the two branches of ``t1`` (``f1 = 0``) and of
-   ``t3`` (``f2 = 0``), since ``f1`` and ``f2`` are monic (Eq. 37 as resultants), so every
-   solution with a real ``t2`` lies over a real root and on one of its four branch
-   combinations.  Over a real root, a combination whose branch is provably not real
-   (a negative discriminant) or whose ``f3`` ball excludes 0 holds no real solution.
+   infinitely many solutions (or none): degenerate, never "no mode".
+2. It is factored over the integers.  A factor of degree 1 is an exact rational root
+   ``t2``: its real solutions are found and proved exactly (:func:`_exact_fibre`: the
+   branches as surds, the distance equations and the Jacobian's determinant decided in
+   ``Q(sqrt(D1), sqrt(D3))``), each simple or singular as its Jacobian says.
+3. The roots of the other factors are isolated by FLINT/Arb (:func:`_isolate`, with
+   bounded work): every root is a ball, real roots exactly real, each with its
+   multiplicity ``m``.  The octic is ``prod f3(t3, t1)`` over the two branches of ``t1``
+   (``f1 = 0``) and of ``t3`` (``f2 = 0``), since ``f1`` and ``f2`` are monic (Eq. 37 as
+   resultants), so every solution with a real ``t2`` lies over a real root and on one of
+   its four branch combinations.  Over a real root, a combination whose branch is
+   provably not real (a negative discriminant) or whose ``f3`` ball excludes 0 holds no
+   real solution.
 4. Every other combination is proved to hold exactly one real solution by Krawczyk's
    operator on a box that contains the combination's enclosure.  When one
    combination is left over a root whose branches are all real, it is the solution
    itself (some combination vanishes at an exact root): of multiplicity ``m``, a
    singular configuration when ``m >= 2``.
-5. Where a root is not resolved, the precision doubles (64 to 4096 bits).
+5. Where a root is not resolved, the precision doubles (64 to 4096 bits); past the
+   last, or past ``MAX_BITS``-bit coefficients, the row is undecided (a note says so).
 
 ``certified`` is true when every real root is resolved: the reported modes are then
 all the real solutions, each proved to exist.  A row that floating point already
