@@ -87,6 +87,9 @@ BISECTION_STEPS = 24
 #: relative distance at which two tracked modes are about to merge
 CLOSE_TOL = 1e-06
 
+#: largest mechanism file read (bytes): a larger one is refused before parsing
+MECHANISM_MAX_BYTES = 1000000
+
 #: version of the documents ppsfda writes (solve --json, track, batch .zarr attributes)
 SCHEMA_VERSION = 2
 

@@ -157,6 +157,9 @@ CONSTANTS: tuple[Constant, ...] = (
         "curve is found to 2^-24 of the edge",
     ),
     Constant("CLOSE_TOL", 1e-6, "relative distance at which two tracked modes are about to merge"),
+    Constant(
+        "MECHANISM_MAX_BYTES", 1_000_000, "largest mechanism file read (bytes): a larger one is refused before parsing"
+    ),
     # outputs
     Constant(
         "SCHEMA_VERSION", 2, "version of the documents ppsfda writes (solve --json, track, batch .zarr attributes)"

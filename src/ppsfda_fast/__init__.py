@@ -4,15 +4,36 @@ The octic and the back substitution are generated from the CGA derivation of
 Huang, Ma and Su, Mech. Mach. Theory 137 (2019) 280-296 (see ``derive/``).
 """
 
-from ppsfda_fast.api.batch import BatchResult, solve_batch
-from ppsfda_fast.api.solve import Pose, Solution, solve
-from ppsfda_fast.errors import DegenerateError, InputError, MechanismError, PpsfdaError
-from ppsfda_fast.model.mechanism import Mechanism, load_mechanism, mechanism_from_arrays, mechanism_from_dict
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ppsfda_fast.api.batch import BatchResult, solve_batch
+    from ppsfda_fast.api.solve import Pose, Solution, solve
+    from ppsfda_fast.errors import DegenerateError, InputError, MechanismError, PpsfdaError
+    from ppsfda_fast.model.mechanism import Mechanism, load_mechanism, mechanism_from_arrays, mechanism_from_dict
+
+#: where each public name lives; imported when first asked for, so that importing the
+#: package costs nothing and the command line can install its signal handlers before
+#: NumPy loads (``ppsfda_fast.cli.signals``)
+_HOMES = {
+    **dict.fromkeys(("BatchResult", "solve_batch"), "ppsfda_fast.api.batch"),
+    **dict.fromkeys(("Pose", "Solution", "solve"), "ppsfda_fast.api.solve"),
+    **dict.fromkeys(("DegenerateError", "InputError", "MechanismError", "PpsfdaError"), "ppsfda_fast.errors"),
+    **dict.fromkeys(
+        ("Mechanism", "load_mechanism", "mechanism_from_arrays", "mechanism_from_dict"), "ppsfda_fast.model.mechanism"
+    ),
+}
 
 
-def __getattr__(name: str) -> str:
-    """``__version__``, read from the installed distribution when first asked for
-    (``importlib.metadata`` costs 20 ms at start-up)."""
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module when first asked for (:data:`_HOMES`), and
+    ``__version__``, read from the installed distribution (``importlib.metadata`` costs
+    20 ms at start-up)."""
+    if name in _HOMES:
+        value = getattr(import_module(_HOMES[name]), name)
+        globals()[name] = value
+        return value
     if name != "__version__":
         raise AttributeError(f"module 'ppsfda_fast' has no attribute {name!r}")
     from importlib import metadata

@@ -11,10 +11,23 @@ from typing import Any
 from ppsfda_fast.generated.contracts import ECHO_CHARS
 
 
+def printable(text: str) -> str:
+    """``text`` with every character that is not printable (a control character, a line
+    or paragraph separator, a format character) escaped as Python writes it (``\\x1b``)."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
+
+
 def cut(text: str) -> str:
-    """``text`` for a message, cut to ``ECHO_CHARS`` characters (a 50 MB value must not
-    come back as a 50 MB line)."""
-    return text if len(text) <= ECHO_CHARS else f"{text[:ECHO_CHARS]}... ({len(text)} characters)"
+    """``text`` for a message or the terminal: control and other unprintable characters
+    (ESC, CR, a newline, bidirectional overrides) escaped as ``\\x1b``, ``\\r``..., then cut
+    to ``ECHO_CHARS`` characters (a 50 MB value must not come back as a 50 MB line).
+    Every path, name, unit and value a message or a report echoes goes through here."""
+    head = printable(text[:ECHO_CHARS])
+    if len(head) <= ECHO_CHARS and len(text) <= ECHO_CHARS:
+        return head
+    return f"{head[:ECHO_CHARS]}... ({len(text)} characters)"
 
 
 def shown(value: Any) -> str:

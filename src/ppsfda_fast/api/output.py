@@ -5,10 +5,16 @@ are solved (memory bounded by the chunk), atomically, with the fields the user c
 degenerate``; default all); the layout of each is :data:`LAYOUT`.
 
 **Atomic.**  Every writer writes to a hidden sibling of the output
-(``.NAME.<random>.partial``) and renames it to the output at the end.  On any exception,
-``KeyboardInterrupt`` included, the sibling is removed: nothing partial is left behind.
-An existing output is replaced only by a complete one; an existing directory that is
-not a Zarr store is never replaced.
+(``.NAME.<pid><host><random>.partial``, shortened to fit the file system's name limit
+whenever the output's name fits) and renames it to the output at the end.  On any
+exception, ``KeyboardInterrupt`` included, the sibling is removed (a Zarr store once
+zarr's pending writes are done): nothing partial is left behind.  A sibling left by a
+writer that was killed (SIGKILL) is removed by the next write of the same output, once
+its process is gone.  An existing output is replaced only by a complete one, and keeps
+its permission mode.  Only a regular file, or a Zarr store this tool wrote (its
+``ppsfda_schema`` attribute), is ever replaced: a directory, a device (``/dev/null``), a
+FIFO, a socket, or a symbolic link to one, is refused in one line before any work (a
+symbolic link to a regular file is followed: the file is replaced, the link stays).
 
 **.npz, stored (the default).**  The archive is written straight into the output file,
 without a temporary folder: every member's size is known before the first row is solved
@@ -37,12 +43,18 @@ processes can write one store (:mod:`ppsfda_fast.api.distributed`).
 
 from __future__ import annotations
 
+import asyncio
+import hashlib
 import io
+import json
 import os
 import re
 import secrets
 import shutil
+import socket
+import stat
 import struct
+import sys
 import tempfile
 import zlib
 from collections.abc import Callable, Iterator, Sequence
@@ -56,7 +68,7 @@ import numpy as np
 from ppsfda_fast.api.batch import CHUNK, EXTRA_FIELDS, iter_batch
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.choice import engine_in_use, threads_in_use
-from ppsfda_fast.errors import InputError
+from ppsfda_fast.errors import InputError, cut
 from ppsfda_fast.generated.contracts import METHOD_CGA, METHOD_UNIVERSAL, SCHEMA_VERSION
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import as_inputs
@@ -150,28 +162,158 @@ def output_kind(path: Path | str, flag: str = "--out") -> str:
     written atomically; write to a shared file system."""
     text = str(path)
     if re.match(r"^[A-Za-z][A-Za-z0-9+.-]+:/", text):
-        raise InputError(f"{flag}: {text} is a URL; write to a local or shared file system path")
+        raise InputError(f"{flag}: {cut(text)} is a URL; write to a local or shared file system path")
     kind = SUFFIXES.get(Path(text).suffix.lower())
     if kind is None:
-        raise InputError(f"{flag}: {text} must end in .npz or .zarr")
+        raise InputError(f"{flag}: {cut(text)} must end in .npz or .zarr")
     return kind
 
 
+#: the longest file name (bytes) taken where the file system does not say
+NAME_MAX = 255
+#: the longest suffix a hidden sibling keeps (``.png``, ``.npz``: some writers pick the format by it)
+_SUFFIX_KEPT = 16
+#: what a hidden sibling is: a new output being written, or an old Zarr store being swapped out
+_SIBLING_KINDS = ("partial", "old")
+#: this machine, in the names of the siblings it writes (a shared folder may see other hosts)
+_HOST = hashlib.blake2s(socket.gethostname().encode(), digest_size=4).hexdigest()
+#: the attribute that marks a Zarr store as one this tool wrote (:func:`zarr_attributes`)
+_ZARR_MARK = "ppsfda_schema"
+_SPECIAL = (
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def file_kind(mode: int) -> str:
+    """What a file of ``st_mode`` ``mode`` is, for a message: ``"a character device"``..."""
+    return next((what for test, what in _SPECIAL if test(mode)), "not a regular file")
+
+
+def final_path(path: Path) -> Path:
+    """The file an output ``path`` names: a symbolic link is followed (the file it points to is
+    replaced, and the link stays), so that a link is never renamed over."""
+    return path.resolve() if path.is_symlink() else path
+
+
+def _name_max(folder: Path) -> int:
+    try:
+        return os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return NAME_MAX
+
+
+def _written_by_us(store: Path) -> bool:
+    """Whether the directory ``store`` is a Zarr store this tool wrote (its group carries
+    :data:`_ZARR_MARK`; zarr 3's ``zarr.json`` or zarr 2's ``.zattrs``)."""
+    for name, key in (("zarr.json", "attributes"), (".zattrs", None)):
+        try:
+            with open(store / name, "rb") as handle:
+                meta = json.loads(handle.read(1 << 20))
+        except (OSError, ValueError):
+            continue
+        attributes = meta.get(key, {}) if key and isinstance(meta, dict) else meta
+        if isinstance(attributes, dict) and _ZARR_MARK in attributes:
+            return True
+    return False
+
+
 def _check_target(path: Path, kind: str, flag: str = "--out") -> None:
-    """Refuse, before anything is solved, an output that could not be replaced."""
-    if not path.parent.is_dir():
-        raise InputError(f"{flag}: cannot write {path} (its folder {path.parent} does not exist)")
-    if kind == "npz" and path.is_dir():
-        raise InputError(f"{flag}: {path} is a directory")
-    if kind == "zarr" and path.exists():
-        if not path.is_dir():
-            raise InputError(f"{flag}: {path} exists and is not a Zarr store (a directory)")
-        if not any((path / marker).exists() for marker in ("zarr.json", ".zgroup", ".zarray")):
-            raise InputError(f"{flag}: {path} exists and is not a Zarr store; it is not replaced")
+    """Refuse, before anything is solved, an output that could not be written or must not be
+    replaced: a missing or unwritable folder, a name longer than the file system takes, an
+    existing directory (for a file; for a ``.zarr``, a directory that is not a store this
+    tool wrote), and anything that is not a regular file (a device such as ``/dev/null``, a
+    FIFO, a symbolic link to one): those are never replaced nor written into.  ``kind``:
+    ``"npz"``, ``"zarr"`` or ``"file"`` (any other file a command writes)."""
+    shown = cut(str(path))
+    try:
+        folder = path.parent
+        size, most = len(os.fsencode(path.name)), _name_max(folder if folder.is_dir() else Path("."))
+        if size > most:
+            raise InputError(f"{flag}: cannot write {shown} (its name is {size} bytes; the file system takes {most})")
+        target = final_path(path)
+        if not target.parent.is_dir():
+            raise InputError(f"{flag}: cannot write {shown} (its folder does not exist)")
+        if not os.access(target.parent, os.W_OK | os.X_OK):
+            raise InputError(f"{flag}: cannot write {shown} (its folder is not writable)")
+        if not (target.exists() or target.is_symlink()):
+            return
+        mode = target.stat().st_mode
+    except OSError as exc:
+        raise InputError(f"{flag}: cannot write {shown} ({exc.strerror or exc.__class__.__name__})") from None
+    if stat.S_ISDIR(mode):
+        if kind != "zarr":
+            raise InputError(f"{flag}: {shown} is a directory")
+        if not _written_by_us(target):
+            raise InputError(f"{flag}: {shown} exists and is not a Zarr store ppsfda wrote; it is not replaced")
+    elif not stat.S_ISREG(mode):
+        raise InputError(
+            f"{flag}: {shown} is {file_kind(mode)}, not a regular file; it is neither replaced nor written into "
+            "(give the name of a file)"
+        )
+    elif kind == "zarr":
+        raise InputError(f"{flag}: {shown} exists and is not a Zarr store (a directory)")
 
 
-def _sibling(path: Path, what: str = "partial") -> Path:
-    return path.with_name(f".{path.name}.{secrets.token_hex(4)}.{what}")
+def _sibling_name(name: str, tag: str) -> str:
+    """``.NAME.TAG`` (the suffix of ``name`` kept last), within the file system's name limit
+    whenever ``name`` is: a long stem is shortened and ends in a hash of ``name``, the same
+    for every sibling of the same output, so that stale ones can be found."""
+    suffix = Path(name).suffix if len(Path(name).suffix) <= _SUFFIX_KEPT else ""
+    stem = name[: len(name) - len(suffix)]
+    room = NAME_MAX - len(os.fsencode(f"..{tag}{suffix}"))
+    if len(os.fsencode(stem)) > room:
+        digest = hashlib.blake2s(os.fsencode(name), digest_size=6).hexdigest()
+        kept = os.fsencode(stem)[: room - len(digest) - 1].decode("utf-8", "ignore")
+        stem = f"{kept}~{digest}"
+    return f".{stem}.{tag}{suffix}"
+
+
+def _tag(pid: str, host: str, token: str, kind: str) -> str:
+    return f"{pid}{host}{token}.{kind}"
+
+
+def sibling(path: Path, kind: str = "partial") -> Path:
+    """A new hidden sibling of ``path``, ``.NAME.<pid><host><random>.KIND<suffix>``: its
+    writer (this process, on this machine) is in its name (:func:`clean_stale`)."""
+    if kind not in _SIBLING_KINDS:
+        raise ValueError(f"kind: one of {_SIBLING_KINDS}")
+    return path.with_name(_sibling_name(path.name, _tag(f"{os.getpid():08x}", _HOST, secrets.token_hex(4), kind)))
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # another user's process, or no way to tell: alive
+        return True
+    return True
+
+
+def clean_stale(path: Path) -> list[Path]:
+    """Remove the partial siblings of the output ``path`` that a killed writer (SIGKILL, a
+    crash) left behind: only those this tool names (:func:`sibling`), for this output, written
+    on this machine by a process that is gone.  Returns what was removed."""
+    pattern = re.escape(_sibling_name(path.name, _tag("PID", "HOST", "TOKEN", "partial")))
+    pattern = pattern.replace("PID", "(?P<pid>[0-9a-f]{8})").replace("HOST", re.escape(_HOST))
+    pattern = pattern.replace("TOKEN", "[0-9a-f]{8}")
+    matcher = re.compile(pattern)
+    removed = []
+    try:
+        entries = list(os.scandir(path.parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        match = matcher.fullmatch(entry.name)
+        if match and int(match["pid"], 16) > 0 and not _alive(int(match["pid"], 16)):
+            _remove(Path(entry.path))
+            removed.append(Path(entry.path))
+    return removed
 
 
 def _remove(path: Path) -> None:
@@ -181,28 +323,61 @@ def _remove(path: Path) -> None:
         path.unlink(missing_ok=True)
 
 
+class Replacement:
+    """The atomic replacement of one output: a hidden sibling to write (:func:`sibling`, a
+    new directory when ``directory``), then :meth:`commit` renames it to the output, or
+    :meth:`discard` removes it.  The output's symbolic link is followed (:func:`final_path`);
+    stale partials of the same output are removed first (:func:`clean_stale`); an existing
+    output keeps its permission mode; nothing but a regular file (or, for a directory, a
+    Zarr store this tool wrote) is ever renamed over."""
+
+    def __init__(self, path: Path, directory: bool = False) -> None:
+        self.final = final_path(Path(path))
+        self.directory = directory
+        clean_stale(self.final)
+        self.partial = sibling(self.final)
+        if directory:
+            self.partial.mkdir()
+
+    def commit(self) -> None:
+        """Rename the complete sibling to the output (for a directory, the old one is swapped
+        out first and removed after)."""
+        try:
+            old = self.final.stat()
+        except FileNotFoundError:
+            old = None
+        if old is not None:
+            expected = stat.S_ISDIR(old.st_mode) if self.directory else stat.S_ISREG(old.st_mode)
+            if not expected or (self.directory and not _written_by_us(self.final)):
+                raise InputError(f"--out: {cut(str(self.final))} is {file_kind(old.st_mode)}; it is not replaced")
+            os.chmod(self.partial, stat.S_IMODE(old.st_mode))
+        if self.directory and old is not None:  # a directory cannot be replaced in one rename
+            swapped = sibling(self.final, "old")
+            self.final.rename(swapped)
+            try:
+                self.partial.rename(self.final)
+            except BaseException:
+                swapped.rename(self.final)
+                raise
+            _remove(swapped)
+        else:
+            os.replace(self.partial, self.final)
+
+    def discard(self) -> None:
+        """Remove the sibling (nothing partial is left)."""
+        _remove(self.partial)
+
+
 @contextmanager
 def atomic_path(path: Path, directory: bool = False) -> Iterator[Path]:
     """A hidden sibling of ``path`` to write (a new directory when ``directory``), renamed
-    to ``path`` when the block ends normally and removed on any exception."""
-    partial = _sibling(path)
+    to ``path`` when the block ends normally and removed on any exception (:class:`Replacement`)."""
+    replacement = Replacement(path, directory)
     try:
-        if directory:
-            partial.mkdir()
-        yield partial
-        if directory and path.exists():  # a directory cannot be replaced in one rename
-            old = _sibling(path, "old")
-            path.rename(old)
-            try:
-                partial.rename(path)
-            except BaseException:
-                old.rename(path)
-                raise
-            _remove(old)
-        else:
-            os.replace(partial, path)
+        yield replacement.partial
+        replacement.commit()
     except BaseException:
-        _remove(partial)
+        replacement.discard()
         raise
 
 
@@ -419,7 +594,7 @@ def write_npz(
     called with the rows done after each chunk."""
     path = Path(path)
     if output_kind(path) != "npz":
-        raise InputError(f"--out: {path} must end in .npz")
+        raise InputError(f"--out: {cut(str(path))} must end in .npz")
     names = parse_fields(fields)
     _check_target(path, "npz")
     inputs, _ = _checked(mech, inputs, method, engine, threads, chunk)
@@ -446,6 +621,31 @@ def zarr_module(flag: str = "--out") -> ModuleType:
     except ImportError:
         raise InputError(f"{flag}: writing .zarr needs the zarr package: {ZARR_EXTRA}") from None
     return zarr
+
+
+#: how long zarr's pending writes are waited for after an error or an interrupt (seconds)
+_SETTLE_SECONDS = 60.0
+
+
+def settle_zarr() -> None:
+    """Wait for every write zarr still has running in its I/O thread (zarr 3 runs them on
+    an event loop of its own; an interrupt in the main thread does not stop them), so that a
+    partial store can be removed whole and no task is left pending at exit (no "Task was
+    destroyed", no "cannot schedule new futures after shutdown").  zarr 2 has no such loop."""
+    sync = sys.modules.get("zarr.core.sync")
+    loop = getattr(sync, "loop", [None])[0]
+    if loop is None or loop.is_closed() or not loop.is_running():
+        return
+
+    async def pending() -> None:
+        others = [t for t in asyncio.all_tasks() if t is not asyncio.current_task()]
+        if others:
+            await asyncio.wait(others, timeout=_SETTLE_SECONDS)
+
+    try:
+        asyncio.run_coroutine_threadsafe(pending(), loop).result(_SETTLE_SECONDS + 1)
+    except Exception:  # the loop stopped or the wait timed out: remove what is there
+        pass
 
 
 def zarr_attributes(mech: Mechanism, method: str, cga: bool, fields: Sequence[str], n: int, chunk: int) -> dict:
@@ -498,19 +698,23 @@ def write_zarr(
     (one array per field, chunked by ``chunk`` rows, each chunk written as solved).  Atomic."""
     path = Path(path)
     if output_kind(path) != "zarr":
-        raise InputError(f"--out: {path} must end in .zarr")
+        raise InputError(f"--out: {cut(str(path))} must end in .zarr")
     names = parse_fields(fields)
     zarr_module()
     _check_target(path, "zarr")
     inputs, cga = _checked(mech, inputs, method, engine, threads, chunk)
     n = inputs.shape[0]
     with atomic_path(path, directory=True) as partial:
-        arrays = create_zarr(partial, names, n, chunk, zarr_attributes(mech, method, cga, names, n, chunk))
-        for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras_of(names)):
-            for name in names:
-                arrays[name][rows] = field_rows(part, name)
-            if progress is not None:
-                progress(rows.stop)
+        try:
+            arrays = create_zarr(partial, names, n, chunk, zarr_attributes(mech, method, cga, names, n, chunk))
+            for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras_of(names)):
+                for name in names:
+                    arrays[name][rows] = field_rows(part, name)
+                if progress is not None:
+                    progress(rows.stop)
+        except BaseException:
+            settle_zarr()  # an interrupt leaves zarr's I/O running: wait for it before removing
+            raise
 
 
 def write_batch(

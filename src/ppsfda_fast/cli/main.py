@@ -4,7 +4,12 @@ Errors in a mechanism file or a command-line value print one line on stderr,
 naming the field, and exit with code 2.
 """
 
+# ruff: noqa: E402 (the handlers of the stop signals come before every other import)
 from __future__ import annotations
+
+from ppsfda_fast.cli import signals
+
+_LOADING = signals.quit_while_loading()  # a Ctrl-C while NumPy and click load: one line, not a traceback
 
 import json
 from collections.abc import Sequence
@@ -179,3 +184,6 @@ def examples_command() -> None:
     """List the built-in examples."""
     for name in BUILTIN_EXAMPLES:
         click.echo(name)
+
+
+signals.restore(_LOADING)  # loaded: each command installs its own (OneLineErrors.main)

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import functools
 import os
-import secrets
-import signal
 import sys
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -19,7 +17,9 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from ppsfda_fast.errors import InputError, PpsfdaError
+from ppsfda_fast.api.output import Replacement, _check_target
+from ppsfda_fast.cli.signals import Interrupted, interrupted_line, interrupts_as_exceptions
+from ppsfda_fast.errors import InputError, PpsfdaError, cut, printable
 from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
 
 if TYPE_CHECKING:
@@ -27,10 +27,12 @@ if TYPE_CHECKING:
 
 
 def fail(message: str) -> None:
-    """Print ``error: message`` on stderr, on one line whatever the message holds
-    (a file's key or name may hold a newline), and exit with code 2."""
+    """Print ``error: message`` on stderr, on one line whatever the message holds (a
+    file's key or name may hold a newline; a control character is escaped, as by
+    :func:`ppsfda_fast.errors.cut`, which every echoed value has been through), and exit
+    with code 2."""
     one_line = " ".join(message.replace("\r", "\n").split("\n"))
-    click.echo(f"error: {one_line}", err=True)
+    click.echo(f"error: {printable(one_line)}", err=True)
     sys.exit(2)
 
 
@@ -68,7 +70,7 @@ class OneLineErrors(click.Group):
             with interrupts_as_exceptions():
                 return super().main(*args, **kwargs)
         except Interrupted as exc:  # one line, no leading blank line; the writers left nothing behind
-            click.echo(f"error: interrupted by {exc.name}; nothing was written", err=True)
+            click.echo(interrupted_line(exc.signum), err=True)
             sys.exit(128 + exc.signum)
         except click.exceptions.NoArgsIsHelpError as exc:  # bare `ppsfda`: the help, as click prints it
             click.echo(exc.ctx.get_help())
@@ -85,53 +87,17 @@ class OneLineErrors(click.Group):
             message = (
                 exc.message if exc.message and not isinstance(exc, click.MissingParameter) else exc.format_message()
             )
-            fail(f"{field}: {message}")
+            fail(f"{field}: {cut(message)}")
         except click.BadOptionUsage as exc:
             fail(f"{exc.option_name}: {exc.message}")
         except click.NoSuchOption as exc:
             fail(f"{exc.option_name}: no such option")
         except click.UsageError as exc:
-            fail(exc.format_message())
+            fail(cut(exc.format_message()))
         except click.Abort:
             fail("aborted")
         except PpsfdaError as exc:  # a refusal raised outside refusals()
             fail(str(exc))
-
-
-class Interrupted(BaseException):
-    """SIGINT, SIGTERM or SIGHUP during a command.  A BaseException that click does not
-    catch (click turns KeyboardInterrupt into an Abort after printing a blank line); the
-    writers remove their partial files on any exception, so nothing is left behind."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
-        self.name = signal.Signals(signum).name
-
-
-#: the signals a command is stopped by, where the platform has them
-STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
-
-
-@contextmanager
-def interrupts_as_exceptions() -> Iterator[None]:
-    """Within the block, :data:`STOP_SIGNALS` raise :class:`Interrupted` (in the main thread;
-    elsewhere the handlers cannot be set and the defaults stay)."""
-
-    def stop(signum: int, frame: object) -> None:
-        raise Interrupted(signum)
-
-    previous = {}
-    try:
-        for s in STOP_SIGNALS:
-            previous[s] = signal.signal(s, stop)
-    except ValueError:  # not the main thread
-        pass
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
 
 
 #: rows (steps or grid points) from which a progress bar is drawn, on a terminal only
@@ -180,50 +146,71 @@ def _same_file(a: Path, b: Path) -> bool:
 
 
 def _refuse_target(out: Path, flag: str, sources: Mapping[str, Path | str]) -> None:
+    """Refuse an output whose replacement would overwrite or remove one of ``sources``: the
+    same file (by any name), a folder (a Zarr store) holding it, or a file inside it."""
+    try:
+        real = out.resolve()
+    except (OSError, RuntimeError):
+        return  # checked by _check_target, which names what is wrong
     for name, source in sources.items():
-        if Path(source).is_file() and (_same_file(out, Path(source)) or out.resolve() == Path(source).resolve()):
-            raise InputError(f"{flag}: {out} is the {name} file; it is not overwritten (choose another output)")
+        path = Path(source)
+        try:
+            if not path.exists():
+                continue
+            inside, there = path.resolve(), _same_file(out, path)
+        except (OSError, RuntimeError):
+            continue
+        if there or inside == real:
+            raise InputError(
+                f"{flag}: {cut(str(out))} is the {name} file; it is not overwritten (choose another output)"
+            )
+        if real in inside.parents:
+            raise InputError(
+                f"{flag}: {cut(str(out))} holds the {name} file {cut(str(path))}; replacing it would remove that "
+                "file (choose another output)"
+            )
+        if inside in real.parents:
+            raise InputError(f"{flag}: {cut(str(out))} is inside the {name} {cut(str(path))} (choose another output)")
 
 
 def check_outputs(targets: Sequence[tuple[Path, str]], sources: Mapping[str, Path | str] | None = None) -> None:
-    """Refuse, before any work, an output ``(out, flag)`` that is one of ``sources`` or a
-    directory, or whose folder does not exist."""
+    """Refuse, before any work, an output ``(out, flag)`` that would overwrite or remove one of
+    ``sources`` (flag -> path), or that could not be written or must not be replaced (a
+    directory, a device, a FIFO, a name too long, a missing or read-only folder:
+    :func:`ppsfda_fast.api.output._check_target`)."""
     for out, flag in targets:
+        _check_target(out, "file", flag)
         _refuse_target(out, flag, sources or {})
-        if out.is_dir():
-            raise InputError(f"{flag}: {out} is a directory")
-        if not out.resolve().parent.is_dir():
-            raise InputError(f"{flag}: cannot write {out} (its folder does not exist)")
+
+
+def _cannot_write(out: Path, flag: str, exc: OSError) -> InputError:
+    return InputError(f"{flag}: cannot write {cut(str(out))} ({exc.__class__.__name__}: {exc.strerror or exc})")
 
 
 def write_outputs(
     items: Sequence[tuple[Path, str, Callable[[Path], Any]]], sources: Mapping[str, Path | str] | None = None
 ) -> list[Any]:
     """Each ``writer(path)`` of ``(out, flag, writer)``, all or nothing: every output is
-    checked first (not one of the command's ``sources``, flag -> path, so an input file is
-    never overwritten; not a directory), then each writer writes a hidden sibling (same
-    suffix), and the siblings are renamed to the outputs only when every one is complete.
-    On any exception or interrupt the siblings are removed; nothing partial is left."""
+    checked first (:func:`check_outputs`), then each writer writes a hidden sibling (same
+    suffix, :class:`ppsfda_fast.api.output.Replacement`), and the siblings are renamed to
+    the outputs only when every one is complete.  On any exception or interrupt the
+    siblings are removed; nothing partial is left."""
     check_outputs([(out, flag) for out, flag, _ in items], sources)
-    partials: list[Path] = []
+    replacements: list[Replacement] = []
     try:
         results = []
         for out, flag, writer in items:
-            partial = out.with_name(f".{out.stem}.{secrets.token_hex(4)}.partial{out.suffix}")
-            partials.append(partial)
             try:
-                results.append(writer(partial))
+                replacements.append(Replacement(out))
+                results.append(writer(replacements[-1].partial))
             except OSError as exc:
-                raise InputError(
-                    f"{flag}: cannot write {out} ({exc.__class__.__name__}: {exc.strerror or exc})"
-                ) from None
-        for partial, (out, _, _) in zip(partials, items):
-            os.replace(partial, out)
+                raise _cannot_write(out, flag, exc) from None
+        for replacement in replacements:
+            replacement.commit()
         return results
     finally:
-        for partial in partials:
-            if partial.exists():
-                partial.unlink()
+        for replacement in replacements:
+            replacement.discard()
 
 
 def write_output(
@@ -241,4 +228,4 @@ def write_output(
     try:
         return writer(out)
     except OSError as exc:
-        raise InputError(f"{flag}: cannot write {out} ({exc.__class__.__name__}: {exc.strerror or exc})") from None
+        raise _cannot_write(out, flag, exc) from None

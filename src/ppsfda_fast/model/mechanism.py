@@ -30,8 +30,9 @@ from typing import Any
 import numpy as np
 
 from ppsfda_fast.errors import MechanismError, cut, shown
-from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, X_PERPENDICULAR_TOL
+from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, MECHANISM_MAX_BYTES, X_PERPENDICULAR_TOL
 from ppsfda_fast.model.frames import limb_frames
+from ppsfda_fast.model.readers import open_regular
 
 _KEYS = {"name", "angle_unit", "length_unit", "actuated", "A", "Z", "X", "gamma", "d", "l", "t"}
 ACTUATED = ("l", "t")
@@ -274,26 +275,65 @@ def _listed(value: Any) -> Any:
     return np.asarray(value).tolist() if isinstance(value, np.ndarray) else value
 
 
+#: the shape each array of a mechanism file must have, checked on the parsed file before any
+#: value is converted (a 3-million-element gamma is refused at once, by its length)
+_SHAPES = {"A": (3, 3), "Z": (3, 3), "X": (3, 3), "gamma": (3,), "d": (3,), "l": (3,), "t": (3,)}
+
+
+def _check_shapes(data: dict[str, Any]) -> None:
+    """Refuse, by its length alone, an array of the parsed file that is not 3 (by 3) long."""
+    for key, shape in _SHAPES.items():
+        value = data.get(key)
+        rows = [(key, value)] if isinstance(value, list) else []
+        if len(shape) == 2 and isinstance(value, list) and len(value) == 3:
+            rows += [(f"{key}[{i}]", row) for i, row in enumerate(value) if isinstance(row, list)]
+        for name, items in rows:
+            if len(items) != 3:
+                what = "3 rows of 3 numbers" if name == key and len(shape) == 2 else "a list of 3 numbers"
+                raise MechanismError(f"{name}: expected {what}, got a list of {len(items)} items")
+
+
+def _read_file(path: Path) -> str:
+    """The text of a mechanism file: a regular file (a FIFO or a device is refused without
+    blocking) of at most ``MECHANISM_MAX_BYTES``, UTF-8 (a byte-order mark is taken)."""
+    where = cut(str(path))
+    try:
+        with open_regular(path, where, MechanismError) as handle:
+            raw = handle.read(MECHANISM_MAX_BYTES + 1)
+    except OSError as exc:
+        raise MechanismError(f"{where}: cannot read ({exc.__class__.__name__}: {exc.strerror or exc})") from None
+    if len(raw) > MECHANISM_MAX_BYTES:
+        raise MechanismError(
+            f"{where}: larger than {MECHANISM_MAX_BYTES} bytes, the most a mechanism file may be; it is not read"
+        )
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise MechanismError(f"{where}: cannot read (UnicodeDecodeError: {exc})") from None
+
+
 def load_mechanism(source: str | Path) -> Mechanism:
     """Load a mechanism file, or a built-in example by name (``example1``, ``example2``)."""
-    if str(source) in BUILTIN_EXAMPLES and not Path(source).exists():
+    path = Path(source)
+    try:
+        exists = path.exists()
+    except OSError:  # a name too long: reading it says so
+        exists = True
+    if str(source) in BUILTIN_EXAMPLES and not exists:
         text = resources.files("ppsfda_fast").joinpath("examples", f"{source}.toml").read_text()
         name = str(source)
     else:
-        path = Path(source)
-        if not path.exists() and not path.suffix and os.sep not in str(source):
+        if not exists and not path.suffix and os.sep not in str(source):
             raise MechanismError(
                 f"{cut(str(source))}: no such file, and not a built-in example (built-ins: {', '.join(BUILTIN_EXAMPLES)})"
             )
-        try:
-            text = path.read_text(encoding="utf-8-sig")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise MechanismError(f"{path}: cannot read ({exc.__class__.__name__}: {exc})") from None
+        text = _read_file(path)
         name = path.stem
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise MechanismError(f"{name}: not valid TOML ({cut(str(exc))})") from None
+        raise MechanismError(f"{cut(name)}: not valid TOML ({cut(str(exc))})") from None
     except RecursionError:
-        raise MechanismError(f"{name}: not a mechanism file (values nested too deeply)") from None
+        raise MechanismError(f"{cut(name)}: not a mechanism file (values nested too deeply)") from None
+    _check_shapes(data)
     return mechanism_from_dict(data, name)

@@ -1,12 +1,22 @@
 """Input files of ``batch`` and ``track``: one reader for both.
 
-- ``.npy``: an ``(N, 3)`` array of the inputs (memory-mapped).  An ``.npz`` archive
-  given under a ``.npy`` name is named as such.
+Both must be regular files: a FIFO, a device (``/dev/zero``) or a directory is refused
+in one line, without being opened for reading (nothing blocks, nothing is read without end).
+
+- ``.npy``: an ``(N, 3)`` array of the inputs (memory-mapped).  Its header is checked
+  before the data is touched: an empty file, an ``.npz`` archive under a ``.npy`` name,
+  values that are not real numbers (Python objects: pickled data) and a shape the file
+  does not hold (a header claiming ``(2**62, 3)``) are each named in one line.
 - ``.csv``: a header naming the columns, then rows of three numbers.
   - The header is ``l1, l2, l3`` for an ``l``-actuated mechanism, or ``t1, t2, t3`` when
     ``t`` is actuated, in any order. Any other header is refused: a header is never
     guessed, so a first row of numbers is never mistaken for one, nor one for a row.
   - A UTF-8 byte-order mark is accepted. Blank lines are skipped.
+  - A value is an ASCII decimal number (``5``, ``-0.5``, ``1e3``; ``nan`` and ``inf`` are
+    read and refused as not finite): Python's ``float`` also takes ``5_0`` (as 50) and
+    digits of other scripts, which are refused with their line.
+  - The rows are read one by one into a growing array: memory stays proportional to
+    the array (24 bytes a row), whatever the file's size.
   - A line whose first non-blank character is ``#`` is a comment. A ``#`` anywhere
     else (a trailing comment) is refused with its line number: ``float`` would not read
     it, and dropping it silently could drop a value.
@@ -15,16 +25,54 @@
 from __future__ import annotations
 
 import csv
+import io
+import os
+import re
+import stat
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
-from ppsfda_fast.errors import InputError, cut
+from ppsfda_fast.errors import InputError, PpsfdaError, cut
 from ppsfda_fast.generated.contracts import MAX_MAGNITUDE
 
 #: the first bytes of a ZIP archive (an .npz)
 _ZIP_MAGIC = b"PK\x03\x04"
+#: a number in a CSV: ASCII decimal float syntax (``nan``, ``inf`` too, refused later as not finite)
+_NUMBER = re.compile(r"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|inf|infinity|nan)", re.IGNORECASE)
+#: rows a CSV's array starts with; it doubles as it fills
+_FIRST_ROWS = 1024
+_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def file_kind(mode: int) -> str:
+    """What a file of ``st_mode`` ``mode`` that is not a regular file is, for a message."""
+    return next((what for test, what in _KINDS if test(mode)), "not a regular file")
+
+
+def open_regular(path: Path, where: str, error: type[PpsfdaError] = InputError) -> IO[bytes]:
+    """``path`` opened for reading (binary) when it is a regular file; anything else (a FIFO,
+    a device, a directory) is refused in one line starting with ``where``, raising ``error``.
+    It is opened without blocking (a FIFO with no writer would wait forever) and checked on
+    the open file, so nothing can be swapped in between."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise error(f"{where}: cannot read ({exc.__class__.__name__}: {cut(exc.strerror or str(exc))})") from None
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
+        raise error(f"{where}: is {file_kind(mode)}, not a regular file; it is not read")
+    if hasattr(os, "set_blocking"):
+        os.set_blocking(fd, True)
+    return os.fdopen(fd, "rb")
 
 
 def as_inputs(values: Any, name: str = "inputs") -> np.ndarray:
@@ -55,58 +103,96 @@ def read_inputs(path: str | Path, actuated: str, flag: str = "--inputs") -> np.n
     suffix = path.suffix.lower()
     if suffix not in (".npy", ".csv"):
         raise InputError(f"{flag}: {cut(str(path))} is neither .npy nor .csv")
+    where = f"{flag}: {cut(str(path))}"
     try:
-        if suffix == ".npy":
-            with open(path, "rb") as handle:
-                if handle.read(4) == _ZIP_MAGIC:
-                    raise InputError(
-                        f"{flag}: {cut(str(path))} is an .npz archive, not a .npy array (save the (N, 3) inputs "
-                        "with numpy.save)"
-                    )
-            values = np.load(path, mmap_mode="r", allow_pickle=False)
-            if not isinstance(values, np.ndarray):
-                raise InputError(f"{flag}: {cut(str(path))} does not hold one array")
-            return as_inputs(values, flag)
-        return as_inputs(_read_csv(path, actuated, flag), flag)
-    except (OSError, ValueError, UnicodeDecodeError, csv.Error) as exc:
+        with open_regular(path, where) as handle:
+            if suffix == ".npy":
+                _check_npy(handle, where)
+            else:
+                return as_inputs(_read_csv(handle, actuated, where), flag)
+        values = np.load(path, mmap_mode="r", allow_pickle=False)
+        if not isinstance(values, np.ndarray):
+            raise InputError(f"{where}: does not hold one array")
+        return as_inputs(values, flag)
+    except (OSError, ValueError, UnicodeDecodeError, csv.Error, EOFError) as exc:
         if isinstance(exc, InputError):
             raise
-        raise InputError(f"{flag}: cannot read {cut(str(path))} ({exc.__class__.__name__}: {cut(str(exc))})") from None
+        raise InputError(f"{where}: cannot read ({exc.__class__.__name__}: {cut(str(exc))})") from None
 
 
-def _read_csv(path: Path, actuated: str, flag: str) -> np.ndarray:
+def _check_npy(handle: IO[bytes], where: str) -> None:
+    """Refuse, from its header, an ``.npy`` that does not hold ``(N, 3)`` real numbers."""
+    size = os.fstat(handle.fileno()).st_size
+    if size == 0:
+        raise InputError(f"{where}: is empty (0 bytes); expected an .npy array of N rows of 3 values")
+    if handle.read(4) == _ZIP_MAGIC:
+        raise InputError(f"{where}: is an .npz archive, not a .npy array (save the (N, 3) inputs with numpy.save)")
+    handle.seek(0)
+    try:
+        version = np.lib.format.read_magic(handle)
+        read_header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+        shape, _, dtype = read_header(handle)
+    except (ValueError, SyntaxError, EOFError) as exc:
+        raise InputError(f"{where}: not an .npy array ({cut(str(exc))})") from None
+    if dtype.hasobject:
+        raise InputError(f"{where}: holds Python objects (pickled data), not numbers; it is not loaded")
+    if dtype.kind not in "iuf":
+        raise InputError(f"{where}: expected real numbers, got an array of {cut(str(dtype))}")
+    if len(shape) != 2 or shape[1] != 3:
+        raise InputError(f"{where}: expected N rows of 3 values, got shape {cut(str(shape))}")
+    needed, held = shape[0] * shape[1] * dtype.itemsize, size - handle.tell()  # Python integers: no overflow
+    if needed > held:
+        raise InputError(
+            f"{where}: its header says shape {shape}, {needed} bytes of data, but the file holds {held} (cut short?)"
+        )
+
+
+def _data_lines(handle: IO[bytes], where: str) -> Any:
+    """``(line number, cells)`` of each line that is neither blank nor a comment."""
+    text = io.TextIOWrapper(handle, encoding="utf-8-sig", newline="")
+    for n, line in enumerate(text, 1):
+        stripped = line.strip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        if "#" in stripped:
+            raise InputError(f"{where}: line {n}: a comment after values (a line may be a # comment, or values)")
+        yield n, next(csv.reader([stripped]))
+
+
+def _read_csv(handle: IO[bytes], actuated: str, where: str) -> np.ndarray:
+    """The rows of a CSV, parsed as they are read into an array that doubles as it fills
+    (in place, ``ndarray.resize``): memory stays proportional to the array."""
     names = [f"{actuated}{i}" for i in (1, 2, 3)]
     expected = ", ".join(names)
-    where = f"{flag}: {cut(str(path))}"
-    with open(path, newline="", encoding="utf-8-sig") as handle:
-        lines = []
-        for n, text in enumerate(handle, 1):
-            stripped = text.strip()
-            if not stripped or stripped.startswith("#"):
-                continue
-            if "#" in stripped:
-                raise InputError(f"{where}: line {n}: a comment after values (a line may be a # comment, or values)")
-            lines.append((n, next(csv.reader([stripped]))))
-    if not lines:
+    lines = _data_lines(handle, where)
+    first = next(lines, None)
+    if first is None:
         raise InputError(f"{where}: empty (expected a header naming {expected}, then rows)")
-    line, header = lines[0]
-    header = [c.strip().lower() for c in header]
+    line, cells = first
+    header = [c.strip().lower() for c in cells]
     if sorted(header) != names:
         other = "t" if actuated == "l" else "l"
         hint = f"; the actuated joints are {actuated}" if sorted(header) == [f"{other}{i}" for i in (1, 2, 3)] else ""
         raise InputError(f"{where}: line {line}: header must name {expected}, got {cut(', '.join(header))!r}{hint}")
-    if len(lines) == 1:
-        raise InputError(f"{where}: no rows after the header")
     order = [header.index(name) for name in names]
-    rows = np.empty((len(lines) - 1, 3))
-    for r, (line, row) in enumerate(lines[1:]):
+    rows = np.empty((_FIRST_ROWS, 3))
+    count = 0
+    for line, row in lines:
         if len(row) != 3:
             raise InputError(f"{where}: line {line}: expected 3 values ({expected}), got {len(row)}")
+        if count == rows.shape[0]:
+            rows.resize((2 * count, 3), refcheck=False)
         for c, (name, k) in enumerate(zip(names, order)):
-            try:
-                rows[r, c] = float(row[k])
-            except ValueError:
-                raise InputError(f"{where}: line {line}: {name} is not a number ({cut(row[k].strip())!r})") from None
-            if not np.isfinite(rows[r, c]):
-                raise InputError(f"{where}: line {line}: {name} is not finite ({cut(row[k].strip())!r})")
+            cell = row[k].strip(" \t")
+            if not _NUMBER.fullmatch(cell):
+                raise InputError(
+                    f"{where}: line {line}: {name} is not a number ({cut(cell)!r}; ASCII decimal digits only)"
+                )
+            value = rows[count, c] = float(cell)
+            if not np.isfinite(value):
+                raise InputError(f"{where}: line {line}: {name} is not finite ({cut(cell)!r})")
+        count += 1
+    if count == 0:
+        raise InputError(f"{where}: no rows after the header")
+    rows.resize((count, 3), refcheck=False)
     return rows
