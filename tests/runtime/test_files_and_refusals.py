@@ -146,7 +146,7 @@ def test_deep_toml_is_one_line(tmp_path):
 def test_a_huge_value_is_cut_in_the_message(tmp_path):
     path = tmp_path / "huge.toml"
     path.write_text(
-        'l = "' + "x" * 1_000_000 + '"\n' + "A = [[0,0,0],[0,0,0],[0,0,0]]\nZ = [[1,0,0],[0,1,0],[0,0,1]]\n"
+        'l = "' + "x" * 900_000 + '"\n' + "A = [[0,0,0],[0,0,0],[0,0,0]]\nZ = [[1,0,0],[0,1,0],[0,0,1]]\n"
         "gamma = [45, 45, 45]\nd = [8, 10, 10]\n"
     )
     result = CliRunner().invoke(main, ["solve", str(path)])

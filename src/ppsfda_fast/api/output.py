@@ -247,7 +247,9 @@ def _check_target(path: Path, kind: str, flag: str = "--out") -> None:
         if kind != "zarr":
             raise InputError(f"{flag}: {shown} is a directory")
         if not _written_by_us(target):
-            raise InputError(f"{flag}: {shown} exists and is not a Zarr store ppsfda wrote; it is not replaced")
+            raise InputError(
+                f"{flag}: {shown} exists and is not a Zarr store; it is not replaced (only a store ppsfda wrote is)"
+            )
     elif not stat.S_ISREG(mode):
         raise InputError(
             f"{flag}: {shown} is {file_kind(mode)}, not a regular file; it is neither replaced nor written into "

@@ -24,9 +24,9 @@ from ppsfda_fast.cli.solve_report import solution_table, solution_to_json
 from ppsfda_fast.cli.support import OneLineErrors, mechanism_with_inputs, progress_bar, refusals, write_output
 from ppsfda_fast.engine.cga_path import METHODS
 from ppsfda_fast.engine.choice import ENGINES
-from ppsfda_fast.errors import InputError
+from ppsfda_fast.errors import InputError, cut
 from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES
-from ppsfda_fast.model.readers import read_inputs
+from ppsfda_fast.model.readers import check_npy, read_inputs
 
 
 @click.group(cls=OneLineErrors)
@@ -147,11 +147,11 @@ def batch_command(
             if kind != "zarr":
                 raise InputError("--scheduler: the workers write a Zarr store; give --out NAME.zarr")
             distributed.require()
-            inputs = (
-                distributed.inputs_from_npy(inputs_path, chunk)
-                if inputs_path.suffix == ".npy" and inputs_path.is_file()
-                else read_inputs(inputs_path, mech.actuated)
-            )
+            if inputs_path.suffix == ".npy":
+                check_npy(inputs_path)  # the header, before dask maps the file
+                inputs = distributed.inputs_from_npy(inputs_path, chunk)
+            else:
+                inputs = read_inputs(inputs_path, mech.actuated)
             with distributed.client_for(scheduler) as client:
                 rows = write_output(
                     out,
@@ -176,7 +176,7 @@ def batch_command(
                     sources={"--inputs": inputs_path, "FILE": mechanism},
                     atomic=False,
                 )
-    click.echo(f"wrote {out}: {rows} rows")
+    click.echo(f"wrote {cut(str(out))}: {rows} rows")
 
 
 @main.command("examples")

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from ppsfda_fast.api.solve import Solution
+from ppsfda_fast.errors import cut, printable
 from ppsfda_fast.generated.contracts import SCHEMA_VERSION
 
 
@@ -86,9 +87,10 @@ def solution_to_json(solution: Solution, source: str | None = None) -> dict:
 
 
 def solution_table(name: str, solution: Solution) -> str:
-    """The human-readable report of ``ppsfda solve``."""
+    """The human-readable report of ``ppsfda solve`` (the mechanism's name cut and its
+    control characters escaped, :func:`ppsfda_fast.errors.cut`)."""
     lines = [
-        f"{name}: {len(solution.poses)} real assembly mode(s) of 8 roots ({solution.method})",
+        f"{cut(name)}: {len(solution.poses)} real assembly mode(s) of 8 roots ({solution.method})",
         "",
         f"roots {solution.unknown}:",
     ]
@@ -109,5 +111,5 @@ def solution_table(name: str, solution: Solution) -> str:
             *(f"  B{i + 1} = ({', '.join(f'{v:10.5f}' for v in b)})" for i, b in enumerate(p.B)),
             *([distance.strip()] if distance else []),
         ]
-    lines += [f"note: {n}" for n in solution.notes]
+    lines += [f"note: {printable(n)}" for n in solution.notes]
     return "\n".join(lines)

@@ -22,7 +22,7 @@ from ppsfda_fast.cli.support import (
     write_output,
     write_outputs,
 )
-from ppsfda_fast.errors import InputError
+from ppsfda_fast.errors import InputError, cut, printable
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import read_inputs
 from ppsfda_fast.viz.maps import render_map
@@ -40,7 +40,7 @@ def plot_command(mechanism: str, out: Path, l: Sequence[float] | None, t: Sequen
     with refusals():
         mech = mechanism_with_inputs(mechanism, l, t)
         picture = write_output(out, "-o", lambda path: plot_modes(mech, path), sources={"FILE": mechanism})
-    click.echo(f"wrote {out}: {picture.panels} mode(s), {picture.width}x{picture.height} px")
+    click.echo(f"wrote {cut(str(out))}: {picture.panels} mode(s), {picture.width}x{picture.height} px")
 
 
 @click.command("track")
@@ -93,19 +93,19 @@ def track_command(
             sources={"--inputs": inputs_path, "FILE": mechanism},
         )
     click.echo(
-        f"{mech.name}: followed the real mode of index {int(tr.slot[0])} at step 0 "
+        f"{cut(mech.name)}: followed the real mode of index {int(tr.slot[0])} at step 0 "
         f"(mode {int(tr.slot[0]) + 1} of the solve table) over {len(inputs)} step(s)"
     )
     for k, event in tr.events.items():
-        click.echo(f"  step {k}: {event}")
-    click.echo(f"wrote {out}")
+        click.echo(f"  step {k}: {printable(event)}")
+    click.echo(f"wrote {cut(str(out))}")
 
 
 def _grid(mech: Mechanism, given: dict[str, str | None]) -> tuple[tuple[int, int], list[np.ndarray], float]:
     """The two ranged inputs (0-based limbs), their values, and the third, fixed input."""
     for name, value in given.items():
         if value is not None and name[0] != mech.actuated:
-            raise InputError(f"--{name}: the actuated joints of {mech.name} are {mech.actuated}")
+            raise InputError(f"--{name}: the actuated joints of {cut(mech.name)} are {mech.actuated}")
     names = [f"{mech.actuated}{i}" for i in (1, 2, 3)]
     ranged = [k for k, name in enumerate(names) if ":" in (given[name] or "")]
     if len(ranged) != 2:
@@ -116,7 +116,7 @@ def _grid(mech: Mechanism, given: dict[str, str | None]) -> tuple[tuple[int, int
     flag, value = f"--{names[third]}", given[names[third]]
     if value is None:
         if mech.inputs is None:
-            raise InputError(f"{flag}: not given, and {mech.name} has no inputs")
+            raise InputError(f"{flag}: not given, and {cut(mech.name)} has no inputs")
         fixed = float(mech.inputs[third])
     else:
         try:
@@ -148,7 +148,7 @@ def map_command(mechanism: str, out: Path, **given: str | None) -> None:
     fixed, by default at the file's value): a heat map with the singularity curves."""
     with refusals():
         if out.suffix.lower() == ".npz":
-            raise InputError(f"-o: {out} is where the picture goes; the numbers go beside it as .npz")
+            raise InputError(f"-o: {cut(str(out))} is where the picture goes; the numbers go beside it as .npz")
         mech = mechanism_with_inputs(mechanism)
         axes, (x, y), fixed = _grid(mech, given)
         npz = out.with_suffix(".npz")
@@ -161,5 +161,5 @@ def map_command(mechanism: str, out: Path, **given: str | None) -> None:
         )
     values, counts = np.unique(wm.counts, return_counts=True)
     spread = ", ".join(f"{c} point(s) with {v}" for v, c in zip(values, counts))
-    click.echo(f"{mech.name}: {wm.counts.size} grid points, {wm.fixed_name} = {fixed:g}: {spread} real mode(s)")
-    click.echo(f"wrote {out} and {npz}")
+    click.echo(f"{cut(mech.name)}: {wm.counts.size} grid points, {wm.fixed_name} = {fixed:g}: {spread} real mode(s)")
+    click.echo(f"wrote {cut(str(out))} and {cut(str(npz))}")

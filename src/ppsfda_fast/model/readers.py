@@ -105,11 +105,10 @@ def read_inputs(path: str | Path, actuated: str, flag: str = "--inputs") -> np.n
         raise InputError(f"{flag}: {cut(str(path))} is neither .npy nor .csv")
     where = f"{flag}: {cut(str(path))}"
     try:
-        with open_regular(path, where) as handle:
-            if suffix == ".npy":
-                _check_npy(handle, where)
-            else:
+        if suffix == ".csv":
+            with open_regular(path, where) as handle:
                 return as_inputs(_read_csv(handle, actuated, where), flag)
+        check_npy(path, flag)
         values = np.load(path, mmap_mode="r", allow_pickle=False)
         if not isinstance(values, np.ndarray):
             raise InputError(f"{where}: does not hold one array")
@@ -118,6 +117,14 @@ def read_inputs(path: str | Path, actuated: str, flag: str = "--inputs") -> np.n
         if isinstance(exc, InputError):
             raise
         raise InputError(f"{where}: cannot read ({exc.__class__.__name__}: {cut(str(exc))})") from None
+
+
+def check_npy(path: Path, flag: str = "--inputs") -> None:
+    """Refuse, from its header and before the data is touched, an ``.npy`` that is not a
+    regular file of ``(N, 3)`` real numbers, in one line naming ``flag``."""
+    where = f"{flag}: {cut(str(path))}"
+    with open_regular(path, where) as handle:
+        _check_npy(handle, where)
 
 
 def _check_npy(handle: IO[bytes], where: str) -> None:
