@@ -15,7 +15,7 @@ if TYPE_CHECKING:
 
 #: where each public name lives; imported when first asked for, so that importing the
 #: package costs nothing and the command line can install its signal handlers before
-#: NumPy loads (``ppsfda_fast.cli.signals``)
+#: NumPy loads (``ppsfda_fast.signals``)
 _HOMES = {
     **dict.fromkeys(("BatchResult", "solve_batch"), "ppsfda_fast.api.batch"),
     **dict.fromkeys(("Pose", "Solution", "solve"), "ppsfda_fast.api.solve"),

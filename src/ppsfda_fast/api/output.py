@@ -7,8 +7,8 @@ degenerate``; default all); the layout of each is :data:`LAYOUT`.
 **Atomic.**  Every writer writes to a hidden sibling of the output
 (``.NAME.<pid><host><random>.partial``, shortened to fit the file system's name limit
 whenever the output's name fits) and renames it to the output at the end.  On any
-exception, ``KeyboardInterrupt`` included, the sibling is removed (a Zarr store once
-zarr's pending writes are done): nothing partial is left behind.  A sibling left by a
+exception, ``KeyboardInterrupt`` included, the sibling is removed: nothing partial is
+left behind (a stop signal waits for the Zarr write under way, :func:`ppsfda_fast.signals.signals_held`).  A sibling left by a
 writer that was killed (SIGKILL) is removed by the next write of the same output, once
 its process is gone.  An existing output is replaced only by a complete one, and keeps
 its permission mode.  Only a regular file, or a Zarr store this tool wrote (its
@@ -43,7 +43,6 @@ processes can write one store (:mod:`ppsfda_fast.api.distributed`).
 
 from __future__ import annotations
 
-import asyncio
 import hashlib
 import io
 import json
@@ -54,7 +53,6 @@ import shutil
 import socket
 import stat
 import struct
-import sys
 import tempfile
 import zlib
 from collections.abc import Callable, Iterator, Sequence
@@ -71,7 +69,8 @@ from ppsfda_fast.engine.choice import engine_in_use, threads_in_use
 from ppsfda_fast.errors import InputError, cut
 from ppsfda_fast.generated.contracts import METHOD_CGA, METHOD_UNIVERSAL, SCHEMA_VERSION
 from ppsfda_fast.model.mechanism import Mechanism
-from ppsfda_fast.model.readers import as_inputs
+from ppsfda_fast.model.readers import as_inputs, file_kind
+from ppsfda_fast.signals import signals_held
 
 #: the fields a batch writes by default, in this order
 DEFAULT_FIELDS = (
@@ -179,17 +178,6 @@ _SIBLING_KINDS = ("partial", "old")
 _HOST = hashlib.blake2s(socket.gethostname().encode(), digest_size=4).hexdigest()
 #: the attribute that marks a Zarr store as one this tool wrote (:func:`zarr_attributes`)
 _ZARR_MARK = "ppsfda_schema"
-_SPECIAL = (
-    (stat.S_ISCHR, "a character device"),
-    (stat.S_ISBLK, "a block device"),
-    (stat.S_ISFIFO, "a FIFO (named pipe)"),
-    (stat.S_ISSOCK, "a socket"),
-)
-
-
-def file_kind(mode: int) -> str:
-    """What a file of ``st_mode`` ``mode`` is, for a message: ``"a character device"``..."""
-    return next((what for test, what in _SPECIAL if test(mode)), "not a regular file")
 
 
 def final_path(path: Path) -> Path:
@@ -625,31 +613,6 @@ def zarr_module(flag: str = "--out") -> ModuleType:
     return zarr
 
 
-#: how long zarr's pending writes are waited for after an error or an interrupt (seconds)
-_SETTLE_SECONDS = 60.0
-
-
-def settle_zarr() -> None:
-    """Wait for every write zarr still has running in its I/O thread (zarr 3 runs them on
-    an event loop of its own; an interrupt in the main thread does not stop them), so that a
-    partial store can be removed whole and no task is left pending at exit (no "Task was
-    destroyed", no "cannot schedule new futures after shutdown").  zarr 2 has no such loop."""
-    sync = sys.modules.get("zarr.core.sync")
-    loop = getattr(sync, "loop", [None])[0]
-    if loop is None or loop.is_closed() or not loop.is_running():
-        return
-
-    async def pending() -> None:
-        others = [t for t in asyncio.all_tasks() if t is not asyncio.current_task()]
-        if others:
-            await asyncio.wait(others, timeout=_SETTLE_SECONDS)
-
-    try:
-        asyncio.run_coroutine_threadsafe(pending(), loop).result(_SETTLE_SECONDS + 1)
-    except Exception:  # the loop stopped or the wait timed out: remove what is there
-        pass
-
-
 def zarr_attributes(mech: Mechanism, method: str, cga: bool, fields: Sequence[str], n: int, chunk: int) -> dict:
     """The group attributes of a batch store (schema :data:`SCHEMA_VERSION`)."""
     return {
@@ -669,6 +632,11 @@ def create_zarr(path: Path, fields: Sequence[str], n: int, chunk: int, attribute
     """A new Zarr group at ``path`` with one empty array per field, chunked by ``chunk`` rows
     (zarr 3 writes the v3 format, zarr 2 the v2 format)."""
     zarr = zarr_module()
+    with signals_held():
+        return _create_zarr(zarr, path, fields, n, chunk, attributes)
+
+
+def _create_zarr(zarr: ModuleType, path: Path, fields: Sequence[str], n: int, chunk: int, attributes: dict) -> dict:
     group = zarr.open_group(str(path), mode="w")
     arrays = {}
     for name in fields:
@@ -707,16 +675,13 @@ def write_zarr(
     inputs, cga = _checked(mech, inputs, method, engine, threads, chunk)
     n = inputs.shape[0]
     with atomic_path(path, directory=True) as partial:
-        try:
-            arrays = create_zarr(partial, names, n, chunk, zarr_attributes(mech, method, cga, names, n, chunk))
-            for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras_of(names)):
+        arrays = create_zarr(partial, names, n, chunk, zarr_attributes(mech, method, cga, names, n, chunk))
+        for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras_of(names)):
+            with signals_held():  # zarr's writes are never cut in the middle: an interrupt waits for them
                 for name in names:
                     arrays[name][rows] = field_rows(part, name)
-                if progress is not None:
-                    progress(rows.stop)
-        except BaseException:
-            settle_zarr()  # an interrupt leaves zarr's I/O running: wait for it before removing
-            raise
+            if progress is not None:
+                progress(rows.stop)
 
 
 def write_batch(

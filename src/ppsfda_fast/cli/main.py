@@ -7,7 +7,7 @@ naming the field, and exit with code 2.
 # ruff: noqa: E402 (the handlers of the stop signals come before every other import)
 from __future__ import annotations
 
-from ppsfda_fast.cli import signals
+from ppsfda_fast import signals
 
 _LOADING = signals.quit_while_loading()  # a Ctrl-C while NumPy and click load: one line, not a traceback
 

@@ -18,9 +18,9 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import click
 
 from ppsfda_fast.api.output import Replacement, _check_target
-from ppsfda_fast.cli.signals import Interrupted, interrupted_line, interrupts_as_exceptions
 from ppsfda_fast.errors import InputError, PpsfdaError, cut, printable
 from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
+from ppsfda_fast.signals import Interrupted, interrupted_line, interrupts_as_exceptions
 
 if TYPE_CHECKING:
     from importlib.metadata import EntryPoint

@@ -86,3 +86,25 @@ def interrupts_as_exceptions() -> Iterator[None]:
     finally:
         if not stopped:  # once stopped, the signals stay ignored: the command line is about to exit
             restore(previous)
+
+
+@contextmanager
+def signals_held() -> Iterator[None]:
+    """Within the block, a stop signal is held, and handled as it would have been once the
+    block ends.  Around a call that must not be cut in the middle: zarr 3 runs each write
+    on an event loop of its own thread, and an exception raised in the main thread while
+    it waits leaves the write running into a store that is being removed (a partial store
+    left behind, "coroutine was never awaited", "Task was destroyed" at exit).  In the main
+    thread only; elsewhere the block runs as it is."""
+    held: list[tuple[int, Any]] = []
+    previous = _install(lambda signum, frame: held.append((signum, frame)))
+    try:
+        yield
+    finally:
+        restore(previous)
+        for signum, frame in held[:1]:
+            handler = previous[signum]
+            if callable(handler):
+                handler(signum, frame)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(signum)
