@@ -4,6 +4,7 @@ the exit code and the files left."""
 
 from __future__ import annotations
 
+import asyncio
 import importlib.util
 import os
 import shutil
@@ -26,6 +27,7 @@ from ppsfda_fast.cli.main import main
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.generated.contracts import ECHO_CHARS, MECHANISM_MAX_BYTES
 from ppsfda_fast.model.readers import read_inputs
+from ppsfda_fast.signals import STOP_SIGNALS
 
 PPSFDA = [sys.executable, "-m", "ppsfda_fast"]
 INTERRUPTED = "error: interrupted by SIGINT; nothing was written\n"
@@ -258,8 +260,8 @@ def test_sigint_twice_during_a_zarr_write_leaves_nothing_and_one_line(tmp_path):
     """A hidden .partial store was left (1 in 14 runs; 2 in 3 with a second Ctrl-C 10 ms
     later), with asyncio "Task was destroyed" lines or a RuntimeError traceback."""
     rows = tmp_path / "rows.npy"
-    np.save(rows, 5 + np.random.default_rng(0).uniform(-1, 1, (400_000, 3)))
-    for k, delay in enumerate((0.05, 0.2, 0.35, 0.5, 0.8)):
+    np.save(rows, 5 + np.random.default_rng(0).uniform(-1, 1, (200_000, 3)))
+    for k, delay in enumerate((0.02, 0.15, 0.3, 0.5, 0.7)):
         out_dir = tmp_path / f"out{k}"
         out_dir.mkdir()
         process = subprocess.Popen(
@@ -272,7 +274,7 @@ def test_sigint_twice_during_a_zarr_write_leaves_nothing_and_one_line(tmp_path):
                 "--out",
                 str(out_dir / "o.zarr"),
                 "--chunk",
-                "500",
+                "100",
                 "--threads",
                 "1",
             ],
@@ -289,6 +291,47 @@ def test_sigint_twice_during_a_zarr_write_leaves_nothing_and_one_line(tmp_path):
         _, err = process.communicate(timeout=120)
         assert (process.returncode, err) == (128 + signal.SIGINT, INTERRUPTED), (delay, err)
         assert listing(out_dir) == [], delay
+
+
+@needs_zarr
+def test_sigint_during_a_zarr_write_waits_for_it_and_leaves_nothing(tmp_path, monkeypatch):
+    """Deterministic: the signal comes while one chunk's write is in flight in zarr's I/O
+    thread (slowed down); the partial store is removed only once that write is done, so no
+    file is written into a removed store."""
+    from zarr.storage import LocalStore
+
+    real, calls = LocalStore.set, []
+
+    async def slow_set(self, key, value):
+        calls.append(key)
+        if len(calls) == 40:  # mid-way through the chunks: Ctrl-C while this write is in flight
+            os.kill(os.getpid(), signal.SIGINT)
+            await asyncio.sleep(0.3)
+        return await real(self, key, value)
+
+    monkeypatch.setattr(LocalStore, "set", slow_set)
+    np.save(tmp_path / "rows.npy", np.full((2000, 3), 5.0))
+    out_dir = tmp_path / "out"
+    out_dir.mkdir()
+    saved = {s: signal.getsignal(s) for s in STOP_SIGNALS}
+    try:
+        result = run(
+            "batch",
+            "example1",
+            "--inputs",
+            str(tmp_path / "rows.npy"),
+            "--out",
+            str(out_dir / "o.zarr"),
+            "--chunk",
+            "100",
+        )
+    finally:
+        for s, handler in saved.items():
+            signal.signal(s, handler)
+    assert len(calls) >= 40
+    assert (result.exit_code, result.stderr) == (128 + signal.SIGINT, INTERRUPTED)
+    time.sleep(0.4)  # what a write still running would have made by now
+    assert listing(out_dir) == []
 
 
 def _mapped(pid: int, needle: str) -> bool:
