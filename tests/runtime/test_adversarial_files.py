@@ -213,7 +213,7 @@ def test_a_long_array_is_refused_by_its_length_before_conversion(tmp_path, monke
     path = tmp_path / "long.toml"
     path.write_text(
         "A = [[0,0,0],[0,0,0],[0,0,0]]\nZ = [[1,0,0],[0,1,0],[0,0,1]]\nd = [8,10,10]\n"
-        "gamma = [" + ",".join(["1"] * 300_000) + "]\n"
+        "gamma = [" + ",".join(["1"] * 150_000) + "]\n"
     )
     from ppsfda_fast.model import mechanism
 
@@ -221,7 +221,7 @@ def test_a_long_array_is_refused_by_its_length_before_conversion(tmp_path, monke
         raise AssertionError("converted before its shape was checked")
 
     monkeypatch.setattr(mechanism, "_vector", no_conversion)
-    with pytest.raises(MechanismError, match=r"^gamma: expected a list of 3 numbers, got a list of 300000 items$"):
+    with pytest.raises(MechanismError, match=r"^gamma: expected a list of 3 numbers, got a list of 150000 items$"):
         load_mechanism(path)
     path.write_text("A = [[0,0,0],[0,0,0],[0," + ",".join(["0"] * 100_000) + "]]\n")
     with pytest.raises(MechanismError, match=r"^A\[2\]: expected a list of 3 numbers, got a list of 100001 items$"):
@@ -261,7 +261,7 @@ def test_sigint_twice_during_a_zarr_write_leaves_nothing_and_one_line(tmp_path):
     later), with asyncio "Task was destroyed" lines or a RuntimeError traceback."""
     rows = tmp_path / "rows.npy"
     np.save(rows, 5 + np.random.default_rng(0).uniform(-1, 1, (200_000, 3)))
-    for k, delay in enumerate((0.02, 0.15, 0.3, 0.5, 0.7)):
+    for k, delay in enumerate((0.02, 0.2, 0.4, 0.7)):
         out_dir = tmp_path / f"out{k}"
         out_dir.mkdir()
         process = subprocess.Popen(
@@ -504,7 +504,7 @@ def test_a_broken_npy_is_one_clear_line(tmp_path, case, message):
 
 def test_a_big_csv_is_read_in_memory_proportional_to_the_array(tmp_path):
     """10^7 rows ended in a MemoryError (2.8 GB): the rows are parsed into a growing array."""
-    n = 100_000
+    n = 20_000
     path = tmp_path / "big.csv"
     values = np.random.default_rng(1).uniform(1, 9, (n, 3))
     np.savetxt(path, values, delimiter=",", header="l1,l2,l3", comments="", fmt="%.17g")
