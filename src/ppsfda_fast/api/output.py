@@ -293,7 +293,7 @@ def clean_stale(path: Path) -> list[Path]:
     pattern = pattern.replace("PID", "(?P<pid>[0-9a-f]{8})").replace("HOST", re.escape(_HOST))
     pattern = pattern.replace("TOKEN", "[0-9a-f]{8}")
     matcher = re.compile(pattern)
-    removed = []
+    removed: list[Path] = []
     try:
         entries = list(os.scandir(path.parent))
     except OSError:

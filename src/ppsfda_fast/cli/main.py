@@ -148,10 +148,12 @@ def batch_command(
                 raise InputError("--scheduler: the workers write a Zarr store; give --out NAME.zarr")
             distributed.require()
             if inputs_path.suffix == ".npy":
-                check_npy(inputs_path)  # the header, before dask maps the file
-                inputs = distributed.inputs_from_npy(inputs_path, chunk)
-            else:
-                inputs = read_inputs(inputs_path, mech.actuated)
+                check_npy(inputs_path)  # a regular file, its header: before dask maps it
+            inputs = (
+                distributed.inputs_from_npy(inputs_path, chunk)
+                if inputs_path.suffix == ".npy"
+                else read_inputs(inputs_path, mech.actuated)
+            )
             with distributed.client_for(scheduler) as client:
                 rows = write_output(
                     out,
