@@ -181,9 +181,15 @@ _ZARR_MARK = "ppsfda_schema"
 
 
 def final_path(path: Path) -> Path:
-    """The file an output ``path`` names: a symbolic link is followed (the file it points to is
-    replaced, and the link stays), so that a link is never renamed over."""
-    return path.resolve() if path.is_symlink() else path
+    """The file an output ``path`` names: a symbolic link to a regular file or a directory
+    is followed (the file it points to is replaced, and the link stays).  A link to anything
+    else (a device, a FIFO) is left as it is, refused by :func:`_check_target` and never
+    followed to the device itself."""
+    if path.is_symlink():
+        target = path.resolve()
+        if target.is_file() or target.is_dir():
+            return target
+    return path
 
 
 def _name_max(folder: Path) -> int:
