@@ -370,19 +370,24 @@ def _dead_pid() -> int:
     return child.pid
 
 
-@pytest.mark.parametrize("command", ["batch", "track"])
-def test_a_stale_partial_of_a_killed_writer_is_removed_by_the_next_run(tmp_path, command):
+@pytest.mark.parametrize("target", ["o.npz", pytest.param("o.zarr", marks=needs_zarr), "t.json"])
+def test_a_stale_partial_of_a_killed_writer_is_removed_by_the_next_run(tmp_path, target):
     """SIGKILL left a hidden partial (up to 1.2 GB) forever.  Only this output's partials
     whose writer is gone go: not a live writer's, nor another output's."""
     (tmp_path / "in.csv").write_text(FOLD_CSV)
-    out = tmp_path / ("o.npz" if command == "batch" else "t.json")
+    out = tmp_path / target
     mine = f"{os.getpid():08x}"
     live = output.sibling(out)
     stale = live.with_name(live.name.replace(mine, f"{_dead_pid():08x}", 1))
     other = output.sibling(tmp_path / "other.npz")
     other = other.with_name(other.name.replace(mine, f"{_dead_pid():08x}", 1))
     for path in (live, stale, other):
-        path.write_bytes(b"partial")
+        if target.endswith(".zarr") and path is not other:
+            path.mkdir()
+            (path / "zarr.json").write_text("{}")
+        else:
+            path.write_bytes(b"partial")
+    command = "track" if target.endswith(".json") else "batch"
     assert run(command, "example1", "--inputs", str(tmp_path / "in.csv"), "--out", str(out)).exit_code == 0
     assert sorted(listing(tmp_path)) == sorted(["in.csv", out.name, live.name, other.name])
 

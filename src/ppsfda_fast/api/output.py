@@ -205,7 +205,7 @@ def _written_by_us(store: Path) -> bool:
     for name, key in (("zarr.json", "attributes"), (".zattrs", None)):
         try:
             with open(store / name, "rb") as handle:
-                meta = json.loads(handle.read(1 << 20))
+                meta = json.loads(handle.read(1 << 24))
         except (OSError, ValueError):
             continue
         attributes = meta.get(key, {}) if key and isinstance(meta, dict) else meta
