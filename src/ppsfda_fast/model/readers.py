@@ -124,11 +124,12 @@ def check_npy(path: Path, flag: str = "--inputs") -> None:
     regular file of ``(N, 3)`` real numbers, in one line naming ``flag``."""
     where = f"{flag}: {cut(str(path))}"
     with open_regular(path, where) as handle:
-        _check_npy(handle, where)
+        _check_npy(handle, where, flag)
 
 
-def _check_npy(handle: IO[bytes], where: str) -> None:
-    """Refuse, from its header, an ``.npy`` that does not hold ``(N, 3)`` real numbers."""
+def _check_npy(handle: IO[bytes], where: str, flag: str) -> None:
+    """Refuse, from its header, an ``.npy`` that does not hold ``(N, 3)`` real numbers (the
+    dtype and shape in :func:`as_inputs`'s words, naming ``flag``)."""
     size = os.fstat(handle.fileno()).st_size
     if size == 0:
         raise InputError(f"{where}: is empty (0 bytes); expected an .npy array of N rows of 3 values")
@@ -144,9 +145,9 @@ def _check_npy(handle: IO[bytes], where: str) -> None:
     if dtype.hasobject:
         raise InputError(f"{where}: holds Python objects (pickled data), not numbers; it is not loaded")
     if dtype.kind not in "iuf":
-        raise InputError(f"{where}: expected real numbers, got an array of {cut(str(dtype))}")
+        raise InputError(f"{flag}: expected real numbers, got an array of {cut(str(dtype))}")
     if len(shape) != 2 or shape[1] != 3:
-        raise InputError(f"{where}: expected N rows of 3 values, got shape {cut(str(shape))}")
+        raise InputError(f"{flag}: expected N rows of 3 values, got shape {cut(str(shape))}")
     needed, held = shape[0] * shape[1] * dtype.itemsize, size - handle.tell()  # Python integers: no overflow
     if needed > held:
         raise InputError(
