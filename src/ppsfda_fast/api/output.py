@@ -8,9 +8,9 @@ degenerate``; default all); the layout of each is :data:`LAYOUT`.
 (``.NAME.<pid><host><random>.partial``, shortened to fit the file system's name limit
 whenever the output's name fits) and renames it to the output at the end.  On any
 exception, ``KeyboardInterrupt`` included, the sibling is removed: nothing partial is
-left behind (a stop signal waits for the Zarr write under way, :func:`ppsfda_fast.signals.signals_held`).  A sibling left by a
-writer that was killed (SIGKILL) is removed by the next write of the same output, once
-its process is gone.  An existing output is replaced only by a complete one, and keeps
+left behind (a stop signal waits for the Zarr write under way:
+:func:`ppsfda_fast.signals.signals_held`).  A sibling left by a writer that was killed
+(SIGKILL) is removed by the next write of the same output, once its process is gone.  An existing output is replaced only by a complete one, and keeps
 its permission mode.  Only a regular file, or a Zarr store this tool wrote (its
 ``ppsfda_schema`` attribute), is ever replaced: a directory, a device (``/dev/null``), a
 FIFO, a socket, or a symbolic link to one, is refused in one line before any work (a
@@ -253,22 +253,24 @@ def _check_target(path: Path, kind: str, flag: str = "--out") -> None:
         raise InputError(f"{flag}: {shown} exists and is not a Zarr store (a directory)")
 
 
-def _sibling_name(name: str, tag: str) -> str:
-    """``.NAME.TAG`` (the suffix of ``name`` kept last), within the file system's name limit
-    whenever ``name`` is: a long stem is shortened and ends in a hash of ``name``, the same
-    for every sibling of the same output, so that stale ones can be found."""
+#: a sibling's tag: its writer's pid, its host, a random token (8 hex digits each), and its kind
+_TAG = "{pid:08x}{host}{token}.{kind}"
+_TAG_BYTES = 3 * 8 + 1 + max(len(kind) for kind in _SIBLING_KINDS)
+
+
+def _sibling_parts(name: str) -> tuple[str, str]:
+    """The stem and suffix of every hidden sibling of the output ``name``: ``.STEM.TAG SUFFIX``
+    fits the file system's name limit whenever ``name`` does (a long stem is shortened and
+    ends in a hash of ``name``), and is the same for every sibling of the same output, so
+    that stale ones can be found."""
     suffix = Path(name).suffix if len(Path(name).suffix) <= _SUFFIX_KEPT else ""
     stem = name[: len(name) - len(suffix)]
-    room = NAME_MAX - len(os.fsencode(f"..{tag}{suffix}"))
+    room = NAME_MAX - 2 - _TAG_BYTES - len(os.fsencode(suffix))
     if len(os.fsencode(stem)) > room:
         digest = hashlib.blake2s(os.fsencode(name), digest_size=6).hexdigest()
         kept = os.fsencode(stem)[: room - len(digest) - 1].decode("utf-8", "ignore")
         stem = f"{kept}~{digest}"
-    return f".{stem}.{tag}{suffix}"
-
-
-def _tag(pid: str, host: str, token: str, kind: str) -> str:
-    return f"{pid}{host}{token}.{kind}"
+    return stem, suffix
 
 
 def sibling(path: Path, kind: str = "partial") -> Path:
@@ -276,7 +278,9 @@ def sibling(path: Path, kind: str = "partial") -> Path:
     writer (this process, on this machine) is in its name (:func:`clean_stale`)."""
     if kind not in _SIBLING_KINDS:
         raise ValueError(f"kind: one of {_SIBLING_KINDS}")
-    return path.with_name(_sibling_name(path.name, _tag(f"{os.getpid():08x}", _HOST, secrets.token_hex(4), kind)))
+    stem, suffix = _sibling_parts(path.name)
+    tag = _TAG.format(pid=os.getpid(), host=_HOST, token=secrets.token_hex(4), kind=kind)
+    return path.with_name(f".{stem}.{tag}{suffix}")
 
 
 def _alive(pid: int) -> bool:
@@ -295,10 +299,10 @@ def clean_stale(path: Path) -> list[Path]:
     """Remove the partial siblings of the output ``path`` that a killed writer (SIGKILL, a
     crash) left behind: only those this tool names (:func:`sibling`), for this output, written
     on this machine by a process that is gone.  Returns what was removed."""
-    pattern = re.escape(_sibling_name(path.name, _tag("PID", "HOST", "TOKEN", "partial")))
-    pattern = pattern.replace("PID", "(?P<pid>[0-9a-f]{8})").replace("HOST", re.escape(_HOST))
-    pattern = pattern.replace("TOKEN", "[0-9a-f]{8}")
-    matcher = re.compile(pattern)
+    stem, suffix = _sibling_parts(path.name)
+    matcher = re.compile(
+        rf"{re.escape(f'.{stem}.')}(?P<pid>[0-9a-f]{{8}}){_HOST}[0-9a-f]{{8}}{re.escape(f'.partial{suffix}')}"
+    )
     removed: list[Path] = []
     try:
         entries = list(os.scandir(path.parent))
@@ -306,7 +310,7 @@ def clean_stale(path: Path) -> list[Path]:
         return removed
     for entry in entries:
         match = matcher.fullmatch(entry.name)
-        if match and int(match["pid"], 16) > 0 and not _alive(int(match["pid"], 16)):
+        if match and 0 < int(match["pid"], 16) < 2**31 and not _alive(int(match["pid"], 16)):
             _remove(Path(entry.path))
             removed.append(Path(entry.path))
     return removed
@@ -327,9 +331,10 @@ class Replacement:
     output keeps its permission mode; nothing but a regular file (or, for a directory, a
     Zarr store this tool wrote) is ever renamed over."""
 
-    def __init__(self, path: Path, directory: bool = False) -> None:
+    def __init__(self, path: Path, directory: bool = False, flag: str = "--out") -> None:
         self.final = final_path(Path(path))
         self.directory = directory
+        self.flag = flag
         clean_stale(self.final)
         self.partial = sibling(self.final)
         if directory:
@@ -345,7 +350,10 @@ class Replacement:
         if old is not None:
             expected = stat.S_ISDIR(old.st_mode) if self.directory else stat.S_ISREG(old.st_mode)
             if not expected or (self.directory and not _written_by_us(self.final)):
-                raise InputError(f"--out: {cut(str(self.final))} is {file_kind(old.st_mode)}; it is not replaced")
+                raise InputError(
+                    f"{self.flag}: {cut(str(self.final))} became {file_kind(old.st_mode)} while it was written; "
+                    "it is not replaced"
+                )
             os.chmod(self.partial, stat.S_IMODE(old.st_mode))
         if self.directory and old is not None:  # a directory cannot be replaced in one rename
             swapped = sibling(self.final, "old")

@@ -201,7 +201,7 @@ def write_outputs(
         results = []
         for out, flag, writer in items:
             try:
-                replacements.append(Replacement(out))
+                replacements.append(Replacement(out, flag=flag))
                 results.append(writer(replacements[-1].partial))
             except OSError as exc:
                 raise _cannot_write(out, flag, exc) from None
