@@ -534,6 +534,13 @@ def test_a_csv_number_is_ascii_decimal_only(tmp_path, cell):
     assert listing(tmp_path) == ["in.csv"]
 
 
+def test_a_csv_without_line_breaks_is_refused_by_its_first_line(tmp_path):
+    path = tmp_path / "in.csv"
+    path.write_text("l1,l2,l3\n" + "5," * 2_000_000)
+    with pytest.raises(InputError, match=r"line 2: longer than 65536 characters"):
+        read_inputs(path, "l")
+
+
 def test_ascii_decimal_forms_are_read(tmp_path):
     path = tmp_path / "in.csv"
     path.write_text("l1,l2,l3\n+5,5.,.5e1\n5E0, 5.0 ,50e-1\n")

@@ -41,6 +41,8 @@ from ppsfda_fast.generated.contracts import MAX_MAGNITUDE
 _ZIP_MAGIC = b"PK\x03\x04"
 #: a number in a CSV: ASCII decimal float syntax (``nan``, ``inf`` too, refused later as not finite)
 _NUMBER = re.compile(r"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|inf|infinity|nan)", re.IGNORECASE)
+#: the longest line of a CSV read (a file with no line break is not read whole)
+_LINE_CHARS = 1 << 16
 #: rows a CSV's array starts with; it doubles as it fills
 _FIRST_ROWS = 1024
 _KINDS = (
@@ -158,7 +160,9 @@ def _check_npy(handle: IO[bytes], where: str, flag: str) -> None:
 def _data_lines(handle: IO[bytes], where: str) -> Any:
     """``(line number, cells)`` of each line that is neither blank nor a comment."""
     text = io.TextIOWrapper(handle, encoding="utf-8-sig", newline="")
-    for n, line in enumerate(text, 1):
+    for n, line in enumerate(iter(lambda: text.readline(_LINE_CHARS), ""), 1):
+        if len(line) == _LINE_CHARS and not line.endswith("\n"):
+            raise InputError(f"{where}: line {n}: longer than {_LINE_CHARS} characters (a row is three numbers)")
         stripped = line.strip()
         if not stripped or stripped.startswith("#"):
             continue
