@@ -184,7 +184,8 @@ def check_outputs(targets: Sequence[tuple[Path, str]], sources: Mapping[str, Pat
 
 
 def _cannot_write(out: Path, flag: str, exc: OSError) -> InputError:
-    return InputError(f"{flag}: cannot write {cut(str(out))} ({exc.__class__.__name__}: {exc.strerror or exc})")
+    reason = cut(exc.strerror or str(exc))
+    return InputError(f"{flag}: cannot write {cut(str(out))} ({exc.__class__.__name__}: {reason})")
 
 
 def write_outputs(

@@ -301,7 +301,8 @@ def _read_file(path: Path) -> str:
         with open_regular(path, where, MechanismError) as handle:
             raw = handle.read(MECHANISM_MAX_BYTES + 1)
     except OSError as exc:
-        raise MechanismError(f"{where}: cannot read ({exc.__class__.__name__}: {exc.strerror or exc})") from None
+        reason = cut(exc.strerror or str(exc))
+        raise MechanismError(f"{where}: cannot read ({exc.__class__.__name__}: {reason})") from None
     if len(raw) > MECHANISM_MAX_BYTES:
         raise MechanismError(
             f"{where}: larger than {MECHANISM_MAX_BYTES} bytes, the most a mechanism file may be; it is not read"
@@ -309,7 +310,7 @@ def _read_file(path: Path) -> str:
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise MechanismError(f"{where}: cannot read (UnicodeDecodeError: {exc})") from None
+        raise MechanismError(f"{where}: cannot read (UnicodeDecodeError: {cut(str(exc))})") from None
 
 
 def load_mechanism(source: str | Path) -> Mechanism:
