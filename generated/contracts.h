@@ -46,6 +46,12 @@
 /* Kantorovich's bound: h = beta * eta * L must not exceed 1/2 for a unique zero in the ball */
 #define PPSFDA_H_MAX 0.5
 
+/* the computed Jacobian of the distance equations is within JACOBIAN_ROUNDING * EPS * span of the exact one (infinity norm; span_k = |Q_i|_1 + |Q_j|_1 + |t_i| + |t_j|): twice 4 gamma_6 <= 12.0001 EPS, derived in engine/kantorovich.py */
+#define PPSFDA_JACOBIAN_ROUNDING 24.0
+
+/* every bound of Kantorovich's test is multiplied by 1 + BOUND_ROUNDINGS * EPS (1 - ... for a lower bound): it covers the rounding of an evaluation of at most BOUND_ROUNDINGS - 1 operations (gamma_n = n u / (1 - n u)) */
+#define PPSFDA_BOUND_ROUNDINGS 8
+
 /* the side order: side k joins limbs SIDES[k] (Eqs. 23, 29, 30: d1 = |B1B2|, d2 = |B2B3|, d3 = |B3B1|) */
 #define PPSFDA_SIDE_I { 0, 1, 2 }
 #define PPSFDA_SIDE_J { 1, 2, 0 }

@@ -42,6 +42,12 @@ LIPSCHITZ = 8.0
 #: Kantorovich's bound: h = beta * eta * L must not exceed 1/2 for a unique zero in the ball
 H_MAX = 0.5
 
+#: the computed Jacobian of the distance equations is within JACOBIAN_ROUNDING * EPS * span of the exact one (infinity norm; span_k = |Q_i|_1 + |Q_j|_1 + |t_i| + |t_j|): twice 4 gamma_6 <= 12.0001 EPS, derived in engine/kantorovich.py
+JACOBIAN_ROUNDING = 24.0
+
+#: every bound of Kantorovich's test is multiplied by 1 + BOUND_ROUNDINGS * EPS (1 - ... for a lower bound): it covers the rounding of an evaluation of at most BOUND_ROUNDINGS - 1 operations (gamma_n = n u / (1 - n u))
+BOUND_ROUNDINGS = 8
+
 #: working precisions (bits) of the exact path, tried in turn
 PRECISIONS = (64, 128, 256, 512, 1024, 2048, 4096)
 

@@ -101,6 +101,21 @@ CONSTANTS: tuple[Constant, ...] = (
         "Kantorovich's bound: h = beta * eta * L must not exceed 1/2 for a unique zero in the ball",
         c=True,
     ),
+    Constant(
+        "JACOBIAN_ROUNDING",
+        24.0,
+        "the computed Jacobian of the distance equations is within JACOBIAN_ROUNDING * EPS * span of the exact one "
+        "(infinity norm; span_k = |Q_i|_1 + |Q_j|_1 + |t_i| + |t_j|): twice 4 gamma_6 <= 12.0001 EPS, derived in "
+        "engine/kantorovich.py",
+        c=True,
+    ),
+    Constant(
+        "BOUND_ROUNDINGS",
+        8,
+        "every bound of Kantorovich's test is multiplied by 1 + BOUND_ROUNDINGS * EPS (1 - ... for a lower bound): it "
+        "covers the rounding of an evaluation of at most BOUND_ROUNDINGS - 1 operations (gamma_n = n u / (1 - n u))",
+        c=True,
+    ),
     # the exact path (ppsfda_fast.engine.certify)
     Constant(
         "PRECISIONS",

@@ -318,24 +318,28 @@ static int inverse_c(double complex m[3][3], double complex out[3][3])
 
 typedef struct { double complex x[3], start[3]; double r_exist, r_unique; int ok; } Zero;
 
-/* engine.kantorovich._test at z->x from f, J and Y = J^-1 there; returns the part of beta
- * that is rounding (inf when the test cannot be made) */
-static double kantorovich(const Problem *pr, Zero *z, const double complex *f, double complex jac[3][3],
-                          double complex diff[3][3], double complex Y[3][3])
+/* 1 + PPSFDA_BOUND_ROUNDINGS EPS: a computed upper bound times UP (a lower bound times DOWN)
+ * bounds its formula's exact value (engine/kantorovich.py, "Rounding", derives every term
+ * and counts the roundings) */
+#define UP (1 + PPSFDA_BOUND_ROUNDINGS * EPS)
+#define DOWN (1 - PPSFDA_BOUND_ROUNDINGS * EPS)
+
+/* engine.kantorovich.Bound: the bounds of one test */
+typedef struct { double norm_y, delta, K, beta, h, noise; } Bound;
+
+/* engine.kantorovich.bound: Kantorovich's test at z->x of a system with a PPSFDA_LIPSCHITZ-
+ * Lipschitz Jacobian, from its computed f and J there, known to within ferr (max_k) and jerr
+ * (infinity norm), and Y ~ J^-1.  Fills z's verdict and radii and *b; every bound rounded up. */
+static void kantorovich_bound(Zero *z, const double complex *f, double complex jac[3][3], double complex Y[3][3],
+                              double ferr, double jerr, Bound *b)
 {
     z->ok = 0;
     z->r_exist = INFINITY;
     z->r_unique = 0.0;
-    double reach[3], ferr = 0.0, norm_y = 0.0, norm_j = 0.0, delta = 0.0, step = 0.0, fmaxv = 0.0, xmax = 0.0;
-    for (int i = 0; i < 3; ++i) {
-        reach[i] = fabs(pr->Q[i][0]) + fabs(pr->Q[i][1]) + fabs(pr->Q[i][2]) + abs_hi(z->x[i]);
-        xmax = maxp(xmax, abs_hi(z->x[i]));
-    }
+    double norm_y = 0.0, norm_j = 0.0, defect = 0.0, step = 0.0, fmaxv = 0.0, xmax = 0.0;
     for (int k = 0; k < 3; ++k) {
-        double span = reach[SIDE_I[k]] + reach[SIDE_J[k]];
-        double l1 = abs_hi(diff[k][0]) + abs_hi(diff[k][1]) + abs_hi(diff[k][2]);
-        ferr = maxp(ferr, 16 * EPS * (span * span + pr->dq[k] * pr->dq[k]) + 4 * l1 * pr->qerr);
         fmaxv = maxp(fmaxv, abs_hi(f[k]));
+        xmax = maxp(xmax, abs_hi(z->x[k]));
     }
     for (int r = 0; r < 3; ++r) {
         double ry = 0.0, rj = 0.0, re = 0.0;
@@ -349,21 +353,44 @@ static double kantorovich(const Problem *pr, Zero *z, const double complex *f, d
         }
         norm_y = maxp(norm_y, ry);
         norm_j = maxp(norm_j, rj);
-        delta = maxp(delta, re);
+        defect = maxp(defect, re);
         step = maxp(step, abs_hi(yf));
     }
-    delta += 8 * EPS * norm_y * norm_j + 16 * norm_y * pr->qerr;  /* rounding of YJ, error of Q in J */
-    if (!(delta < PPSFDA_INVERSE_DEFECT_MAX)) return INFINITY;
-    double K = norm_y / (1 - delta);
-    double noise = norm_y * (ferr + 4 * EPS * fmaxv) / (1 - delta) + EPS * xmax * 4;
-    double beta = (step / (1 - delta) + noise) * (1 + 8 * EPS);
-    double h = K * PPSFDA_LIPSCHITZ * beta;
-    if (!(h <= PPSFDA_H_MAX) || !isfinite(h)) return noise;
-    double root = sqrt(maxp(1 - 2 * h, 0.0));
+    norm_y *= UP;
+    norm_j *= UP;
+    /* ||I - Y J(x)|| <= ||I - Y J|| (its rounding 8 EPS ||Y|| ||J||) + ||Y|| ||J - J(x)|| */
+    double delta = (defect + 8 * EPS * norm_y * norm_j + norm_y * jerr) * UP;
+    double rest = (1 - delta) * DOWN, K = norm_y / rest * UP;
+    double noise = (norm_y * (ferr + 4 * EPS * fmaxv) / rest + 4 * EPS * xmax) * UP;
+    double beta = (step / rest + noise) * UP;
+    double h = K * PPSFDA_LIPSCHITZ * beta * UP;
+    b->norm_y = norm_y; b->delta = delta; b->K = K; b->beta = beta; b->h = h; b->noise = noise;
+    if (!(delta < PPSFDA_INVERSE_DEFECT_MAX) || !(h <= PPSFDA_H_MAX) || !isfinite(h)) return;
+    double root = sqrt(maxp(1 - 2 * h, 0.0)) * DOWN;
     z->ok = 1;
-    z->r_exist = 2 * beta / (1 + root);
-    z->r_unique = (1 + root) / (K * PPSFDA_LIPSCHITZ);
-    return noise;
+    z->r_exist = 2 * beta / (1 + root) * UP;  /* (1 - root) / (K L), without cancellation */
+    z->r_unique = (1 + root) / (K * PPSFDA_LIPSCHITZ) * DOWN;
+}
+
+/* engine.kantorovich.equations_at + bound at z->x from f, J and Y = J^-1 there; returns the
+ * part of beta that is rounding (inf when the test cannot be made) */
+static double kantorovich(const Problem *pr, Zero *z, const double complex *f, double complex jac[3][3],
+                          double complex diff[3][3], double complex Y[3][3])
+{
+    double reach[3], ferr = 0.0, span_max = 0.0;
+    for (int i = 0; i < 3; ++i)
+        reach[i] = fabs(pr->Q[i][0]) + fabs(pr->Q[i][1]) + fabs(pr->Q[i][2]) + abs_hi(z->x[i]);
+    for (int k = 0; k < 3; ++k) {
+        double span = reach[SIDE_I[k]] + reach[SIDE_J[k]];
+        double l1 = abs_hi(diff[k][0]) + abs_hi(diff[k][1]) + abs_hi(diff[k][2]);
+        ferr = maxp(ferr, 16 * EPS * (span * span + pr->dq[k] * pr->dq[k]) + 4 * l1 * pr->qerr);
+        span_max = maxp(span_max, span);
+    }
+    /* rounding of J's own entries, and its perturbation by the error of Q */
+    double jerr = PPSFDA_JACOBIAN_ROUNDING * EPS * span_max + 16 * pr->qerr;
+    Bound b;
+    kantorovich_bound(z, f, jac, Y, ferr, jerr, &b);
+    return b.delta < PPSFDA_INVERSE_DEFECT_MAX ? b.noise : INFINITY;
 }
 
 /* engine.kantorovich.refine: Newton steps from z->x until the
@@ -413,7 +440,7 @@ static double imag_size(const double complex *x) { return maxp(fabs(cimag(x[0]))
 static int classify(const Zero *z)
 {
     double im = imag_size(z->x);
-    if (2 * im + z->r_exist < z->r_unique) return 1;
+    if ((2 * im + z->r_exist) * UP < z->r_unique) return 1;
     return im > z->r_exist ? 0 : -1;
 }
 
@@ -445,11 +472,20 @@ static void branch_starts(const Problem *pr, double complex t2, double complex s
     }
 }
 
+/* engine.kantorovich.same: the zero in a's existence ball is b's (it lies in b's uniqueness ball) */
+static int same(const Zero *a, const Zero *b) { return (gap_hi(a->x, b->x) + a->r_exist) * UP < b->r_unique; }
+
+/* engine.kantorovich.disjoint: the existence balls of a and b are disjoint */
+static int disjoint(const Zero *a, const Zero *b)
+{
+    return gap_lo(a->x, b->x) * DOWN > (a->r_exist + b->r_exist) * UP;
+}
+
 static int distinct_all(const Zero *z, int n)
 {
     for (int i = 0; i < n; ++i)
         for (int j = 0; j < i; ++j)
-            if (!(gap_lo(z[i].x, z[j].x) > z[i].r_exist + z[j].r_exist)) return 0;
+            if (!disjoint(&z[i], &z[j])) return 0;
     return 1;
 }
 
@@ -468,13 +504,13 @@ static int collect(Zero *cand, int n, Zero *out)
     for (int o = 0; o < n; ++o) {
         Zero *z = &cand[order[o]];
         if (!z->ok) break;
-        int same = 0, apart = 1;
+        int is_same = 0, apart = 1;
         for (int j = 0; j < kept; ++j) {
-            if (gap_hi(z->x, out[j].x) + z->r_exist < out[j].r_unique) same = 1;
-            if (!(gap_lo(z->x, out[j].x) > z->r_exist + out[j].r_exist)) apart = 0;
+            if (same(z, &out[j])) is_same = 1;
+            if (!disjoint(z, &out[j])) apart = 0;
         }
-        if (same) continue;
-        if (!apart || kept == PPSFDA_DEGREE) return 0;
+        if (is_same) continue;  /* the zero of an earlier candidate */
+        if (!apart || kept == PPSFDA_DEGREE) return 0;  /* neither the same zero nor proved distinct */
         out[kept++] = *z;
     }
     return kept == PPSFDA_DEGREE;

@@ -66,7 +66,7 @@ def test_a_point_far_from_every_zero_is_not_verified():
     pre, tau = example2_zeros()
     x = tau + 0.1
     Q, u, d = pre.Q[[0] * 8], pre.u[[0] * 8], pre.d[[0] * 8]
-    ok, _, _, _, _ = kantorovich._test(Q, u, d, x.astype(complex), np.zeros(8))
+    ok = kantorovich.verify(Q, u, d, x.astype(complex), np.zeros(8)).verified
     assert not ok.any()
 
 

@@ -71,9 +71,9 @@ def collect(x: np.ndarray, ok: np.ndarray, r_exist: np.ndarray, r_unique: np.nda
     for k in np.argsort(np.where(ok, r_exist, np.inf)):
         if not ok[k]:
             break
-        if any(float(kantorovich.upper(x[k] - x[j]).max()) + r_exist[k] < r_unique[j] for j in kept):
+        if kantorovich.same(x[k], r_exist[k], x[kept], r_unique[kept]).any():
             continue  # the zero of an earlier candidate
-        if not all(float(kantorovich.lower(x[k] - x[j]).max()) > r_exist[k] + r_exist[j] for j in kept):
-            return None
+        if not kantorovich.disjoint(x[k], r_exist[k], x[kept], r_exist[kept]).all():
+            return None  # neither the same zero nor proved distinct
         kept.append(int(k))
     return np.array(kept) if len(kept) == DEGREE else None

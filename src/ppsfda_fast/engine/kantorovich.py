@@ -22,18 +22,65 @@ From these balls a row is decided without tolerances:
   falls in its own uniqueness ball, and not real when ``|Im x| > r_exist``.
 
 Rows this cannot decide (a double zero, a fold, a degree drop) go to the exact path
-(:mod:`ppsfda_fast.engine.certify`).  The same test runs in ``src/fastmodes/fastmodes.c``.
+(:mod:`ppsfda_fast.engine.certify`).  The same test runs in ``src/libppsfda/ppsfda.c``
+(``kantorovich_bound``, ``classify``, ``distinct_all``, ``collect``).
+
+Rounding.  The theorem needs *exact* bounds, from computed ``f``, ``J`` and ``Y ~ J^-1``.
+The model is ``fl(a op b) = (a op b)(1 + theta)``, ``|theta| <= u = EPS / 2``, and ``n``
+roundings compound to ``gamma_n = n u / (1 - n u)`` (Higham, *Accuracy and Stability of
+Numerical Algorithms*, Lemma 3.1; no underflow: the problem is of unit size).
+
+- ``||I - Y J(x)|| <= ||I - Y J|| + ||Y|| ||J - J(x)||``, with ``J(x)`` the exact Jacobian.
+- The computed Jacobian's own entries: ``J_ki = 2 sum_c diff_c u_ic``, with
+  ``diff_c = (Q_ic + x_i u_ic) - (Q_jc + x_j u_jc)`` (real and imaginary parts apart: a
+  complex times a real is two real products).  ``diff_c`` carries 3 roundings, its
+  product with ``u_ic`` one, the sum of three two: ``|J_ki - J_ki(x)| <= 2 gamma_6
+  sum_c (|Q_ic| + |Q_jc| + |x_i| |u_ic| + |x_j| |u_jc|) |u_ic| <= 2 gamma_6 span_k``
+  (``|x|`` taken as ``|Re x| + |Im x|``; ``|u_ic| <= 1``, ``sum_c u_ic^2 = 1``,
+  ``sum_c |u_jc u_ic| <= 1``), with ``span_k = |Q_i|_1 + |Q_j|_1 + |x_i| + |x_j|``.  Two
+  entries a row: ``||J - J(x)|| <= 4 gamma_6 span <= 12.0001 EPS span``;
+  ``JACOBIAN_ROUNDING`` (24) doubles it, which covers ``|u_i| = 1`` only to rounding and
+  the term's own evaluation.  (Without it a problem far from the origin with short sides,
+  where ``span >> ||J||``, passes with ``delta`` below ``||I - Y J(x)||``.)
+- The rounding of ``I - Y J`` (an inner product of 3 complex terms per entry, Higham's
+  ``gamma_5 (|I| + |Y| |J|)``) is at most ``3 gamma_5 ||Y|| ||J|| <= 8 EPS ||Y|| ||J||``
+  where it matters (``||Y|| ||J|| >= ||Y J|| >= 1 - delta > 1/2``); that of ``Y f`` at
+  most ``gamma_4 ||Y|| max |f| <= 4 EPS ||Y|| max |f|``.
+- The computed bounds themselves.  A value computed from exact upper bounds by ``n``
+  sums, products and quotients of nonnegative numbers is within a factor ``(1 +- u)^n``
+  of its formula's exact value; times ``UP = 1 + BOUND_ROUNDINGS EPS`` (one more rounding)
+  it is an upper bound whenever ``n < BOUND_ROUNDINGS``, since
+  ``(1 + 2 (n + 1) u) (1 - u)^(n + 1) >= 1``; times ``DOWN`` a lower bound.  Counted
+  (``BOUND_ROUNDINGS = 8``): ``||Y||``, ``||J||`` 3 each (``|Re| + |Im|``, two sums);
+  ``delta`` 6 (the row sums of ``I - Y J``, then three sums, the terms' products); ``1 -
+  delta`` 1; ``K`` 1; ``noise`` 6; ``beta`` 3; ``h = K L beta`` 2; ``sqrt(1 - 2h)`` 2 (a
+  difference, then a square root, which halves a relative error); ``r_exist`` 2;
+  ``r_unique`` 3; the realness test, a zero's being another's (:func:`same`) and the
+  disjointness of two balls (:func:`disjoint`: the gap rounded down) 1 or 2 each.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from ppsfda_fast.engine.equations import distance_equations, side_vectors
-from ppsfda_fast.generated.contracts import H_MAX, INVERSE_DEFECT_MAX, LIPSCHITZ, NEWTON_STEPS
+from ppsfda_fast.generated.contracts import (
+    BOUND_ROUNDINGS,
+    H_MAX,
+    INVERSE_DEFECT_MAX,
+    JACOBIAN_ROUNDING,
+    LIPSCHITZ,
+    NEWTON_STEPS,
+)
 from ppsfda_fast.model.kinematics import cross
 
 EPS = float(np.finfo(float).eps)
+#: a computed upper bound times UP (a lower bound times DOWN) bounds the exact value of its
+#: formula (see the module's "Rounding" section)
+UP = 1 + BOUND_ROUNDINGS * EPS
+DOWN = 1 - BOUND_ROUNDINGS * EPS
 
 
 def upper(z: np.ndarray) -> np.ndarray:
@@ -54,39 +101,71 @@ def _inverse(jac: np.ndarray) -> np.ndarray:
     return adj / det[..., None, None]
 
 
-def _test(
+class Bound(NamedTuple):
+    """Kantorovich's test at one point per entry (K,): the verdict, the two radii, the
+    Newton step ``Y f`` (K, 3), the part ``noise`` of ``beta`` that is rounding, and the
+    bounds ``||Y||``, ``delta >= ||I - Y J||``, ``K >= ||J^-1||``, ``beta >= ||J^-1 f||``
+    and ``h = K L beta`` (rounded up)."""
+
+    verified: np.ndarray
+    r_exist: np.ndarray
+    r_unique: np.ndarray
+    step: np.ndarray
+    noise: np.ndarray
+    norm_y: np.ndarray
+    delta: np.ndarray
+    K: np.ndarray
+    beta: np.ndarray
+    h: np.ndarray
+
+
+def equations_at(
     Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Kantorovich's test at ``x``: ``(verified, r_exist, r_unique, newton_step, noise)``,
-    with ``noise`` the part of ``beta`` that is rounding."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The computed ``f`` (K, 3) and ``J`` (K, 3, 3) of the distance equations at ``x``, and
+    bounds (K,) on ``max_k |f_k - f_k(x)|`` and ``||J - J(x)||`` against the exact values
+    for the lines of ``Q`` (each coordinate known to ``q_error``)."""
     diff = side_vectors(Q, u, x)
     f, jac = distance_equations(Q, u, d, x, diff)
     # rounding of f_k (diff from |Q| + |x| per coordinate, its square, d_k^2), and the
     # perturbation of f_k by an error of q_error in each coordinate of Q_i and Q_j
-    reach = np.abs(Q).sum(axis=-1) + upper(x)  # (K, 3): a bound on each |B_i| (1-norm)
+    reach = np.abs(Q).sum(axis=-1) + upper(x)  # (K, 3): |Q_i|_1 + |x_i|
     span = reach[..., [0, 1, 2]] + reach[..., [1, 2, 0]]
     f_error = 16 * EPS * (span**2 + d**2) + 4 * upper(diff).sum(axis=-1) * q_error[..., None]
+    # rounding of J's own entries (the module's "Rounding"), and its perturbation by an error
+    # of q_error in Q (each entry 2 (B_i - B_j) . u moves by at most 4 sqrt(3) q_error; two a row)
+    jac_error = JACOBIAN_ROUNDING * EPS * span.max(axis=-1) + 16 * q_error
+    return f, jac, f_error.max(axis=-1), jac_error
+
+
+def bound(x: np.ndarray, f: np.ndarray, jac: np.ndarray, f_error: np.ndarray, jac_error: np.ndarray) -> Bound:
+    """Kantorovich's test at points ``x`` (K, 3) of any system whose Jacobian is ``LIPSCHITZ``-
+    Lipschitz, from its computed ``f`` (K, 3) and ``J`` (K, 3, 3) there, known to within
+    ``f_error`` and ``jac_error`` (K,) (infinity norms).  Every bound is rounded up (the
+    module's "Rounding")."""
     Y = _inverse(jac)
-    eye = np.eye(3)
-    # ||J^-1|| <= ||Y|| / (1 - delta) with delta >= ||I - Y J||, rounding of the product included
-    norm_y = upper(Y).sum(axis=-1).max(axis=-1)
-    norm_j = upper(jac).sum(axis=-1).max(axis=-1)
-    # ... and the perturbation of J by an error of q_error in Q (each entry 2 (B_i - B_j) . u
-    # moves by at most 4 sqrt(3) q_error; two entries a row)
-    delta = upper(eye - Y @ jac).sum(axis=-1).max(axis=-1) + 8 * EPS * norm_y * norm_j + 16 * norm_y * q_error
-    K = norm_y / (1 - delta)
+    norm_y = upper(Y).sum(axis=-1).max(axis=-1) * UP
+    norm_j = upper(jac).sum(axis=-1).max(axis=-1) * UP
+    # ||I - Y J(x)|| <= ||I - Y J|| (computed, its rounding 8 EPS ||Y|| ||J||) + ||Y|| ||J - J(x)||
+    defect = upper(np.eye(3) - Y @ jac).sum(axis=-1).max(axis=-1)
+    delta = (defect + 8 * EPS * norm_y * norm_j + norm_y * jac_error) * UP
+    rest = (1 - delta) * DOWN  # <= 1 - delta
+    K = norm_y / rest * UP  # ||J^-1|| <= ||(Y J)^-1|| ||Y|| <= ||Y|| / (1 - delta)
     step = np.einsum("kij,kj->ki", Y, f)
-    size = upper(step).max(axis=-1)
-    noise = norm_y * (f_error.max(axis=-1) + 4 * EPS * upper(f).max(axis=-1)) / (1 - delta) + 4 * EPS * upper(x).max(
-        axis=-1
-    )
-    beta = (size / (1 - delta) + noise) * (1 + 8 * EPS)
-    h = K * LIPSCHITZ * beta
+    # ||J^-1 f(x)|| <= (||Y f|| + ||Y|| |f - f(x)|) / (1 - delta); 4 EPS ||Y|| |f| the rounding of Y f
+    noise = (norm_y * (f_error + 4 * EPS * upper(f).max(axis=-1)) / rest + 4 * EPS * upper(x).max(axis=-1)) * UP
+    beta = (upper(step).max(axis=-1) / rest + noise) * UP
+    h = K * LIPSCHITZ * beta * UP
     verified = (delta < INVERSE_DEFECT_MAX) & (h <= H_MAX) & np.isfinite(h)
-    root = np.sqrt(np.maximum(1 - 2 * h, 0.0))
-    r_exist = np.where(verified, 2 * beta / (1 + root), np.inf)  # (1 - root) / (K L), without cancellation
-    r_unique = np.where(verified, (1 + root) / (K * LIPSCHITZ), 0.0)
-    return verified, r_exist, r_unique, step, noise
+    root = np.sqrt(np.maximum(1 - 2 * h, 0.0)) * DOWN  # <= sqrt(1 - 2h)
+    r_exist = np.where(verified, 2 * beta / (1 + root) * UP, np.inf)  # (1 - root) / (K L), without cancellation
+    r_unique = np.where(verified, (1 + root) / (K * LIPSCHITZ) * DOWN, 0.0)
+    return Bound(verified, r_exist, r_unique, step, noise, norm_y, delta, K, beta, h)
+
+
+def verify(Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: np.ndarray) -> Bound:
+    """Kantorovich's test at ``x`` (K, 3) for the distance equations of ``Q, u, d``."""
+    return bound(x, *equations_at(Q, u, d, x, q_error))
 
 
 def refine(
@@ -108,7 +187,7 @@ def refine(
     for step in range(1, NEWTON_STEPS + 1):
         if not active.size:
             break
-        a_ok, a_re, a_ru, dx, noise = _test(Q[active], u[active], d[active], x[active], q_error[active])
+        a_ok, a_re, a_ru, dx, noise = verify(Q[active], u[active], d[active], x[active], q_error[active])[:5]
         ok[active], r_exist[active], r_unique[active] = a_ok, a_re, a_ru
         size = upper(dx).max(axis=-1)
         done = (a_ok & (size <= noise)) | ~np.isfinite(size) | (step == NEWTON_STEPS)
@@ -123,13 +202,24 @@ def classify(x: np.ndarray, r_exist: np.ndarray, r_unique: np.ndarray) -> tuple[
     """``(real, decided)`` of verified zeros ``x`` (..., 3): real when ``conj x`` lies in
     the uniqueness ball, not real when ``|Im x| > r_exist``."""
     im = np.abs(x.imag).max(axis=-1)
-    real = 2 * im + r_exist < r_unique
+    real = (2 * im + r_exist) * UP < r_unique
     return real, real | (im > r_exist)
+
+
+def same(x: np.ndarray, r_exist: np.ndarray, y: np.ndarray, r_unique: np.ndarray) -> np.ndarray:
+    """Whether the zero in the existence ball of ``x`` (..., 3) is the one of ``y``: it lies in
+    ``y``'s uniqueness ball (``||x - y|| + r_exist < r_unique``, rounded up)."""
+    return (upper(x - y).max(axis=-1) + r_exist) * UP < r_unique
+
+
+def disjoint(x: np.ndarray, r_x: np.ndarray, y: np.ndarray, r_y: np.ndarray) -> np.ndarray:
+    """Whether the existence balls of ``x`` and ``y`` (..., 3) are disjoint: ``||x - y||``
+    (rounded down) exceeds the sum of the radii (rounded up)."""
+    return lower(x - y).max(axis=-1) * DOWN > (r_x + r_y) * UP
 
 
 def distinct(x: np.ndarray, r_exist: np.ndarray) -> np.ndarray:
     """Rows (N, M) of zeros ``x`` (N, M, 3) whose existence balls are pairwise disjoint."""
-    gap = lower(x[:, :, None, :] - x[:, None, :, :]).max(axis=-1)
-    apart = gap > r_exist[:, :, None] + r_exist[:, None, :]
+    apart = disjoint(x[:, :, None, :], r_exist[:, :, None], x[:, None, :, :], r_exist[:, None, :])
     apart |= np.eye(x.shape[1], dtype=bool)
     return apart.all(axis=(1, 2))
