@@ -440,7 +440,7 @@ static double imag_size(const double complex *x) { return maxp(fabs(cimag(x[0]))
 static int classify(const Zero *z)
 {
     double im = imag_size(z->x);
-    if ((2 * im + z->r_exist) * UP < z->r_unique) return 1;
+    if (2 * im + z->r_exist < z->r_unique) return 1;  /* one rounded sum: no margin (engine.kantorovich.classify) */
     return im > z->r_exist ? 0 : -1;
 }
 
@@ -478,7 +478,7 @@ static int same(const Zero *a, const Zero *b) { return (gap_hi(a->x, b->x) + a->
 /* engine.kantorovich.disjoint: the existence balls of a and b are disjoint */
 static int disjoint(const Zero *a, const Zero *b)
 {
-    return gap_lo(a->x, b->x) * DOWN > (a->r_exist + b->r_exist) * UP;
+    return gap_lo(a->x, b->x) * DOWN > a->r_exist + b->r_exist;
 }
 
 static int distinct_all(const Zero *z, int n)

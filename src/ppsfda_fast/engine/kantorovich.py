@@ -55,8 +55,11 @@ Numerical Algorithms*, Lemma 3.1; no underflow: the problem is of unit size).
   ``delta`` 6 (the row sums of ``I - Y J``, then three sums, the terms' products); ``1 -
   delta`` 1; ``K`` 1; ``noise`` 6; ``beta`` 3; ``h = K L beta`` 2; ``sqrt(1 - 2h)`` 2 (a
   difference, then a square root, which halves a relative error); ``r_exist`` 2;
-  ``r_unique`` 3; the realness test, a zero's being another's (:func:`same`) and the
-  disjointness of two balls (:func:`disjoint`: the gap rounded down) 1 or 2 each.
+  ``r_unique`` 3; a zero's being another's (:func:`same`) 3 (a difference, ``|Re| + |Im|``,
+  a sum), the gap between two balls (:func:`disjoint`, rounded down) 1.  Rounding is
+  monotone, so one rounded sum compared with a float needs no margin (``a + b >= c`` implies
+  ``fl(a + b) >= c``): the realness test's ``2 |Im x| + r_exist`` (``|Im x|`` is exact) and
+  the sum of two radii.
 """
 
 from __future__ import annotations
@@ -201,8 +204,8 @@ def refine(
 def classify(x: np.ndarray, r_exist: np.ndarray, r_unique: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(real, decided)`` of verified zeros ``x`` (..., 3): real when ``conj x`` lies in
     the uniqueness ball, not real when ``|Im x| > r_exist``."""
-    im = np.abs(x.imag).max(axis=-1)
-    real = (2 * im + r_exist) * UP < r_unique
+    im = np.abs(x.imag).max(axis=-1)  # exact, as 2 im: one rounded sum against a float needs no margin
+    real = 2 * im + r_exist < r_unique  # (rounding is monotone: a + b >= c implies fl(a + b) >= c)
     return real, real | (im > r_exist)
 
 
@@ -215,7 +218,7 @@ def same(x: np.ndarray, r_exist: np.ndarray, y: np.ndarray, r_unique: np.ndarray
 def disjoint(x: np.ndarray, r_x: np.ndarray, y: np.ndarray, r_y: np.ndarray) -> np.ndarray:
     """Whether the existence balls of ``x`` and ``y`` (..., 3) are disjoint: ``||x - y||``
     (rounded down) exceeds the sum of the radii (rounded up)."""
-    return lower(x - y).max(axis=-1) * DOWN > (r_x + r_y) * UP
+    return lower(x - y).max(axis=-1) * DOWN > r_x + r_y  # the sum needs no margin (see classify)
 
 
 def distinct(x: np.ndarray, r_exist: np.ndarray) -> np.ndarray:
