@@ -372,23 +372,32 @@ static void kantorovich_bound(Zero *z, const double complex *f, double complex j
     z->r_unique = (1 + root) / (K * PPSFDA_LIPSCHITZ) * DOWN;
 }
 
-/* engine.kantorovich.equations_at + bound at z->x from f, J and Y = J^-1 there; returns the
- * part of beta that is rounding (inf when the test cannot be made) */
-static double kantorovich(const Problem *pr, Zero *z, const double complex *f, double complex jac[3][3],
-                          double complex diff[3][3], double complex Y[3][3])
+/* engine.kantorovich.equations_at: bounds on max_k |f_k - f_k(x)| and ||J - J(x)|| of the
+ * computed f and J at x (side vectors diff) against the exact ones of the lines, Q known to pr->qerr */
+static void equation_errors(const Problem *pr, const double complex *x, double complex diff[3][3], double *ferr,
+                            double *jerr)
 {
-    double reach[3], ferr = 0.0, span_max = 0.0;
-    for (int i = 0; i < 3; ++i)
-        reach[i] = fabs(pr->Q[i][0]) + fabs(pr->Q[i][1]) + fabs(pr->Q[i][2]) + abs_hi(z->x[i]);
+    double reach[3], span_max = 0.0;
+    *ferr = 0.0;
+    for (int i = 0; i < 3; ++i) reach[i] = fabs(pr->Q[i][0]) + fabs(pr->Q[i][1]) + fabs(pr->Q[i][2]) + abs_hi(x[i]);
     for (int k = 0; k < 3; ++k) {
         double span = reach[SIDE_I[k]] + reach[SIDE_J[k]];
         double l1 = abs_hi(diff[k][0]) + abs_hi(diff[k][1]) + abs_hi(diff[k][2]);
-        ferr = maxp(ferr, 16 * EPS * (span * span + pr->dq[k] * pr->dq[k]) + 4 * l1 * pr->qerr);
+        *ferr = maxp(*ferr, 16 * EPS * (span * span + pr->dq[k] * pr->dq[k]) + 4 * l1 * pr->qerr);
         span_max = maxp(span_max, span);
     }
     /* rounding of J's own entries, and its perturbation by the error of Q */
-    double jerr = PPSFDA_JACOBIAN_ROUNDING * EPS * span_max + 16 * pr->qerr;
+    *jerr = PPSFDA_JACOBIAN_ROUNDING * EPS * span_max + 16 * pr->qerr;
+}
+
+/* engine.kantorovich.verify at z->x from f, J and Y = J^-1 there; returns the part of beta
+ * that is rounding (inf when the test cannot be made) */
+static double kantorovich(const Problem *pr, Zero *z, const double complex *f, double complex jac[3][3],
+                          double complex diff[3][3], double complex Y[3][3])
+{
+    double ferr, jerr;
     Bound b;
+    equation_errors(pr, z->x, diff, &ferr, &jerr);
     kantorovich_bound(z, f, jac, Y, ferr, jerr, &b);
     return b.delta < PPSFDA_INVERSE_DEFECT_MAX ? b.noise : INFINITY;
 }
@@ -478,7 +487,7 @@ static int same(const Zero *a, const Zero *b) { return (gap_hi(a->x, b->x) + a->
 /* engine.kantorovich.disjoint: the existence balls of a and b are disjoint */
 static int disjoint(const Zero *a, const Zero *b)
 {
-    return gap_lo(a->x, b->x) * DOWN > a->r_exist + b->r_exist;
+    return gap_lo(a->x, b->x) > a->r_exist + b->r_exist;  /* one rounding a side: no margin */
 }
 
 static int distinct_all(const Zero *z, int n)

@@ -316,21 +316,37 @@ def test_the_computed_jacobian_rounding_is_in_the_bound(engine):
     check_jacobian_rounding(engine)
 
 
-def check_comparisons_at_the_edge(engine, cases: int = 200) -> None:
-    """The comparisons of radii and gaps at the edge of rounding: radii made by rounding the
-    gap they must beat.  A verdict that one ball lies in another or that two balls are apart
-    must hold exactly (fractions): the computed gap is rounded."""
+def check_comparisons_at_the_edge(engine, cases: int = 1000) -> None:
+    """Whether one zero is another's, at the edge of rounding: the uniqueness radius is the
+    float just above ``||x - y|| + r_exist`` computed without a margin (three roundings: the
+    differences, ``|Re| + |Im|``, the sum; without the margin about 1 case in 130 is a false
+    "same").  A verdict "the same zero" must hold exactly (fractions); and two balls the
+    exact gap keeps apart are found apart."""
     rng = np.random.default_rng(3)
     for _ in range(cases):
-        xa, xb = rng.uniform(-2, 2, 3).astype(complex), rng.uniform(-2, 2, 3).astype(complex)
-        gap = max(abs(Fraction(float(p)) - Fraction(float(q))) for p, q in zip(xa.real, xb.real))
-        r_a = float(rng.uniform(0, float(gap)))
-        r_b = float(gap) - r_a  # rounded: r_a + r_b is gap to within an ulp, either side
-        if engine.disjoint(xa, r_a, xb, r_b):
-            assert gap > Fraction(r_a) + Fraction(r_b)
-        r_u = float(gap) + r_a
+        xa = rng.uniform(-1e-3, 1e-3, 3) + 1j * rng.uniform(-1e-3, 1e-3, 3)
+        xb = rng.uniform(-1e-3, 1e-3, 3) + 1j * rng.uniform(-1e-3, 1e-3, 3)  # inexact differences
+        r_a = float(rng.uniform(0, 1e-9))
+        computed = float(kantorovich.upper(xa - xb).max()) + r_a
+        r_u = float(np.nextafter(computed, np.inf))
+        exact = max(
+            abs(Fraction(float(p.real)) - Fraction(float(q.real)))
+            + abs(Fraction(float(p.imag)) - Fraction(float(q.imag)))
+            for p, q in zip(xa, xb)
+        )
         if engine.same(xa, r_a, xb, r_u):
-            assert gap + Fraction(r_a) < Fraction(r_u)
+            assert exact + Fraction(r_a) < Fraction(r_u)
+        # disjoint by the exact largest |Re| or |Im| of the differences: the test must see it
+        lo = max(
+            max(
+                abs(Fraction(float(p.real)) - Fraction(float(q.real))),
+                abs(Fraction(float(p.imag)) - Fraction(float(q.imag))),
+            )
+            for p, q in zip(xa, xb)
+        )
+        r_b = float(lo / 3)
+        if lo > Fraction(r_b) * 2 * (1 + Fraction(1, 10**9)):
+            assert engine.disjoint(xa, r_b, xb, r_b)
 
 
 @pytest.mark.parametrize("engine", engines(), ids=lambda e: e.name)
