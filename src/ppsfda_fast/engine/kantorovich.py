@@ -56,10 +56,11 @@ Numerical Algorithms*, Lemma 3.1; no underflow: the problem is of unit size).
   delta`` 1; ``K`` 1; ``noise`` 6; ``beta`` 3; ``h = K L beta`` 2; ``sqrt(1 - 2h)`` 2 (a
   difference, then a square root, which halves a relative error); ``r_exist`` 2;
   ``r_unique`` 3; a zero's being another's (:func:`same`) 3 (a difference, ``|Re| + |Im|``,
-  a sum), the gap between two balls (:func:`disjoint`, rounded down) 1.  Rounding is
-  monotone, so one rounded sum compared with a float needs no margin (``a + b >= c`` implies
-  ``fl(a + b) >= c``): the realness test's ``2 |Im x| + r_exist`` (``|Im x|`` is exact) and
-  the sum of two radii.
+  a sum).  Rounding is monotone (``a <= b`` implies ``fl(a) <= fl(b)``), so a comparison of
+  two values each rounded once from its exact value needs no margin: the realness test's
+  ``2 |Im x| + r_exist < r_unique`` (``|Im x|`` is exact), and :func:`disjoint`'s gap (the
+  largest of correctly rounded differences, one rounding of the exact largest) against the
+  sum of two radii.
 """
 
 from __future__ import annotations
@@ -204,8 +205,8 @@ def refine(
 def classify(x: np.ndarray, r_exist: np.ndarray, r_unique: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(real, decided)`` of verified zeros ``x`` (..., 3): real when ``conj x`` lies in
     the uniqueness ball, not real when ``|Im x| > r_exist``."""
-    im = np.abs(x.imag).max(axis=-1)  # exact, as 2 im: one rounded sum against a float needs no margin
-    real = 2 * im + r_exist < r_unique  # (rounding is monotone: a + b >= c implies fl(a + b) >= c)
+    im = np.abs(x.imag).max(axis=-1)
+    real = 2 * im + r_exist < r_unique  # one rounding against a float: no margin (the module's "Rounding")
     return real, real | (im > r_exist)
 
 
@@ -217,8 +218,8 @@ def same(x: np.ndarray, r_exist: np.ndarray, y: np.ndarray, r_unique: np.ndarray
 
 def disjoint(x: np.ndarray, r_x: np.ndarray, y: np.ndarray, r_y: np.ndarray) -> np.ndarray:
     """Whether the existence balls of ``x`` and ``y`` (..., 3) are disjoint: ``||x - y||``
-    (rounded down) exceeds the sum of the radii (rounded up)."""
-    return lower(x - y).max(axis=-1) * DOWN > r_x + r_y  # the sum needs no margin (see classify)
+    (bounded below by the largest ``|Re|`` or ``|Im|``) exceeds the sum of the radii."""
+    return lower(x - y).max(axis=-1) > r_x + r_y  # each side one rounding of its exact value: no margin
 
 
 def distinct(x: np.ndarray, r_exist: np.ndarray) -> np.ndarray:
