@@ -22,7 +22,7 @@ from tests.runtime import test_proof_audit as audit
 ROOT = Path(__file__).resolve().parents[2]
 GCC = shutil.which("gcc")
 pytestmark = pytest.mark.skipif(GCC is None, reason="gcc is not installed")
-DEGREE = 8
+DEGREE = audit.DEGREE
 
 HARNESS = r"""
 #include "ppsfda.c"

@@ -208,7 +208,7 @@ def check_collect(engine) -> None:
     main = [*range(6), 7, 8]
     assert engine.collect(x[main], np.ones(8, bool), r_exist[main], r_unique[main]) is None
     control = [*range(7), 7, 9]
-    assert engine.collect(x[control], np.ones(9, bool), r_exist[control], r_unique[control]) == list(range(8))
+    assert engine.collect(x[control], np.ones(9, bool), r_exist[control], r_unique[control]) == list(range(DEGREE))
 
 
 @pytest.mark.parametrize("engine", engines(), ids=lambda e: e.name)
