@@ -225,4 +225,5 @@ def disjoint(x: np.ndarray, r_x: np.ndarray, y: np.ndarray, r_y: np.ndarray) -> 
 def distinct(x: np.ndarray, r_exist: np.ndarray) -> np.ndarray:
     """Rows (N, M) of zeros ``x`` (N, M, 3) whose existence balls are pairwise disjoint."""
     apart = disjoint(x[:, :, None, :], r_exist[:, :, None], x[:, None, :, :], r_exist[:, None, :])
-    return np.asarray(apart | np.eye(x.shape[1], dtype=bool)).all(axis=(1, 2))
+    apart = apart | np.eye(x.shape[1], dtype=bool)
+    return np.all(apart, axis=(1, 2))
