@@ -10,7 +10,10 @@ For a candidate ``x`` with ``K >= ||J(x)^-1||`` and ``beta >= ||J(x)^-1 f(x)||``
 ``J`` (each row of ``J`` holds ``2 (B_i - B_j) . u_i`` and ``-2 (B_i - B_j) . u_j``, whose
 derivatives are bounded by ``4 (1 + |u_i . u_j|) <= 8``): if ``h = K L beta <= 1/2`` the
 equations have a zero within ``r_exist = (1 - sqrt(1 - 2h)) / (K L)`` of ``x``, and no
-other zero within ``r_unique = (1 + sqrt(1 - 2h)) / (K L)``.
+other zero within ``r_unique = (1 + sqrt(1 - 2h)) / (K L)`` (Kantorovich's theorem; Ortega
+and Rheinboldt, *Iterative Solution of Nonlinear Equations in Several Variables*, 12.6).
+It holds with any upper bounds ``K``, ``beta`` and ``h >= K L beta``: the test below
+computes such bounds, rounding included ("Rounding").
 
 From these balls a row is decided without tolerances:
 
