@@ -60,7 +60,7 @@ def _with_extras(part: BatchResult, mech: Mechanism, extras: tuple[str, ...]) ->
         more["rotation"], more["position"] = platform_frames(part.B)
     kinematic = [e for e in extras if e not in _FRAMES]
     if kinematic:
-        kin = jacobians(mech, part.B)
+        kin = jacobians(mech, part.B, part.singular[:, None])
         more |= {
             "jacobian_passive": kin.passive,
             "jacobian_inputs": kin.inputs,

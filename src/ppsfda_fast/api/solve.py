@@ -71,7 +71,7 @@ class Solution:
         (:func:`ppsfda_fast.model.kinematics.jacobians`), computed when first asked for."""
         if self.mechanism is None:
             raise ValueError("jacobians: the solution does not hold its mechanism")
-        return jacobians(self.mechanism, np.array([p.B for p in self.poses]).reshape(-1, 3, 3))
+        return jacobians(self.mechanism, np.array([p.B for p in self.poses]).reshape(-1, 3, 3), self.singular)
 
 
 _POSE_FIELDS = ("roots", "real", "t", "l", "B", "rotation", "position", "residual", "residual_raw")
@@ -149,7 +149,10 @@ def solve(mech: Mechanism, inputs: np.ndarray | None = None, method: str = "auto
         for k, s in enumerate(real)
     ]
     if modes.singular[0]:
-        notes.append("two assembly modes coincide: the machine is at a singular configuration")
+        notes.append(
+            "two assembly modes coincide: the machine is at a singular configuration "
+            "(there sigma_min is 0, the condition infinite and the velocity map undefined: NaN)"
+        )
     if modes.certified[0]:
         notes.append("every real mode proved by the exact path (python-flint: the exact octic, Krawczyk's test)")
     elif modes.undecided[0]:

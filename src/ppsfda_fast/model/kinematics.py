@@ -51,24 +51,39 @@ def _rows(e: np.ndarray, axes: np.ndarray) -> np.ndarray:
     return jac
 
 
-def jacobians(mech: Mechanism, B: np.ndarray) -> Jacobians:
-    """The Jacobians of the poses ``B`` (..., 3, 3) (rows ``B1, B2, B3``) of ``mech``."""
+#: a pose of a row proved singular whose computed ``sigma_min / sigma_max`` is at most this is
+#: the multiple mode: a double root's pose is known in floats to about ``sqrt(eps)`` only
+SINGULAR_POSE_RTOL = 2.0**-26
+
+
+def jacobians(mech: Mechanism, B: np.ndarray, singular: np.ndarray | None = None) -> Jacobians:
+    """The Jacobians of the poses ``B`` (..., 3, 3) (rows ``B1, B2, B3``) of ``mech``.
+
+    Everything comes from the singular values of ``Jq`` (never its inverse, which does not
+    exist at a singular pose): the velocity map is ``-V diag(1 / sigma) U^T Jx``, NaN where
+    ``Jq`` is singular to rounding (``sigma_min <= eps sigma_max``).  ``singular`` (broadcast
+    to ``B.shape[:-2]``) marks the poses of rows with a mode proved to be a multiple
+    solution: there the pose whose ``Jq`` is singular to :data:`SINGULAR_POSE_RTOL` is that
+    mode, with ``sigma_min = 0``, ``condition = inf`` and a NaN velocity."""
     w, z = mech.axes()
     moving, fixed = (w, z) if mech.actuated == "l" else (z, w)
     B = np.asarray(B, dtype=float)
     e = np.stack([B[..., i, :] - B[..., j, :] for i, j in SIDES], axis=-2)
     jq, jx = _rows(e, fixed), _rows(e, moving)
-    finite = np.isfinite(jq).all(axis=(-2, -1))
-    safe = np.where(finite[..., None, None], jq, np.eye(3))
-    sigma = np.linalg.svd(safe, compute_uv=False)
-    sigma_min = np.where(finite, sigma[..., -1], np.nan)
+    finite = np.isfinite(jq).all(axis=(-2, -1)) & np.isfinite(jx).all(axis=(-2, -1))
+    left, sigma, right = np.linalg.svd(np.where(finite[..., None, None], jq, np.eye(3)))
+    top, low = sigma[..., 0], sigma[..., -1]
+    proved = np.zeros(finite.shape, dtype=bool) if singular is None else np.broadcast_to(singular, finite.shape)
+    at_fold = finite & proved & (low <= SINGULAR_POSE_RTOL * top)
+    low = np.where(at_fold, 0.0, low)
+    invertible = finite & (low > np.finfo(float).eps * top)
     with np.errstate(divide="ignore", invalid="ignore"):
-        condition = np.where(finite, sigma[..., 0] / sigma[..., -1], np.nan)
-        solvable = finite & (sigma[..., -1] > 0)
-        velocity = np.full(jq.shape, np.nan)
-        if solvable.any():
-            velocity[solvable] = -np.linalg.solve(jq[solvable], jx[solvable])
-    return Jacobians(passive=jq, inputs=jx, velocity=velocity, sigma_min=sigma_min, condition=condition)
+        condition = np.where(finite, top / low, np.nan)
+        scaled = np.swapaxes(left, -1, -2) @ np.where(finite[..., None, None], jx, 0.0) / sigma[..., :, None]
+        velocity = np.where(invertible[..., None, None], -(np.swapaxes(right, -1, -2) @ scaled), np.nan)
+    return Jacobians(
+        passive=jq, inputs=jx, velocity=velocity, sigma_min=np.where(finite, low, np.nan), condition=condition
+    )
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
