@@ -671,14 +671,25 @@ void ppsfda_solve_rows(size_t n, const double *P, const double *u, const double 
     }
 }
 
+/* v / |v|, v first divided by its largest entry: no square underflows or overflows at any
+ * length scale (the same operations as kinematics._unit, so the same bits) */
+static void unit3(double v[3])
+{
+    double top = maxp(fabs(v[0]), maxp(fabs(v[1]), fabs(v[2])));
+    for (int c = 0; c < 3; ++c) v[c] /= top;
+    double norm = sqrt(dot3(v, v));
+    for (int c = 0; c < 3; ++c) v[c] /= norm;
+}
+
 /* the platform frame on B (rows B1, B2, B3): axes as the columns of R, origin B1 */
 static void platform_frame(const double B[3][3], double R[3][3], double origin[3])
 {
     double x[3], e[3], z[3], y[3];
     for (int c = 0; c < 3; ++c) { x[c] = B[1][c] - B[0][c]; e[c] = B[2][c] - B[0][c]; origin[c] = B[0][c]; }
+    unit3(x);
+    unit3(e);
     z[0] = x[1] * e[2] - x[2] * e[1]; z[1] = x[2] * e[0] - x[0] * e[2]; z[2] = x[0] * e[1] - x[1] * e[0];
-    double nx = sqrt(dot3(x, x)), nz = sqrt(dot3(z, z));
-    for (int c = 0; c < 3; ++c) { x[c] /= nx; z[c] /= nz; }
+    unit3(z);
     y[0] = z[1] * x[2] - z[2] * x[1]; y[1] = z[2] * x[0] - z[0] * x[2]; y[2] = z[0] * x[1] - z[1] * x[0];
     for (int r = 0; r < 3; ++r) { R[r][0] = x[r]; R[r][1] = y[r]; R[r][2] = z[r]; }
 }

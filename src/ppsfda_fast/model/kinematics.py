@@ -93,11 +93,17 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
+def _unit(v: np.ndarray) -> np.ndarray:
+    """``v / |v|`` over the last axis, ``v`` first divided by its largest entry: no square
+    underflows or overflows at any length scale (NaN for a zero vector)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = v / np.max(np.abs(v), axis=-1, keepdims=True)
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
 def platform_frames(B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rotations (axes as columns, (..., 3, 3)) and positions (..., 3) of the platform
-    frames on ``B1, B2, B3`` (rows of ``B``, (..., 3, 3))."""
-    x = B[..., 1, :] - B[..., 0, :]
-    z = cross(x, B[..., 2, :] - B[..., 0, :])
-    x = x / np.linalg.norm(x, axis=-1, keepdims=True)
-    z = z / np.linalg.norm(z, axis=-1, keepdims=True)
+    frames on ``B1, B2, B3`` (rows of ``B``, (..., 3, 3)); the same at every length scale."""
+    x = _unit(B[..., 1, :] - B[..., 0, :])
+    z = _unit(cross(x, _unit(B[..., 2, :] - B[..., 0, :])))
     return np.stack([x, cross(z, x), z], axis=-1), B[..., 0, :].copy()
