@@ -59,9 +59,13 @@ class Mechanism:
 
     def __post_init__(self) -> None:
         """Validated as a file is: three base points, three non-zero axes (normalised), a
-        proper triangle of sides, three angles, and ``X`` (if given) perpendicular to ``Z``."""
+        proper triangle of sides, three angles, ``X`` (if given) perpendicular to ``Z``, a
+        string name and a short length unit.  Every array is then read-only: a validated
+        mechanism cannot be changed behind its checks."""
         if self.actuated not in ACTUATED:
             raise MechanismError(f"actuated: must be 'l' or 't', got {shown(self.actuated)}")
+        _label(self.name)
+        _length_unit(self.length_unit)
         object.__setattr__(self, "A", _matrix(self.A, "A"))
         object.__setattr__(self, "Z", _unit_rows(_matrix(self.Z, "Z"), "Z"))
         object.__setattr__(self, "gamma", _vector(self.gamma, "gamma", positive=False))
@@ -75,13 +79,16 @@ class Mechanism:
         object.__setattr__(self, "frames", limb_frames(self.Z, self.X))
         x, y, z = self.frames[:, 0], self.frames[:, 1], self.frames[:, 2]
         w = np.cos(self.gamma)[:, None] * x + np.sin(self.gamma)[:, None] * y
-        object.__setattr__(self, "_axes", (w, z))
+        object.__setattr__(self, "_axes", (_read_only(w), _read_only(z.copy())))
+        for key in ("A", "Z", "gamma", "d", "inputs", "X", "frames"):
+            if getattr(self, key) is not None:
+                _read_only(getattr(self, key))
 
     def with_inputs(self, values: Any) -> Mechanism:
         """The same design with the actuated joints at ``values`` (validated).  A copy,
         not a new mechanism: the limb frames, which depend on the design only, are kept."""
         moved = copy.copy(self)
-        object.__setattr__(moved, "inputs", _vector(values, self.actuated, positive=False))
+        object.__setattr__(moved, "inputs", _read_only(_vector(values, self.actuated, positive=False)))
         return moved
 
     def lines(self, inputs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -112,6 +119,33 @@ class Mechanism:
             raise MechanismError(f"{self.actuated}: no inputs given")
         inputs = np.broadcast_to(given, np.shape(passive))
         return (passive, inputs) if self.actuated == "l" else (inputs, passive)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """``array``, made read-only in place."""
+    array.setflags(write=False)
+    return array
+
+
+#: the longest mechanism name (a file name's stem) and length unit accepted
+NAME_MAX, LENGTH_UNIT_MAX = 255, 16
+
+
+def _label(value: Any) -> str:
+    """The mechanism's ``name``: a string of at most :data:`NAME_MAX` characters."""
+    if not isinstance(value, str) or len(value) > NAME_MAX:
+        raise MechanismError(f"name: expected a string of at most {NAME_MAX} characters, got {shown(value)}")
+    return value
+
+
+def _length_unit(value: Any) -> str:
+    """The ``length_unit`` label: a string of one line and at most :data:`LENGTH_UNIT_MAX` characters."""
+    if not isinstance(value, str) or len(value) > LENGTH_UNIT_MAX or "\n" in value:
+        raise MechanismError(
+            f'length_unit: expected a name such as "mm", one line of at most {LENGTH_UNIT_MAX} characters, '
+            f"got {shown(value)}"
+        )
+    return value
 
 
 def _number(value: Any, name: str) -> float:
@@ -216,12 +250,8 @@ def mechanism_from_dict(data: dict[str, Any], name: str = "mechanism") -> Mechan
     idle = "t" if actuated == "l" else "l"
     if idle in data:
         raise MechanismError(f'{idle}: given, but the actuated joints are {actuated} (set actuated = "{idle}")')
-    label = data.get("name", name)
-    if not isinstance(label, str):
-        raise MechanismError(f"name: expected a string, got {shown(label)}")
-    length_unit = data.get("length_unit", "")
-    if not isinstance(length_unit, str) or len(length_unit) > 16 or "\n" in length_unit:
-        raise MechanismError(f'length_unit: expected a short name such as "mm", got {shown(length_unit)}')
+    label = _label(data.get("name", name))
+    length_unit = _length_unit(data.get("length_unit", ""))
     mech = Mechanism(
         A=_matrix(data["A"], "A"),
         Z=_matrix(data["Z"], "Z"),
