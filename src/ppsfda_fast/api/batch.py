@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -11,7 +11,7 @@ import numpy as np
 from ppsfda_fast.engine import cga_path, compiled
 from ppsfda_fast.engine.choice import ModeFinder, engine_in_use, mode_finder, threads_in_use
 from ppsfda_fast.engine.modes import find_modes
-from ppsfda_fast.errors import InputError
+from ppsfda_fast.errors import InputError, PpsfdaError, shown
 from ppsfda_fast.generated.contracts import ROW_DEGENERATE, ROW_EXACT
 from ppsfda_fast.model.kinematics import jacobians, platform_frames
 from ppsfda_fast.model.mechanism import Mechanism
@@ -135,6 +135,34 @@ def _compiled_part(
     return part
 
 
+def _extra_names(extras: str | Sequence[str]) -> tuple[str, ...]:
+    """The :data:`EXTRA_FIELDS` asked for: names, or one string of comma-separated names
+    (as ``fields`` is read), never a string taken letter by letter; unknown names are refused."""
+    if isinstance(extras, str):
+        names: list[Any] = [n.strip() for n in extras.split(",") if n.strip()]
+    elif isinstance(extras, Sequence | np.ndarray):
+        names = list(extras)
+    else:
+        raise InputError(f"extras: expected field names, got {shown(extras)}")
+    unknown = [e for e in names if not isinstance(e, str) or e not in EXTRA_FIELDS]
+    if unknown:
+        raise InputError(f"extras: unknown field {shown(unknown[0])}; choose from {', '.join(EXTRA_FIELDS)}")
+    return tuple(names)
+
+
+def _rows_of(inputs: Any) -> np.ndarray:
+    """``inputs`` as rows of 3 finite values (:func:`as_inputs`); ragged rows too are refused
+    in one line, not by NumPy's own error."""
+    try:
+        return as_inputs(inputs)
+    except PpsfdaError:
+        raise
+    except (ValueError, TypeError) as exc:
+        raise InputError(
+            f"inputs: expected N rows of 3 numbers, got rows that do not make one array ({type(exc).__name__})"
+        ) from None
+
+
 def iter_batch(
     mech: Mechanism,
     inputs: np.ndarray,
@@ -142,18 +170,16 @@ def iter_batch(
     engine: str = "auto",
     chunk: int = CHUNK,
     threads: int | None = None,
-    extras: tuple[str, ...] = (),
+    extras: str | Sequence[str] = (),
 ) -> Iterator[tuple[slice, BatchResult]]:
     """Solve ``inputs`` (N, 3) chunk by chunk, yielding ``(rows, result of those rows)``.
     The compiled engine splits each chunk over ``threads`` (default: every core); the
     result does not depend on ``threads`` or ``chunk``.  ``extras``: the
     :data:`EXTRA_FIELDS` to compute as well."""
-    inputs = as_inputs(inputs)
+    inputs = _rows_of(inputs)
     if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
-        raise InputError(f"chunk: must be a whole number of at least 1, got {chunk!r}")
-    unknown = [e for e in extras if e not in EXTRA_FIELDS]
-    if unknown:
-        raise InputError(f"extras: unknown field {unknown[0]!r}; choose from {', '.join(EXTRA_FIELDS)}")
+        raise InputError(f"chunk: must be a whole number of at least 1, got {shown(chunk)}")
+    extras = _extra_names(extras)
     in_use = engine_in_use(engine)
     n_threads = threads_in_use(threads)
     finder = mode_finder(engine)
@@ -176,14 +202,15 @@ def solve_batch(
     chunk: int = CHUNK,
     progress: Callable[[int], None] | None = None,
     threads: int | None = None,
-    extras: tuple[str, ...] = (),
+    extras: str | Sequence[str] = (),
 ) -> BatchResult:
     """All roots and real modes for each row of ``inputs`` (N, 3): the actuated ``l_i``
     (or ``t_i``).  ``engine``: ``"compiled"`` (the C extension), ``"numpy"``, or
     ``"auto"`` (compiled when it is built).  ``progress`` is called with the number
     of rows done after each chunk.  ``threads``: the compiled engine's threads (default:
     every core); results are the same for any number.  ``extras``: the
-    :data:`EXTRA_FIELDS` to compute as well (platform frames, Jacobians)."""
+    :data:`EXTRA_FIELDS` to compute as well (platform frames, Jacobians): names, or one
+    string of comma-separated names.  Malformed inputs raise :class:`InputError`."""
     parts = []
     for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras):
         parts.append(part)
