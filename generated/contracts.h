@@ -19,6 +19,9 @@
 /* iterations of the compiled Aberth-Ehrlich root finder before the row goes to the exact path */
 #define PPSFDA_ABERTH_MAX_ITER 500
 
+/* rows a batch solves between two looks at its stop flag (an interrupt is seen within one such block) */
+#define PPSFDA_STOP_ROWS 64
+
 /* Tikhonov weight pulling the point nearest the three lines towards their points' centroid */
 #define PPSFDA_CENTROID_WEIGHT 1e-10
 
@@ -56,6 +59,13 @@ enum ppsfda_row {
     PPSFDA_ROW_EXACT = 1, /* floating point could not decide: the row needs the exact path */
     PPSFDA_ROW_NOT_FINITE = 2, /* the octic's coefficients are not finite */
     PPSFDA_ROW_PARALLEL = 3 /* all three axes are parallel to rounding */
+};
+
+/* what a call of the C library returns besides a row status (ppsfda.h) */
+enum ppsfda_call {
+    PPSFDA_CALL_DONE = 0, /* every row asked for was solved */
+    PPSFDA_CALL_NULL = -1, /* a pointer that must not be NULL was NULL: nothing was read or written */
+    PPSFDA_CALL_STOPPED = -2 /* the stop flag was raised: only the rows reported done were solved */
 };
 
 /* how a row was decided */

@@ -15,6 +15,9 @@ MAX_THREADS = 256
 #: iterations of the compiled Aberth-Ehrlich root finder before the row goes to the exact path
 ABERTH_MAX_ITER = 500
 
+#: rows a batch solves between two looks at its stop flag (an interrupt is seen within one such block)
+STOP_ROWS = 64
+
 #: Tikhonov weight pulling the point nearest the three lines towards their points' centroid
 CENTROID_WEIGHT = 1e-10
 
@@ -87,6 +90,9 @@ BISECTION_STEPS = 24
 #: relative distance at which two tracked modes are about to merge
 CLOSE_TOL = 1e-06
 
+#: the smallest side d must be at least this (one ulp of 1) times the largest magnitude of A, d and the inputs: a shorter side is below the rounding of the lines' positions, and no float computation resolves the platform (every row would be undecided)
+SIDE_RESOLUTION = 2.220446049250313e-16
+
 #: version of the documents ppsfda writes (solve --json, track, batch .zarr attributes)
 SCHEMA_VERSION = 2
 
@@ -113,6 +119,11 @@ ROW_OK = 0  # decided in floating point, the answer is written
 ROW_EXACT = 1  # floating point could not decide: the row needs the exact path
 ROW_NOT_FINITE = 2  # the octic's coefficients are not finite
 ROW_PARALLEL = 3  # all three axes are parallel to rounding
+
+# what a call of the C library returns besides a row status (ppsfda.h)
+CALL_DONE = 0  # every row asked for was solved
+CALL_NULL = -1  # a pointer that must not be NULL was NULL: nothing was read or written
+CALL_STOPPED = -2  # the stop flag was raised: only the rows reported done were solved
 
 # how a row was decided
 PATH_DIRECT = 0  # one Newton start per root of the octic, all 8 zeros verified

@@ -60,6 +60,12 @@ CONSTANTS: tuple[Constant, ...] = (
         "iterations of the compiled Aberth-Ehrlich root finder before the row goes to the exact path",
         c=True,
     ),
+    Constant(
+        "STOP_ROWS",
+        64,
+        "rows a batch solves between two looks at its stop flag (an interrupt is seen within one such block)",
+        c=True,
+    ),
     # preconditioning (ppsfda_fast.engine.precondition)
     Constant(
         "CENTROID_WEIGHT",
@@ -157,6 +163,13 @@ CONSTANTS: tuple[Constant, ...] = (
         "curve is found to 2^-24 of the edge",
     ),
     Constant("CLOSE_TOL", 1e-6, "relative distance at which two tracked modes are about to merge"),
+    Constant(
+        "SIDE_RESOLUTION",
+        2.0**-52,
+        "the smallest side d must be at least this (one ulp of 1) times the largest magnitude of A, d and the "
+        "inputs: a shorter side is below the rounding of the lines' positions, and no float computation "
+        "resolves the platform (every row would be undecided)",
+    ),
     # outputs
     Constant(
         "SCHEMA_VERSION", 2, "version of the documents ppsfda writes (solve --json, track, batch .zarr attributes)"
@@ -181,6 +194,15 @@ CODES: tuple[Codes, ...] = (
             Code("ROW_EXACT", 1, "floating point could not decide: the row needs the exact path"),
             Code("ROW_NOT_FINITE", 2, "the octic's coefficients are not finite"),
             Code("ROW_PARALLEL", 3, "all three axes are parallel to rounding"),
+        ),
+    ),
+    Codes(
+        "CALL",
+        "what a call of the C library returns besides a row status (ppsfda.h)",
+        (
+            Code("CALL_DONE", 0, "every row asked for was solved"),
+            Code("CALL_NULL", -1, "a pointer that must not be NULL was NULL: nothing was read or written"),
+            Code("CALL_STOPPED", -2, "the stop flag was raised: only the rows reported done were solved"),
         ),
     ),
     Codes(
