@@ -5,11 +5,15 @@
  * (ppsfda_fast/engine/compiled.py) allocates every array; each is checked here
  * through the buffer protocol (C-contiguous, format, item size, ndim and shape;
  * outputs writable), and a mismatch raises ValueError naming the argument.
+ * solve_inputs solves in worker threads while the calling thread watches for
+ * signals: a handler that raises (Ctrl-C) stops the rows within one block of
+ * PPSFDA_STOP_ROWS and the call raises it.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <stdio.h>
 #include <string.h>
+#include <time.h>
 #ifndef _WIN32
 #include <pthread.h>
 #endif
@@ -162,46 +166,109 @@ static PyObject *solve_rows(PyObject *self, PyObject *args)
 }
 
 /* one thread's share of a batch: rows [first, first + count) */
+typedef struct Share Share;
 typedef struct {
+    volatile int stop;  /* raised by the caller's thread on a signal: the shares end at their next block */
+#ifndef _WIN32
+    pthread_mutex_t lock;
+    pthread_cond_t finished;
+    int running;        /* shares not yet finished */
+#endif
+} Batch;
+struct Share {
     const ppsfda_design *design;
     const double *inputs;
     const ppsfda_batch *out;
     size_t first, count;
-} Share;
+    Batch *batch;
+};
 
 static void *solve_share(void *arg)
 {
     const Share *sh = arg;
-    ppsfda_solve_inputs(sh->design, sh->inputs, sh->first, sh->count, sh->out);
+    ppsfda_solve_inputs(sh->design, sh->inputs, sh->first, sh->count, sh->out, &sh->batch->stop, NULL);
+#ifndef _WIN32
+    pthread_mutex_lock(&sh->batch->lock);
+    if (--sh->batch->running == 0) pthread_cond_signal(&sh->batch->finished);
+    pthread_mutex_unlock(&sh->batch->lock);
+#endif
     return NULL;
 }
 
-/* rows split into `threads` contiguous ranges, one thread each (the caller's thread
- * takes the first); a row's result does not depend on the split */
-static void solve_threaded(const ppsfda_design *design, const double *inputs, size_t n, int threads,
-                           const ppsfda_batch *out)
+#ifndef _WIN32
+/* wait, the GIL released, until every share has finished; every SIGNAL_POLL_MS the GIL is
+ * taken to run the Python signal handlers (PyErr_CheckSignals), and when one raises (a
+ * KeyboardInterrupt, the CLI's stop) the shares are stopped at their next block of rows.
+ * Returns 0 with the handler's exception set when stopped, else 1. */
+enum { SIGNAL_POLL_MS = 50 };
+static int wait_for_shares(Batch *batch)
+{
+    int interrupted = 0, left;
+    do {
+        Py_BEGIN_ALLOW_THREADS
+        pthread_mutex_lock(&batch->lock);
+        if (interrupted) {
+            while (batch->running > 0) pthread_cond_wait(&batch->finished, &batch->lock);
+        } else {
+            struct timespec until;
+            clock_gettime(CLOCK_REALTIME, &until);
+            until.tv_nsec += SIGNAL_POLL_MS * 1000000L;
+            if (until.tv_nsec >= 1000000000L) { until.tv_sec += 1; until.tv_nsec -= 1000000000L; }
+            while (batch->running > 0 && pthread_cond_timedwait(&batch->finished, &batch->lock, &until) == 0) {}
+        }
+        left = batch->running;
+        pthread_mutex_unlock(&batch->lock);
+        Py_END_ALLOW_THREADS
+        if (left > 0 && PyErr_CheckSignals() < 0) {  /* the handler's exception stays set */
+            batch->stop = 1;
+            interrupted = 1;
+        }
+    } while (left > 0);
+    return !interrupted;
+}
+#endif
+
+/* rows split into `threads` contiguous ranges, one worker thread each, while this thread
+ * (holding the GIL) watches for signals; a row's result does not depend on the split.
+ * Returns 0 with the Python exception set when a signal handler raised. */
+static int solve_threaded(const ppsfda_design *design, const double *inputs, size_t n, int threads,
+                          const ppsfda_batch *out)
 {
     if (threads < 1) threads = 1;
     if (threads > PPSFDA_MAX_THREADS) threads = PPSFDA_MAX_THREADS;
     if ((size_t)threads > n) threads = n > 0 ? (int)n : 1;
+    Batch batch = {.stop = 0};
     Share shares[PPSFDA_MAX_THREADS];
     size_t at = 0;
     for (int k = 0; k < threads; ++k) {
         size_t count = n / (size_t)threads + ((size_t)k < n % (size_t)threads);
-        shares[k] = (Share){design, inputs, out, at, count};
+        shares[k] = (Share){design, inputs, out, at, count, &batch};
         at += count;
     }
 #ifndef _WIN32
+    pthread_mutex_init(&batch.lock, NULL);
+    pthread_cond_init(&batch.finished, NULL);
+    batch.running = threads;
     pthread_t ids[PPSFDA_MAX_THREADS];
     int started[PPSFDA_MAX_THREADS] = {0};
-    for (int k = 1; k < threads; ++k) started[k] = pthread_create(&ids[k], NULL, solve_share, &shares[k]) == 0;
-    solve_share(&shares[0]);
-    for (int k = 1; k < threads; ++k) {
+    for (int k = 0; k < threads; ++k) started[k] = pthread_create(&ids[k], NULL, solve_share, &shares[k]) == 0;
+    Py_BEGIN_ALLOW_THREADS
+    for (int k = 0; k < threads; ++k)
+        if (!started[k]) solve_share(&shares[k]);  /* no thread to be had: this one does it */
+    Py_END_ALLOW_THREADS
+    int ok = wait_for_shares(&batch);
+    Py_BEGIN_ALLOW_THREADS
+    for (int k = 0; k < threads; ++k)
         if (started[k]) pthread_join(ids[k], NULL);
-        else solve_share(&shares[k]);  /* no thread to be had: this one does it */
-    }
+    Py_END_ALLOW_THREADS
+    pthread_cond_destroy(&batch.finished);
+    pthread_mutex_destroy(&batch.lock);
+    return ok;
 #else
+    Py_BEGIN_ALLOW_THREADS
     for (int k = 0; k < threads; ++k) solve_share(&shares[k]);
+    Py_END_ALLOW_THREADS
+    return 1;
 #endif
 }
 
@@ -248,9 +315,7 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
     if (ok) {
         ppsfda_batch out = {buf[1], buf[2], buf[3], buf[4], buf[5], buf[6], buf[7], buf[8], buf[9], buf[10], buf[11],
                             buf[12]};
-        Py_BEGIN_ALLOW_THREADS
-        solve_threaded(&design, buf[0], (size_t)n, threads, &out);
-        Py_END_ALLOW_THREADS
+        ok = solve_threaded(&design, buf[0], (size_t)n, threads, &out);  /* releases the GIL itself */
     }
     for (int k = 0; k < N_BATCH; ++k)
         if (held[k]) PyBuffer_Release(&view[k]);

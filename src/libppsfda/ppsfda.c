@@ -627,6 +627,7 @@ static int before(const RowResult *r, int a, int b)
 int ppsfda_solve_row(const double P[3][3], const double u[3][3], const double d[3], int cga,
                      ppsfda_row_result *out)
 {
+    if (P == NULL || u == NULL || d == NULL || out == NULL) return PPSFDA_CALL_NULL;
     Problem pr;
     memcpy(pr.P, P, sizeof pr.P);
     memcpy(pr.u, u, sizeof pr.u);
@@ -654,10 +655,13 @@ int ppsfda_solve_row(const double P[3][3], const double u[3][3], const double d[
     return status;
 }
 
-void ppsfda_solve_rows(size_t n, const double *P, const double *u, const double *d, int cga,
-                       double *roots, signed char *real, double *travels, double *residual,
-                       double *residual_raw, int *status, signed char *path)
+int ppsfda_solve_rows(size_t n, const double *P, const double *u, const double *d, int cga,
+                      double *roots, signed char *real, double *travels, double *residual,
+                      double *residual_raw, int *status, signed char *path)
 {
+    if (n > 0 && (P == NULL || u == NULL || d == NULL || roots == NULL || real == NULL || travels == NULL
+                  || residual == NULL || residual_raw == NULL || status == NULL || path == NULL))
+        return PPSFDA_CALL_NULL;
     for (size_t row = 0; row < n; ++row) {
         ppsfda_row_result r;
         status[row] = ppsfda_solve_row((const double (*)[3])(P + 9 * row), (const double (*)[3])(u + 9 * row),
@@ -669,6 +673,7 @@ void ppsfda_solve_rows(size_t n, const double *P, const double *u, const double 
         memcpy(residual + PPSFDA_DEGREE * row, r.residual, sizeof r.residual);
         memcpy(residual_raw + PPSFDA_DEGREE * row, r.residual_raw, sizeof r.residual_raw);
     }
+    return PPSFDA_CALL_DONE;
 }
 
 /* v / |v|, v first divided by its largest entry: no square underflows or overflows at any
@@ -694,12 +699,18 @@ static void platform_frame(const double B[3][3], double R[3][3], double origin[3
     for (int r = 0; r < 3; ++r) { R[r][0] = x[r]; R[r][1] = y[r]; R[r][2] = z[r]; }
 }
 
-void ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
-                         const ppsfda_batch *out)
+int ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
+                        const ppsfda_batch *out, const volatile int *stop, size_t *done)
 {
+    if (done != NULL) *done = 0;
+    if (design == NULL || out == NULL || (count > 0 && inputs == NULL)) return PPSFDA_CALL_NULL;
     const double (*moving)[3] = design->actuated_t ? design->z : design->w;
     const double (*fixed)[3] = design->actuated_t ? design->w : design->z;
     for (size_t row = first; row < first + count; ++row) {
+        if (stop != NULL && (row - first) % PPSFDA_STOP_ROWS == 0 && *stop) {  /* between blocks of rows */
+            if (done != NULL) *done = row - first;
+            return PPSFDA_CALL_STOPPED;
+        }
         const double *x = inputs + 3 * row;
         double P[3][3];
         for (int i = 0; i < 3; ++i)
@@ -738,4 +749,6 @@ void ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size
             }
         }
     }
+    if (done != NULL) *done = count;
+    return PPSFDA_CALL_DONE;
 }

@@ -18,16 +18,20 @@
  * round differently without -fcx-limited-range.
  *
  * Threads: the library has no global or static mutable state and every row is
- * independent.  Both functions are reentrant: calls on distinct rows (e.g.
+ * independent.  Every function is reentrant: calls on distinct rows (e.g.
  * ppsfda_solve_rows on disjoint row ranges, with every pointer offset by the
  * range's first row) may run concurrently.
+ *
+ * Pointers: every pointer argument must not be NULL unless its comment says so.
+ * A NULL one is not dereferenced: the call returns PPSFDA_CALL_NULL (negative, so
+ * never a row status) and reads and writes nothing.
  */
 #ifndef PPSFDA_H
 #define PPSFDA_H
 
 #include <stddef.h>
 
-#include "contracts.h"  /* PPSFDA_DEGREE, the PPSFDA_ROW_* statuses, the PPSFDA_PATH_* codes */
+#include "contracts.h"  /* PPSFDA_DEGREE, the PPSFDA_ROW_* statuses, the PPSFDA_PATH_* and PPSFDA_CALL_* codes */
 
 #ifdef __cplusplus
 extern "C" {
@@ -68,7 +72,8 @@ typedef struct {
  * and the sides d.  cga != 0 uses the CGA octic (generated/cga_octic.h, valid on
  * the paper base only: all A_i = 0, z_i = e_i, cyclic frames, l actuated);
  * cga == 0 the universal octic (any 3-PPS).  Fills *out (entries that are not
- * defined are NaN, real flags 0) and returns its status, a PPSFDA_ROW_*. */
+ * defined are NaN, real flags 0) and returns its status, a PPSFDA_ROW_*.
+ * P, u, d and out must not be NULL (else PPSFDA_CALL_NULL, *out not written). */
 int ppsfda_solve_row(const double P[3][3], const double u[3][3], const double d[3], int cga,
                      ppsfda_row_result *out);
 
@@ -78,10 +83,12 @@ int ppsfda_solve_row(const double P[3][3], const double u[3][3], const double d[
  *            real (n, 8), travels (n, 8, 3), residual (n, 8), residual_raw (n, 8),
  *            status (n) (PPSFDA_ROW_*), path (n) (PPSFDA_PATH_* when OK, else 0).
  * Row r of the outputs is ppsfda_solve_row on row r of the inputs.  The rows are
- * independent: to split them across threads, call it on disjoint ranges. */
-void ppsfda_solve_rows(size_t n, const double *P, const double *u, const double *d, int cga,
-                       double *roots, signed char *real, double *travels, double *residual,
-                       double *residual_raw, int *status, signed char *path);
+ * independent: to split them across threads, call it on disjoint ranges.  When
+ * n > 0 no pointer may be NULL (else PPSFDA_CALL_NULL and nothing is written);
+ * returns PPSFDA_CALL_DONE. */
+int ppsfda_solve_rows(size_t n, const double *P, const double *u, const double *d, int cga,
+                      double *roots, signed char *real, double *travels, double *residual,
+                      double *residual_raw, int *status, signed char *path);
 
 /* One mechanism's design, for solving many inputs (ppsfda_solve_inputs): the base
  * points A[i], the axes w[i] = cos gamma_i x_i + sin gamma_i y_i and z[i] of limb i's
@@ -93,7 +100,8 @@ typedef struct {
 } ppsfda_design;
 
 /* Where ppsfda_solve_inputs writes; every array has a leading row axis n and is
- * C-contiguous.  A NULL pointer is a field that is not wanted: it is not written. */
+ * C-contiguous.  A NULL field is a field that is not wanted: it is not written
+ * (the struct itself must not be NULL). */
 typedef struct {
     double *roots;         /* (n, 8) complex, as 16 doubles per row */
     signed char *real;     /* (n, 8) */
@@ -114,9 +122,16 @@ typedef struct {
  * t_i of each row): the lines B_i = A_i + input_i moving_i + passive_i fixed_i, then
  * ppsfda_solve_row, written at the same rows of *out.  Disjoint ranges may run
  * concurrently (that is how the binding uses threads); the result of a row does not
- * depend on the range it was solved in. */
-void ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
-                         const ppsfda_batch *out);
+ * depend on the range it was solved in.
+ *
+ * design and out must not be NULL, nor inputs when count > 0 (else PPSFDA_CALL_NULL).
+ * stop may be NULL (never stop): otherwise it is read before every block of
+ * PPSFDA_STOP_ROWS rows, and once it is non-zero (set by another thread or a signal
+ * handler) the call returns PPSFDA_CALL_STOPPED without solving the rest.  done may be
+ * NULL: otherwise *done is the number of rows solved from first on (count unless
+ * stopped).  Returns PPSFDA_CALL_DONE when every row was solved. */
+int ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
+                        const ppsfda_batch *out, const volatile int *stop, size_t *done);
 
 #ifdef __cplusplus
 }
