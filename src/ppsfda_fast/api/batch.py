@@ -177,6 +177,7 @@ def iter_batch(
     result does not depend on ``threads`` or ``chunk``.  ``extras``: the
     :data:`EXTRA_FIELDS` to compute as well."""
     inputs = _rows_of(inputs)
+    mech.check_resolution(inputs, "inputs")  # before the work: such rows would all be undecided
     if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
         raise InputError(f"chunk: must be a whole number of at least 1, got {shown(chunk)}")
     extras = _extra_names(extras)

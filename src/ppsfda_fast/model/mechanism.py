@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from ppsfda_fast.errors import MechanismError, cut, shown
-from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, X_PERPENDICULAR_TOL
+from ppsfda_fast.errors import InputError, MechanismError, cut, shown
+from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, SIDE_RESOLUTION, X_PERPENDICULAR_TOL
 from ppsfda_fast.model.frames import limb_frames
 
 _KEYS = {"name", "angle_unit", "length_unit", "actuated", "A", "Z", "X", "gamma", "d", "l", "t"}
@@ -80,6 +80,7 @@ class Mechanism:
         x, y, z = self.frames[:, 0], self.frames[:, 1], self.frames[:, 2]
         w = np.cos(self.gamma)[:, None] * x + np.sin(self.gamma)[:, None] * y
         object.__setattr__(self, "_axes", (_read_only(w), _read_only(z.copy())))
+        self.check_resolution(self.inputs)
         for key in ("A", "Z", "gamma", "d", "inputs", "X", "frames"):
             if getattr(self, key) is not None:
                 _read_only(getattr(self, key))
@@ -89,7 +90,36 @@ class Mechanism:
         not a new mechanism: the limb frames, which depend on the design only, are kept."""
         moved = copy.copy(self)
         object.__setattr__(moved, "inputs", _read_only(_vector(values, self.actuated, positive=False)))
+        self.check_resolution(moved.inputs)
         return moved
+
+    def check_resolution(self, inputs: np.ndarray | None = None, field: str | None = None) -> None:
+        """Refuse a scale no float computation resolves: the smallest side ``d`` must be at
+        least ``SIDE_RESOLUTION`` (one ulp of 1) times the largest magnitude of ``A``, ``d``
+        and the ``inputs`` (3,) or (N, 3), or the platform is smaller than the rounding of
+        the lines' positions (``d = 1e-300`` beside lengths of 1, an entry of ``1e149``
+        beside sides of 10) and every row would be undecided, slowly.  One line naming
+        ``d``, or ``field`` (default: the actuated joints) and the row for the inputs."""
+        smallest = float(self.d.min())
+        largest = smallest / SIDE_RESOLUTION  # the largest magnitude a length may have
+        design = float(max(np.abs(self.A).max(), self.d.max()))
+        if design > largest:
+            raise MechanismError(
+                f"d: the smallest side {smallest:.3g} is below {SIDE_RESOLUTION:.3g} times the largest length "
+                f"{design:.3g} of A and d (their rounding): no float computation resolves the platform"
+            )
+        if inputs is None:
+            return
+        top = np.abs(np.asarray(inputs, dtype=float)).reshape(-1, 3).max(axis=1)
+        beyond = np.flatnonzero(top > largest)
+        if beyond.size:
+            where = f"row {beyond[0]} " if np.ndim(inputs) == 2 else ""
+            error = MechanismError if field is None else InputError
+            raise error(
+                f"{field or self.actuated}: {where}has a value of {top[beyond[0]]:.3g}, and the smallest side "
+                f"d = {smallest:.3g} is below {SIDE_RESOLUTION:.3g} times it (its rounding): no float computation "
+                "resolves the platform"
+            )
 
     def lines(self, inputs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Points ``P_i`` and unit directions ``u_i`` of the lines ``B_i = P_i + lambda_i u_i``
