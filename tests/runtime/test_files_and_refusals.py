@@ -295,22 +295,27 @@ l = [3, 4, 6]
 """
 
 
-def test_undecided_rows_are_flagged_everywhere(tmp_path):
-    """A row the exact path cannot resolve (inputs of 1e40 beside 5) is not a row with no
-    modes: batch, the outputs, solve's notes and table, and the map all say undecided."""
+def test_undecided_rows_are_flagged_everywhere(tmp_path, monkeypatch):
+    """A row the exact path cannot resolve is not a row with no modes: batch, the outputs,
+    solve's notes and table, and the map all say undecided.  (Inputs of 1e40 beside 5 were
+    such a row; that scale is now refused up front, so the exact path is held to 64-bit
+    coefficients here and inputs of 1e15 beside 5 exceed it.)"""
+    from ppsfda_fast.engine import certify
+
+    monkeypatch.setattr(certify, "MAX_BITS", 64)
     mech = load_mechanism("example1")
-    result = solve_batch(mech, [[1e40, 5, 5], [5, 5, 5]])
+    result = solve_batch(mech, [[1e15, 5, 5], [5, 5, 5]])
     assert result.undecided.tolist() == [True, False] and result.n_real.tolist() == [0, 4]
-    solution = solve(mech, [1e40, 5, 5])
+    solution = solve(mech, [1e15, 5, 5])
     assert solution.undecided and not any("no real assembly mode" in n for n in solution.notes)
-    table = CliRunner().invoke(main, ["solve", "example1", "--l", "1e40", "5", "5"]).stdout
+    table = CliRunner().invoke(main, ["solve", "example1", "--l", "1e15", "5", "5"]).stdout
     assert "undecided" in table and "infinity" not in table
-    np.save(tmp_path / "rows.npy", np.array([[1e40, 5, 5], [5, 5, 5]]))
+    np.save(tmp_path / "rows.npy", np.array([[1e15, 5, 5], [5, 5, 5]]))
     assert batch("example1", "--inputs", str(tmp_path / "rows.npy"), "--out", str(tmp_path / "o.npz")).exit_code == 0
     assert np.load(tmp_path / "o.npz")["undecided"].tolist() == [True, False]
     from ppsfda_fast.api.workmap import count_map
 
-    wm = count_map(mech, (0, 1), np.array([5.0, 1e40]), np.array([5.0, 6.0]), 5.0)
+    wm = count_map(mech, (0, 1), np.array([5.0, 1e15]), np.array([5.0, 6.0]), 5.0)
     assert wm.counts[1].tolist() == [-1, -1] and (wm.counts[0] >= 0).all()
 
 
