@@ -122,10 +122,11 @@ def test_singular_mode_through_the_batch_writers(tmp_path) -> None:
 # --- rotation at extreme length scales --------------------------------------------------------
 
 
-@pytest.mark.parametrize("scale", [1e-100, 1e76])
+@pytest.mark.parametrize("scale", [1e-100, 1e76, 1e77])
 def test_rotation_is_the_same_at_extreme_length_scales(scale: float) -> None:
     """Lengths times 1e-100 gave NaN rotations (the squares underflowed), times 1e76 a zero
-    column (they overflowed), while B was right: normalised before squaring, in Python and C."""
+    column (they overflowed; Example 1's sides are short enough to need 1e77), while B was
+    right: normalised before squaring, in Python and C."""
     mech = load_mechanism("example1")
     reference = np.array([p.rotation for p in solve(mech).poses])
     scaled = mechanism_from_arrays(
