@@ -267,9 +267,9 @@ def test_sigint_during_one_long_chunk_ends_quickly(tmp_path) -> None:
     command = [*PPSFDA, "batch", "example1", "--inputs", str(rows), "--out", str(out_dir / "o.npz")]
     process = subprocess.Popen([*command, "--chunk", "3000000", "--threads", "1"], stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
-    while time.time() < deadline and not any(out_dir.iterdir()):  # the partial file exists: solving
+    while time.time() < deadline and not any(out_dir.iterdir()):  # the partial file exists
         time.sleep(0.05)
-    time.sleep(0.5)
+    time.sleep(2.0)  # past the checks of the 3e6 rows: in the C chunk (about 20 s in one thread)
     process.send_signal(signal.SIGINT)
     try:
         _, err = process.communicate(timeout=10)
