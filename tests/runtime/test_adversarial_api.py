@@ -105,18 +105,28 @@ def test_singular_mode_in_solve_json_and_table(tmp_path) -> None:
     assert table.exit_code == 0 and "Traceback" not in table.output, table.output
 
 
-def test_singular_mode_through_the_batch_writers(tmp_path) -> None:
+@pytest.mark.parametrize("suffix", [".npz", ".zarr"])
+def test_singular_mode_through_the_batch_writers(tmp_path, suffix: str) -> None:
     """``batch --fields`` with the kinematic extras writes the singular row (NaN velocity)."""
+    if suffix == ".zarr":
+        pytest.importorskip("zarr")
     path = tmp_path / "singular.toml"
     path.write_text('angle_unit = "rad"\n' + _toml(SINGULAR))
     rows = tmp_path / "rows.npy"
     np.save(rows, np.array([SINGULAR["l"]], dtype=float))
-    out = tmp_path / "o.npz"
+    out = tmp_path / f"o{suffix}"
     args = ["batch", str(path), "--inputs", str(rows), "--out", str(out), "--fields", "n_real,velocity,sigma_min"]
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
-    with np.load(out) as data:
-        assert data["sigma_min"][0, 0] == 0.0 and np.isnan(data["velocity"][0]).all()
+    if suffix == ".npz":
+        with np.load(out) as data:
+            sigma_min, velocity = data["sigma_min"], data["velocity"]
+    else:
+        import zarr
+
+        store = zarr.open_group(str(out), mode="r")
+        sigma_min, velocity = store["sigma_min"][:], store["velocity"][:]
+    assert sigma_min[0, 0] == 0.0 and np.isnan(velocity[0]).all()
 
 
 # --- rotation at extreme length scales --------------------------------------------------------

@@ -56,7 +56,7 @@ def _rows(e: np.ndarray, axes: np.ndarray) -> np.ndarray:
 SINGULAR_POSE_RTOL = 2.0**-26
 
 
-def jacobians(mech: Mechanism, B: np.ndarray, singular: np.ndarray | None = None) -> Jacobians:
+def jacobians(mech: Mechanism, B: np.ndarray, singular: np.ndarray | bool | None = None) -> Jacobians:
     """The Jacobians of the poses ``B`` (..., 3, 3) (rows ``B1, B2, B3``) of ``mech``.
 
     Everything comes from the singular values of ``Jq`` (never its inverse, which does not
