@@ -47,9 +47,9 @@ class BatchResult:
     position: np.ndarray | None = None  # (N, 8, 3) their origins, B1
     jacobian_passive: np.ndarray | None = None  # (N, 8, 3, 3)
     jacobian_inputs: np.ndarray | None = None  # (N, 8, 3, 3)
-    velocity: np.ndarray | None = None  # (N, 8, 3, 3) d passive / d inputs
-    sigma_min: np.ndarray | None = None  # (N, 8) distance to a singular pose
-    condition: np.ndarray | None = None  # (N, 8)
+    velocity: np.ndarray | None = None  # (N, 8, 3, 3) d passive / d inputs; NaN at a singular pose
+    sigma_min: np.ndarray | None = None  # (N, 8) distance to a singular pose: 0 at a proved one
+    condition: np.ndarray | None = None  # (N, 8): inf at a proved singular pose
 
 
 def _with_extras(part: BatchResult, mech: Mechanism, extras: tuple[str, ...]) -> BatchResult:

@@ -50,7 +50,9 @@ def solve_inputs(
     ``inputs`` (N, 3), in C: the lines, the modes, the joints and ``B``, split over
     ``threads`` threads with the GIL released.  Returns the ``wanted`` fields of
     :data:`BATCH_FIELDS`, the row statuses (``ROW_*``) and paths.  Rows whose status is
-    ``ROW_EXACT`` are left for the exact path (NaN here)."""
+    ``ROW_EXACT`` are left for the exact path (NaN here).  A signal handler that raises
+    meanwhile (Ctrl-C) stops the rows within a block of ``STOP_ROWS`` and its exception
+    propagates from here."""
     if not AVAILABLE:
         raise RuntimeError("the compiled extension is not built")
     n = inputs.shape[0]
