@@ -108,12 +108,11 @@ class Mechanism:
                 f"d: the smallest side {smallest:.3g} is below {SIDE_RESOLUTION:.3g} times the largest length "
                 f"{design:.3g} of A and d (their rounding): no float computation resolves the platform"
             )
-        if inputs is None:
-            return
-        top = np.abs(np.asarray(inputs, dtype=float)).reshape(-1, 3).max(axis=1)
-        beyond = np.flatnonzero(top > largest)
-        if beyond.size:
-            where = f"row {beyond[0]} " if np.ndim(inputs) == 2 else ""
+        values = np.asarray(inputs if inputs is not None else (), dtype=float)
+        if values.size and max(values.max(), -values.min()) > largest:  # reductions: no copy of N rows
+            top = np.abs(values).reshape(-1, 3).max(axis=1)
+            beyond = np.flatnonzero(top > largest)
+            where = f"row {beyond[0]} " if values.ndim == 2 else ""
             error = MechanismError if field is None else InputError
             raise error(
                 f"{field or self.actuated}: {where}has a value of {top[beyond[0]]:.3g}, and the smallest side "
