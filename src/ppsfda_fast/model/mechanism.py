@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from ppsfda_fast.errors import MechanismError, cut, shown
-from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, X_PERPENDICULAR_TOL
+from ppsfda_fast.errors import InputError, MechanismError, cut, shown
+from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, SIDE_RESOLUTION, X_PERPENDICULAR_TOL
 from ppsfda_fast.model.frames import limb_frames
 
 _KEYS = {"name", "angle_unit", "length_unit", "actuated", "A", "Z", "X", "gamma", "d", "l", "t"}
@@ -59,9 +59,13 @@ class Mechanism:
 
     def __post_init__(self) -> None:
         """Validated as a file is: three base points, three non-zero axes (normalised), a
-        proper triangle of sides, three angles, and ``X`` (if given) perpendicular to ``Z``."""
+        proper triangle of sides, three angles, ``X`` (if given) perpendicular to ``Z``, a
+        string name and a short length unit.  Every array is then read-only: a validated
+        mechanism cannot be changed behind its checks."""
         if self.actuated not in ACTUATED:
             raise MechanismError(f"actuated: must be 'l' or 't', got {shown(self.actuated)}")
+        _label(self.name)
+        _length_unit(self.length_unit)
         object.__setattr__(self, "A", _matrix(self.A, "A"))
         object.__setattr__(self, "Z", _unit_rows(_matrix(self.Z, "Z"), "Z"))
         object.__setattr__(self, "gamma", _vector(self.gamma, "gamma", positive=False))
@@ -75,14 +79,46 @@ class Mechanism:
         object.__setattr__(self, "frames", limb_frames(self.Z, self.X))
         x, y, z = self.frames[:, 0], self.frames[:, 1], self.frames[:, 2]
         w = np.cos(self.gamma)[:, None] * x + np.sin(self.gamma)[:, None] * y
-        object.__setattr__(self, "_axes", (w, z))
+        object.__setattr__(self, "_axes", (_read_only(w), _read_only(z.copy())))
+        self.check_resolution(self.inputs)
+        for key in ("A", "Z", "gamma", "d", "inputs", "X", "frames"):
+            if getattr(self, key) is not None:
+                _read_only(getattr(self, key))
 
     def with_inputs(self, values: Any) -> Mechanism:
         """The same design with the actuated joints at ``values`` (validated).  A copy,
         not a new mechanism: the limb frames, which depend on the design only, are kept."""
         moved = copy.copy(self)
-        object.__setattr__(moved, "inputs", _vector(values, self.actuated, positive=False))
+        object.__setattr__(moved, "inputs", _read_only(_vector(values, self.actuated, positive=False)))
+        self.check_resolution(moved.inputs)
         return moved
+
+    def check_resolution(self, inputs: np.ndarray | None = None, field: str | None = None) -> None:
+        """Refuse a scale no float computation resolves: the smallest side ``d`` must be at
+        least ``SIDE_RESOLUTION`` (one ulp of 1) times the largest magnitude of ``A``, ``d``
+        and the ``inputs`` (3,) or (N, 3), or the platform is smaller than the rounding of
+        the lines' positions (``d = 1e-300`` beside lengths of 1, an entry of ``1e149``
+        beside sides of 10) and every row would be undecided, slowly.  One line naming
+        ``d``, or ``field`` (default: the actuated joints) and the row for the inputs."""
+        smallest = float(self.d.min())
+        largest = smallest / SIDE_RESOLUTION  # the largest magnitude a length may have
+        design = float(max(np.abs(self.A).max(), self.d.max()))
+        if design > largest:
+            raise MechanismError(
+                f"d: the smallest side {smallest:.3g} is below {SIDE_RESOLUTION:.3g} times the largest length "
+                f"{design:.3g} of A and d (their rounding): no float computation resolves the platform"
+            )
+        values = np.asarray(inputs if inputs is not None else (), dtype=float)
+        if values.size and max(values.max(), -values.min()) > largest:  # reductions: no copy of N rows
+            top = np.abs(values).reshape(-1, 3).max(axis=1)
+            beyond = np.flatnonzero(top > largest)
+            where = f"row {beyond[0]} " if values.ndim == 2 else ""
+            error = MechanismError if field is None else InputError
+            raise error(
+                f"{field or self.actuated}: {where}has a value of {top[beyond[0]]:.3g}, and the smallest side "
+                f"d = {smallest:.3g} is below {SIDE_RESOLUTION:.3g} times it (its rounding): no float computation "
+                "resolves the platform"
+            )
 
     def lines(self, inputs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Points ``P_i`` and unit directions ``u_i`` of the lines ``B_i = P_i + lambda_i u_i``
@@ -112,6 +148,33 @@ class Mechanism:
             raise MechanismError(f"{self.actuated}: no inputs given")
         inputs = np.broadcast_to(given, np.shape(passive))
         return (passive, inputs) if self.actuated == "l" else (inputs, passive)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """``array``, made read-only in place."""
+    array.setflags(write=False)
+    return array
+
+
+#: the longest mechanism name (a file name's stem) and length unit accepted
+NAME_MAX, LENGTH_UNIT_MAX = 255, 16
+
+
+def _label(value: Any) -> str:
+    """The mechanism's ``name``: a string of at most :data:`NAME_MAX` characters."""
+    if not isinstance(value, str) or len(value) > NAME_MAX:
+        raise MechanismError(f"name: expected a string of at most {NAME_MAX} characters, got {shown(value)}")
+    return value
+
+
+def _length_unit(value: Any) -> str:
+    """The ``length_unit`` label: a string of one line and at most :data:`LENGTH_UNIT_MAX` characters."""
+    if not isinstance(value, str) or len(value) > LENGTH_UNIT_MAX or "\n" in value:
+        raise MechanismError(
+            f'length_unit: expected a name such as "mm", one line of at most {LENGTH_UNIT_MAX} characters, '
+            f"got {shown(value)}"
+        )
+    return value
 
 
 def _number(value: Any, name: str) -> float:
@@ -216,12 +279,8 @@ def mechanism_from_dict(data: dict[str, Any], name: str = "mechanism") -> Mechan
     idle = "t" if actuated == "l" else "l"
     if idle in data:
         raise MechanismError(f'{idle}: given, but the actuated joints are {actuated} (set actuated = "{idle}")')
-    label = data.get("name", name)
-    if not isinstance(label, str):
-        raise MechanismError(f"name: expected a string, got {shown(label)}")
-    length_unit = data.get("length_unit", "")
-    if not isinstance(length_unit, str) or len(length_unit) > 16 or "\n" in length_unit:
-        raise MechanismError(f'length_unit: expected a short name such as "mm", got {shown(length_unit)}')
+    label = _label(data.get("name", name))
+    length_unit = _length_unit(data.get("length_unit", ""))
     mech = Mechanism(
         A=_matrix(data["A"], "A"),
         Z=_matrix(data["Z"], "Z"),
