@@ -12,6 +12,14 @@ blocks, the workers or their threads.  Two ways in:
   writes locally, renamed into place at the end (workers and client must see the same
   file system).
 
+Everything refusable is refused on the client before a cluster is started or a task
+sent: the inputs (a ``.npy`` is checked block by block, as the local batch checks them:
+:func:`ppsfda_fast.model.readers.as_inputs`), the output (its folder, by making the
+hidden partial store) and the scheduler's address (a TCP connect of at most
+:data:`CONNECT_SECONDS`).  A cluster left without any worker for
+:data:`WORKERLESS_SECONDS` fails the write in one line, and so do workers dying on a
+block (dask's ``KilledWorker``); nothing is left behind.
+
 dask and distributed (the ``[dask]`` extra) are imported inside the functions only: the
 runtime imports without them.
 """
@@ -20,10 +28,11 @@ from __future__ import annotations
 
 import logging
 import secrets
+import socket
 import time
 import warnings
 from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -33,7 +42,7 @@ from ppsfda_fast.api import output
 from ppsfda_fast.api.batch import CHUNK, solve_batch
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.choice import default_threads, engine_in_use, threads_in_use
-from ppsfda_fast.errors import InputError
+from ppsfda_fast.errors import InputError, cut
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import as_inputs
 
@@ -46,6 +55,14 @@ DASK_EXTRA = "pip install 'ppsfda[dask]'"
 #: how long an interrupted write waits for the blocks still running on the workers before
 #: it removes the partial store
 DRAIN_SECONDS = 120.0
+#: the longest wait for a TCP connection to a ``--scheduler`` address, on the client, before
+#: anything else (a closed port is refused at once; an unreachable host after this)
+CONNECT_SECONDS = 3.0
+#: a write whose cluster has had no worker at all for this long fails (all workers lost,
+#: or none started): a local cluster restarts a dead worker within seconds
+WORKERLESS_SECONDS = 60.0
+#: how often a running write looks at the cluster's workers
+POLL_SECONDS = 0.5
 
 
 def _dask(flag: str = "--scheduler") -> Any:
@@ -75,12 +92,7 @@ def require() -> None:
 
 def _block_values(block: Any, start: int) -> np.ndarray:
     """A block of inputs validated, its bad rows named by their row in the whole input."""
-    values = np.asarray(block)
-    if values.dtype.kind in "iuf" and values.ndim == 2:
-        bad = np.flatnonzero(~np.isfinite(values).all(axis=1))
-        if bad.size:
-            raise InputError(f"inputs: row {start + bad[0]} is not finite ({values[bad[0]].tolist()})")
-    return as_inputs(values)
+    return as_inputs(np.asarray(block), "inputs", start)
 
 
 def _solve_block(
@@ -112,18 +124,16 @@ def _store_block(
 
 
 def _read_npy_rows(path: str, start: int, stop: int) -> np.ndarray:
-    """Rows ``start:stop`` of a ``.npy`` (memory-mapped: only those rows are read), checked."""
-    rows = np.array(np.load(path, mmap_mode="r", allow_pickle=False)[start:stop], dtype=float)
-    bad = np.flatnonzero(~np.isfinite(rows).all(axis=1))
-    if bad.size:
-        raise InputError(f"--inputs: row {start + bad[0]} is not finite ({rows[bad[0]].tolist()})")
-    return rows
+    """Rows ``start:stop`` of a ``.npy`` (memory-mapped: only those rows are read), checked
+    again where they are read (the file may have changed since the client checked it)."""
+    return as_inputs(np.load(path, mmap_mode="r", allow_pickle=False)[start:stop], "--inputs", start)
 
 
 def inputs_from_npy(path: Path | str, chunk: int = CHUNK) -> da.Array:
     """The rows of a ``.npy`` as a dask array of blocks of ``chunk`` rows, each block read
     from the file where it is solved (the file must be on a file system the workers see).
-    The header is checked here; the values in each block, where it is read."""
+    Every row is checked here first, ``chunk`` rows at a time (memory-mapped: the memory
+    of one block), as a local batch checks its inputs, and again where it is read."""
     _dask()
     import dask  # noqa: PLC0415
     import dask.array as da  # noqa: PLC0415
@@ -132,11 +142,17 @@ def inputs_from_npy(path: Path | str, chunk: int = CHUNK) -> da.Array:
     try:
         mapped = np.load(path, mmap_mode="r", allow_pickle=False)
     except (OSError, ValueError) as exc:
-        raise InputError(f"--inputs: cannot read {path} ({exc.__class__.__name__}: {exc})") from None
-    as_inputs(mapped[:0], "--inputs")  # the dtype and the shape, without reading the rows
+        raise InputError(
+            f"--inputs: cannot read {cut(str(path))} ({exc.__class__.__name__}: {cut(str(exc))})"
+        ) from None
+    if not isinstance(mapped, np.ndarray):
+        raise InputError(f"--inputs: {cut(str(path))} does not hold one array")
+    as_inputs(mapped[:0], "--inputs")  # the dtype and the shape, before reading the rows
     n = mapped.shape[0]
     if n == 0:
         raise InputError("--inputs: no rows")
+    for s in range(0, n, chunk):
+        as_inputs(mapped[s : s + chunk], "--inputs", s)
     token = dask.base.tokenize(str(path), path.stat().st_mtime_ns, n, chunk)
     read = dask.delayed(_read_npy_rows, pure=True)
     blocks = [
@@ -205,27 +221,54 @@ def solve_dask(
 def client_for(scheduler: str) -> Iterator[Client]:
     """A ``distributed.Client`` of the cluster at ``scheduler`` (an address such as
     ``tcp://10.0.0.1:8786``), or of a new ``LocalCluster`` (``"local"``: one single-threaded
-    worker process per core), closed at the end."""
+    worker process per core), closed at the end.  An address is first tried by a plain TCP
+    connect of at most :data:`CONNECT_SECONDS`; every failure to reach or start a cluster
+    is one line naming ``--scheduler``."""
     distributed = _distributed()
     if scheduler == "local":
-        with warnings.catch_warnings():  # its HTTP port taken by another cluster: it takes another, say nothing
-            warnings.filterwarnings("ignore", message="Port .* is already in use")
-            cluster = distributed.LocalCluster(
-                n_workers=default_threads(),
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.CRITICAL,  # a refused row is one line from the client, not a worker's traceback
-            )
+        try:
+            with warnings.catch_warnings():  # its HTTP port taken by another cluster: it takes another, say nothing
+                warnings.filterwarnings("ignore", message="Port .* is already in use")
+                cluster = distributed.LocalCluster(
+                    n_workers=default_threads(),
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.CRITICAL,  # a refused row is one line from the client, not a worker's traceback
+                )
+        except (OSError, RuntimeError, TimeoutError) as exc:
+            raise InputError(
+                f"--scheduler: the local cluster did not start ({exc.__class__.__name__}: {exc})"
+            ) from None
         with cluster, distributed.Client(cluster) as client:
             yield client
         return
+    _reachable(scheduler)
     try:
         client = distributed.Client(scheduler, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(f"--scheduler: cannot connect to {scheduler} ({exc.__class__.__name__}: {exc})") from None
+        raise InputError(
+            f"--scheduler: cannot connect to {cut(scheduler)} ({exc.__class__.__name__}: {cut(str(exc))})"
+        ) from None
     with client:
         yield client
+
+
+def _reachable(scheduler: str) -> None:
+    """Refuse in one line, within :data:`CONNECT_SECONDS`, a TCP (or TLS) scheduler address
+    that takes no connection; other transports are left to dask."""
+    from distributed.comm import parse_address, parse_host_port  # noqa: PLC0415
+
+    try:
+        scheme, location = parse_address(scheduler)
+        if scheme not in ("tcp", "tls"):
+            return
+        host, port = parse_host_port(location)
+        socket.create_connection((host, port), timeout=CONNECT_SECONDS).close()
+    except (OSError, ValueError) as exc:
+        raise InputError(
+            f"--scheduler: cannot connect to {cut(scheduler)} ({exc.__class__.__name__}: {cut(str(exc))})"
+        ) from None
 
 
 def _running(prefix: str) -> Any:
@@ -249,11 +292,42 @@ def _drain(client: Client, futures: list, prefix: str) -> None:
         pass
 
 
+def _gathered(client: Client, futures: list) -> int:
+    """The sum of ``futures``' results (the rows written), waited for while the cluster has
+    a worker: one line when it has had none for :data:`WORKERLESS_SECONDS`, or when workers
+    died running a block (dask gives up on it after a few deaths)."""
+    distributed = _distributed()
+    workerless_since = None
+    while True:
+        try:
+            distributed.wait(futures, timeout=POLL_SECONDS)
+            break
+        except TimeoutError:
+            if any(future.status == "error" for future in futures):
+                break  # gathered now, not after the other blocks
+        now = time.monotonic()
+        if client.nthreads():
+            workerless_since = None
+        elif workerless_since is None:
+            workerless_since = now
+        elif now - workerless_since > WORKERLESS_SECONDS:
+            raise InputError(
+                f"--scheduler: no worker left on the cluster for {WORKERLESS_SECONDS:g} s (all lost, or none "
+                "started); nothing written"
+            )
+    try:
+        return sum(client.gather(futures))
+    except distributed.KilledWorker:
+        raise InputError(
+            "--scheduler: the workers running a block died, time after time (dask's KilledWorker); nothing written"
+        ) from None
+
+
 def write_zarr_dask(
     mech: Mechanism,
     inputs: da.Array | np.ndarray,
     path: Path | str,
-    client: Client,
+    client: Client | str,
     method: str = "auto",
     engine: str = "auto",
     chunk: int = CHUNK,
@@ -264,8 +338,10 @@ def write_zarr_dask(
     to the Zarr store at ``path`` (chunked by ``chunk`` rows), atomically: the same store
     as :func:`ppsfda_fast.api.output.write_zarr` of the same rows.  Each worker writes the
     blocks it solved, so ``path``'s folder must be shared by the client and the workers.
-    On any failure or interrupt the blocks still running are waited for and the partial
-    store is removed.  Returns the number of rows."""
+    ``client`` is a ``distributed.Client``, or a scheduler address (or ``"local"``) for
+    :func:`client_for`, connected only once everything else is checked and the partial
+    store is made.  On any failure or interrupt the blocks still running are waited for
+    and the partial store is removed.  Returns the number of rows."""
     import dask  # noqa: PLC0415
 
     path = Path(path)
@@ -282,23 +358,25 @@ def write_zarr_dask(
     attributes = output.zarr_attributes(mech, method, cga_path.uses_cga(mech, method), names, n, chunk)
     prefix = f"ppsfda-store-{secrets.token_hex(6)}"
     store = dask.delayed(_store_block, pure=False)
+    connected: AbstractContextManager[Client] = client_for(client) if isinstance(client, str) else nullcontext(client)
     with output.atomic_path(path, directory=True) as partial:
-        output.create_zarr(partial, names, n, chunk, attributes)
-        tasks, start = [], 0
-        for k, (block, rows) in enumerate(zip(inputs.to_delayed().ravel(), inputs.chunks[0])):
-            tasks.append(
-                store(
-                    mech, block, start, method, engine, n_threads, names, str(partial.resolve()),
-                    dask_key_name=f"{prefix}-{k}",
-                )
-            )  # fmt: skip
-            start += rows
-        futures = client.compute(tasks)
-        try:
-            done = sum(client.gather(futures))
-        except BaseException:
-            _drain(client, futures, prefix)
-            raise
+        output.create_zarr(partial, names, n, chunk, attributes)  # the output is writable before a cluster starts
+        with connected as live:
+            tasks, start = [], 0
+            for k, (block, rows) in enumerate(zip(inputs.to_delayed().ravel(), inputs.chunks[0])):
+                tasks.append(
+                    store(
+                        mech, block, start, method, engine, n_threads, names, str(partial.resolve()),
+                        dask_key_name=f"{prefix}-{k}",
+                    )
+                )  # fmt: skip
+                start += rows
+            futures = live.compute(tasks)
+            try:
+                done = _gathered(live, futures)
+            except BaseException:
+                _drain(live, futures, prefix)
+                raise
         if done != n:
             raise RuntimeError(f"{done} of {n} rows written")
     return n

@@ -147,16 +147,15 @@ def batch_command(
                 if inputs_path.suffix == ".npy" and inputs_path.is_file()
                 else read_inputs(inputs_path, mech.actuated)
             )
-            with distributed.client_for(scheduler) as client:
-                rows = write_output(
-                    out,
-                    "--out",
-                    lambda path: distributed.write_zarr_dask(
-                        mech, inputs, path, client, method, engine, chunk, threads, names
-                    ),
-                    sources={"--inputs": inputs_path, "FILE": mechanism},
-                    atomic=False,
-                )
+            rows = write_output(  # the cluster is reached or started once the output is checked and made
+                out,
+                "--out",
+                lambda path: distributed.write_zarr_dask(
+                    mech, inputs, path, scheduler, method, engine, chunk, threads, names
+                ),
+                sources={"--inputs": inputs_path, "FILE": mechanism},
+                atomic=False,
+            )
         else:
             inputs = read_inputs(inputs_path, mech.actuated)
             rows = len(inputs)

@@ -27,9 +27,10 @@ from ppsfda_fast.generated.contracts import MAX_MAGNITUDE
 _ZIP_MAGIC = b"PK\x03\x04"
 
 
-def as_inputs(values: Any, name: str = "inputs") -> np.ndarray:
+def as_inputs(values: Any, name: str = "inputs", start: int = 0) -> np.ndarray:
     """``values`` as an ``(N, 3)`` float array of finite inputs of at most ``MAX_MAGNITUDE``
-    (a list, tuple or array); refused in one line naming ``name`` otherwise."""
+    (a list, tuple or array); refused in one line naming ``name`` otherwise (a bad row by
+    its number plus ``start``: the row of a block in the whole input)."""
     raw = np.asarray(values)
     if raw.dtype.kind not in "iuf":
         raise InputError(f"{name}: expected real numbers, got an array of {raw.dtype}")
@@ -38,11 +39,11 @@ def as_inputs(values: Any, name: str = "inputs") -> np.ndarray:
         raise InputError(f"{name}: expected N rows of 3 values, got shape {a.shape}")
     bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
     if bad.size:
-        raise InputError(f"{name}: row {bad[0]} is not finite ({a[bad[0]].tolist()})")
+        raise InputError(f"{name}: row {start + bad[0]} is not finite ({a[bad[0]].tolist()})")
     big = np.flatnonzero((np.abs(a) > MAX_MAGNITUDE).any(axis=1))
     if big.size:
         raise InputError(
-            f"{name}: row {big[0]} has a value beyond {MAX_MAGNITUDE:g} in magnitude ({a[big[0]].tolist()}): "
+            f"{name}: row {start + big[0]} has a value beyond {MAX_MAGNITUDE:g} in magnitude ({a[big[0]].tolist()}): "
             "its square would overflow"
         )
     return a
