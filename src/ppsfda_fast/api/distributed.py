@@ -226,9 +226,14 @@ def client_for(scheduler: str) -> Iterator[Client]:
     is one line naming ``--scheduler``."""
     distributed = _distributed()
     if scheduler == "local":
+        import dask  # noqa: PLC0415
+
+        quiet = {
+            "distributed.nanny.pre-spawn-environ.DASK_LOGGING__DISTRIBUTED": "critical"
+        }  # every worker, restarts too
         try:
-            with warnings.catch_warnings():  # its HTTP port taken by another cluster: it takes another, say nothing
-                warnings.filterwarnings("ignore", message="Port .* is already in use")
+            with warnings.catch_warnings(), dask.config.set(quiet):
+                warnings.filterwarnings("ignore", message="Port .* is already in use")  # it takes another, says nothing
                 cluster = distributed.LocalCluster(
                     n_workers=default_threads(),
                     threads_per_worker=1,

@@ -1,0 +1,188 @@
+"""Adversarial dask runs (issue 17; api/distributed.py, ``ppsfda batch --scheduler``): a
+cluster whose workers die fails in one line and leaves nothing; bad rows, an unreachable
+scheduler and an unwritable output are refused on the client, before any cluster starts.
+
+The worker deaths are real: a preload script (``distributed.worker.preload``, through the
+environment of the subprocess) replaces the block writer on every worker by one that kills
+its process with ``os._exit``.  The subprocess timeouts are guards against a hang, not
+timing assertions."""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import subprocess
+import sys
+from contextlib import contextmanager
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from ppsfda_fast import load_mechanism
+from ppsfda_fast.cli.main import main
+from ppsfda_fast.errors import InputError
+
+pytest.importorskip("distributed")
+pytest.importorskip("dask.array")
+pytest.importorskip("zarr")
+
+from ppsfda_fast.api import distributed as on_dask  # noqa: E402 (after the skips)
+
+#: generous on a loaded 2-core machine: a guard against a hang only
+GUARD_SECONDS = 300
+
+#: runs on every worker as it starts: each block kills its worker; once one has, a
+#: restarted worker dies as it starts (``PPSFDA_TEST_MARK`` set), so none is left
+PRELOAD = """
+import os
+import ppsfda_fast.api.distributed as on_dask
+
+MARK = os.environ.get("PPSFDA_TEST_MARK")
+
+def dask_setup(worker):
+    if MARK and os.path.exists(MARK):
+        os._exit(1)
+
+def _store_block(*args, **kwargs):
+    if MARK:
+        open(MARK, "w").close()
+    os._exit(1)
+
+on_dask._store_block = _store_block
+"""
+
+#: the command line, in a fresh process, with the bound on a cluster without workers given
+CLIENT = """
+import os, sys
+import ppsfda_fast.api.distributed as on_dask
+on_dask.WORKERLESS_SECONDS = float(os.environ["PPSFDA_TEST_WORKERLESS"])
+from ppsfda_fast.cli.main import main
+from ppsfda_fast.errors import InputError
+sys.argv = ["ppsfda", *sys.argv[1:]]
+main()
+"""
+
+
+def _batch_in_subprocess(tmp_path, env: dict[str, str]) -> subprocess.CompletedProcess:
+    work = tmp_path / "work"
+    work.mkdir()
+    np.save(work / "in.npy", np.tile(load_mechanism("example1").inputs, (400, 1)))
+    (tmp_path / "preload.py").write_text(PRELOAD)
+    env = {
+        **os.environ,
+        "DASK_DISTRIBUTED__WORKER__PRELOAD": json.dumps([str(tmp_path / "preload.py")]),
+        **env,
+    }
+    args = ["batch", "example1", "--inputs", "in.npy", "--out", "out.zarr", "--scheduler", "local", "--chunk", "100"]
+    return subprocess.run(
+        [sys.executable, "-c", CLIENT, *args], capture_output=True, text=True, cwd=work, env=env, timeout=GUARD_SECONDS
+    )
+
+
+def _left(tmp_path) -> list[str]:
+    return sorted(p.name for p in (tmp_path / "work").iterdir())
+
+
+def test_a_cluster_that_loses_every_worker_fails_in_one_line(tmp_path):
+    done = _batch_in_subprocess(tmp_path, {"PPSFDA_TEST_MARK": str(tmp_path / "mark"), "PPSFDA_TEST_WORKERLESS": "2"})
+    assert (tmp_path / "mark").exists()  # a worker did die running a block
+    assert done.returncode == 2, done.stderr
+    assert done.stderr == (
+        "error: --scheduler: no worker left on the cluster for 2 s (all lost, or none started); nothing written\n"
+    )
+    assert done.stdout == ""
+    assert _left(tmp_path) == ["in.npy"]  # no .partial, no output
+
+
+def test_workers_dying_on_a_block_fail_in_one_line(tmp_path):
+    # the default bound: a restarted worker may take seconds to come back on a loaded machine
+    done = _batch_in_subprocess(
+        tmp_path,
+        {
+            "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1",
+            "PPSFDA_TEST_WORKERLESS": str(on_dask.WORKERLESS_SECONDS),
+        },
+    )
+    assert done.returncode == 2, done.stderr
+    assert done.stderr == (
+        "error: --scheduler: the workers running a block died, time after time (dask's KilledWorker); "
+        "nothing written\n"
+    )
+    assert _left(tmp_path) == ["in.npy"]
+
+
+def one_line_error(result, line: str) -> None:
+    assert result.exit_code == 2, (result.output, result.exception)
+    assert result.stderr.count("\n") == 1 and result.stderr.startswith(f"error: {line}"), result.stderr
+    assert result.stdout == ""
+
+
+@pytest.fixture
+def no_cluster(monkeypatch):
+    """Any attempt to reach or start a cluster fails the test."""
+
+    @contextmanager
+    def refused(scheduler):
+        raise AssertionError(f"a cluster ({scheduler}) was reached before the refusal")
+        yield
+
+    monkeypatch.setattr(on_dask, "client_for", refused)
+
+
+@pytest.mark.parametrize(
+    ("value", "what"),
+    [
+        (np.nan, "is not finite ([5.0, nan, 5.0])"),
+        (np.inf, "is not finite ([5.0, inf, 5.0])"),
+        (1e200, "has a value beyond 1e+150 in magnitude ([5.0, 1e+200, 5.0]): its square would overflow"),
+    ],
+)
+def test_bad_rows_are_refused_on_the_client_before_any_cluster(tmp_path, no_cluster, value, what):
+    rows = np.full((1000, 3), 5.0)
+    rows[777, 1] = value  # in the eighth block of 100 rows: named by its row in the whole file
+    np.save(tmp_path / "in.npy", rows)
+    out = tmp_path / "out.zarr"
+    args = ["--inputs", str(tmp_path / "in.npy"), "--out", str(out), "--chunk", "100"]
+    result = CliRunner().invoke(main, ["batch", "example1", *args, "--scheduler", "local"])
+    one_line_error(result, f"--inputs: row 777 {what}")
+    assert result.stderr == f"error: --inputs: row 777 {what}\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.npy"]
+    # the same refusal as the local batch
+    local = CliRunner().invoke(main, ["batch", "example1", *args])
+    assert local.exit_code == 2 and local.stderr == result.stderr
+
+
+def test_an_unreachable_scheduler_is_refused_by_a_short_connect(tmp_path, monkeypatch):
+    import distributed
+
+    def client(*args, **kwargs):  # dask's own connect retries for its whole timeout (10 s)
+        raise AssertionError("distributed.Client was called on a closed port")
+
+    monkeypatch.setattr(distributed, "Client", client)
+    with socket.socket() as probe:  # a port that was free a moment ago: nothing listens there
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    np.save(tmp_path / "in.npy", load_mechanism("example1").inputs[None, :])
+    address = f"tcp://127.0.0.1:{port}"
+    result = CliRunner().invoke(
+        main, ["batch", "example1", "--inputs", str(tmp_path / "in.npy"), "--out", str(tmp_path / "o.zarr"),
+               "--scheduler", address],
+    )  # fmt: skip
+    one_line_error(result, f"--scheduler: cannot connect to {address} (ConnectionRefusedError: ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.npy"]
+    with pytest.raises(InputError, match=r"^--scheduler: cannot connect to tcp://127\.0\.0\.1:1 "):
+        on_dask._reachable("tcp://127.0.0.1:1")
+    with pytest.raises(InputError, match=r"^--scheduler: cannot connect to tcp://nowhere \(ValueError: "):
+        on_dask._reachable("tcp://nowhere")  # no port
+
+
+def test_an_unwritable_output_is_refused_before_any_cluster(tmp_path, no_cluster):
+    np.save(tmp_path / "in.npy", load_mechanism("example1").inputs[None, :])
+    result = CliRunner().invoke(
+        main, ["batch", "example1", "--inputs", str(tmp_path / "in.npy"), "--out", "/proc/ppsfda-test.zarr",
+               "--scheduler", "local"],
+    )  # fmt: skip
+    one_line_error(result, "--out: cannot write /proc/ppsfda-test.zarr")  # even as root
+    assert not os.path.exists("/proc/ppsfda-test.zarr")
