@@ -59,7 +59,6 @@ import os, sys
 import ppsfda_fast.api.distributed as on_dask
 on_dask.WORKERLESS_SECONDS = float(os.environ["PPSFDA_TEST_WORKERLESS"])
 from ppsfda_fast.cli.main import main
-from ppsfda_fast.errors import InputError
 sys.argv = ["ppsfda", *sys.argv[1:]]
 main()
 """
