@@ -9,8 +9,10 @@ controller does.  Times are best of ``repeats`` after a warm-up, by
 run once per pose); ratios are to the ``numpy.roots`` loop of the same run.
 SciPy and SymPy are optional: without them their rows are skipped with a note.
 
-``ppsfda bench`` prints the tables; :func:`run_benchmarks` returns the rows and
-:func:`time_split` says where the time of the two batch engines goes.
+``ppsfda bench`` prints the tables; :func:`run_benchmarks` returns the rows,
+:func:`time_split` says where the time of the two batch engines goes and
+:func:`exact_latency` gives the distribution of one ``solve``'s time on designs that
+take the exact path (python-flint), family by family.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from ppsfda_fast.engine.roots import batched_roots
 from ppsfda_fast.generated.contracts import PATH_BRANCHES, PATH_DIRECT, PATH_EXACT, SIDES
 from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
 from ppsfda_tools.machine import machine
+from ppsfda_tools.sweep import DRAWS, FAMILIES, Draws, problems
 from ppsfda_tools.targets import Target, format_targets, measure_targets
 
 if TYPE_CHECKING:
@@ -58,6 +61,10 @@ _COMPILED = 'solve_batch(engine="compiled")'
 _FSOLVE = "scipy.optimize.fsolve from the last pose"
 #: rows timed on each fallback
 EXACT_ROWS = 20
+#: the entry put in each fold's base (``A[0, 1]``) by the second family of :func:`exact_path_designs`
+TINY_ENTRY = 1e-300
+#: the quantiles of :class:`Latency` (percent)
+QUANTILES = (50, 90, 99)
 K = TypeVar("K")
 
 
@@ -72,10 +79,11 @@ class Sizes:
     resultant: int = 5  # poses by sympy.resultant
     repeats: int = 5  # best of this many, for every method but the SymPy ones
     process: int = 1_000_000  # rows of the whole-process `ppsfda batch` of the targets
+    latency: int = 100  # designs of each exact-path family, one solve call each
 
 
 FULL = Sizes()
-QUICK = Sizes(compiled=2000, numpy=1000, loop=50, dixon=1, resultant=1, repeats=1, process=20000)
+QUICK = Sizes(compiled=2000, numpy=1000, loop=50, dixon=1, resultant=1, repeats=1, process=20000, latency=5)
 
 
 @dataclass(frozen=True)
@@ -98,6 +106,20 @@ class Stage:
     stage: str
     seconds: float
     share: float
+
+
+@dataclass(frozen=True)
+class Latency:
+    """The wall time of one ``solve`` call on the designs of one family that took the exact
+    path: ``seconds`` sorted, ``designs`` the number drawn (the others are left out)."""
+
+    family: str
+    designs: int
+    seconds: tuple[float, ...]
+
+    def quantile(self, percent: float) -> float:
+        """The ``percent`` quantile of ``seconds`` (NaN when no design took the exact path)."""
+        return float(np.percentile(self.seconds, percent)) if self.seconds else float("nan")
 
 
 def random_inputs(mech: Mechanism, rows: int, seed: int = SEED) -> np.ndarray:
@@ -457,6 +479,72 @@ def time_split(sizes: Sizes = FULL, seed: int = SEED) -> list[Stage]:
     return out
 
 
+def _fold_draws(rows: int, w: np.ndarray, tiny: bool) -> Draws:
+    """The sweep's folds exactly at the fold (side 1 the distance of lines 1 and 2: a double
+    mode), with ``A[0, 1] = TINY_ENTRY`` when ``tiny`` (off the paper base, by a hair)."""
+    draws = FAMILIES["folds"](np.arange(rows), w)
+    A = draws.A.copy()
+    if tiny:
+        A[:, 0, 1] = TINY_ENTRY
+    return replace(draws, A=A, side_shift=np.zeros(rows))
+
+
+def exact_path_designs(rows: int, seed: int = SEED) -> dict[str, list[Mechanism]]:
+    """``rows`` designs of each family whose rows the float path hands to the exact path
+    (the adversarial run's slow ones): folds exactly at the fold, the same with a
+    ``TINY_ENTRY`` in the base, and the sweep's near-parallel axes with ``t`` actuated."""
+    rng = np.random.default_rng(seed)
+    folds, tiny = (_fold_draws(rows, rng.random((rows, DRAWS)), tiny) for tiny in (False, True))
+    near = FAMILIES["near-parallel"](np.arange(4 * rows), rng.random((4 * rows, DRAWS)))
+    drawn = {
+        "folds at the fold (a double mode)": (folds, np.arange(rows)),
+        f"folds at the fold, A[0, 1] = {TINY_ENTRY:g}": (tiny, np.arange(rows)),
+        "near-parallel axes (1e-3 ... 1e-9 rad), t actuated": (near, np.flatnonzero(near.actuated == "t")[:rows]),
+    }
+    designs = {}
+    for family, (draws, keep) in drawn.items():
+        d = problems(draws)[2]
+        designs[family] = [draws.mechanism(k, d[k]) for k in keep]
+    return designs
+
+
+def exact_latency(rows: int, seed: int = SEED) -> list[Latency]:
+    """One ``solve`` call, timed, on each of :func:`exact_path_designs`: per family, the
+    times of the calls that took the exact path (``certified`` or ``undecided``, which only
+    the exact path sets without ``--certify``).  python-flint is loaded before the first."""
+    designs = exact_path_designs(rows, seed)
+    solve(next(iter(designs.values()))[0])  # the warm-up: python-flint's import is not a row's latency
+    out = []
+    for family, mechs in designs.items():
+        seconds = []
+        for mech in mechs:
+            start = time.perf_counter()
+            solution = solve(mech)
+            elapsed = time.perf_counter() - start
+            if solution.certified or solution.undecided:
+                seconds.append(elapsed)
+        out.append(Latency(family, len(mechs), tuple(sorted(seconds))))
+    return out
+
+
+def format_latency(latencies: Sequence[Latency]) -> str:
+    """The exact path's latency as a Markdown table: a row per family, then all of them."""
+    every = Latency("all", sum(x.designs for x in latencies), tuple(sorted(s for x in latencies for s in x.seconds)))
+    names = " | ".join(f"p{q}" if q != 50 else "median" for q in QUANTILES)
+    lines = [
+        f"| family | designs | took the exact path | min | {names} | max |",
+        "|---|---:|---:|---:|" + "---:|" * len(QUANTILES) + "---:|",
+    ]
+    for x in [*latencies, every]:
+        if x.seconds:
+            times = [x.seconds[0], *(x.quantile(q) for q in QUANTILES), x.seconds[-1]]
+            cells = " | ".join(_duration(t) for t in times)
+        else:
+            cells = " | ".join(["-"] * (len(QUANTILES) + 2))
+        lines.append(f"| {x.family} | {x.designs} | {len(x.seconds)} | {cells} |")
+    return "\n".join(lines)
+
+
 def _duration(seconds: float) -> str:
     """``seconds`` with a unit."""
     for unit, scale in (("s", 1.0), ("ms", 1e-3), ("µs", 1e-6)):
@@ -489,14 +577,19 @@ def command_line(sizes: Sizes, seed: int) -> str:
     """The ``ppsfda bench`` command that repeats a run of these sizes."""
     return (
         f"ppsfda bench --rows {sizes.compiled} {sizes.numpy} --loops {sizes.loop} --dixon {sizes.dixon} "
-        f"--resultant {sizes.resultant} --repeats {sizes.repeats} --seed {seed}"
+        f"--resultant {sizes.resultant} --repeats {sizes.repeats} --latency {sizes.latency} --seed {seed}"
     )
 
 
 def report(
-    rows: Sequence[Row], stages: Sequence[Stage], sizes: Sizes, seed: int, targets: Sequence[Target] = ()
+    rows: Sequence[Row],
+    stages: Sequence[Stage],
+    sizes: Sizes,
+    seed: int,
+    targets: Sequence[Target] = (),
+    latencies: Sequence[Latency] = (),
 ) -> str:
-    """The whole report in Markdown: date, command, inputs, machine and both tables."""
+    """The whole report in Markdown: date, command, inputs, machine and the tables."""
     mech = load_mechanism(MECHANISM)
     facts = machine()
     return "\n".join(
@@ -519,6 +612,18 @@ def report(
             "",
             format_split(stages),
             "",
+            *(
+                [
+                    "The exact path's latency: the wall time of one `solve` call (`solve` notes \"every real mode "
+                    'proved by the exact path", or undecided; the batch field `certified`), on designs whose row '
+                    "the float path hands to it (python-flint loaded first):",
+                    "",
+                    format_latency(latencies),
+                    "",
+                ]
+                if latencies
+                else []
+            ),
             *(
                 [
                     'The speed targets (issue "Fast at every size"), measured in the same run:',
@@ -551,6 +656,12 @@ def report(
 @click.option("--dixon", type=click.IntRange(0), default=None, help=f"Poses by the Dixon resultant [{FULL.dixon}].")
 @click.option("--resultant", type=click.IntRange(0), default=None, help=f"Poses by sympy.resultant [{FULL.resultant}].")
 @click.option("--repeats", type=click.IntRange(1), default=None, help=f"Best of this many [{FULL.repeats}].")
+@click.option(
+    "--latency",
+    type=click.IntRange(0),
+    default=None,
+    help=f"Designs of each exact-path family, one solve call each [{FULL.latency}].",
+)
 @click.option("--seed", type=int, default=SEED, show_default=True, help="Seed of the random inputs.")
 @click.option("--quick", is_flag=True, help="A short run (seconds): small sizes, one repeat.")
 @click.option(
@@ -566,6 +677,7 @@ def bench_command(
     dixon: int | None,
     resultant: int | None,
     repeats: int | None,
+    latency: int | None,
     seed: int,
     quick: bool,
     markdown: Path | None,
@@ -580,6 +692,7 @@ def bench_command(
         "dixon": dixon,
         "resultant": resultant,
         "repeats": repeats,
+        "latency": latency,
     }
     sizes = replace(sizes, **{key: value for key, value in given.items() if value is not None})
     measured = run_benchmarks(sizes, seed, progress=lambda name: click.echo(f"measuring: {name}", err=True))
@@ -589,7 +702,9 @@ def bench_command(
     mech = load_mechanism(MECHANISM)
     inputs = random_inputs(mech, max(sizes.compiled, sizes.loop), seed)
     targets = measure_targets(inputs, min(sizes.compiled, CHUNK * 5), sizes.loop, sizes.process, sizes.repeats)
-    text = report(measured, stages, sizes, seed, targets)
+    click.echo("measuring: the exact path's latency", err=True)
+    latencies = exact_latency(sizes.latency, seed) if sizes.latency else []
+    text = report(measured, stages, sizes, seed, targets, latencies)
     click.echo(text)
     if markdown is not None:
         markdown.write_text(text, encoding="utf-8")
