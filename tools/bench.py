@@ -61,7 +61,8 @@ _COMPILED = 'solve_batch(engine="compiled")'
 _FSOLVE = "scipy.optimize.fsolve from the last pose"
 #: rows timed on each fallback
 EXACT_ROWS = 20
-#: the entry put in each fold's base (``A[0, 1]``) by the second family of :func:`exact_path_designs`
+#: the entry put at ``A[1, 1]`` (the slowest of the nine entries tried) in the second family of
+#: :func:`exact_path_designs`
 TINY_ENTRY = 1e-300
 #: the quantiles of :class:`Latency` (percent)
 QUANTILES = (50, 90, 99)
@@ -481,11 +482,11 @@ def time_split(sizes: Sizes = FULL, seed: int = SEED) -> list[Stage]:
 
 def _fold_draws(rows: int, w: np.ndarray, tiny: bool) -> Draws:
     """The sweep's folds exactly at the fold (side 1 the distance of lines 1 and 2: a double
-    mode), with ``A[0, 1] = TINY_ENTRY`` when ``tiny`` (off the paper base, by a hair)."""
+    mode), with ``A[1, 1] = TINY_ENTRY`` when ``tiny`` (off the paper base, by a hair)."""
     draws = FAMILIES["folds"](np.arange(rows), w)
     A = draws.A.copy()
     if tiny:
-        A[:, 0, 1] = TINY_ENTRY
+        A[:, 1, 1] = TINY_ENTRY
     return replace(draws, A=A, side_shift=np.zeros(rows))
 
 
@@ -498,7 +499,7 @@ def exact_path_designs(rows: int, seed: int = SEED) -> dict[str, list[Mechanism]
     near = FAMILIES["near-parallel"](np.arange(4 * rows), rng.random((4 * rows, DRAWS)))
     drawn = {
         "folds at the fold (a double mode)": (folds, np.arange(rows)),
-        f"folds at the fold, A[0, 1] = {TINY_ENTRY:g}": (tiny, np.arange(rows)),
+        f"folds at the fold, A[1, 1] = {TINY_ENTRY:g}": (tiny, np.arange(rows)),
         "near-parallel axes (1e-3 ... 1e-9 rad), t actuated": (near, np.flatnonzero(near.actuated == "t")[:rows]),
     }
     designs = {}
