@@ -34,7 +34,8 @@ from ppsfda_fast.api import distributed as on_dask  # noqa: E402 (after the skip
 GUARD_SECONDS = 300
 
 #: runs on every worker as it starts: each block kills its worker; once one has, a
-#: restarted worker dies as it starts (``PPSFDA_TEST_MARK`` set), so none is left
+#: restarted worker dies as it starts (``PPSFDA_TEST_MARK`` set), so none is left; with
+#: ``PPSFDA_TEST_DIE_AT_START``, every worker dies as it starts
 PRELOAD = """
 import os
 import ppsfda_fast.api.distributed as on_dask
@@ -42,7 +43,7 @@ import ppsfda_fast.api.distributed as on_dask
 MARK = os.environ.get("PPSFDA_TEST_MARK")
 
 def dask_setup(worker):
-    if MARK and os.path.exists(MARK):
+    if os.environ.get("PPSFDA_TEST_DIE_AT_START") or (MARK and os.path.exists(MARK)):
         os._exit(1)
 
 def _store_block(*args, **kwargs):
@@ -109,6 +110,13 @@ def test_workers_dying_on_a_block_fail_in_one_line(tmp_path):
         "error: --scheduler: the workers running a block died, time after time (dask's KilledWorker); "
         "nothing written\n"
     )
+    assert _left(tmp_path) == ["in.npy"]
+
+
+def test_a_local_cluster_that_does_not_start_fails_in_one_line(tmp_path):
+    done = _batch_in_subprocess(tmp_path, {"PPSFDA_TEST_DIE_AT_START": "1", "PPSFDA_TEST_WORKERLESS": "60"})
+    assert done.returncode == 2, done.stderr
+    assert done.stderr == "error: --scheduler: the local cluster did not start (RuntimeError: Nanny failed to start.)\n"
     assert _left(tmp_path) == ["in.npy"]
 
 
