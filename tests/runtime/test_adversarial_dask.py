@@ -35,10 +35,14 @@ GUARD_SECONDS = 300
 
 #: runs on every worker as it starts: each block kills its worker; once one has, a
 #: restarted worker dies as it starts (``PPSFDA_TEST_MARK`` set), so none is left; with
-#: ``PPSFDA_TEST_DIE_AT_START``, every worker dies as it starts
+#: ``PPSFDA_TEST_DIE_AT_START``, every worker dies as it starts.  Each worker also logs an
+#: error as it starts, which must not reach the terminal: the client's line is the only one
 PRELOAD = """
+import logging
 import os
 import ppsfda_fast.api.distributed as on_dask
+
+logging.getLogger("distributed.worker").error("a worker's log line")
 
 MARK = os.environ.get("PPSFDA_TEST_MARK")
 
