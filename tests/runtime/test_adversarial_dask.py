@@ -33,18 +33,19 @@ from ppsfda_fast.api import distributed as on_dask  # noqa: E402 (after the skip
 #: generous on a loaded 2-core machine: a guard against a hang only
 GUARD_SECONDS = 300
 
-#: runs on every worker as it starts: each block kills its worker; once one has, a
-#: restarted worker dies as it starts (``PPSFDA_TEST_MARK`` set), so none is left; with
-#: ``PPSFDA_TEST_DIE_AT_START``, every worker dies as it starts.  Each worker also logs an
-#: error as it starts, which must not reach the terminal: the client's line is the only one
+#: runs on every worker as it starts.  With ``PPSFDA_TEST_KILL``, each block kills its
+#: worker (``os._exit``); once one has, a restarted worker dies as it starts
+#: (``PPSFDA_TEST_MARK``), so none is left.  With ``PPSFDA_TEST_DIE_AT_START``, every worker
+#: dies as it starts.  A worker that exits normally logs an error on its way out, after
+#: its own silencing has ended: it must not reach the terminal
 PRELOAD = """
+import atexit
 import logging
 import os
 import ppsfda_fast.api.distributed as on_dask
 
-logging.getLogger("distributed.worker").error("a worker's log line")
-
 MARK = os.environ.get("PPSFDA_TEST_MARK")
+atexit.register(lambda: logging.getLogger("distributed.worker").error("a worker's late log line"))
 
 def dask_setup(worker):
     if os.environ.get("PPSFDA_TEST_DIE_AT_START") or (MARK and os.path.exists(MARK)):
@@ -55,7 +56,8 @@ def _store_block(*args, **kwargs):
         open(MARK, "w").close()
     os._exit(1)
 
-on_dask._store_block = _store_block
+if os.environ.get("PPSFDA_TEST_KILL"):
+    on_dask._store_block = _store_block
 """
 
 #: the command line, in a fresh process, with the bound on a cluster without workers given
@@ -90,7 +92,9 @@ def _left(tmp_path) -> list[str]:
 
 
 def test_a_cluster_that_loses_every_worker_fails_in_one_line(tmp_path):
-    done = _batch_in_subprocess(tmp_path, {"PPSFDA_TEST_MARK": str(tmp_path / "mark"), "PPSFDA_TEST_WORKERLESS": "2"})
+    done = _batch_in_subprocess(
+        tmp_path, {"PPSFDA_TEST_KILL": "1", "PPSFDA_TEST_MARK": str(tmp_path / "mark"), "PPSFDA_TEST_WORKERLESS": "2"}
+    )
     assert (tmp_path / "mark").exists()  # a worker did die running a block
     assert done.returncode == 2, done.stderr
     assert done.stderr == (
@@ -105,6 +109,7 @@ def test_workers_dying_on_a_block_fail_in_one_line(tmp_path):
     done = _batch_in_subprocess(
         tmp_path,
         {
+            "PPSFDA_TEST_KILL": "1",
             "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1",
             "PPSFDA_TEST_WORKERLESS": str(on_dask.WORKERLESS_SECONDS),
         },
@@ -115,6 +120,13 @@ def test_workers_dying_on_a_block_fail_in_one_line(tmp_path):
         "nothing written\n"
     )
     assert _left(tmp_path) == ["in.npy"]
+
+
+def test_the_local_workers_log_nothing_on_the_terminal(tmp_path):
+    done = _batch_in_subprocess(tmp_path, {"PPSFDA_TEST_WORKERLESS": "60"})
+    assert done.returncode == 0, done.stderr
+    assert (done.stdout, done.stderr) == ("wrote out.zarr: 400 rows\n", "")
+    assert _left(tmp_path) == ["in.npy", "out.zarr"]
 
 
 def test_a_local_cluster_that_does_not_start_fails_in_one_line(tmp_path):
