@@ -63,6 +63,9 @@ CONNECT_SECONDS = 3.0
 WORKERLESS_SECONDS = 60.0
 #: how often a running write looks at the cluster's workers
 POLL_SECONDS = 0.5
+#: the local cluster's workers log nothing below CRITICAL, from their start to their exit
+#: (restarts too: set in their environment before each is spawned)
+_QUIET_WORKERS = {"distributed.nanny.pre-spawn-environ.DASK_LOGGING__DISTRIBUTED": "critical"}
 
 
 def _dask(flag: str = "--scheduler") -> Any:
@@ -228,11 +231,8 @@ def client_for(scheduler: str) -> Iterator[Client]:
     if scheduler == "local":
         import dask  # noqa: PLC0415
 
-        quiet = {
-            "distributed.nanny.pre-spawn-environ.DASK_LOGGING__DISTRIBUTED": "critical"
-        }  # every worker, restarts too
         try:
-            with warnings.catch_warnings(), dask.config.set(quiet):
+            with warnings.catch_warnings(), dask.config.set(_QUIET_WORKERS):
                 warnings.filterwarnings("ignore", message="Port .* is already in use")  # it takes another, says nothing
                 cluster = distributed.LocalCluster(
                     n_workers=default_threads(),
@@ -243,7 +243,7 @@ def client_for(scheduler: str) -> Iterator[Client]:
                 )
         except (OSError, RuntimeError, TimeoutError) as exc:
             raise InputError(
-                f"--scheduler: the local cluster did not start ({exc.__class__.__name__}: {exc})"
+                f"--scheduler: the local cluster did not start ({exc.__class__.__name__}: {cut(str(exc))})"
             ) from None
         with cluster, distributed.Client(cluster) as client:
             yield client
