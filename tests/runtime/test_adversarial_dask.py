@@ -177,6 +177,16 @@ def test_bad_rows_are_refused_on_the_client_before_any_cluster(tmp_path, no_clus
     assert local.exit_code == 2 and local.stderr == result.stderr
 
 
+def test_a_worker_checks_its_block_again(tmp_path):
+    """The file may change after the client checked it: the worker's read refuses the same way."""
+    rows = np.full((300, 3), 5.0)
+    rows[250, 2] = 1e200
+    np.save(tmp_path / "in.npy", rows)
+    with pytest.raises(InputError, match=r"^--inputs: row 250 has a value beyond 1e\+150 in magnitude"):
+        on_dask._read_npy_rows(str(tmp_path / "in.npy"), 200, 300)
+    assert on_dask._read_npy_rows(str(tmp_path / "in.npy"), 0, 200).shape == (200, 3)
+
+
 def test_an_unreachable_scheduler_is_refused_by_a_short_connect(tmp_path, monkeypatch):
     import distributed
 
