@@ -67,11 +67,14 @@ def quit_while_loading() -> Handlers:
 
 
 @contextmanager
-def interrupts_as_exceptions() -> Iterator[None]:
+def interrupts_as_exceptions(restore_after: bool = True) -> Iterator[None]:
     """Within the block, the first of :data:`STOP_SIGNALS` raises :class:`Interrupted` (in
     the main thread; elsewhere the handlers cannot be set and the defaults stay).  From then
     on every stop signal is ignored, through the writers' cleanup and to the end of the
-    process: a second Ctrl-C cannot cut a cleanup short nor print a second message."""
+    process: a second Ctrl-C cannot cut a cleanup short nor print a second message.  When
+    the block ends without a signal the previous handlers come back, or, without
+    ``restore_after`` (the command line as the process: only its exit follows), the stop
+    signals are ignored: the work is done, and the exit is not turned into a traceback."""
 
     stopped = []
 
@@ -84,8 +87,10 @@ def interrupts_as_exceptions() -> Iterator[None]:
     try:
         yield
     finally:
-        if not stopped:  # once stopped, the signals stay ignored: the command line is about to exit
+        if not stopped and restore_after:  # once stopped, the signals stay ignored: the process is about to exit
             restore(previous)
+        elif not stopped:
+            _install(signal.SIG_IGN)
 
 
 @contextmanager

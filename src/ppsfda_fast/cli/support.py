@@ -64,10 +64,15 @@ class OneLineErrors(click.Group):
             command = self.plugins[cmd_name].load()
         return command
 
-    def main(self, *args, **kwargs):  # noqa: D102 (click's signature)
+    def __call__(self, *args, **kwargs):
+        """The process's entry point (the console script, ``python -m ppsfda_fast``): once
+        the command is done, a stop signal cannot interrupt the exit (see :meth:`main`)."""
+        return self.main(*args, **kwargs, process=True)
+
+    def main(self, *args, process: bool = False, **kwargs):  # noqa: D102 (click's signature)
         kwargs["standalone_mode"] = False
         try:
-            with interrupts_as_exceptions():
+            with interrupts_as_exceptions(restore_after=not process):
                 return super().main(*args, **kwargs)
         except Interrupted as exc:  # one line, no leading blank line; the writers left nothing behind
             click.echo(interrupted_line(exc.signum), err=True)
