@@ -228,8 +228,8 @@ def test_a_long_array_is_refused_by_its_length_before_conversion(tmp_path, monke
         load_mechanism(path)
 
 
-@pytest.mark.parametrize("command", ["plot", "map"])
-def test_plot_and_map_into_a_read_only_folder_refuse_before_rendering(tmp_path, monkeypatch, command):
+@pytest.mark.parametrize("command", ["plot", "map", "track"])
+def test_plot_map_and_track_into_a_read_only_folder_refuse_before_the_work(tmp_path, monkeypatch, command):
     folder = tmp_path / "ro"
     folder.mkdir()
     folder.chmod(0o555)
@@ -240,12 +240,17 @@ def test_plot_and_map_into_a_read_only_folder_refuse_before_rendering(tmp_path, 
     def rendered(*args, **kwargs):
         raise AssertionError("rendered before the folder was checked")
 
-    for name in ("plot_modes", "render_map", "count_map"):
+    for name in ("plot_modes", "render_map", "count_map", "track"):
         monkeypatch.setattr(viz_commands, name, rendered)
-    args = ["plot", "example2"] if command == "plot" else ["map", "example1", "--l1", "0:18:5", "--l2", "0:18:5"]
+    (tmp_path / "in.csv").write_text(FOLD_CSV)
+    args = {
+        "plot": ["plot", "example2", "-o"],
+        "map": ["map", "example1", "--l1", "0:18:5", "--l2", "0:18:5", "-o"],
+        "track": ["track", "example1", "--inputs", str(tmp_path / "in.csv"), "--out"],
+    }[command]
     try:
-        result = run(*args, "-o", str(folder / "p.png"))
-        one_line_error(result, "-o: ")
+        result = run(*args, str(folder / "p.png"))
+        one_line_error(result, f"{args[-1]}: ")
         assert "its folder is not writable" in result.stderr
         assert listing(folder) == []
     finally:
