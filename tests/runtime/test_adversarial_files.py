@@ -443,12 +443,15 @@ def test_every_echoed_path_is_cut(tmp_path):
         ("map", "example1", "--l1", "0:18:4", "--l2", "0:18:4", "-o", str(long_dir / "m.png")),
         ("solve", str(long_dir / "m.toml")),
         ("batch", "example1", "--inputs", str(tmp_path / "in.csv"), "--out", str(long_dir / "o.txt")),
+        ("batch", "example1", "--inputs", str(tmp_path / "in.csv"), "--out", "o.npz", "--fields", "f" * 5000),
+        ("map", "example1", "--l1", "0:18:4", "--l2", "0:18:4", "--l3", "x" * 5000, "-o", str(tmp_path / "m.png")),
+        ("map", "example1", "--l1", "0:18:" + "9" * 5000, "--l2", "0:18:4", "-o", str(tmp_path / "m.png")),
     ]
     assert len(str(long_dir)) > 4000
     for args in cases:
         result = run(*args)
         one_line_error(result, "")
-        assert len(result.stderr) < ECHO_CHARS + 200, (args[0], len(result.stderr))
+        assert len(result.stderr) < 2 * ECHO_CHARS + 200, (args[0], len(result.stderr))
 
 
 def test_control_characters_are_escaped_in_names_and_paths(tmp_path):

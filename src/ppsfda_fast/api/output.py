@@ -66,7 +66,7 @@ import numpy as np
 from ppsfda_fast.api.batch import CHUNK, EXTRA_FIELDS, iter_batch
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.choice import engine_in_use, threads_in_use
-from ppsfda_fast.errors import InputError, cut
+from ppsfda_fast.errors import InputError, cut, shown
 from ppsfda_fast.generated.contracts import METHOD_CGA, METHOD_UNIVERSAL, SCHEMA_VERSION
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import as_inputs, file_kind
@@ -150,7 +150,7 @@ def parse_fields(fields: str | Sequence[str] | None, flag: str = "--fields") -> 
     names = [n.strip() for n in fields.split(",")] if isinstance(fields, str) else [str(n).strip() for n in fields]
     unknown = [n for n in names if n not in FIELDS]
     if unknown or not any(names):
-        what = f"unknown field {unknown[0]!r}" if unknown else "no field given"
+        what = f"unknown field {shown(unknown[0])}" if unknown else "no field given"
         raise InputError(f"{flag}: {what}; choose from {', '.join(FIELDS)}")
     return tuple(n for n in FIELDS if n in names)
 
@@ -221,36 +221,36 @@ def _check_target(path: Path, kind: str, flag: str = "--out") -> None:
     tool wrote), and anything that is not a regular file (a device such as ``/dev/null``, a
     FIFO, a symbolic link to one): those are never replaced nor written into.  ``kind``:
     ``"npz"``, ``"zarr"`` or ``"file"`` (any other file a command writes)."""
-    shown = cut(str(path))
+    named = cut(str(path))
     try:
         folder = path.parent
         size, most = len(os.fsencode(path.name)), _name_max(folder if folder.is_dir() else Path("."))
         if size > most:
-            raise InputError(f"{flag}: cannot write {shown} (its name is {size} bytes; the file system takes {most})")
+            raise InputError(f"{flag}: cannot write {named} (its name is {size} bytes; the file system takes {most})")
         target = final_path(path)
         if not target.parent.is_dir():
-            raise InputError(f"{flag}: cannot write {shown} (its folder does not exist)")
+            raise InputError(f"{flag}: cannot write {named} (its folder does not exist)")
         if not os.access(target.parent, os.W_OK | os.X_OK):
-            raise InputError(f"{flag}: cannot write {shown} (its folder is not writable)")
+            raise InputError(f"{flag}: cannot write {named} (its folder is not writable)")
         if not (target.exists() or target.is_symlink()):
             return
         mode = target.stat().st_mode
     except OSError as exc:
-        raise InputError(f"{flag}: cannot write {shown} ({exc.strerror or exc.__class__.__name__})") from None
+        raise InputError(f"{flag}: cannot write {named} ({exc.strerror or exc.__class__.__name__})") from None
     if stat.S_ISDIR(mode):
         if kind != "zarr":
-            raise InputError(f"{flag}: {shown} is a directory")
+            raise InputError(f"{flag}: {named} is a directory")
         if not _written_by_us(target):
             raise InputError(
-                f"{flag}: {shown} exists and is not a Zarr store; it is not replaced (only a store ppsfda wrote is)"
+                f"{flag}: {named} exists and is not a Zarr store; it is not replaced (only a store ppsfda wrote is)"
             )
     elif not stat.S_ISREG(mode):
         raise InputError(
-            f"{flag}: {shown} is {file_kind(mode)}, not a regular file; it is neither replaced nor written into "
+            f"{flag}: {named} is {file_kind(mode)}, not a regular file; it is neither replaced nor written into "
             "(give the name of a file)"
         )
     elif kind == "zarr":
-        raise InputError(f"{flag}: {shown} exists and is not a Zarr store (a directory)")
+        raise InputError(f"{flag}: {named} exists and is not a Zarr store (a directory)")
 
 
 #: a sibling's tag: its writer's pid, its host, a random token (8 hex digits each), and its kind

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ppsfda_fast.api.batch import iter_batch
-from ppsfda_fast.errors import InputError
+from ppsfda_fast.errors import InputError, shown
 from ppsfda_fast.generated.contracts import BISECTION_STEPS, DEGENERATE_UNSOLVED
 from ppsfda_fast.model.mechanism import Mechanism
 
@@ -51,21 +51,21 @@ def parse_range(text: str, name: str) -> np.ndarray:
     """``"A:B:N"``: ``N >= 2`` values from ``A`` to ``B`` inclusive (``A != B``)."""
     parts = text.split(":")
     if len(parts) != 3:
-        raise InputError(f"{name}: expected a range A:B:N (e.g. 0:15:151), got {text!r}")
+        raise InputError(f"{name}: expected a range A:B:N (e.g. 0:15:151), got {shown(text)}")
     try:
         low, high = float(parts[0]), float(parts[1])
     except ValueError:
-        raise InputError(f"{name}: A and B of A:B:N must be numbers, got {text!r}") from None
+        raise InputError(f"{name}: A and B of A:B:N must be numbers, got {shown(text)}") from None
     try:
         count = int(parts[2])
     except ValueError:
-        raise InputError(f"{name}: N of A:B:N must be an integer, got {parts[2]!r}") from None
+        raise InputError(f"{name}: N of A:B:N must be an integer, got {shown(parts[2])}") from None
     if not (np.isfinite(low) and np.isfinite(high)):
-        raise InputError(f"{name}: A and B of A:B:N must be finite, got {text!r}")
+        raise InputError(f"{name}: A and B of A:B:N must be finite, got {shown(text)}")
     if not 2 <= count <= MAX_POINTS:
         raise InputError(f"{name}: N of A:B:N must be from 2 to {MAX_POINTS}, got {count}")
     if low == high:
-        raise InputError(f"{name}: A and B of A:B:N must differ, got {text!r}")
+        raise InputError(f"{name}: A and B of A:B:N must differ, got {shown(text)}")
     return np.linspace(low, high, count)
 
 

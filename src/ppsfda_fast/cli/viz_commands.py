@@ -22,7 +22,7 @@ from ppsfda_fast.cli.support import (
     write_output,
     write_outputs,
 )
-from ppsfda_fast.errors import InputError, cut, printable
+from ppsfda_fast.errors import InputError, cut, printable, shown
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import read_inputs
 from ppsfda_fast.viz.maps import render_map
@@ -122,9 +122,9 @@ def _grid(mech: Mechanism, given: dict[str, str | None]) -> tuple[tuple[int, int
         try:
             fixed = float(value)
         except ValueError:
-            raise InputError(f"{flag}: expected a number, got {value!r}") from None
+            raise InputError(f"{flag}: expected a number, got {shown(value)}") from None
         if not np.isfinite(fixed):
-            raise InputError(f"{flag}: must be finite, got {value!r}")
+            raise InputError(f"{flag}: must be finite, got {shown(value)}")
     return (ranged[0], ranged[1]), [parse_range(str(given[names[k]]), f"--{names[k]}") for k in ranged], fixed
 
 
