@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ppsfda_fast.api.batch import iter_batch
-from ppsfda_fast.errors import InputError, shown
+from ppsfda_fast.errors import InputError, cut, shown
 from ppsfda_fast.generated.contracts import BISECTION_STEPS, DEGENERATE_UNSOLVED
 from ppsfda_fast.model.mechanism import Mechanism
 
@@ -63,7 +63,7 @@ def parse_range(text: str, name: str) -> np.ndarray:
     if not (np.isfinite(low) and np.isfinite(high)):
         raise InputError(f"{name}: A and B of A:B:N must be finite, got {shown(text)}")
     if not 2 <= count <= MAX_POINTS:
-        raise InputError(f"{name}: N of A:B:N must be from 2 to {MAX_POINTS}, got {count}")
+        raise InputError(f"{name}: N of A:B:N must be from 2 to {MAX_POINTS}, got {cut(parts[2].strip())}")
     if low == high:
         raise InputError(f"{name}: A and B of A:B:N must differ, got {shown(text)}")
     return np.linspace(low, high, count)
