@@ -78,6 +78,8 @@ def track_command(
             raise InputError("--start-index, --start-pose: give one of them, not both")
         mech = mechanism_with_inputs(mechanism)
         inputs = read_inputs(inputs_path, mech.actuated)
+        sources = {"--inputs": inputs_path, "FILE": mechanism}
+        check_outputs([(out, "--out")], sources)  # before the work, not after it
         pose = None if start_pose is None else np.reshape(start_pose, (3, 3))
         if pose is not None and not np.isfinite(pose).all():
             raise InputError(
@@ -90,7 +92,7 @@ def track_command(
             out,
             "--out",
             lambda path: path.write_text(text, encoding="utf-8"),
-            sources={"--inputs": inputs_path, "FILE": mechanism},
+            sources=sources,
         )
     click.echo(
         f"{cut(mech.name)}: followed the real mode of index {int(tr.slot[0])} at step 0 "

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import os
 import re
 import stat
@@ -169,7 +170,7 @@ def _data_lines(handle: IO[bytes], where: str) -> Any:
             continue
         if "#" in stripped:
             raise InputError(f"{where}: line {n}: a comment after values (a line may be a # comment, or values)")
-        yield n, next(csv.reader([stripped]))
+        yield n, (stripped.split(",") if '"' not in stripped else next(csv.reader([stripped])))
 
 
 def _read_csv(handle: IO[bytes], actuated: str, where: str) -> np.ndarray:
@@ -195,15 +196,15 @@ def _read_csv(handle: IO[bytes], actuated: str, where: str) -> np.ndarray:
             raise InputError(f"{where}: line {line}: expected 3 values ({expected}), got {len(row)}")
         if count == rows.shape[0]:
             rows.resize((2 * count, 3), refcheck=False)
-        for c, (name, k) in enumerate(zip(names, order)):
-            cell = row[k].strip(" \t")
+        cells = [row[k].strip(" \t") for k in order]
+        for name, cell in zip(names, cells):
             if not _NUMBER.fullmatch(cell):
                 raise InputError(
                     f"{where}: line {line}: {name} is not a number ({cut(cell)!r}; ASCII decimal digits only)"
                 )
-            value = rows[count, c] = float(cell)
-            if not np.isfinite(value):
+            if not math.isfinite(float(cell)):
                 raise InputError(f"{where}: line {line}: {name} is not finite ({cut(cell)!r})")
+        rows[count] = [float(cell) for cell in cells]
         count += 1
     if count == 0:
         raise InputError(f"{where}: no rows after the header")
