@@ -78,7 +78,7 @@ def track_command(
             raise InputError("--start-index, --start-pose: give one of them, not both")
         mech = mechanism_with_inputs(mechanism)
         inputs = read_inputs(inputs_path, mech.actuated)
-        sources = {"--inputs": inputs_path, "FILE": mechanism}
+        sources: dict[str, Path | str] = {"--inputs": inputs_path, "FILE": mechanism}
         check_outputs([(out, "--out")], sources)  # before the work, not after it
         pose = None if start_pose is None else np.reshape(start_pose, (3, 3))
         if pose is not None and not np.isfinite(pose).all():
