@@ -290,3 +290,14 @@ def test_sigint_during_one_long_chunk_ends_quickly(tmp_path) -> None:
     assert process.returncode == 128 + signal.SIGINT
     assert err == "error: interrupted by SIGINT; nothing was written\n"
     assert list(out_dir.iterdir()) == []
+
+
+def test_a_track_through_the_proved_singular_mode_reports_sigma_min_zero() -> None:
+    """track passes each step's proof of singularity to the kinematics, as solve and batch do:
+    at the singular step sigma_min is 0 and the condition infinite, not their rounded values."""
+    from ppsfda_fast.api.track import track
+
+    mech = _singular_mechanism()
+    tr = track(mech, [SINGULAR["l"], SINGULAR["l"]])
+    assert tr.sigma_min.tolist() == [0.0, 0.0]
+    assert tr.cond.tolist() == [np.inf, np.inf]

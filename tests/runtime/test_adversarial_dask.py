@@ -219,3 +219,19 @@ def test_an_unwritable_output_is_refused_before_any_cluster(tmp_path, no_cluster
     )  # fmt: skip
     one_line_error(result, "--out: cannot write /proc/ppsfda-test.zarr")  # even as root
     assert not os.path.exists("/proc/ppsfda-test.zarr")
+
+
+@pytest.mark.parametrize("suffix", [".npy", ".csv"])
+def test_rows_of_a_degenerate_scale_are_refused_on_the_client(tmp_path, no_cluster, suffix):
+    """A row no float computation resolves (an input of 1e149 beside sides of 10) is refused
+    before any cluster starts, as the local batch refuses it, numbered in the whole file."""
+    rows = np.full((300, 3), 5.0)
+    rows[250, 0] = 1e149
+    if suffix == ".npy":
+        np.save(tmp_path / "in.npy", rows)
+    else:
+        np.savetxt(tmp_path / "in.csv", rows, delimiter=",", header="l1,l2,l3", comments="")
+    args = ["--inputs", str(tmp_path / f"in{suffix}"), "--out", str(tmp_path / "out.zarr"), "--chunk", "100"]
+    result = CliRunner().invoke(main, ["batch", "example1", *args, "--scheduler", "local"])
+    one_line_error(result, "--inputs: row 250 has a value of 1e+149" if suffix == ".npy" else "inputs: row 250")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"in{suffix}"]

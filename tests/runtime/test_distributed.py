@@ -89,7 +89,9 @@ def test_write_zarr_dask_is_write_zarr(tmp_path, client, example1, reference):
             assert (tmp_path / "d.zarr" / chunk).read_bytes() == (tmp_path / "l.zarr" / chunk).read_bytes(), chunk
 
 
-def test_a_bad_row_on_a_worker_leaves_nothing(tmp_path, client, example1):
+def test_a_bad_row_is_refused_by_the_client_and_leaves_nothing(tmp_path, client, example1):
+    """The client reads every block before the cluster sees one (a worker checks its block
+    again: tests/runtime/test_adversarial_dask.py)."""
     pytest.importorskip("zarr")
     from ppsfda_fast.api.distributed import inputs_from_npy, write_zarr_dask
 

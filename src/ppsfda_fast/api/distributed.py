@@ -132,11 +132,12 @@ def _read_npy_rows(path: str, start: int, stop: int) -> np.ndarray:
     return as_inputs(np.load(path, mmap_mode="r", allow_pickle=False)[start:stop], "--inputs", start)
 
 
-def inputs_from_npy(path: Path | str, chunk: int = CHUNK) -> da.Array:
+def inputs_from_npy(path: Path | str, chunk: int = CHUNK, mech: Mechanism | None = None) -> da.Array:
     """The rows of a ``.npy`` as a dask array of blocks of ``chunk`` rows, each block read
     from the file where it is solved (the file must be on a file system the workers see).
     Every row is checked here first, ``chunk`` rows at a time (memory-mapped: the memory
-    of one block), as a local batch checks its inputs, and again where it is read."""
+    of one block), as a local batch checks its inputs (with ``mech``, their scale too:
+    :meth:`Mechanism.check_resolution`), and again where it is read."""
     _dask()
     import dask  # noqa: PLC0415
     import dask.array as da  # noqa: PLC0415
@@ -155,7 +156,9 @@ def inputs_from_npy(path: Path | str, chunk: int = CHUNK) -> da.Array:
     if n == 0:
         raise InputError("--inputs: no rows")
     for s in range(0, n, chunk):
-        as_inputs(mapped[s : s + chunk], "--inputs", s)
+        rows = as_inputs(mapped[s : s + chunk], "--inputs", s)
+        if mech is not None:
+            mech.check_resolution(rows, "--inputs", s)
     token = dask.base.tokenize(str(path), path.stat().st_mtime_ns, n, chunk)
     read = dask.delayed(_read_npy_rows, pure=True)
     blocks = [
@@ -169,10 +172,14 @@ def inputs_from_npy(path: Path | str, chunk: int = CHUNK) -> da.Array:
     return da.concatenate(blocks, axis=0)
 
 
-def _as_dask_inputs(inputs: Any, chunk: int | None) -> da.Array:
+def _as_dask_inputs(mech: Mechanism, inputs: Any, chunk: int | None) -> da.Array:
+    """``inputs`` as a dask array of ``chunk`` rows a block; rows in memory are checked here,
+    on the client, scale included (a dask array's blocks are checked where they are solved)."""
     da = _dask("inputs")
     if not isinstance(inputs, da.Array):
-        inputs = da.from_array(as_inputs(inputs), chunks=(chunk or CHUNK, 3))
+        rows = as_inputs(inputs)
+        mech.check_resolution(rows, "inputs")
+        inputs = da.from_array(rows, chunks=(chunk or CHUNK, 3))
     if inputs.ndim != 2 or inputs.shape[1] != 3:
         raise InputError(f"inputs: expected N rows of 3 values, got shape {inputs.shape}")
     if inputs.dtype.kind not in "iuf":
@@ -207,7 +214,7 @@ def solve_dask(
 
     names = output.parse_fields(fields)
     n_threads = _checked(mech, method, engine, threads)
-    inputs = _as_dask_inputs(inputs, None)
+    inputs = _as_dask_inputs(mech, inputs, None)
     solve = dask.delayed(_solve_block, pure=True)
     pieces: dict[str, list] = {name: [] for name in names}
     start = 0
@@ -351,14 +358,14 @@ def write_zarr_dask(
 
     path = Path(path)
     if output.output_kind(path) != "zarr":
-        raise InputError(f"--out: {path} must end in .zarr when the work goes to a dask scheduler")
+        raise InputError(f"--out: {cut(str(path))} must end in .zarr when the work goes to a dask scheduler")
     names = output.parse_fields(fields)
     output.zarr_module()
     output._check_target(path, "zarr")
     if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
         raise InputError(f"chunk: must be a whole number of at least 1, got {chunk!r}")
     n_threads = _checked(mech, method, engine, threads)
-    inputs = _as_dask_inputs(inputs, chunk)
+    inputs = _as_dask_inputs(mech, inputs, chunk)
     n = inputs.shape[0]
     attributes = output.zarr_attributes(mech, method, cga_path.uses_cga(mech, method), names, n, chunk)
     prefix = f"ppsfda-store-{secrets.token_hex(6)}"

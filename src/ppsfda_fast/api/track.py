@@ -185,7 +185,7 @@ def track(
     t, l, B = (a[steps, pick] for a in (result.t, result.l, result.B))  # copies
     for a in (t, l, B):
         a[~kept] = np.nan
-    kin = jacobians(mech, B)
+    kin = jacobians(mech, B, result.singular)  # sigma_min 0 at a proved singular step
     cond, sigma_min = np.where(kept, kin.condition, np.nan), np.where(kept, kin.sigma_min, np.nan)
     others = np.linalg.norm(result.B - B[:, None], axis=(-2, -1))  # NaN at slots without a real mode
     others[steps, pick] = np.nan

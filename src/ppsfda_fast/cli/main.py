@@ -150,7 +150,7 @@ def batch_command(
             if inputs_path.suffix == ".npy":
                 check_npy(inputs_path)  # a regular file, its header: before dask maps it
             inputs = (
-                distributed.inputs_from_npy(inputs_path, chunk)
+                distributed.inputs_from_npy(inputs_path, chunk, mech)
                 if inputs_path.suffix == ".npy"
                 else read_inputs(inputs_path, mech.actuated)
             )

@@ -94,13 +94,14 @@ class Mechanism:
         self.check_resolution(moved.inputs)
         return moved
 
-    def check_resolution(self, inputs: np.ndarray | None = None, field: str | None = None) -> None:
+    def check_resolution(self, inputs: np.ndarray | None = None, field: str | None = None, start: int = 0) -> None:
         """Refuse a scale no float computation resolves: the smallest side ``d`` must be at
         least ``SIDE_RESOLUTION`` (one ulp of 1) times the largest magnitude of ``A``, ``d``
         and the ``inputs`` (3,) or (N, 3), or the platform is smaller than the rounding of
         the lines' positions (``d = 1e-300`` beside lengths of 1, an entry of ``1e149``
         beside sides of 10) and every row would be undecided, slowly.  One line naming
-        ``d``, or ``field`` (default: the actuated joints) and the row for the inputs."""
+        ``d``, or ``field`` (default: the actuated joints) and the row for the inputs (numbered
+        from ``start``: the first row of a block)."""
         smallest = float(self.d.min())
         largest = smallest / SIDE_RESOLUTION  # the largest magnitude a length may have
         design = float(max(np.abs(self.A).max(), self.d.max()))
@@ -113,7 +114,7 @@ class Mechanism:
         if values.size and max(values.max(), -values.min()) > largest:  # reductions: no copy of N rows
             top = np.abs(values).reshape(-1, 3).max(axis=1)
             beyond = np.flatnonzero(top > largest)
-            where = f"row {beyond[0]} " if values.ndim == 2 else ""
+            where = f"row {start + beyond[0]} " if values.ndim == 2 else ""
             error = MechanismError if field is None else InputError
             raise error(
                 f"{field or self.actuated}: {where}has a value of {top[beyond[0]]:.3g}, and the smallest side "
