@@ -19,6 +19,9 @@
 /* iterations of the compiled Aberth-Ehrlich root finder before the row goes to the exact path */
 #define PPSFDA_ABERTH_MAX_ITER 500
 
+/* rows a batch solves between two looks at its stop flag (an interrupt is seen within one such block) */
+#define PPSFDA_STOP_ROWS 64
+
 /* Tikhonov weight pulling the point nearest the three lines towards their points' centroid */
 #define PPSFDA_CENTROID_WEIGHT 1e-10
 
@@ -46,6 +49,12 @@
 /* Kantorovich's bound: h = beta * eta * L must not exceed 1/2 for a unique zero in the ball */
 #define PPSFDA_H_MAX 0.5
 
+/* the computed Jacobian of the distance equations is within JACOBIAN_ROUNDING * EPS * span of the exact one (infinity norm; span_k = |Q_i|_1 + |Q_j|_1 + |t_i| + |t_j|): twice 4 gamma_6 <= 12.0001 EPS, derived in engine/kantorovich.py */
+#define PPSFDA_JACOBIAN_ROUNDING 24.0
+
+/* every bound of Kantorovich's test is multiplied by 1 + BOUND_ROUNDINGS * EPS (1 - ... for a lower bound): it covers the rounding of an evaluation of at most BOUND_ROUNDINGS - 1 operations (gamma_n = n u / (1 - n u)) */
+#define PPSFDA_BOUND_ROUNDINGS 8
+
 /* the side order: side k joins limbs SIDES[k] (Eqs. 23, 29, 30: d1 = |B1B2|, d2 = |B2B3|, d3 = |B3B1|) */
 #define PPSFDA_SIDE_I { 0, 1, 2 }
 #define PPSFDA_SIDE_J { 1, 2, 0 }
@@ -56,6 +65,13 @@ enum ppsfda_row {
     PPSFDA_ROW_EXACT = 1, /* floating point could not decide: the row needs the exact path */
     PPSFDA_ROW_NOT_FINITE = 2, /* the octic's coefficients are not finite */
     PPSFDA_ROW_PARALLEL = 3 /* all three axes are parallel to rounding: undecided, the modes are not computable in doubles */
+};
+
+/* what a call of the C library returns besides a row status (ppsfda.h) */
+enum ppsfda_call {
+    PPSFDA_CALL_DONE = 0, /* every row asked for was solved */
+    PPSFDA_CALL_NULL = -1, /* a pointer that must not be NULL was NULL: nothing was read or written */
+    PPSFDA_CALL_STOPPED = -2 /* the stop flag was raised: only the rows reported done were solved */
 };
 
 /* how a row was decided */

@@ -60,6 +60,12 @@ CONSTANTS: tuple[Constant, ...] = (
         "iterations of the compiled Aberth-Ehrlich root finder before the row goes to the exact path",
         c=True,
     ),
+    Constant(
+        "STOP_ROWS",
+        64,
+        "rows a batch solves between two looks at its stop flag (an interrupt is seen within one such block)",
+        c=True,
+    ),
     # preconditioning (ppsfda_fast.engine.precondition)
     Constant(
         "CENTROID_WEIGHT",
@@ -99,6 +105,21 @@ CONSTANTS: tuple[Constant, ...] = (
         "H_MAX",
         0.5,
         "Kantorovich's bound: h = beta * eta * L must not exceed 1/2 for a unique zero in the ball",
+        c=True,
+    ),
+    Constant(
+        "JACOBIAN_ROUNDING",
+        24.0,
+        "the computed Jacobian of the distance equations is within JACOBIAN_ROUNDING * EPS * span of the exact one "
+        "(infinity norm; span_k = |Q_i|_1 + |Q_j|_1 + |t_i| + |t_j|): twice 4 gamma_6 <= 12.0001 EPS, derived in "
+        "engine/kantorovich.py",
+        c=True,
+    ),
+    Constant(
+        "BOUND_ROUNDINGS",
+        8,
+        "every bound of Kantorovich's test is multiplied by 1 + BOUND_ROUNDINGS * EPS (1 - ... for a lower bound): it "
+        "covers the rounding of an evaluation of at most BOUND_ROUNDINGS - 1 operations (gamma_n = n u / (1 - n u))",
         c=True,
     ),
     # the exact path (ppsfda_fast.engine.certify)
@@ -160,6 +181,16 @@ CONSTANTS: tuple[Constant, ...] = (
         "curve is found to 2^-24 of the edge",
     ),
     Constant("CLOSE_TOL", 1e-6, "relative distance at which two tracked modes are about to merge"),
+    Constant(
+        "SIDE_RESOLUTION",
+        2.0**-52,
+        "the smallest side d must be at least this (one ulp of 1) times the largest magnitude of A, d and the "
+        "inputs: a shorter side is below the rounding of the lines' positions, and no float computation "
+        "resolves the platform (every row would be undecided)",
+    ),
+    Constant(
+        "MECHANISM_MAX_BYTES", 1_000_000, "largest mechanism file read (bytes): a larger one is refused before parsing"
+    ),
     # outputs
     Constant(
         "SCHEMA_VERSION", 2, "version of the documents ppsfda writes (solve --json, track, batch .zarr attributes)"
@@ -188,6 +219,15 @@ CODES: tuple[Codes, ...] = (
                 3,
                 "all three axes are parallel to rounding: undecided, the modes are not computable in doubles",
             ),
+        ),
+    ),
+    Codes(
+        "CALL",
+        "what a call of the C library returns besides a row status (ppsfda.h)",
+        (
+            Code("CALL_DONE", 0, "every row asked for was solved"),
+            Code("CALL_NULL", -1, "a pointer that must not be NULL was NULL: nothing was read or written"),
+            Code("CALL_STOPPED", -2, "the stop flag was raised: only the rows reported done were solved"),
         ),
     ),
     Codes(

@@ -5,10 +5,16 @@ are solved (memory bounded by the chunk), atomically, with the fields the user c
 degenerate``; default all); the layout of each is :data:`LAYOUT`.
 
 **Atomic.**  Every writer writes to a hidden sibling of the output
-(``.NAME.<random>.partial``) and renames it to the output at the end.  On any exception,
-``KeyboardInterrupt`` included, the sibling is removed: nothing partial is left behind.
-An existing output is replaced only by a complete one; an existing directory that is
-not a Zarr store is never replaced.
+(``.NAME.<pid><host><random>.partial``, shortened to fit the file system's name limit
+whenever the output's name fits) and renames it to the output at the end.  On any
+exception, ``KeyboardInterrupt`` included, the sibling is removed: nothing partial is
+left behind (a stop signal waits for the Zarr write under way:
+:func:`ppsfda_fast.signals.signals_held`).  A sibling left by a writer that was killed
+(SIGKILL) is removed by the next write of the same output, once its process is gone.  An existing output is replaced only by a complete one, and keeps
+its permission mode.  Only a regular file, or a Zarr store this tool wrote (its
+``ppsfda_schema`` attribute), is ever replaced: a directory, a device (``/dev/null``), a
+FIFO, a socket, or a symbolic link to one, is refused in one line before any work (a
+symbolic link to a regular file is followed: the file is replaced, the link stays).
 
 **.npz, stored (the default).**  The archive is written straight into the output file,
 without a temporary folder: every member's size is known before the first row is solved
@@ -37,11 +43,15 @@ processes can write one store (:mod:`ppsfda_fast.api.distributed`).
 
 from __future__ import annotations
 
+import hashlib
 import io
+import json
 import os
 import re
 import secrets
 import shutil
+import socket
+import stat
 import struct
 import tempfile
 import zlib
@@ -56,10 +66,11 @@ import numpy as np
 from ppsfda_fast.api.batch import CHUNK, EXTRA_FIELDS, iter_batch
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.choice import engine_in_use, threads_in_use
-from ppsfda_fast.errors import InputError
+from ppsfda_fast.errors import InputError, cut, shown
 from ppsfda_fast.generated.contracts import METHOD_CGA, METHOD_UNIVERSAL, SCHEMA_VERSION
 from ppsfda_fast.model.mechanism import Mechanism
-from ppsfda_fast.model.readers import as_inputs
+from ppsfda_fast.model.readers import as_inputs, file_kind
+from ppsfda_fast.signals import signals_held
 
 #: the fields a batch writes by default, in this order
 DEFAULT_FIELDS = (
@@ -139,7 +150,7 @@ def parse_fields(fields: str | Sequence[str] | None, flag: str = "--fields") -> 
     names = [n.strip() for n in fields.split(",")] if isinstance(fields, str) else [str(n).strip() for n in fields]
     unknown = [n for n in names if n not in FIELDS]
     if unknown or not any(names):
-        what = f"unknown field {unknown[0]!r}" if unknown else "no field given"
+        what = f"unknown field {shown(unknown[0])}" if unknown else "no field given"
         raise InputError(f"{flag}: {what}; choose from {', '.join(FIELDS)}")
     return tuple(n for n in FIELDS if n in names)
 
@@ -150,28 +161,159 @@ def output_kind(path: Path | str, flag: str = "--out") -> str:
     written atomically; write to a shared file system."""
     text = str(path)
     if re.match(r"^[A-Za-z][A-Za-z0-9+.-]+:/", text):
-        raise InputError(f"{flag}: {text} is a URL; write to a local or shared file system path")
+        raise InputError(f"{flag}: {cut(text)} is a URL; write to a local or shared file system path")
     kind = SUFFIXES.get(Path(text).suffix.lower())
     if kind is None:
-        raise InputError(f"{flag}: {text} must end in .npz or .zarr")
+        raise InputError(f"{flag}: {cut(text)} must end in .npz or .zarr")
     return kind
 
 
+#: the longest file name (bytes) taken where the file system does not say
+NAME_MAX = 255
+#: the longest suffix a hidden sibling keeps (``.png``, ``.npz``: some writers pick the format by it)
+_SUFFIX_KEPT = 16
+#: what a hidden sibling is: a new output being written, or an old Zarr store being swapped out
+_SIBLING_KINDS = ("partial", "old")
+#: this machine, in the names of the siblings it writes (a shared folder may see other hosts)
+_HOST = hashlib.blake2s(socket.gethostname().encode(), digest_size=4).hexdigest()
+#: the attribute that marks a Zarr store as one this tool wrote (:func:`zarr_attributes`)
+_ZARR_MARK = "ppsfda_schema"
+
+
+def final_path(path: Path) -> Path:
+    """The file an output ``path`` names: a symbolic link to a regular file or a directory
+    is followed (the file it points to is replaced, and the link stays).  A link to anything
+    else (a device, a FIFO) is left as it is, refused by :func:`_check_target` and never
+    followed to the device itself."""
+    if path.is_symlink():
+        target = path.resolve()
+        if target.is_file() or target.is_dir():
+            return target
+    return path
+
+
+def _name_max(folder: Path) -> int:
+    try:
+        return os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return NAME_MAX
+
+
+def _written_by_us(store: Path) -> bool:
+    """Whether the directory ``store`` is a Zarr store this tool wrote (its group carries
+    :data:`_ZARR_MARK`; zarr 3's ``zarr.json`` or zarr 2's ``.zattrs``)."""
+    for name, key in (("zarr.json", "attributes"), (".zattrs", None)):
+        try:
+            with open(store / name, "rb") as handle:
+                meta = json.loads(handle.read(1 << 24))
+        except (OSError, ValueError):
+            continue
+        attributes = meta.get(key, {}) if key and isinstance(meta, dict) else meta
+        if isinstance(attributes, dict) and _ZARR_MARK in attributes:
+            return True
+    return False
+
+
 def _check_target(path: Path, kind: str, flag: str = "--out") -> None:
-    """Refuse, before anything is solved, an output that could not be replaced."""
-    if not path.parent.is_dir():
-        raise InputError(f"{flag}: cannot write {path} (its folder {path.parent} does not exist)")
-    if kind == "npz" and path.is_dir():
-        raise InputError(f"{flag}: {path} is a directory")
-    if kind == "zarr" and path.exists():
-        if not path.is_dir():
-            raise InputError(f"{flag}: {path} exists and is not a Zarr store (a directory)")
-        if not any((path / marker).exists() for marker in ("zarr.json", ".zgroup", ".zarray")):
-            raise InputError(f"{flag}: {path} exists and is not a Zarr store; it is not replaced")
+    """Refuse, before anything is solved, an output that could not be written or must not be
+    replaced: a missing or unwritable folder, a name longer than the file system takes, an
+    existing directory (for a file; for a ``.zarr``, a directory that is not a store this
+    tool wrote), and anything that is not a regular file (a device such as ``/dev/null``, a
+    FIFO, a symbolic link to one): those are never replaced nor written into.  ``kind``:
+    ``"npz"``, ``"zarr"`` or ``"file"`` (any other file a command writes)."""
+    named = cut(str(path))
+    try:
+        folder = path.parent
+        size, most = len(os.fsencode(path.name)), _name_max(folder if folder.is_dir() else Path("."))
+        if size > most:
+            raise InputError(f"{flag}: cannot write {named} (its name is {size} bytes; the file system takes {most})")
+        target = final_path(path)
+        if not target.parent.is_dir():
+            raise InputError(f"{flag}: cannot write {named} (its folder does not exist)")
+        if not os.access(target.parent, os.W_OK | os.X_OK):
+            raise InputError(f"{flag}: cannot write {named} (its folder is not writable)")
+        if not (target.exists() or target.is_symlink()):
+            return
+        mode = target.stat().st_mode
+    except OSError as exc:
+        raise InputError(f"{flag}: cannot write {named} ({exc.strerror or exc.__class__.__name__})") from None
+    if stat.S_ISDIR(mode):
+        if kind != "zarr":
+            raise InputError(f"{flag}: {named} is a directory")
+        if not _written_by_us(target):
+            raise InputError(
+                f"{flag}: {named} exists and is not a Zarr store; it is not replaced (only a store ppsfda wrote is)"
+            )
+    elif not stat.S_ISREG(mode):
+        raise InputError(
+            f"{flag}: {named} is {file_kind(mode)}, not a regular file; it is neither replaced nor written into "
+            "(give the name of a file)"
+        )
+    elif kind == "zarr":
+        raise InputError(f"{flag}: {named} exists and is not a Zarr store (a directory)")
 
 
-def _sibling(path: Path, what: str = "partial") -> Path:
-    return path.with_name(f".{path.name}.{secrets.token_hex(4)}.{what}")
+#: a sibling's tag: its writer's pid, its host, a random token (8 hex digits each), and its kind
+_TAG = "{pid:08x}{host}{token}.{kind}"
+_TAG_BYTES = 3 * 8 + 1 + max(len(kind) for kind in _SIBLING_KINDS)
+
+
+def _sibling_parts(name: str) -> tuple[str, str]:
+    """The stem and suffix of every hidden sibling of the output ``name``: ``.STEM.TAG SUFFIX``
+    fits the file system's name limit whenever ``name`` does (a long stem is shortened and
+    ends in a hash of ``name``), and is the same for every sibling of the same output, so
+    that stale ones can be found."""
+    suffix = Path(name).suffix if len(Path(name).suffix) <= _SUFFIX_KEPT else ""
+    stem = name[: len(name) - len(suffix)]
+    room = NAME_MAX - 2 - _TAG_BYTES - len(os.fsencode(suffix))
+    if len(os.fsencode(stem)) > room:
+        digest = hashlib.blake2s(os.fsencode(name), digest_size=6).hexdigest()
+        kept = os.fsencode(stem)[: room - len(digest) - 1].decode("utf-8", "ignore")
+        stem = f"{kept}~{digest}"
+    return stem, suffix
+
+
+def sibling(path: Path, kind: str = "partial") -> Path:
+    """A new hidden sibling of ``path``, ``.NAME.<pid><host><random>.KIND<suffix>``: its
+    writer (this process, on this machine) is in its name (:func:`clean_stale`)."""
+    if kind not in _SIBLING_KINDS:
+        raise ValueError(f"kind: one of {_SIBLING_KINDS}")
+    stem, suffix = _sibling_parts(path.name)
+    tag = _TAG.format(pid=os.getpid(), host=_HOST, token=secrets.token_hex(4), kind=kind)
+    return path.with_name(f".{stem}.{tag}{suffix}")
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # another user's process, or no way to tell: alive
+        return True
+    return True
+
+
+def clean_stale(path: Path) -> list[Path]:
+    """Remove the partial siblings of the output ``path`` that a killed writer (SIGKILL, a
+    crash) left behind: only those this tool names (:func:`sibling`), for this output, written
+    on this machine by a process that is gone.  Returns what was removed."""
+    stem, suffix = _sibling_parts(path.name)
+    matcher = re.compile(
+        rf"{re.escape(f'.{stem}.')}(?P<pid>[0-9a-f]{{8}}){_HOST}[0-9a-f]{{8}}{re.escape(f'.partial{suffix}')}"
+    )
+    removed: list[Path] = []
+    try:
+        entries = list(os.scandir(path.parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        match = matcher.fullmatch(entry.name)
+        if match and 0 < int(match["pid"], 16) < 2**31 and not _alive(int(match["pid"], 16)):
+            _remove(Path(entry.path))
+            removed.append(Path(entry.path))
+    return removed
 
 
 def _remove(path: Path) -> None:
@@ -181,28 +323,65 @@ def _remove(path: Path) -> None:
         path.unlink(missing_ok=True)
 
 
+class Replacement:
+    """The atomic replacement of one output: a hidden sibling to write (:func:`sibling`, a
+    new directory when ``directory``), then :meth:`commit` renames it to the output, or
+    :meth:`discard` removes it.  The output's symbolic link is followed (:func:`final_path`);
+    stale partials of the same output are removed first (:func:`clean_stale`); an existing
+    output keeps its permission mode; nothing but a regular file (or, for a directory, a
+    Zarr store this tool wrote) is ever renamed over."""
+
+    def __init__(self, path: Path, directory: bool = False, flag: str = "--out") -> None:
+        self.final = final_path(Path(path))
+        self.directory = directory
+        self.flag = flag
+        clean_stale(self.final)
+        self.partial = sibling(self.final)
+        if directory:
+            self.partial.mkdir()
+
+    def commit(self) -> None:
+        """Rename the complete sibling to the output (for a directory, the old one is swapped
+        out first and removed after)."""
+        try:
+            old = self.final.stat()
+        except FileNotFoundError:
+            old = None
+        if old is not None:
+            expected = stat.S_ISDIR(old.st_mode) if self.directory else stat.S_ISREG(old.st_mode)
+            if not expected or (self.directory and not _written_by_us(self.final)):
+                raise InputError(
+                    f"{self.flag}: {cut(str(self.final))} became {file_kind(old.st_mode)} while it was written; "
+                    "it is not replaced"
+                )
+            os.chmod(self.partial, stat.S_IMODE(old.st_mode))
+        if self.directory and old is not None:  # a directory cannot be replaced in one rename
+            swapped = sibling(self.final, "old")
+            self.final.rename(swapped)
+            try:
+                self.partial.rename(self.final)
+            except BaseException:
+                swapped.rename(self.final)
+                raise
+            _remove(swapped)
+        else:
+            os.replace(self.partial, self.final)
+
+    def discard(self) -> None:
+        """Remove the sibling (nothing partial is left)."""
+        _remove(self.partial)
+
+
 @contextmanager
 def atomic_path(path: Path, directory: bool = False) -> Iterator[Path]:
     """A hidden sibling of ``path`` to write (a new directory when ``directory``), renamed
-    to ``path`` when the block ends normally and removed on any exception."""
-    partial = _sibling(path)
+    to ``path`` when the block ends normally and removed on any exception (:class:`Replacement`)."""
+    replacement = Replacement(path, directory)
     try:
-        if directory:
-            partial.mkdir()
-        yield partial
-        if directory and path.exists():  # a directory cannot be replaced in one rename
-            old = _sibling(path, "old")
-            path.rename(old)
-            try:
-                partial.rename(path)
-            except BaseException:
-                old.rename(path)
-                raise
-            _remove(old)
-        else:
-            os.replace(partial, path)
+        yield replacement.partial
+        replacement.commit()
     except BaseException:
-        _remove(partial)
+        replacement.discard()
         raise
 
 
@@ -419,7 +598,7 @@ def write_npz(
     called with the rows done after each chunk."""
     path = Path(path)
     if output_kind(path) != "npz":
-        raise InputError(f"--out: {path} must end in .npz")
+        raise InputError(f"--out: {cut(str(path))} must end in .npz")
     names = parse_fields(fields)
     _check_target(path, "npz")
     inputs, _ = _checked(mech, inputs, method, engine, threads, chunk)
@@ -467,6 +646,11 @@ def create_zarr(path: Path, fields: Sequence[str], n: int, chunk: int, attribute
     """A new Zarr group at ``path`` with one empty array per field, chunked by ``chunk`` rows
     (zarr 3 writes the v3 format, zarr 2 the v2 format)."""
     zarr = zarr_module()
+    with signals_held():
+        return _create_zarr(zarr, path, fields, n, chunk, attributes)
+
+
+def _create_zarr(zarr: ModuleType, path: Path, fields: Sequence[str], n: int, chunk: int, attributes: dict) -> dict:
     group = zarr.open_group(str(path), mode="w")
     arrays = {}
     for name in fields:
@@ -498,7 +682,7 @@ def write_zarr(
     (one array per field, chunked by ``chunk`` rows, each chunk written as solved).  Atomic."""
     path = Path(path)
     if output_kind(path) != "zarr":
-        raise InputError(f"--out: {path} must end in .zarr")
+        raise InputError(f"--out: {cut(str(path))} must end in .zarr")
     names = parse_fields(fields)
     zarr_module()
     _check_target(path, "zarr")
@@ -507,8 +691,9 @@ def write_zarr(
     with atomic_path(path, directory=True) as partial:
         arrays = create_zarr(partial, names, n, chunk, zarr_attributes(mech, method, cga, names, n, chunk))
         for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras_of(names)):
-            for name in names:
-                arrays[name][rows] = field_rows(part, name)
+            with signals_held():  # zarr's writes are never cut in the middle: an interrupt waits for them
+                for name in names:
+                    arrays[name][rows] = field_rows(part, name)
             if progress is not None:
                 progress(rows.stop)
 

@@ -4,7 +4,12 @@ Errors in a mechanism file or a command-line value print one line on stderr,
 naming the field, and exit with code 2.
 """
 
+# ruff: noqa: E402 (the handlers of the stop signals come before every other import)
 from __future__ import annotations
+
+from ppsfda_fast import signals
+
+_LOADING = signals.quit_while_loading()  # a Ctrl-C while NumPy and click load: one line, not a traceback
 
 import json
 from collections.abc import Sequence
@@ -19,9 +24,9 @@ from ppsfda_fast.cli.solve_report import solution_table, solution_to_json
 from ppsfda_fast.cli.support import OneLineErrors, mechanism_with_inputs, progress_bar, refusals, write_output
 from ppsfda_fast.engine.cga_path import METHODS
 from ppsfda_fast.engine.choice import ENGINES
-from ppsfda_fast.errors import InputError
+from ppsfda_fast.errors import InputError, cut
 from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES
-from ppsfda_fast.model.readers import read_inputs
+from ppsfda_fast.model.readers import check_npy, read_inputs
 
 
 @click.group(cls=OneLineErrors)
@@ -142,21 +147,22 @@ def batch_command(
             if kind != "zarr":
                 raise InputError("--scheduler: the workers write a Zarr store; give --out NAME.zarr")
             distributed.require()
+            if inputs_path.suffix == ".npy":
+                check_npy(inputs_path)  # a regular file, its header: before dask maps it
             inputs = (
-                distributed.inputs_from_npy(inputs_path, chunk)
-                if inputs_path.suffix == ".npy" and inputs_path.is_file()
+                distributed.inputs_from_npy(inputs_path, chunk, mech)
+                if inputs_path.suffix == ".npy"
                 else read_inputs(inputs_path, mech.actuated)
             )
-            with distributed.client_for(scheduler) as client:
-                rows = write_output(
-                    out,
-                    "--out",
-                    lambda path: distributed.write_zarr_dask(
-                        mech, inputs, path, client, method, engine, chunk, threads, names
-                    ),
-                    sources={"--inputs": inputs_path, "FILE": mechanism},
-                    atomic=False,
-                )
+            rows = write_output(  # the cluster is reached or started once the output is checked and made
+                out,
+                "--out",
+                lambda path: distributed.write_zarr_dask(
+                    mech, inputs, path, scheduler, method, engine, chunk, threads, names
+                ),
+                sources={"--inputs": inputs_path, "FILE": mechanism},
+                atomic=False,
+            )
         else:
             inputs = read_inputs(inputs_path, mech.actuated)
             rows = len(inputs)
@@ -171,7 +177,7 @@ def batch_command(
                     sources={"--inputs": inputs_path, "FILE": mechanism},
                     atomic=False,
                 )
-    click.echo(f"wrote {out}: {rows} rows")
+    click.echo(f"wrote {cut(str(out))}: {rows} rows")
 
 
 @main.command("examples")
@@ -179,3 +185,6 @@ def examples_command() -> None:
     """List the built-in examples."""
     for name in BUILTIN_EXAMPLES:
         click.echo(name)
+
+
+signals.restore(_LOADING)  # loaded: each command installs its own (OneLineErrors.main)

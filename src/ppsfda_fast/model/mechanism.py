@@ -29,9 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from ppsfda_fast.errors import MechanismError, cut, shown
-from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, X_PERPENDICULAR_TOL
+from ppsfda_fast.errors import InputError, MechanismError, cut, shown
+from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, MECHANISM_MAX_BYTES, SIDE_RESOLUTION, X_PERPENDICULAR_TOL
 from ppsfda_fast.model.frames import limb_frames
+from ppsfda_fast.model.readers import open_regular
 
 _KEYS = {"name", "angle_unit", "length_unit", "actuated", "A", "Z", "X", "gamma", "d", "l", "t"}
 ACTUATED = ("l", "t")
@@ -59,9 +60,13 @@ class Mechanism:
 
     def __post_init__(self) -> None:
         """Validated as a file is: three base points, three non-zero axes (normalised), a
-        proper triangle of sides, three angles, and ``X`` (if given) perpendicular to ``Z``."""
+        proper triangle of sides, three angles, ``X`` (if given) perpendicular to ``Z``, a
+        string name and a short length unit.  Every array is then read-only: a validated
+        mechanism cannot be changed behind its checks."""
         if self.actuated not in ACTUATED:
             raise MechanismError(f"actuated: must be 'l' or 't', got {shown(self.actuated)}")
+        _label(self.name)
+        _length_unit(self.length_unit)
         object.__setattr__(self, "A", _matrix(self.A, "A"))
         object.__setattr__(self, "Z", _unit_rows(_matrix(self.Z, "Z"), "Z"))
         object.__setattr__(self, "gamma", _vector(self.gamma, "gamma", positive=False))
@@ -75,14 +80,47 @@ class Mechanism:
         object.__setattr__(self, "frames", limb_frames(self.Z, self.X))
         x, y, z = self.frames[:, 0], self.frames[:, 1], self.frames[:, 2]
         w = np.cos(self.gamma)[:, None] * x + np.sin(self.gamma)[:, None] * y
-        object.__setattr__(self, "_axes", (w, z))
+        object.__setattr__(self, "_axes", (_read_only(w), _read_only(z.copy())))
+        self.check_resolution(self.inputs)
+        for key in ("A", "Z", "gamma", "d", "inputs", "X", "frames"):
+            if getattr(self, key) is not None:
+                _read_only(getattr(self, key))
 
     def with_inputs(self, values: Any) -> Mechanism:
         """The same design with the actuated joints at ``values`` (validated).  A copy,
         not a new mechanism: the limb frames, which depend on the design only, are kept."""
         moved = copy.copy(self)
-        object.__setattr__(moved, "inputs", _vector(values, self.actuated, positive=False))
+        object.__setattr__(moved, "inputs", _read_only(_vector(values, self.actuated, positive=False)))
+        self.check_resolution(moved.inputs)
         return moved
+
+    def check_resolution(self, inputs: np.ndarray | None = None, field: str | None = None, start: int = 0) -> None:
+        """Refuse a scale no float computation resolves: the smallest side ``d`` must be at
+        least ``SIDE_RESOLUTION`` (one ulp of 1) times the largest magnitude of ``A``, ``d``
+        and the ``inputs`` (3,) or (N, 3), or the platform is smaller than the rounding of
+        the lines' positions (``d = 1e-300`` beside lengths of 1, an entry of ``1e149``
+        beside sides of 10) and every row would be undecided, slowly.  One line naming
+        ``d``, or ``field`` (default: the actuated joints) and the row for the inputs (numbered
+        from ``start``: the first row of a block)."""
+        smallest = float(self.d.min())
+        largest = smallest / SIDE_RESOLUTION  # the largest magnitude a length may have
+        design = float(max(np.abs(self.A).max(), self.d.max()))
+        if design > largest:
+            raise MechanismError(
+                f"d: the smallest side {smallest:.3g} is below {SIDE_RESOLUTION:.3g} times the largest length "
+                f"{design:.3g} of A and d (their rounding): no float computation resolves the platform"
+            )
+        values = np.asarray(inputs if inputs is not None else (), dtype=float)
+        if values.size and max(values.max(), -values.min()) > largest:  # reductions: no copy of N rows
+            top = np.abs(values).reshape(-1, 3).max(axis=1)
+            beyond = np.flatnonzero(top > largest)
+            where = f"row {start + beyond[0]} " if values.ndim == 2 else ""
+            error = MechanismError if field is None else InputError
+            raise error(
+                f"{field or self.actuated}: {where}has a value of {top[beyond[0]]:.3g}, and the smallest side "
+                f"d = {smallest:.3g} is below {SIDE_RESOLUTION:.3g} times it (its rounding): no float computation "
+                "resolves the platform"
+            )
 
     def lines(self, inputs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Points ``P_i`` and unit directions ``u_i`` of the lines ``B_i = P_i + lambda_i u_i``
@@ -112,6 +150,33 @@ class Mechanism:
             raise MechanismError(f"{self.actuated}: no inputs given")
         inputs = np.broadcast_to(given, np.shape(passive))
         return (passive, inputs) if self.actuated == "l" else (inputs, passive)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """``array``, made read-only in place."""
+    array.setflags(write=False)
+    return array
+
+
+#: the longest mechanism name (a file name's stem) and length unit accepted
+NAME_MAX, LENGTH_UNIT_MAX = 255, 16
+
+
+def _label(value: Any) -> str:
+    """The mechanism's ``name``: a string of at most :data:`NAME_MAX` characters."""
+    if not isinstance(value, str) or len(value) > NAME_MAX:
+        raise MechanismError(f"name: expected a string of at most {NAME_MAX} characters, got {shown(value)}")
+    return value
+
+
+def _length_unit(value: Any) -> str:
+    """The ``length_unit`` label: a string of one line and at most :data:`LENGTH_UNIT_MAX` characters."""
+    if not isinstance(value, str) or len(value) > LENGTH_UNIT_MAX or "\n" in value:
+        raise MechanismError(
+            f'length_unit: expected a name such as "mm", one line of at most {LENGTH_UNIT_MAX} characters, '
+            f"got {shown(value)}"
+        )
+    return value
 
 
 def _number(value: Any, name: str) -> float:
@@ -216,12 +281,8 @@ def mechanism_from_dict(data: dict[str, Any], name: str = "mechanism") -> Mechan
     idle = "t" if actuated == "l" else "l"
     if idle in data:
         raise MechanismError(f'{idle}: given, but the actuated joints are {actuated} (set actuated = "{idle}")')
-    label = data.get("name", name)
-    if not isinstance(label, str):
-        raise MechanismError(f"name: expected a string, got {shown(label)}")
-    length_unit = data.get("length_unit", "")
-    if not isinstance(length_unit, str) or len(length_unit) > 16 or "\n" in length_unit:
-        raise MechanismError(f'length_unit: expected a short name such as "mm", got {shown(length_unit)}')
+    label = _label(data.get("name", name))
+    length_unit = _length_unit(data.get("length_unit", ""))
     mech = Mechanism(
         A=_matrix(data["A"], "A"),
         Z=_matrix(data["Z"], "Z"),
@@ -274,26 +335,66 @@ def _listed(value: Any) -> Any:
     return np.asarray(value).tolist() if isinstance(value, np.ndarray) else value
 
 
+#: the shape each array of a mechanism file must have, checked on the parsed file before any
+#: value is converted (a 3-million-element gamma is refused at once, by its length)
+_SHAPES = {"A": (3, 3), "Z": (3, 3), "X": (3, 3), "gamma": (3,), "d": (3,), "l": (3,), "t": (3,)}
+
+
+def _check_shapes(data: dict[str, Any]) -> None:
+    """Refuse, by its length alone, an array of the parsed file that is not 3 (by 3) long."""
+    for key, shape in _SHAPES.items():
+        value = data.get(key)
+        rows = [(key, value)] if isinstance(value, list) else []
+        if len(shape) == 2 and isinstance(value, list) and len(value) == 3:
+            rows += [(f"{key}[{i}]", row) for i, row in enumerate(value) if isinstance(row, list)]
+        for name, items in rows:
+            if len(items) != 3:
+                what = "3 rows of 3 numbers" if name == key and len(shape) == 2 else "a list of 3 numbers"
+                raise MechanismError(f"{name}: expected {what}, got a list of {len(items)} items")
+
+
+def _read_file(path: Path) -> str:
+    """The text of a mechanism file: a regular file (a FIFO or a device is refused without
+    blocking) of at most ``MECHANISM_MAX_BYTES``, UTF-8 (a byte-order mark is taken)."""
+    where = cut(str(path))
+    try:
+        with open_regular(path, where, MechanismError) as handle:
+            raw = handle.read(MECHANISM_MAX_BYTES + 1)
+    except OSError as exc:
+        reason = cut(exc.strerror or str(exc))
+        raise MechanismError(f"{where}: cannot read ({exc.__class__.__name__}: {reason})") from None
+    if len(raw) > MECHANISM_MAX_BYTES:
+        raise MechanismError(
+            f"{where}: larger than {MECHANISM_MAX_BYTES} bytes, the most a mechanism file may be; it is not read"
+        )
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise MechanismError(f"{where}: cannot read (UnicodeDecodeError: {cut(str(exc))})") from None
+
+
 def load_mechanism(source: str | Path) -> Mechanism:
     """Load a mechanism file, or a built-in example by name (``example1``, ``example2``)."""
-    if str(source) in BUILTIN_EXAMPLES and not Path(source).exists():
+    path = Path(source)
+    try:
+        exists = path.exists()
+    except OSError:  # a name too long: reading it says so
+        exists = True
+    if str(source) in BUILTIN_EXAMPLES and not exists:
         text = resources.files("ppsfda_fast").joinpath("examples", f"{source}.toml").read_text()
         name = str(source)
     else:
-        path = Path(source)
-        if not path.exists() and not path.suffix and os.sep not in str(source):
+        if not exists and not path.suffix and os.sep not in str(source):
             raise MechanismError(
                 f"{cut(str(source))}: no such file, and not a built-in example (built-ins: {', '.join(BUILTIN_EXAMPLES)})"
             )
-        try:
-            text = path.read_text(encoding="utf-8-sig")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise MechanismError(f"{path}: cannot read ({exc.__class__.__name__}: {exc})") from None
+        text = _read_file(path)
         name = path.stem
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise MechanismError(f"{name}: not valid TOML ({cut(str(exc))})") from None
+        raise MechanismError(f"{cut(name)}: not valid TOML ({cut(str(exc))})") from None
     except RecursionError:
-        raise MechanismError(f"{name}: not a mechanism file (values nested too deeply)") from None
+        raise MechanismError(f"{cut(name)}: not a mechanism file (values nested too deeply)") from None
+    _check_shapes(data)
     return mechanism_from_dict(data, name)
