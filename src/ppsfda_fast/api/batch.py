@@ -42,9 +42,7 @@ class BatchResult:
     method: np.ndarray  # (N,) str: "cga" or "universal"
     certified: np.ndarray  # (N,) bool: the exact path proved every real mode of the row
     singular: np.ndarray  # (N,) bool: a real mode is a multiple solution (proved)
-    undecided: (
-        np.ndarray
-    )  # (N,) bool: not even the exact path resolved the row, or a degenerate row not solved: real modes may be missing
+    undecided: np.ndarray  # (N,) bool: the exact path did not resolve it, or it is degenerate: modes may be missing
     rotation: np.ndarray | None = None  # (N, 8, 3, 3) platform frames' axes as columns
     position: np.ndarray | None = None  # (N, 8, 3) their origins, B1
     jacobian_passive: np.ndarray | None = None  # (N, 8, 3, 3)
