@@ -336,11 +336,7 @@ KNOWN_LITERALS = {
         1e-09,
     ): "a drawing tolerance: labels of points that coincide in the picture",
     ("src/ppsfda_fast/viz/plot.py", "_cube", 1e-09): "a drawing size: the smallest half-width of the plotted cube",
-    (
-        "tools/bench.py",
-        "<module>",
-        1e-300,
-    ): "data, not the floor TINY: an entry of A in the exact path's latency family",
+    ("tools/bench.py", None, 1e-300): "data, not the floor TINY: an entry of A in the exact path's latency family",
     ("tools/bench.py", "_duration", 1e-06): "unit: microseconds",
     ("tools/bench.py", "_duration", 1e-09): "unit: nanoseconds",
     ("tools/reproduction.py", "_timings_section", 1000000.0): "unit: microseconds",

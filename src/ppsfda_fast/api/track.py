@@ -175,7 +175,10 @@ def track(
     n = len(inputs)
     result = solve_batch(mech, inputs, progress=None if progress is None else lambda rows: progress(rows / (2 * n)))
     if result.undecided[0]:
-        raise InputError("inputs: the first step is undecided (the exact path could not resolve it); start elsewhere")
+        raise InputError(
+            "inputs: the first step is undecided (its real modes are not known: `ppsfda solve` on it says why); "
+            "start elsewhere"
+        )
     first = start_slot(result.B[0], int(result.n_real[0]), start_index, start_pose)
     slots, lost = _follow(result, inputs, first, progress)
     slot = np.full(n, -1)
