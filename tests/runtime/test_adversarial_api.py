@@ -167,6 +167,10 @@ def test_mechanism_arrays_are_read_only() -> None:
     w, _ = mech.axes()
     with pytest.raises(ValueError, match="read-only"):
         w[0, 0] = 5.0
+    for array in arrays:  # and for good: the flag cannot be set back
+        if array is not None:
+            with pytest.raises(ValueError, match="WRITEABLE"):
+                array.flags.writeable = True
 
 
 @pytest.mark.parametrize(

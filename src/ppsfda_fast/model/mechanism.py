@@ -84,7 +84,7 @@ class Mechanism:
         self.check_resolution(self.inputs)
         for key in ("A", "Z", "gamma", "d", "inputs", "X", "frames"):
             if getattr(self, key) is not None:
-                _read_only(getattr(self, key))
+                object.__setattr__(self, key, _read_only(getattr(self, key)))
 
     def with_inputs(self, values: Any) -> Mechanism:
         """The same design with the actuated joints at ``values`` (validated).  A copy,
@@ -153,9 +153,9 @@ class Mechanism:
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
-    """``array``, made read-only in place."""
-    array.setflags(write=False)
-    return array
+    """A copy of ``array`` over an immutable buffer (``bytes``): read-only for good, since
+    NumPy refuses ``flags.writeable = True`` on an array whose memory cannot be written."""
+    return np.frombuffer(np.ascontiguousarray(array).tobytes(), dtype=array.dtype).reshape(array.shape)
 
 
 #: the longest mechanism name (a file name's stem) and length unit accepted
