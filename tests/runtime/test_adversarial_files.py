@@ -34,6 +34,9 @@ INTERRUPTED = "error: interrupted by SIGINT; nothing was written\n"
 FOLD_CSV = "l1,l2,l3\n5,5,5\n5,5.1,5\n5,5.2,5\n"
 
 needs_zarr = pytest.mark.skipif(importlib.util.find_spec("zarr") is None, reason="zarr (the [zarr] extra) is missing")
+needs_plot = pytest.mark.skipif(
+    importlib.util.find_spec("matplotlib") is None, reason="matplotlib (the [plot] extra) is missing"
+)
 
 
 def run(*args: str):
@@ -399,7 +402,13 @@ def test_a_stale_partial_of_a_killed_writer_is_removed_by_the_next_run(tmp_path,
 
 @pytest.mark.parametrize(
     "command",
-    ["batch-npz", pytest.param("batch-zarr", marks=needs_zarr), "track", "plot", "map"],
+    [
+        "batch-npz",
+        pytest.param("batch-zarr", marks=needs_zarr),
+        "track",
+        pytest.param("plot", marks=needs_plot),
+        pytest.param("map", marks=needs_plot),
+    ],
 )
 def test_a_legal_long_name_is_written_and_a_longer_one_refused(tmp_path, command):
     """The hidden sibling of a 250-byte name was over the 255-byte limit (a traceback)."""
