@@ -7,5 +7,7 @@
 
 - ``universal_octic``: FDA of any 3-PPS, either actuated joint: the octic in t2 over the invariants c_k = u_i.u_j, p_k = u_i.(P_i - P_j), q_k = u_j.(P_i - P_j), e_k = |P_i - P_j|^2 - d_k^2 of the sides (i, j) = (1, 2), (2, 3), (3, 1), and n_i = u_i.u_i.
 
+- ``distance_equations``: The distance equations f_k = |B_i - B_j|^2 - d_k^2 of the sides (i, j) = (1, 2), (2, 3), (3, 1), B_i = Q_i + t_i u_i (Eqs. 23, 29, 30), their Jacobian, and the bounds of their rounding, for Kantorovich's test; each function evaluates in the order of derive/model/distance_equations.py, whose roundings the bounds count.
+
 - ``contracts``: constants, codes, side order and argument names shared by Python and C.
 """

@@ -55,6 +55,9 @@
 /* every bound of Kantorovich's test is multiplied by 1 + BOUND_ROUNDINGS * EPS (1 - ... for a lower bound): it covers the rounding of an evaluation of at most BOUND_ROUNDINGS - 1 operations (gamma_n = n u / (1 - n u)) */
 #define PPSFDA_BOUND_ROUNDINGS 8
 
+/* the computed distance equations are within EQUATION_ROUNDING * EPS * (span_k^2 + d_k^2) of the exact ones (span_k as for JACOBIAN_ROUNDING): at most 11 roundings a term, gamma_11 < 5.6 EPS, derived in engine/kantorovich.py */
+#define PPSFDA_EQUATION_ROUNDING 16.0
+
 /* the side order: side k joins limbs SIDES[k] (Eqs. 23, 29, 30: d1 = |B1B2|, d2 = |B2B3|, d3 = |B3B1|) */
 #define PPSFDA_SIDE_I { 0, 1, 2 }
 #define PPSFDA_SIDE_J { 1, 2, 0 }
@@ -138,5 +141,33 @@ enum ppsfda_universal_invariants {
 };
 /* the arguments of the generated functions that take UNIVERSAL_INVARIANTS, from an array v */
 #define PPSFDA_UNIVERSAL_INVARIANTS_ARGS(v) (v)[PPSFDA_UNIVERSAL_C1], (v)[PPSFDA_UNIVERSAL_C2], (v)[PPSFDA_UNIVERSAL_C3], (v)[PPSFDA_UNIVERSAL_P1], (v)[PPSFDA_UNIVERSAL_P2], (v)[PPSFDA_UNIVERSAL_P3], (v)[PPSFDA_UNIVERSAL_Q1], (v)[PPSFDA_UNIVERSAL_Q2], (v)[PPSFDA_UNIVERSAL_Q3], (v)[PPSFDA_UNIVERSAL_E1], (v)[PPSFDA_UNIVERSAL_E2], (v)[PPSFDA_UNIVERSAL_E3], (v)[PPSFDA_UNIVERSAL_N1], (v)[PPSFDA_UNIVERSAL_N2], (v)[PPSFDA_UNIVERSAL_N3]
+
+/* the design arguments of generated/distance_equations: the index of each in an array of 21 */
+enum ppsfda_distance_lines {
+    PPSFDA_DISTANCE_Q11 = 0,
+    PPSFDA_DISTANCE_Q12 = 1,
+    PPSFDA_DISTANCE_Q13 = 2,
+    PPSFDA_DISTANCE_Q21 = 3,
+    PPSFDA_DISTANCE_Q22 = 4,
+    PPSFDA_DISTANCE_Q23 = 5,
+    PPSFDA_DISTANCE_Q31 = 6,
+    PPSFDA_DISTANCE_Q32 = 7,
+    PPSFDA_DISTANCE_Q33 = 8,
+    PPSFDA_DISTANCE_U11 = 9,
+    PPSFDA_DISTANCE_U12 = 10,
+    PPSFDA_DISTANCE_U13 = 11,
+    PPSFDA_DISTANCE_U21 = 12,
+    PPSFDA_DISTANCE_U22 = 13,
+    PPSFDA_DISTANCE_U23 = 14,
+    PPSFDA_DISTANCE_U31 = 15,
+    PPSFDA_DISTANCE_U32 = 16,
+    PPSFDA_DISTANCE_U33 = 17,
+    PPSFDA_DISTANCE_D1 = 18,
+    PPSFDA_DISTANCE_D2 = 19,
+    PPSFDA_DISTANCE_D3 = 20,
+    PPSFDA_DISTANCE_COUNT = 21
+};
+/* the arguments of the generated functions that take DISTANCE_LINES, from an array v */
+#define PPSFDA_DISTANCE_LINES_ARGS(v) (v)[PPSFDA_DISTANCE_Q11], (v)[PPSFDA_DISTANCE_Q12], (v)[PPSFDA_DISTANCE_Q13], (v)[PPSFDA_DISTANCE_Q21], (v)[PPSFDA_DISTANCE_Q22], (v)[PPSFDA_DISTANCE_Q23], (v)[PPSFDA_DISTANCE_Q31], (v)[PPSFDA_DISTANCE_Q32], (v)[PPSFDA_DISTANCE_Q33], (v)[PPSFDA_DISTANCE_U11], (v)[PPSFDA_DISTANCE_U12], (v)[PPSFDA_DISTANCE_U13], (v)[PPSFDA_DISTANCE_U21], (v)[PPSFDA_DISTANCE_U22], (v)[PPSFDA_DISTANCE_U23], (v)[PPSFDA_DISTANCE_U31], (v)[PPSFDA_DISTANCE_U32], (v)[PPSFDA_DISTANCE_U33], (v)[PPSFDA_DISTANCE_D1], (v)[PPSFDA_DISTANCE_D2], (v)[PPSFDA_DISTANCE_D3]
 
 #endif /* PPSFDA_CONTRACTS_H */

@@ -51,6 +51,9 @@ JACOBIAN_ROUNDING = 24.0
 #: every bound of Kantorovich's test is multiplied by 1 + BOUND_ROUNDINGS * EPS (1 - ... for a lower bound): it covers the rounding of an evaluation of at most BOUND_ROUNDINGS - 1 operations (gamma_n = n u / (1 - n u))
 BOUND_ROUNDINGS = 8
 
+#: the computed distance equations are within EQUATION_ROUNDING * EPS * (span_k^2 + d_k^2) of the exact ones (span_k as for JACOBIAN_ROUNDING): at most 11 roundings a term, gamma_11 < 5.6 EPS, derived in engine/kantorovich.py
+EQUATION_ROUNDING = 16.0
+
 #: working precisions (bits) of the exact path, tried in turn
 PRECISIONS = (64, 128, 256, 512, 1024, 2048, 4096)
 
@@ -205,6 +208,31 @@ UNIVERSAL_INVARIANTS = (
     "n3",
 )
 
+#: the design arguments of generated/distance_equations
+DISTANCE_LINES = (
+    "q11",
+    "q12",
+    "q13",
+    "q21",
+    "q22",
+    "q23",
+    "q31",
+    "q32",
+    "q33",
+    "u11",
+    "u12",
+    "u13",
+    "u21",
+    "u22",
+    "u23",
+    "u31",
+    "u32",
+    "u33",
+    "d1",
+    "d2",
+    "d3",
+)
+
 #: argument names of every generated function, in order: "module.function" -> names
 ARGUMENTS = {
     "cga_octic.coefficients": ('d1', 'd2', 'd3', 'c1', 'c2', 'c3', 's1', 's2', 's3', 'l1', 'l2', 'l3'),
@@ -217,4 +245,9 @@ ARGUMENTS = {
     "universal_octic.conic2_in_t3": ('t2', 'c1', 'c2', 'c3', 'p1', 'p2', 'p3', 'q1', 'q2', 'q3', 'e1', 'e2', 'e3', 'n1', 'n2', 'n3'),
     "universal_octic.conic1_in_t1": ('t2', 'c1', 'c2', 'c3', 'p1', 'p2', 'p3', 'q1', 'q2', 'q3', 'e1', 'e2', 'e3', 'n1', 'n2', 'n3'),
     "universal_octic.conic3": ('t3', 't1', 'c1', 'c2', 'c3', 'p1', 'p2', 'p3', 'q1', 'q2', 'q3', 'e1', 'e2', 'e3', 'n1', 'n2', 'n3'),
+    "distance_equations.side_vectors": ('t1', 't2', 't3', 'q11', 'q12', 'q13', 'q21', 'q22', 'q23', 'q31', 'q32', 'q33', 'u11', 'u12', 'u13', 'u21', 'u22', 'u23', 'u31', 'u32', 'u33', 'd1', 'd2', 'd3'),
+    "distance_equations.values": ('s11', 's12', 's13', 's21', 's22', 's23', 's31', 's32', 's33', 'q11', 'q12', 'q13', 'q21', 'q22', 'q23', 'q31', 'q32', 'q33', 'u11', 'u12', 'u13', 'u21', 'u22', 'u23', 'u31', 'u32', 'u33', 'd1', 'd2', 'd3'),
+    "distance_equations.jacobian": ('s11', 's12', 's13', 's21', 's22', 's23', 's31', 's32', 's33', 'q11', 'q12', 'q13', 'q21', 'q22', 'q23', 'q31', 'q32', 'q33', 'u11', 'u12', 'u13', 'u21', 'u22', 'u23', 'u31', 'u32', 'u33', 'd1', 'd2', 'd3'),
+    "distance_equations.f_error": ('abs_s11', 'abs_s12', 'abs_s13', 'abs_s21', 'abs_s22', 'abs_s23', 'abs_s31', 'abs_s32', 'abs_s33', 'abs_t1', 'abs_t2', 'abs_t3', 'q_error', 'q11', 'q12', 'q13', 'q21', 'q22', 'q23', 'q31', 'q32', 'q33', 'u11', 'u12', 'u13', 'u21', 'u22', 'u23', 'u31', 'u32', 'u33', 'd1', 'd2', 'd3'),
+    "distance_equations.jac_error": ('abs_t1', 'abs_t2', 'abs_t3', 'q_error', 'q11', 'q12', 'q13', 'q21', 'q22', 'q23', 'q31', 'q32', 'q33', 'u11', 'u12', 'u13', 'u21', 'u22', 'u23', 'u31', 'u32', 'u33', 'd1', 'd2', 'd3'),
 }

@@ -122,6 +122,14 @@ CONSTANTS: tuple[Constant, ...] = (
         "covers the rounding of an evaluation of at most BOUND_ROUNDINGS - 1 operations (gamma_n = n u / (1 - n u))",
         c=True,
     ),
+    Constant(
+        "EQUATION_ROUNDING",
+        16.0,
+        "the computed distance equations are within EQUATION_ROUNDING * EPS * (span_k^2 + d_k^2) of the exact ones "
+        "(span_k as for JACOBIAN_ROUNDING): at most 11 roundings a term, gamma_11 < 5.6 EPS, derived in "
+        "engine/kantorovich.py",
+        c=True,
+    ),
     # the exact path (ppsfda_fast.engine.certify)
     Constant(
         "PRECISIONS",

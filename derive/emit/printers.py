@@ -4,6 +4,9 @@
   square root would print ``numpy.sqrt`` and broadcast (every output today is a
   polynomial, so the printed text has no function calls at all).
 - C99: small integer powers as products, so the hot path has no ``pow``.
+
+Upper-case symbols are named constants: ``EPS`` (the machine epsilon, ``DBL_EPSILON``
+in C) and the contracts (``PPSFDA_<NAME>`` in C); NumPy prints them by name.
 """
 
 from __future__ import annotations
@@ -24,6 +27,13 @@ class CPrinter(C99CodePrinter):
             product = "*".join([self.parenthesize(base, 100)] * abs(int(exp)))
             return f"({product})" if exp > 0 else f"(1.0/({product}))"
         return super()._print_Pow(expr)
+
+    def _print_Symbol(self, expr: sp.Symbol) -> str:
+        if expr.name == "EPS":
+            return "DBL_EPSILON"
+        if expr.name.isupper():
+            return f"PPSFDA_{expr.name}"
+        return super()._print_Symbol(expr)
 
 
 class ArrayPrinter(NumPyPrinter):

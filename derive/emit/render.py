@@ -49,6 +49,8 @@ def render_module(module: Module, backend: Backend) -> str:
         group=module.group[0],
         operation_summary=summary,
         has_complex=any(f.function.complex_args for f in lowered),
+        machine_epsilon="EPS" in module.constants,
+        contracts=[c for c in module.constants if c != "EPS"],
         functions=[
             {
                 "name": f.function.name,

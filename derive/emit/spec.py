@@ -25,6 +25,10 @@ class Function:
     #: arguments that may be complex: the C header also gets ``<name>_complex``, in
     #: ``double complex`` for these arguments, the temporaries and the outputs
     complex_args: tuple[sp.Symbol, ...] = ()
+    #: a given evaluation order (``(name, expression)`` steps in the arguments and the earlier
+    #: names; ``outputs`` are over them), printed as it is, without ``cse``: for code whose
+    #: rounding is counted operation by operation (``derive.model.distance_equations``)
+    program: tuple[tuple[sp.Symbol, sp.Expr], ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -42,7 +46,10 @@ class Lowered:
 
 
 def lower(function: Function) -> Lowered:
-    """Share common subexpressions among the outputs of ``function`` (``sympy.cse``)."""
+    """Share common subexpressions among the outputs of ``function`` (``sympy.cse``), or
+    take its given program."""
+    if function.program is not None:
+        return Lowered(function, function.program, function.outputs)
     temporaries, results = sp.cse(list(function.outputs), symbols=sp.numbered_symbols("x"), order="canonical")
     return Lowered(function, tuple(temporaries), tuple(results))
 
@@ -56,3 +63,6 @@ class Module:
     functions: tuple[Function, ...]
     #: (contract name, symbols): the design quantities every function takes after its unknowns
     group: tuple[str, tuple[sp.Symbol, ...]]
+    #: named constants the functions print (upper-case symbols): ``EPS``, the machine epsilon,
+    #: and contracts (``PPSFDA_<NAME>`` in C, imported from ``contracts`` in NumPy)
+    constants: tuple[str, ...] = ()

@@ -9,6 +9,7 @@ from derive.emit.printers import BACKENDS
 from derive.emit.render import render_contracts, render_module, render_package_init
 from derive.emit.spec import Function, Module
 from derive.model.construction import K3, T2
+from derive.model.distance_equations import CONSTANTS, LINES, derive_distance_equations
 from derive.model.paper_base import PARAMETERS, derive_paper_base
 from derive.model.universal import INVARIANTS, T1, T3, derive_universal
 
@@ -95,9 +96,32 @@ def universal_module() -> Module:
     )
 
 
+DISTANCE_DOC = (
+    "The distance equations f_k = |B_i - B_j|^2 - d_k^2 of the sides (i, j) = (1, 2), (2, 3), (3, 1), "
+    "B_i = Q_i + t_i u_i (Eqs. 23, 29, 30), their Jacobian, and the bounds of their rounding, for "
+    "Kantorovich's test; each function evaluates in the order of derive/model/distance_equations.py, "
+    "whose roundings the bounds count."
+)
+
+
+def distance_module() -> Module:
+    """The evaluations of :func:`derive.model.distance_equations.derive_distance_equations`."""
+    r = derive_distance_equations()
+    return Module(
+        "distance_equations",
+        DISTANCE_DOC,
+        tuple(
+            Function(e.name, e.args, e.results, e.doc, complex_args=e.complex_args, program=e.temporaries)
+            for e in r.evaluations
+        ),
+        ("DISTANCE_LINES", LINES),
+        tuple(str(c) for c in CONSTANTS),
+    )
+
+
 def generated_files() -> dict[str, str]:
     """Every file of ``generated/``, name to text."""
-    modules = (cga_module(), universal_module())
+    modules = (cga_module(), universal_module(), distance_module())
     files = {
         "__init__.py": render_package_init(
             {
