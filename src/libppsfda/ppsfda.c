@@ -29,6 +29,7 @@
 #endif
 #include "universal_octic.h"
 #include "cga_octic.h"
+#include "distance_equations.h"
 #if defined(__GNUC__)
 #pragma GCC diagnostic pop
 #endif
@@ -171,6 +172,21 @@ typedef struct {
     double inv[PPSFDA_UNIVERSAL_COUNT];                 /* invariants of the preconditioned problem */
 } Problem;
 
+/* the 9 entries of a 3x3 array m, row by row: a generated function's 9 arguments */
+#define PPSFDA_NINE(m) (m)[0][0], (m)[0][1], (m)[0][2], (m)[1][0], (m)[1][1], (m)[1][2], (m)[2][0], (m)[2][1], (m)[2][2]
+
+/* the lines Q, u and sides d as the arguments of distance_equations.h: into v (PPSFDA_DISTANCE_COUNT),
+ * by the named slots of DISTANCE_LINES (row by row, consecutive) */
+static void lines_of(double *v, const double Q[3][3], const double u[3][3], const double *d)
+{
+    for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c) {
+            v[PPSFDA_DISTANCE_Q11 + 3 * i + c] = Q[i][c];
+            v[PPSFDA_DISTANCE_U11 + 3 * i + c] = u[i][c];
+        }
+    for (int k = 0; k < 3; ++k) v[PPSFDA_DISTANCE_D1 + k] = d[k];
+}
+
 /* the named slots of the invariants (per side k) and of the CGA parameters (per limb k) */
 static const int INV_C[3] = {PPSFDA_UNIVERSAL_C1, PPSFDA_UNIVERSAL_C2, PPSFDA_UNIVERSAL_C3};
 static const int INV_P[3] = {PPSFDA_UNIVERSAL_P1, PPSFDA_UNIVERSAL_P2, PPSFDA_UNIVERSAL_P3};
@@ -276,27 +292,16 @@ static void paper_parameters(const Problem *pr, double *p)
     }
 }
 
-/* f_k = |B_i - B_j|^2 - d_k^2 and its Jacobian over C^3, on the preconditioned problem */
+/* f_k = |B_i - B_j|^2 - d_k^2, its Jacobian and the side vectors over C^3, on the
+ * preconditioned problem (generated: distance_equations.h) */
 static void distances_c(const Problem *pr, const double complex *t, double complex *f, double complex jac[3][3],
                         double complex diff[3][3])
 {
-    double complex B[3][3];
-    for (int i = 0; i < 3; ++i)
-        for (int c = 0; c < 3; ++c) B[i][c] = pr->Q[i][c] + t[i] * pr->u[i][c];
-    for (int k = 0; k < 3; ++k) {
-        int i = SIDE_I[k], j = SIDE_J[k];
-        double complex s = 0, di = 0, dj = 0;
-        for (int c = 0; c < 3; ++c) {
-            diff[k][c] = B[i][c] - B[j][c];
-            s += diff[k][c] * diff[k][c];
-            di += diff[k][c] * pr->u[i][c];
-            dj += diff[k][c] * pr->u[j][c];
-        }
-        f[k] = s - pr->dq[k] * pr->dq[k];
-        jac[k][0] = jac[k][1] = jac[k][2] = 0;
-        jac[k][i] = 2 * di;
-        jac[k][j] = -2 * dj;
-    }
+    double v[PPSFDA_DISTANCE_COUNT];
+    lines_of(v, pr->Q, pr->u, pr->dq);
+    ppsfda_distance_equations_side_vectors_complex(t[0], t[1], t[2], PPSFDA_DISTANCE_LINES_ARGS(v), diff[0]);
+    ppsfda_distance_equations_values_complex(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), f);
+    ppsfda_distance_equations_jacobian_complex(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), jac[0]);
 }
 
 /* inverse of a 3x3 complex matrix by the adjugate; 0 when singular */
@@ -377,17 +382,17 @@ static void kantorovich_bound(Zero *z, const double complex *f, double complex j
 static void equation_errors(const Problem *pr, const double complex *x, double complex diff[3][3], double *ferr,
                             double *jerr)
 {
-    double reach[3], span_max = 0.0;
-    *ferr = 0.0;
-    for (int i = 0; i < 3; ++i) reach[i] = fabs(pr->Q[i][0]) + fabs(pr->Q[i][1]) + fabs(pr->Q[i][2]) + abs_hi(x[i]);
-    for (int k = 0; k < 3; ++k) {
-        double span = reach[SIDE_I[k]] + reach[SIDE_J[k]];
-        double l1 = abs_hi(diff[k][0]) + abs_hi(diff[k][1]) + abs_hi(diff[k][2]);
-        *ferr = maxp(*ferr, 16 * EPS * (span * span + pr->dq[k] * pr->dq[k]) + 4 * l1 * pr->qerr);
-        span_max = maxp(span_max, span);
-    }
-    /* rounding of J's own entries, and its perturbation by the error of Q */
-    *jerr = PPSFDA_JACOBIAN_ROUNDING * EPS * span_max + 16 * pr->qerr;
+    double abs_s[3][3], fe[3], je[3], v[PPSFDA_DISTANCE_COUNT];
+    lines_of(v, pr->Q, pr->u, pr->dq);
+    for (int k = 0; k < 3; ++k)
+        for (int c = 0; c < 3; ++c) abs_s[k][c] = abs_hi(diff[k][c]);
+    /* the rounding of f and J and their perturbation by the error of Q (generated) */
+    ppsfda_distance_equations_f_error(PPSFDA_NINE(abs_s), abs_hi(x[0]), abs_hi(x[1]), abs_hi(x[2]), pr->qerr,
+                                      PPSFDA_DISTANCE_LINES_ARGS(v), fe);
+    ppsfda_distance_equations_jac_error(abs_hi(x[0]), abs_hi(x[1]), abs_hi(x[2]), pr->qerr,
+                                        PPSFDA_DISTANCE_LINES_ARGS(v), je);
+    *ferr = maxp(fe[0], maxp(fe[1], fe[2]));
+    *jerr = maxp(je[0], maxp(je[1], je[2]));
 }
 
 /* engine.kantorovich.verify at z->x from f, J and Y = J^-1 there; returns the part of beta
@@ -529,35 +534,25 @@ static int collect(Zero *cand, int n, Zero *out)
  * (or, with pre, on the preconditioned one) */
 static double side_error(const Problem *pr, const double *t, int pre)
 {
-    double worst = 0.0;
+    double v[PPSFDA_DISTANCE_COUNT], diff[3][3], f[3], worst = 0.0;
+    lines_of(v, pre ? pr->Q : pr->P, pr->u, pre ? pr->dq : pr->d);
+    ppsfda_distance_equations_side_vectors(t[0], t[1], t[2], PPSFDA_DISTANCE_LINES_ARGS(v), diff[0]);
+    ppsfda_distance_equations_values(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), f);
     for (int k = 0; k < 3; ++k) {
-        int i = SIDE_I[k], j = SIDE_J[k];
-        double s = 0.0, dk = pre ? pr->dq[k] : pr->d[k];
-        for (int c = 0; c < 3; ++c) {
-            double bi = (pre ? pr->Q[i][c] : pr->P[i][c]) + t[i] * pr->u[i][c];
-            double bj = (pre ? pr->Q[j][c] : pr->P[j][c]) + t[j] * pr->u[j][c];
-            s += (bi - bj) * (bi - bj);
-        }
-        double f = s - dk * dk, e = fabs(f) / (sqrt(maxp(f + dk * dk, 0.0)) + dk);
+        double dk = pre ? pr->dq[k] : pr->d[k], e = fabs(f[k]) / (sqrt(maxp(f[k] + dk * dk, 0.0)) + dk);
         if (e > worst) worst = e;
     }
     return worst;
 }
 
-/* f_k and the Jacobian rows on the user's problem, real travels */
+/* f_k and the Jacobian rows on the user's problem, real travels (generated) */
 static void distances(const Problem *pr, const double *t, double *f, double jac[3][3])
 {
-    double B[3][3];
-    for (int i = 0; i < 3; ++i)
-        for (int c = 0; c < 3; ++c) B[i][c] = pr->P[i][c] + t[i] * pr->u[i][c];
-    for (int k = 0; k < 3; ++k) {
-        int i = SIDE_I[k], j = SIDE_J[k];
-        double diff[3] = {B[i][0] - B[j][0], B[i][1] - B[j][1], B[i][2] - B[j][2]};
-        f[k] = dot3(diff, diff) - pr->d[k] * pr->d[k];
-        jac[k][0] = jac[k][1] = jac[k][2] = 0.0;
-        jac[k][i] = 2 * dot3(diff, pr->u[i]);
-        jac[k][j] = -2 * dot3(diff, pr->u[j]);
-    }
+    double v[PPSFDA_DISTANCE_COUNT], diff[3][3];
+    lines_of(v, pr->P, pr->u, pr->d);
+    ppsfda_distance_equations_side_vectors(t[0], t[1], t[2], PPSFDA_DISTANCE_LINES_ARGS(v), diff[0]);
+    ppsfda_distance_equations_values(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), f);
+    ppsfda_distance_equations_jacobian(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), jac[0]);
 }
 
 static double max_abs3(const double *f) { return maxp(fabs(f[0]), maxp(fabs(f[1]), fabs(f[2]))); }

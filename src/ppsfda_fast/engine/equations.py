@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ppsfda_fast.generated.contracts import POLISH_STEPS, SIDES
+from ppsfda_fast.generated import distance_equations as generated
+from ppsfda_fast.generated.contracts import DISTANCE_LINES, POLISH_STEPS
 from ppsfda_fast.model.kinematics import cross
 
 
@@ -19,10 +20,27 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.einsum("...c,...c->...", a, b)
 
 
-def side_vectors(P: np.ndarray, u: np.ndarray, t: np.ndarray) -> np.ndarray:
+def lines(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> dict[str, np.ndarray]:
+    """The lines ``P``, ``u`` (..., 3, 3) and sides ``d`` (..., 3) by name (``DISTANCE_LINES``:
+    ``q12`` is ``P[..., 0, 1]``): the keyword arguments of ``generated.distance_equations``."""
+    arrays = {"q": P, "u": u, "d": d}
+    return {name: arrays[name[0]][(..., *(int(c) - 1 for c in name[1:]))] for name in DISTANCE_LINES}
+
+
+def unflatten(out: np.ndarray) -> np.ndarray:
+    """A generated function's 9 outputs (9, ...) as matrices (..., 3, 3), row by row."""
+    out = np.moveaxis(np.asarray(out), 0, -1)
+    return out.reshape(*out.shape[:-1], 3, 3)
+
+
+def flat(m: np.ndarray) -> list[np.ndarray]:
+    """Matrices (..., 3, 3) as the 9 arguments of a generated function, row by row."""
+    return [m[..., k, c] for k in range(3) for c in range(3)]
+
+
+def side_vectors(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray) -> np.ndarray:
     """``B_i - B_j`` (..., 3, 3) of the sides ``k = (i, j)`` at travels ``t`` (..., 3)."""
-    B = P + t[..., :, None] * u
-    return B[..., [0, 1, 2], :] - B[..., [1, 2, 0], :]
+    return unflatten(generated.side_vectors(t[..., 0], t[..., 1], t[..., 2], **lines(P, u, d)))
 
 
 def distance_equations(
@@ -30,14 +48,12 @@ def distance_equations(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``f(t)`` (..., 3) and its Jacobian (..., 3, 3); row ``k`` has entries in columns ``i, j`` only.
     ``diff``: the side vectors at ``t`` (:func:`side_vectors`), when the caller has them."""
+    named = lines(P, u, d)
     if diff is None:
-        diff = side_vectors(P, u, t)
-    f = _dot(diff, diff) - d**2
-    jac = np.zeros((*f.shape, 3), dtype=f.dtype)
-    for k, (i, j) in enumerate(SIDES):
-        jac[..., k, i] = 2 * _dot(diff[..., k, :], u[..., i, :])
-        jac[..., k, j] = -2 * _dot(diff[..., k, :], u[..., j, :])
-    return f, jac
+        diff = side_vectors(P, u, d, t)
+    sides = flat(diff)
+    f = np.moveaxis(np.asarray(generated.values(*sides, **named)), 0, -1)
+    return f, unflatten(generated.jacobian(*sides, **named))
 
 
 def _newton_step(jac: np.ndarray, f: np.ndarray) -> np.ndarray:

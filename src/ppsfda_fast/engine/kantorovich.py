@@ -72,15 +72,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ppsfda_fast.engine.equations import distance_equations, side_vectors
-from ppsfda_fast.generated.contracts import (
-    BOUND_ROUNDINGS,
-    H_MAX,
-    INVERSE_DEFECT_MAX,
-    JACOBIAN_ROUNDING,
-    LIPSCHITZ,
-    NEWTON_STEPS,
-)
+from ppsfda_fast.engine.equations import distance_equations, flat, lines, side_vectors
+from ppsfda_fast.generated import distance_equations as generated
+from ppsfda_fast.generated.contracts import BOUND_ROUNDINGS, H_MAX, INVERSE_DEFECT_MAX, LIPSCHITZ, NEWTON_STEPS
 from ppsfda_fast.model.kinematics import cross
 
 EPS = float(np.finfo(float).eps)
@@ -132,17 +126,14 @@ def equations_at(
     """The computed ``f`` (K, 3) and ``J`` (K, 3, 3) of the distance equations at ``x``, and
     bounds (K,) on ``max_k |f_k - f_k(x)|`` and ``||J - J(x)||`` against the exact values
     for the lines of ``Q`` (each coordinate known to ``q_error``)."""
-    diff = side_vectors(Q, u, x)
+    diff = side_vectors(Q, u, d, x)
     f, jac = distance_equations(Q, u, d, x, diff)
-    # rounding of f_k (diff from |Q| + |x| per coordinate, its square, d_k^2), and the
-    # perturbation of f_k by an error of q_error in each coordinate of Q_i and Q_j
-    reach = np.abs(Q).sum(axis=-1) + upper(x)  # (K, 3): |Q_i|_1 + |x_i|
-    span = reach[..., [0, 1, 2]] + reach[..., [1, 2, 0]]
-    f_error = 16 * EPS * (span**2 + d**2) + 4 * upper(diff).sum(axis=-1) * q_error[..., None]
-    # rounding of J's own entries (the module's "Rounding"), and its perturbation by an error
-    # of q_error in Q (each entry 2 (B_i - B_j) . u moves by at most 4 sqrt(3) q_error; two a row)
-    jac_error = JACOBIAN_ROUNDING * EPS * span.max(axis=-1) + 16 * q_error
-    return f, jac, f_error.max(axis=-1), jac_error
+    # the rounding of f and J (the module's "Rounding") and their perturbation by an error of
+    # q_error in each coordinate of Q: generated, from derive/model/distance_equations.py
+    named, abs_t = lines(Q, u, d), [upper(x[..., i]) for i in range(3)]
+    f_error = generated.f_error(*flat(upper(diff)), *abs_t, q_error, **named)
+    jac_error = generated.jac_error(*abs_t, q_error, **named)
+    return f, jac, np.max(f_error, axis=0), np.max(jac_error, axis=0)
 
 
 def bound(x: np.ndarray, f: np.ndarray, jac: np.ndarray, f_error: np.ndarray, jac_error: np.ndarray) -> Bound:
