@@ -56,24 +56,24 @@ def values(s11, s12, s13, s21, s22, s23, s31, s32, s33, q11, q12, q13, q21, q22,
 
     Operations: 21.
     """
-    x0 = s11**2
-    x1 = s12**2
-    x2 = s13**2
+    x0 = s11*s11
+    x1 = s12*s12
+    x2 = s13*s13
     x3 = x0 + x1
     x4 = x2 + x3
-    x5 = d1**2
-    x6 = s21**2
-    x7 = s22**2
-    x8 = s23**2
+    x5 = d1*d1
+    x6 = s21*s21
+    x7 = s22*s22
+    x8 = s23*s23
     x9 = x6 + x7
     x10 = x8 + x9
-    x11 = d2**2
-    x12 = s31**2
-    x13 = s32**2
-    x14 = s33**2
+    x11 = d2*d2
+    x12 = s31*s31
+    x13 = s32*s32
+    x14 = s33*s33
     x15 = x12 + x13
     x16 = x14 + x15
-    x17 = d3**2
+    x17 = d3*d3
     return numpy.stack(numpy.broadcast_arrays(
         x4 - x5,
         x10 - x11,
@@ -147,24 +147,24 @@ def f_error(abs_s11, abs_s12, abs_s13, abs_s21, abs_s22, abs_s23, abs_s31, abs_s
     x10 = x5 + x8
     x11 = x2 + x8
     x12 = EPS*EQUATION_ROUNDING
-    x13 = x9**2
-    x14 = d1**2
+    x13 = x9*x9
+    x14 = d1*d1
     x15 = x13 + x14
     x16 = abs_s11 + abs_s12
     x17 = abs_s13 + x16
     x18 = x12*x15
     x19 = 4*x17
     x20 = q_error*x19
-    x21 = x10**2
-    x22 = d2**2
+    x21 = x10*x10
+    x22 = d2*d2
     x23 = x21 + x22
     x24 = abs_s21 + abs_s22
     x25 = abs_s23 + x24
     x26 = x12*x23
     x27 = 4*x25
     x28 = q_error*x27
-    x29 = x11**2
-    x30 = d3**2
+    x29 = x11*x11
+    x30 = d3*d3
     x31 = x29 + x30
     x32 = abs_s31 + abs_s32
     x33 = abs_s33 + x32

@@ -45,6 +45,12 @@ EPS, EQUATION_ROUNDING, JACOBIAN_ROUNDING = sp.symbols("EPS EQUATION_ROUNDING JA
 CONSTANTS = (EPS, EQUATION_ROUNDING, JACOBIAN_ROUNDING)
 
 
+def square(v: sp.Symbol) -> sp.Expr:
+    """``v * v`` as one product: printed so in NumPy too (a Python float's ``v**2`` is libm's
+    ``pow``, not always ``v * v``)."""
+    return sp.Mul(v, v, evaluate=False)
+
+
 class Program:
     """Single roundings in order: each step is one operation on two atoms (or an exact
     scaling by a power of two); :meth:`compose` substitutes the steps back."""
@@ -109,9 +115,9 @@ def _values() -> tuple[Program, list[sp.Expr]]:
     p = Program("x")
     out = []
     for k in range(3):
-        squares = [p(S[k, c] * S[k, c]) for c in range(3)]
+        squares = [p(square(S[k, c])) for c in range(3)]
         total = p(p(squares[0] + squares[1]) + squares[2])
-        out.append(p.output(total - p(D[k] * D[k])))
+        out.append(p.output(total - p(square(D[k]))))
     return p, out
 
 
@@ -137,7 +143,7 @@ def _f_error(perturbation: int) -> tuple[Program, list[sp.Expr]]:
     rounding = p(EQUATION_ROUNDING * EPS)
     out = []
     for k in range(3):
-        size = p(p(spans[k] * spans[k]) + p(D[k] * D[k]))
+        size = p(p(square(spans[k])) + p(square(D[k])))
         l1 = p(p(ABS_S[k, 0] + ABS_S[k, 1]) + ABS_S[k, 2])
         out.append(p.output(p(rounding * size) + p(p(perturbation * l1) * Q_ERROR)))
     return p, out

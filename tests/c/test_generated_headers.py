@@ -1,4 +1,5 @@
-"""The generated C headers compiled by gcc: the octics against their NumPy twins, and
+"""The generated C headers compiled by gcc: the octics and the distance equations against
+their NumPy twins (the distance equations bit for bit, in real and complex arithmetic), and
 contracts.h against contracts.py; and the argument names of every generated function.
 
 These need gcc and generated/ only (not the derivation).
@@ -14,10 +15,22 @@ import subprocess
 import numpy as np
 import pytest
 
-from ppsfda_fast.generated import cga_octic, contracts, universal_octic
+from ppsfda_fast.generated import cga_octic, contracts, distance_equations, universal_octic
 from tests.helpers.tolerances import C_HEADER_TOL
 
-GENERATED_MODULES = {"cga_octic": cga_octic, "universal_octic": universal_octic}
+GENERATED_MODULES = {
+    "cga_octic": cga_octic,
+    "universal_octic": universal_octic,
+    "distance_equations": distance_equations,
+}
+#: the named group of design arguments each module's functions end with
+GROUPS = {
+    "cga_octic": contracts.CGA_PARAMETERS,
+    "universal_octic": contracts.UNIVERSAL_INVARIANTS,
+    "distance_equations": contracts.DISTANCE_LINES,
+}
+#: how many leading arguments of a distance_equations function its `_complex` variant takes complex
+COMPLEX_UNKNOWNS = {"side_vectors": 3, "values": 9, "jacobian": 9}
 
 
 def _c_wrapper(module_name: str, module) -> tuple[str, dict[str, tuple[int, int]]]:
@@ -32,11 +45,8 @@ def _c_wrapper(module_name: str, module) -> tuple[str, dict[str, tuple[int, int]
     return "\n".join(lines) + "\n", shapes
 
 
-@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
-@pytest.mark.parametrize("module_name", sorted(GENERATED_MODULES))
-def test_c_header_agrees_with_numpy(root, tmp_path, module_name):
-    module = GENERATED_MODULES[module_name]
-    source, nargs = _c_wrapper(module_name, module)
+def _compile(root, tmp_path, source: str) -> ctypes.CDLL:
+    """``source`` compiled by gcc (C99, the generated headers on the include path) and loaded."""
     (tmp_path / "wrap.c").write_text(source)
     lib_path = tmp_path / "wrap.so"
     subprocess.run(
@@ -57,7 +67,19 @@ def test_c_header_agrees_with_numpy(root, tmp_path, module_name):
         ],
         check=True,
     )
-    lib = ctypes.CDLL(str(lib_path))
+    return ctypes.CDLL(str(lib_path))
+
+
+def _ptr(a: np.ndarray):
+    return a.ctypes.data_as(ctypes.c_void_p)
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
+@pytest.mark.parametrize("module_name", sorted(GENERATED_MODULES))
+def test_c_header_agrees_with_numpy(root, tmp_path, module_name):
+    module = GENERATED_MODULES[module_name]
+    source, nargs = _c_wrapper(module_name, module)
+    lib = _compile(root, tmp_path, source)
     rng = np.random.default_rng(7)
     for name, n in nargs.items():
         fn = getattr(lib, f"w_{name}")
@@ -70,6 +92,44 @@ def test_c_header_agrees_with_numpy(root, tmp_path, module_name):
             assert np.max(np.abs(out - expected)) <= C_HEADER_TOL * scale, (name, x)
 
 
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
+def test_c_distance_equations_equal_numpy_bit_for_bit(root, tmp_path):
+    """Both engines evaluate f, J, the side vectors and the error bounds by these functions, in
+    one order of operations: the C header (real and `_complex`) gives NumPy's bits exactly, far
+    from the origin and at mixed scales too (a header printed in another order differs)."""
+    lines = ['#include <complex.h>', '#include "distance_equations.h"']
+    funcs = dict(inspect.getmembers(distance_equations, inspect.isfunction))
+    for name, func in funcs.items():
+        n = len(inspect.signature(func).parameters)
+        args = ", ".join(f"in[{k}]" for k in range(n))
+        lines.append(f"void w_{name}(const double *in, double *out) {{ ppsfda_distance_equations_{name}({args}, out); }}")
+        if name in COMPLEX_UNKNOWNS:
+            m = COMPLEX_UNKNOWNS[name]
+            zargs = ", ".join(f"z[{k}]" if k < m else f"creal(z[{k}])" for k in range(n))
+            lines.append(
+                f"void wz_{name}(const double complex *z, double complex *out) "
+                f"{{ ppsfda_distance_equations_{name}_complex({zargs}, out); }}"
+            )
+    lib = _compile(root, tmp_path, "\n".join(lines) + "\n")
+    rng = np.random.default_rng(5)
+    for name, func in funcs.items():
+        n = len(inspect.signature(func).parameters)
+        for trial in range(100):
+            scale = 10.0 ** rng.integers(-6, 6, size=n) if trial % 2 else np.full(n, 10.0 ** rng.integers(-3, 6))
+            x = rng.normal(size=n) * scale
+            expected = np.atleast_1d(func(*x))
+            out = np.zeros(expected.size)
+            getattr(lib, f"w_{name}")(_ptr(x), _ptr(out))
+            assert np.array_equal(out, expected), (name, x)
+            if name in COMPLEX_UNKNOWNS:
+                z = x.astype(complex)
+                z[: COMPLEX_UNKNOWNS[name]] += 1j * rng.normal(size=COMPLEX_UNKNOWNS[name]) * scale[0]
+                expected_z = np.atleast_1d(func(*z[: COMPLEX_UNKNOWNS[name]], *x[COMPLEX_UNKNOWNS[name] :]))
+                out_z = np.zeros(expected_z.size, complex)
+                getattr(lib, f"wz_{name}")(_ptr(z), _ptr(out_z))
+                assert np.array_equal(out_z, expected_z), (name, z)
+
+
 def test_contract_arguments_are_the_generated_signatures():
     """``ARGUMENTS`` names every generated function's parameters, in order, and each
     function's design arguments are one of the named groups."""
@@ -78,7 +138,7 @@ def test_contract_arguments_are_the_generated_signatures():
         module_name, function = key.split(".")
         params = tuple(inspect.signature(getattr(GENERATED_MODULES[module_name], function)).parameters)
         assert params == names, key
-        group = contracts.CGA_PARAMETERS if module_name == "cga_octic" else contracts.UNIVERSAL_INVARIANTS
+        group = GROUPS[module_name]
         assert names[len(names) - len(group) :] == group, key
         seen.add(key)
     assert seen == {
