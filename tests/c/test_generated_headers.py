@@ -97,12 +97,14 @@ def test_c_distance_equations_equal_numpy_bit_for_bit(root, tmp_path):
     """Both engines evaluate f, J, the side vectors and the error bounds by these functions, in
     one order of operations: the C header (real and `_complex`) gives NumPy's bits exactly, far
     from the origin and at mixed scales too (a header printed in another order differs)."""
-    lines = ['#include <complex.h>', '#include "distance_equations.h"']
+    lines = ["#include <complex.h>", '#include "distance_equations.h"']
     funcs = dict(inspect.getmembers(distance_equations, inspect.isfunction))
     for name, func in funcs.items():
         n = len(inspect.signature(func).parameters)
         args = ", ".join(f"in[{k}]" for k in range(n))
-        lines.append(f"void w_{name}(const double *in, double *out) {{ ppsfda_distance_equations_{name}({args}, out); }}")
+        lines.append(
+            f"void w_{name}(const double *in, double *out) {{ ppsfda_distance_equations_{name}({args}, out); }}"
+        )
         if name in COMPLEX_UNKNOWNS:
             m = COMPLEX_UNKNOWNS[name]
             zargs = ", ".join(f"z[{k}]" if k < m else f"creal(z[{k}])" for k in range(n))

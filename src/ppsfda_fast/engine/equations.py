@@ -9,6 +9,8 @@ pose to the distances at machine precision, whatever the octic's conditioning.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ppsfda_fast.generated import distance_equations as generated
@@ -24,7 +26,11 @@ def lines(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> dict[str, np.ndarray]:
     """The lines ``P``, ``u`` (..., 3, 3) and sides ``d`` (..., 3) by name (``DISTANCE_LINES``:
     ``q12`` is ``P[..., 0, 1]``): the keyword arguments of ``generated.distance_equations``."""
     arrays = {"q": P, "u": u, "d": d}
-    return {name: arrays[name[0]][(..., *(int(c) - 1 for c in name[1:]))] for name in DISTANCE_LINES}
+    out = {}
+    for name in DISTANCE_LINES:
+        index: tuple[Any, ...] = (Ellipsis, *(int(c) - 1 for c in name[1:]))
+        out[name] = arrays[name[0]][index]
+    return out
 
 
 def unflatten(out: np.ndarray) -> np.ndarray:

@@ -25,7 +25,10 @@ From these balls a row is decided without tolerances:
   falls in its own uniqueness ball, and not real when ``|Im x| > r_exist``.
 
 Rows this cannot decide (a double zero, a fold, a degree drop) go to the exact path
-(:mod:`ppsfda_fast.engine.certify`).  The same test runs in ``src/libppsfda/ppsfda.c``
+(:mod:`ppsfda_fast.engine.certify`).  ``f``, ``J`` and the bounds of their rounding
+(``f_error``, ``jac_error``) are generated (``generated/distance_equations``, from
+``derive/model/distance_equations.py``, which fixes the order of their operations counted
+below); this module and the C path keep only the iteration and the proof.  The same test runs in ``src/libppsfda/ppsfda.c``
 (``kantorovich_bound``, ``classify``, ``distinct_all``, ``collect``).
 
 Rounding.  The theorem needs *exact* bounds, from computed ``f``, ``J`` and ``Y ~ J^-1``.
@@ -45,6 +48,15 @@ Numerical Algorithms*, Lemma 3.1; no underflow: the problem is of unit size).
   ``JACOBIAN_ROUNDING`` (24) doubles it, which covers ``|u_i| = 1`` only to rounding and
   the term's own evaluation.  (Without it a problem far from the origin with short sides,
   where ``span >> ||J||``, passes with ``delta`` below ``||I - Y J(x)||``.)
+- The computed ``f_k = sum_c diff_c^2 - d_k^2``: ``diff_c`` 3 roundings, a complex square
+  (``a^2 - b^2``, ``2 a b``) doubles them and adds 2, the sum of three 2, ``- d_k^2`` 2: at
+  most 11 a term, so ``|f_k - f_k(x)| <= gamma_11 (sum_c |diff_c|_abs^2 + d_k^2) <= 5.6 EPS
+  (span_k^2 + d_k^2)`` (Minkowski: ``(sum_c |diff_c|_abs^2)^(1/2) <= span_k``);
+  ``EQUATION_ROUNDING`` (16) covers it and the term's own evaluation.  An error of
+  ``q_error`` in each coordinate of ``Q`` moves ``f_k`` by at most ``4 |diff_k|_1 q_error``
+  and a row of ``J`` by ``8 sqrt(3) q_error <= 16 q_error`` (the derivatives, in the
+  derivation).  ``tests/runtime/test_generated_equations.py`` checks both bounds against
+  exact rationals.
 - The rounding of ``I - Y J`` (an inner product of 3 complex terms per entry, Higham's
   ``gamma_5 (|I| + |Y| |J|)``) is at most ``3 gamma_5 ||Y|| ||J|| <= 8 EPS ||Y|| ||J||``
   where it matters (``||Y|| ||J|| >= ||Y J|| >= 1 - delta > 1/2``); that of ``Y f`` at
