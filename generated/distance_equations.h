@@ -4,7 +4,7 @@
  *
  * The distance equations f_k = |B_i - B_j|^2 - d_k^2 of the sides (i, j) = (1, 2), (2, 3), (3, 1), B_i = Q_i + t_i u_i (Eqs. 23, 29, 30), their Jacobian, and the bounds of their rounding, for Kantorovich's test; each function evaluates in the order of derive/model/distance_equations.py, whose roundings the bounds count.
  *
- * C99, static inline, needs only <math.h>, <float.h> and <complex.h> and contracts.h.  Each function writes its
+ * C99, static inline, needs only <math.h>, <float.h>, <complex.h> and contracts.h.  Each function writes its
  * results to `out`, in the order of the NumPy module's outputs; a `_complex`
  * variant takes the unknowns, and returns its results, in `double complex`.
  * Its design arguments are PPSFDA_DISTANCE_LINES_ARGS(v) of contracts.h.
@@ -18,7 +18,7 @@
 
 #include "contracts.h"
 
-/* s_kc = (B_i - B_j)_c of the sides k = (i, j), B_i = Q_i + t_i u_i (9: row by row).
+/* s_kc = (B_i - B_j)_c of the sides k = (i, j), B_i = Q_i + t_i u_i (9: row by row); Higham's k = 3 (|fl - exact| <= gamma_k |.|_abs).
  * Operations: 27; out[9]. */
 static inline void ppsfda_distance_equations_side_vectors(double t1, double t2, double t3, double q11, double q12, double q13, double q21, double q22, double q23, double q31, double q32, double q33, double u11, double u12, double u13, double u21, double u22, double u23, double u31, double u32, double u33, double d1, double d2, double d3, double *out)
 {
@@ -83,7 +83,7 @@ static inline void ppsfda_distance_equations_side_vectors_complex(double complex
     out[8] = x17 - x5;
 }
 
-/* f_k = |s_k|^2 - d_k^2 (Eqs. 23, 29, 30) from the side vectors.
+/* f_k = |s_k|^2 - d_k^2 (Eqs. 23, 29, 30) from the side vectors; Higham's k = 11 from the lines (through side_vectors).
  * Operations: 21; out[3]. */
 static inline void ppsfda_distance_equations_values(double s11, double s12, double s13, double s21, double s22, double s23, double s31, double s32, double s33, double q11, double q12, double q13, double q21, double q22, double q23, double q31, double q32, double q33, double u11, double u12, double u13, double u21, double u22, double u23, double u31, double u32, double u33, double d1, double d2, double d3, double *out)
 {
@@ -136,7 +136,7 @@ static inline void ppsfda_distance_equations_values_complex(double complex s11, 
     out[2] = x16 - x17;
 }
 
-/* J = df/dt (9: row by row): J_ki = 2 s_k . u_i, J_kj = -2 s_k . u_j, 0 elsewhere.
+/* J = df/dt (9: row by row): J_ki = 2 s_k . u_i, J_kj = -2 s_k . u_j, 0 elsewhere; Higham's k = 6 from the lines (through side_vectors).
  * Operations: 39; out[9]. */
 static inline void ppsfda_distance_equations_jacobian(double s11, double s12, double s13, double s21, double s22, double s23, double s31, double s32, double s33, double q11, double q12, double q13, double q21, double q22, double q23, double q31, double q32, double q33, double u11, double u12, double u13, double u21, double u22, double u23, double u31, double u32, double u33, double d1, double d2, double d3, double *out)
 {

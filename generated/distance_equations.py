@@ -16,7 +16,7 @@ EPS = float(numpy.finfo(float).eps)
 
 
 def side_vectors(t1, t2, t3, q11, q12, q13, q21, q22, q23, q31, q32, q33, u11, u12, u13, u21, u22, u23, u31, u32, u33, d1, d2, d3):
-    """s_kc = (B_i - B_j)_c of the sides k = (i, j), B_i = Q_i + t_i u_i (9: row by row).
+    """s_kc = (B_i - B_j)_c of the sides k = (i, j), B_i = Q_i + t_i u_i (9: row by row); Higham's k = 3 (|fl - exact| <= gamma_k |.|_abs).
 
     Operations: 27.
     """
@@ -52,7 +52,7 @@ def side_vectors(t1, t2, t3, q11, q12, q13, q21, q22, q23, q31, q32, q33, u11, u
 
 
 def values(s11, s12, s13, s21, s22, s23, s31, s32, s33, q11, q12, q13, q21, q22, q23, q31, q32, q33, u11, u12, u13, u21, u22, u23, u31, u32, u33, d1, d2, d3):
-    """f_k = |s_k|^2 - d_k^2 (Eqs. 23, 29, 30) from the side vectors.
+    """f_k = |s_k|^2 - d_k^2 (Eqs. 23, 29, 30) from the side vectors; Higham's k = 11 from the lines (through side_vectors).
 
     Operations: 21.
     """
@@ -82,7 +82,7 @@ def values(s11, s12, s13, s21, s22, s23, s31, s32, s33, q11, q12, q13, q21, q22,
 
 
 def jacobian(s11, s12, s13, s21, s22, s23, s31, s32, s33, q11, q12, q13, q21, q22, q23, q31, q32, q33, u11, u12, u13, u21, u22, u23, u31, u32, u33, d1, d2, d3):
-    """J = df/dt (9: row by row): J_ki = 2 s_k . u_i, J_kj = -2 s_k . u_j, 0 elsewhere.
+    """J = df/dt (9: row by row): J_ki = 2 s_k . u_i, J_kj = -2 s_k . u_j, 0 elsewhere; Higham's k = 6 from the lines (through side_vectors).
 
     Operations: 39.
     """

@@ -49,6 +49,7 @@ def render_module(module: Module, backend: Backend) -> str:
         group=module.group[0],
         operation_summary=summary,
         has_complex=any(f.function.complex_args for f in lowered),
+        needs=_needs(module, any(f.function.complex_args for f in lowered)),
         machine_epsilon="EPS" in module.constants,
         contracts=[c for c in module.constants if c != "EPS"],
         functions=[
@@ -64,6 +65,16 @@ def render_module(module: Module, backend: Backend) -> str:
             for f in lowered
         ],
     )
+
+
+def _needs(module: Module, has_complex: bool) -> str:
+    """What a C header of ``module`` includes, in words."""
+    needs = ["<math.h>", *(["<float.h>"] if "EPS" in module.constants else [])]
+    needs += [
+        *(["<complex.h>"] if has_complex else []),
+        *(["contracts.h"] if any(c != "EPS" for c in module.constants) else []),
+    ]
+    return ", ".join(needs[:-1]) + " and " + needs[-1] if len(needs) > 1 else needs[0]
 
 
 CONTRACTS_DOC = (

@@ -13,6 +13,15 @@ in the order the engines evaluate it.  The program is checked against the deriva
 (composed, it is the expression), and it is what the rounding analysis of
 ``ppsfda_fast.engine.kantorovich`` ("Rounding") counts, so it is not left to ``cse``.
 
+From a program :func:`roundings` counts Higham's ``k`` of each result (*Accuracy and
+Stability of Numerical Algorithms*, ch. 3): ``|fl(r) - r| <= gamma_k |r|_abs``, ``|r|_abs``
+the same program on absolute values.  A sum or difference adds one rounding to the larger
+count of its operands, a product one to their sum (two for a complex product: its real part
+is ``ac - bd``), a scaling by a power of two none.  The side vectors have ``k = 3``, ``J``
+``k = 6``, ``f`` ``k = 11``: :func:`check_constants` checks that the contracts' rounding
+constants cover these with half as much again to spare (for ``|u_i| = 1`` only to
+rounding, and the bounds' own evaluation).
+
 The error bounds are programs too: ``f_error_k >= |fl(f_k) - f_k(x)|`` and
 ``jac_error_k >= sum_c |fl(J_kc) - J_kc(x)|`` at a point ``x``, for lines known to
 ``q_error`` a coordinate.  Their rounding constants are the contracts'
@@ -26,6 +35,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from derive.emit.contracts import CONSTANTS as CONTRACTS
 from derive.emit.contracts import SIDES
 
 T = sp.symbols("t1:4")
@@ -82,6 +92,65 @@ class Program:
         return self._check(expr)
 
 
+def _is_scaling(expr: sp.Expr) -> bool:
+    """A product by ``+-2^n``: exact (no underflow, no overflow)."""
+    if not expr.is_Mul or len(expr.args) != 2 or not expr.args[0].is_Integer:
+        return False
+    n = abs(int(expr.args[0]))
+    return n & (n - 1) == 0
+
+
+def roundings(
+    steps: tuple[tuple[sp.Symbol, sp.Expr], ...], results: tuple[sp.Expr, ...], complex_args: tuple[sp.Symbol, ...]
+) -> tuple[int, ...]:
+    """Higham's ``k`` of each result of a program (see the module's docstring): the arguments
+    are exact, ``complex_args`` complex, the others real."""
+    count: dict[sp.Expr, int] = {}
+    is_complex = set(complex_args)
+
+    def k_of(expr: sp.Expr) -> int:
+        if expr in count:
+            return count[expr]
+        if expr.is_Atom or expr.func == sp.Abs:
+            return 0
+        if expr.is_Mul and expr.args[0] == -1 and len(expr.args) == 2:
+            return k_of(expr.args[1])
+        if _is_scaling(expr):
+            return k_of(expr.args[1])
+        ks = [k_of(a) for a in expr.args]
+        if expr.is_Add:
+            return max(ks) + 1
+        if expr.is_Mul:
+            both = sum(a in is_complex for a in expr.args) == 2
+            return sum(ks) + (2 if both else 1)
+        raise ValueError(f"no rounding count for {expr}")
+
+    for name, value in steps:
+        count[name] = k_of(value)
+        if any(a in is_complex for a in value.free_symbols):
+            is_complex.add(name)
+    return tuple(k_of(r) for r in results)
+
+
+def _gamma(k: int) -> sp.Rational:
+    """``gamma_k / EPS = (k / 2) / (1 - k EPS / 2)`` (``u = EPS / 2``), exactly."""
+    eps = sp.Rational(1, 2**52)
+    return sp.Rational(k, 2) / (1 - k * eps / 2)
+
+
+def check_constants(k_jacobian: int, k_values: int) -> None:
+    """The contracts' rounding constants cover the counted roundings, half as much again:
+    ``JACOBIAN_ROUNDING >= 3/2 * 4 gamma_kJ / EPS`` (two entries a row, each within
+    ``2 gamma_kJ span``) and ``EQUATION_ROUNDING >= 3/2 * gamma_kf / EPS`` (``|f|_abs <=
+    span^2 + d^2``)."""
+    value = {c.name: c.value for c in CONTRACTS}
+    spare = sp.Rational(3, 2)
+    if not spare * 4 * _gamma(k_jacobian) <= sp.nsimplify(value["JACOBIAN_ROUNDING"]):
+        raise AssertionError(f"JACOBIAN_ROUNDING does not cover gamma_{k_jacobian}")
+    if not spare * _gamma(k_values) <= sp.nsimplify(value["EQUATION_ROUNDING"]):
+        raise AssertionError(f"EQUATION_ROUNDING does not cover gamma_{k_values}")
+
+
 @dataclass(frozen=True)
 class Evaluation:
     """One generated function: its arguments, its program and its results."""
@@ -102,6 +171,10 @@ class DistanceEquations:
     jacobian: sp.Matrix
     f_perturbation: sp.Expr
     jac_perturbation: sp.Expr
+    #: Higham's k of the side vectors, of J's entries and of f (the largest over the results)
+    k_sides: int
+    k_jacobian: int
+    k_values: int
     evaluations: tuple[Evaluation, ...]
 
 
@@ -202,6 +275,11 @@ def derive_distance_equations() -> DistanceEquations:
         for c in range(3):
             if sp.expand(jac_p.compose(jac_entries[3 * k + c]).subs(at_x) - jac[k, c]) != 0:
                 raise AssertionError("jacobian")
+    k_sides = max(roundings(tuple(side_p.steps), tuple(sides), T))
+    # J and f from side vectors of k_sides roundings: their count adds to each use of s
+    k_jacobian = max(roundings(tuple(jac_p.steps), tuple(jac_entries), tuple(S))) + k_sides
+    k_values = max(roundings(tuple(values_p.steps), tuple(values), tuple(S))) + 2 * k_sides
+    check_constants(k_jacobian, k_values)
     fe_p, f_errors = _f_error(f_perturbation)
     je_p, jac_errors = _jac_error(jac_perturbation)
     s_args, t_args, abs_s = tuple(S), tuple(T), tuple(ABS_S)
@@ -211,7 +289,8 @@ def derive_distance_equations() -> DistanceEquations:
             (*t_args, *LINES),
             tuple(side_p.steps),
             tuple(sides),
-            "s_kc = (B_i - B_j)_c of the sides k = (i, j), B_i = Q_i + t_i u_i (9: row by row).",
+            "s_kc = (B_i - B_j)_c of the sides k = (i, j), B_i = Q_i + t_i u_i (9: row by row); "
+            f"Higham's k = {k_sides} (|fl - exact| <= gamma_k |.|_abs).",
             t_args,
         ),
         Evaluation(
@@ -219,7 +298,8 @@ def derive_distance_equations() -> DistanceEquations:
             (*s_args, *LINES),
             tuple(values_p.steps),
             tuple(values),
-            "f_k = |s_k|^2 - d_k^2 (Eqs. 23, 29, 30) from the side vectors.",
+            "f_k = |s_k|^2 - d_k^2 (Eqs. 23, 29, 30) from the side vectors; "
+            f"Higham's k = {k_values} from the lines (through side_vectors).",
             s_args,
         ),
         Evaluation(
@@ -227,7 +307,8 @@ def derive_distance_equations() -> DistanceEquations:
             (*s_args, *LINES),
             tuple(jac_p.steps),
             tuple(jac_entries),
-            "J = df/dt (9: row by row): J_ki = 2 s_k . u_i, J_kj = -2 s_k . u_j, 0 elsewhere.",
+            "J = df/dt (9: row by row): J_ki = 2 s_k . u_i, J_kj = -2 s_k . u_j, 0 elsewhere; "
+            f"Higham's k = {k_jacobian} from the lines (through side_vectors).",
             s_args,
         ),
         Evaluation(
@@ -247,4 +328,13 @@ def derive_distance_equations() -> DistanceEquations:
             "JACOBIAN_ROUNDING EPS span_k + 16 q_error.",
         ),
     )
-    return DistanceEquations(tuple(f), jac, sp.Integer(f_perturbation), sp.Integer(jac_perturbation), evaluations)
+    return DistanceEquations(
+        tuple(f),
+        jac,
+        sp.Integer(f_perturbation),
+        sp.Integer(jac_perturbation),
+        k_sides,
+        k_jacobian,
+        k_values,
+        evaluations,
+    )
