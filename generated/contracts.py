@@ -66,7 +66,7 @@ INFLATIONS = (4.0, 64.0, 1024.0)
 #: largest coefficient size (bits) of an exact octic the exact path takes on; beyond it the row is undecided
 MAX_BITS = 16384
 
-#: roots Mahler's bound allows closer than 2^-SEPARATION_BITS leave the row undecided
+#: a factor whose roots Mahler's bound keeps 2^-SEPARATION_BITS apart is isolated by Arb's complex_roots; the others by the precision ladder alone (bounded work)
 SEPARATION_BITS = 1024
 
 #: largest magnitude of any input number: its squares and products stay finite in double
@@ -130,7 +130,7 @@ SIDES = ((0, 1), (1, 2), (2, 0))
 ROW_OK = 0  # decided in floating point, the answer is written
 ROW_EXACT = 1  # floating point could not decide: the row needs the exact path
 ROW_NOT_FINITE = 2  # the octic's coefficients are not finite
-ROW_PARALLEL = 3  # all three axes are parallel to rounding
+ROW_PARALLEL = 3  # all three axes are parallel to rounding: undecided, the modes are not computable in doubles
 
 # what a call of the C library returns besides a row status (ppsfda.h)
 CALL_DONE = 0  # every row asked for was solved
@@ -157,7 +157,7 @@ DEGENERATE_TEXT = {
     DEGENERATE_NONE: '',
     DEGENERATE_COPLANAR: 'the leading coefficient a8 = 16 det(Gram(u1, u2, u3))^2 vanishes: the three line directions are coplanar and some roots are at infinity',
     DEGENERATE_NOT_FINITE: "the octic's coefficients are not finite",
-    DEGENERATE_PARALLEL: 'all three axes are parallel: the platform slides along them freely (infinitely many solutions)',
+    DEGENERATE_PARALLEL: 'all three axes are parallel to rounding (|u_i x u_j| <= 4 eps): the modes are not computable in doubles (and the platform may slide along the axes freely)',
 }
 
 #: the input fields each DEGENERATE code points at
