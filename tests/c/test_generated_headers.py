@@ -132,6 +132,66 @@ def test_c_distance_equations_equal_numpy_bit_for_bit(root, tmp_path):
                 assert np.array_equal(out_z, expected_z), (name, z)
 
 
+ENGINE_HARNESS = r"""
+#include "ppsfda.c"
+
+/* the C engine's f, J and error bounds at x of lines Q, u, d (qerr), as Kantorovich's test takes them */
+void engine_equations(const double *Q, const double *u, const double *d, double qerr, const double complex *x,
+                      double complex *f, double complex *jac, double *errors)
+{
+    Problem pr;
+    memset(&pr, 0, sizeof pr);
+    memcpy(pr.Q, Q, sizeof pr.Q);
+    memcpy(pr.u, u, sizeof pr.u);
+    memcpy(pr.dq, d, sizeof pr.dq);
+    pr.qerr = qerr;
+    double complex diff[3][3];
+    distances_c(&pr, x, f, (double complex (*)[3])jac, diff);
+    equation_errors(&pr, x, diff, &errors[0], &errors[1]);
+}
+"""
+
+
+@pytest.fixture(scope="module")
+def engine_library(root, tmp_path_factory) -> ctypes.CDLL:
+    """``ENGINE_HARNESS`` built with setup.py's flags (the extension's arithmetic)."""
+    build = tmp_path_factory.mktemp("engine")
+    (build / "engine.c").write_text(ENGINE_HARNESS)
+    cmd = ["gcc", "-std=c99", "-O3", "-fcx-limited-range", "-fno-math-errno", "-shared", "-fPIC"]
+    cmd += ["-I", str(root / "generated"), "-I", str(root / "src" / "libppsfda"), str(build / "engine.c")]
+    subprocess.run([*cmd, "-o", str(build / "engine.so"), "-lm"], check=True)
+    lib = ctypes.CDLL(str(build / "engine.so"))
+    lib.engine_equations.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_double] + [ctypes.c_void_p] * 4
+    return lib
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
+@pytest.mark.parametrize("kind", ["random", "far", "mixed", "long"])
+def test_c_engine_takes_the_generated_equations_as_numpy_does(engine_library, kind):
+    """``ppsfda.c`` (``distances_c``, ``equation_errors``, built with the extension's flags)
+    gives the NumPy engine's ``kantorovich.equations_at`` bit for bit: the same generated
+    functions, called with the same arguments (a C call that passed 0 for ``|x|`` differs).
+    One exception: NumPy's complex product of two arrays is fused (FMA) where the CPU has
+    it, so ``f`` at a complex ``x`` (its ``s_kc^2``) may differ in its last bits (one
+    rounding fewer, inside the same bound); ``J`` (a complex times a real) does not."""
+    from ppsfda_fast.engine import kantorovich
+    from tests.runtime.test_generated_equations import cases
+
+    Q, u, d, x = cases(kind)
+    q_error = np.full(len(Q), 1e-14)
+    f, jac, f_error, jac_error = kantorovich.equations_at(Q, u, d, x, q_error)
+    for n in range(len(Q)):
+        bufs = [np.ascontiguousarray(a, dtype=float) for a in (Q[n], u[n], d[n])]
+        xb = np.ascontiguousarray(x[n], dtype=complex)
+        fc, jc, errors = np.zeros(3, complex), np.zeros((3, 3), complex), np.zeros(2)
+        engine_library.engine_equations(*map(_ptr, bufs), q_error[n], _ptr(xb), _ptr(fc), _ptr(jc), _ptr(errors))
+        assert np.array_equal(jc, jac[n]) and errors.tolist() == [f_error[n], jac_error[n]], n
+        if np.all(x[n].imag == 0):
+            assert np.array_equal(fc, f[n]), n
+        else:
+            assert np.all(np.abs(fc - f[n]) <= f_error[n]), n  # each within f_error of the exact f
+
+
 def test_contract_arguments_are_the_generated_signatures():
     """``ARGUMENTS`` names every generated function's parameters, in order, and each
     function's design arguments are one of the named groups."""
