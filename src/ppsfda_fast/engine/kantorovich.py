@@ -25,7 +25,10 @@ From these balls a row is decided without tolerances:
   falls in its own uniqueness ball, and not real when ``|Im x| > r_exist``.
 
 Rows this cannot decide (a double zero, a fold, a degree drop) go to the exact path
-(:mod:`ppsfda_fast.engine.certify`).  The same test runs in ``src/libppsfda/ppsfda.c``
+(:mod:`ppsfda_fast.engine.certify`).  ``f``, ``J`` and the bounds of their rounding
+(``f_error``, ``jac_error``) are generated (``generated/distance_equations``, from
+``derive/model/distance_equations.py``, which fixes the order of their operations counted
+below); this module and the C path keep only the iteration and the proof.  The same test runs in ``src/libppsfda/ppsfda.c``
 (``kantorovich_bound``, ``classify``, ``distinct_all``, ``collect``).
 
 Rounding.  The theorem needs *exact* bounds, from computed ``f``, ``J`` and ``Y ~ J^-1``.
@@ -45,6 +48,15 @@ Numerical Algorithms*, Lemma 3.1; no underflow: the problem is of unit size).
   ``JACOBIAN_ROUNDING`` (24) doubles it, which covers ``|u_i| = 1`` only to rounding and
   the term's own evaluation.  (Without it a problem far from the origin with short sides,
   where ``span >> ||J||``, passes with ``delta`` below ``||I - Y J(x)||``.)
+- The computed ``f_k = sum_c diff_c^2 - d_k^2``: ``diff_c`` 3 roundings, a complex square
+  (``a^2 - b^2``, ``2 a b``) doubles them and adds 2, the sum of three 2, ``- d_k^2`` 2: at
+  most 11 a term, so ``|f_k - f_k(x)| <= gamma_11 (sum_c |diff_c|_abs^2 + d_k^2) <= 5.6 EPS
+  (span_k^2 + d_k^2)`` (Minkowski: ``(sum_c |diff_c|_abs^2)^(1/2) <= span_k``);
+  ``EQUATION_ROUNDING`` (16) covers it and the term's own evaluation.  An error of
+  ``q_error`` in each coordinate of ``Q`` moves ``f_k`` by at most ``4 |diff_k|_1 q_error``
+  and a row of ``J`` by ``8 sqrt(3) q_error <= 16 q_error`` (the derivatives, in the
+  derivation).  ``tests/runtime/test_generated_equations.py`` checks both bounds against
+  exact rationals.
 - The rounding of ``I - Y J`` (an inner product of 3 complex terms per entry, Higham's
   ``gamma_5 (|I| + |Y| |J|)``) is at most ``3 gamma_5 ||Y|| ||J|| <= 8 EPS ||Y|| ||J||``
   where it matters (``||Y|| ||J|| >= ||Y J|| >= 1 - delta > 1/2``); that of ``Y f`` at
@@ -72,15 +84,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ppsfda_fast.engine.equations import distance_equations, side_vectors
-from ppsfda_fast.generated.contracts import (
-    BOUND_ROUNDINGS,
-    H_MAX,
-    INVERSE_DEFECT_MAX,
-    JACOBIAN_ROUNDING,
-    LIPSCHITZ,
-    NEWTON_STEPS,
-)
+from ppsfda_fast.engine.equations import distance_equations, flat, lines, side_vectors
+from ppsfda_fast.generated import distance_equations as generated
+from ppsfda_fast.generated.contracts import BOUND_ROUNDINGS, H_MAX, INVERSE_DEFECT_MAX, LIPSCHITZ, NEWTON_STEPS
 from ppsfda_fast.model.kinematics import cross
 
 EPS = float(np.finfo(float).eps)
@@ -132,17 +138,14 @@ def equations_at(
     """The computed ``f`` (K, 3) and ``J`` (K, 3, 3) of the distance equations at ``x``, and
     bounds (K,) on ``max_k |f_k - f_k(x)|`` and ``||J - J(x)||`` against the exact values
     for the lines of ``Q`` (each coordinate known to ``q_error``)."""
-    diff = side_vectors(Q, u, x)
+    diff = side_vectors(Q, u, d, x)
     f, jac = distance_equations(Q, u, d, x, diff)
-    # rounding of f_k (diff from |Q| + |x| per coordinate, its square, d_k^2), and the
-    # perturbation of f_k by an error of q_error in each coordinate of Q_i and Q_j
-    reach = np.abs(Q).sum(axis=-1) + upper(x)  # (K, 3): |Q_i|_1 + |x_i|
-    span = reach[..., [0, 1, 2]] + reach[..., [1, 2, 0]]
-    f_error = 16 * EPS * (span**2 + d**2) + 4 * upper(diff).sum(axis=-1) * q_error[..., None]
-    # rounding of J's own entries (the module's "Rounding"), and its perturbation by an error
-    # of q_error in Q (each entry 2 (B_i - B_j) . u moves by at most 4 sqrt(3) q_error; two a row)
-    jac_error = JACOBIAN_ROUNDING * EPS * span.max(axis=-1) + 16 * q_error
-    return f, jac, f_error.max(axis=-1), jac_error
+    # the rounding of f and J (the module's "Rounding") and their perturbation by an error of
+    # q_error in each coordinate of Q: generated, from derive/model/distance_equations.py
+    named, abs_t = lines(Q, u, d), [upper(x[..., i]) for i in range(3)]
+    f_error = generated.f_error(*flat(upper(diff)), *abs_t, q_error, **named)
+    jac_error = generated.jac_error(*abs_t, q_error, **named)
+    return f, jac, np.max(f_error, axis=0), np.max(jac_error, axis=0)
 
 
 def bound(x: np.ndarray, f: np.ndarray, jac: np.ndarray, f_error: np.ndarray, jac_error: np.ndarray) -> Bound:
