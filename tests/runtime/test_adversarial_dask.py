@@ -10,10 +10,12 @@ timing assertions."""
 from __future__ import annotations
 
 import json
+import logging
 import os
 import socket
 import subprocess
 import sys
+import threading
 from contextlib import contextmanager
 
 import numpy as np
@@ -235,3 +237,78 @@ def test_rows_of_a_degenerate_scale_are_refused_on_the_client(tmp_path, no_clust
     result = CliRunner().invoke(main, ["batch", "example1", *args, "--scheduler", "local"])
     one_line_error(result, "--inputs: row 250 has a value of 1e+149" if suffix == ".npy" else "inputs: row 250")
     assert sorted(p.name for p in tmp_path.iterdir()) == [f"in{suffix}"]
+
+
+@contextmanager
+def _peer(answer: bytes | None):
+    """The address of a local TCP server (a thread) that is no dask scheduler: it answers
+    each connection with ``answer`` and closes it, or (``None``) takes it and stays silent."""
+    server = socket.create_server(("127.0.0.1", 0))
+    taken: list[socket.socket] = []
+
+    def serve() -> None:
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:  # closed: the test is over
+                return
+            if answer is None:
+                taken.append(conn)  # open and silent until the end
+            else:
+                with conn:
+                    conn.sendall(answer)
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    try:
+        yield f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    finally:
+        server.close()
+        for conn in taken:
+            conn.close()
+
+
+def _batch_at(tmp_path, address: str):
+    """``ppsfda batch ... --scheduler address`` in a thread, with a guard against a hang."""
+    np.save(tmp_path / "in.npy", load_mechanism("example1").inputs[None, :])
+    args = ["batch", "example1", "--inputs", str(tmp_path / "in.npy"), "--out", str(tmp_path / "o.zarr")]
+    done: list = []
+    run = threading.Thread(target=lambda: done.append(CliRunner().invoke(main, [*args, "--scheduler", address])))
+    run.daemon = True  # a hang fails the test, and does not hold the test run
+    run.start()
+    run.join(GUARD_SECONDS)
+    assert done, f"batch --scheduler {address} still runs after {GUARD_SECONDS} s"
+    return done[0]
+
+
+def test_a_scheduler_address_that_speaks_another_protocol_is_one_line(tmp_path):
+    """An HTTP server's first bytes, read by dask as a frame length, asked for 3 EiB (a
+    69-line MemoryError traceback, rc 1)."""
+    with _peer(b"HTTP/1.1 400 Bad Request\r\n\r\n") as address:
+        result = _batch_at(tmp_path, address)
+    one_line_error(result, f"--scheduler: {address} does not speak dask's protocol (not a dask scheduler?)")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.npy"]
+
+
+def test_a_scheduler_address_that_stays_silent_is_one_line_after_a_bound(tmp_path, monkeypatch):
+    """dask's handshake waits for ever on a peer that takes the connection and says nothing."""
+    monkeypatch.setattr(on_dask, "HANDSHAKE_SECONDS", 0.5)  # the constant bounds the wait
+    with _peer(None) as address:
+        result = _batch_at(tmp_path, address)
+    one_line_error(
+        result, f"--scheduler: {address} took the connection but sent no dask handshake within 0.5 s (not a dask"
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.npy"]
+
+
+def test_a_real_scheduler_address_passes_the_handshake(tmp_path):
+    """The check lets a dask scheduler through: a batch at its address is written."""
+    import distributed
+
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None, silence_logs=logging.CRITICAL
+    ) as cluster:
+        result = _batch_at(tmp_path, cluster.scheduler_address)
+    assert result.exit_code == 0, (result.output, result.exception)
+    assert result.stdout == f"wrote {tmp_path / 'o.zarr'}: 1 rows\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.npy", "o.zarr"]

@@ -16,7 +16,8 @@ Everything refusable is refused on the client before a cluster is started or a t
 sent: the inputs (a ``.npy`` is checked block by block, as the local batch checks them:
 :func:`ppsfda_fast.model.readers.as_inputs`), the output (its folder, by making the
 hidden partial store) and the scheduler's address (a TCP connect of at most
-:data:`CONNECT_SECONDS`).  A cluster left without any worker for
+:data:`CONNECT_SECONDS`, then dask's handshake, answered within :data:`HANDSHAKE_SECONDS`:
+another protocol or a silent peer is refused too).  A cluster left without any worker for
 :data:`WORKERLESS_SECONDS` fails the write in one line, and so do workers dying on a
 block (dask's ``KilledWorker``); nothing is left behind.
 
@@ -26,12 +27,14 @@ runtime imports without them.
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import secrets
 import socket
 import time
 import warnings
 from collections.abc import Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import AbstractContextManager, contextmanager, nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -58,6 +61,10 @@ DRAIN_SECONDS = 120.0
 #: the longest wait for a TCP connection to a ``--scheduler`` address, on the client, before
 #: anything else (a closed port is refused at once; an unreachable host after this)
 CONNECT_SECONDS = 3.0
+#: the longest wait, after that connect, for a ``--scheduler`` address to answer dask's
+#: handshake: a port that accepts and stays silent is refused after this (dask's own
+#: handshake waits for ever)
+HANDSHAKE_SECONDS = 5.0
 #: a write whose cluster has had no worker at all for this long fails (all workers lost,
 #: or none started): a local cluster restarts a dead worker within seconds
 WORKERLESS_SECONDS = 60.0
@@ -267,8 +274,10 @@ def client_for(scheduler: str) -> Iterator[Client]:
 
 
 def _reachable(scheduler: str) -> None:
-    """Refuse in one line, within :data:`CONNECT_SECONDS`, a TCP (or TLS) scheduler address
-    that takes no connection; other transports are left to dask."""
+    """Refuse in one line a TCP (or TLS) scheduler address that takes no connection (within
+    :data:`CONNECT_SECONDS`) or that does not answer dask's handshake (within
+    :data:`HANDSHAKE_SECONDS`: another protocol, or a peer that accepts and stays silent);
+    other transports are left to dask."""
     from distributed.comm import parse_address, parse_host_port  # noqa: PLC0415
 
     try:
@@ -281,6 +290,34 @@ def _reachable(scheduler: str) -> None:
         raise InputError(
             f"--scheduler: cannot connect to {cut(scheduler)} ({exc.__class__.__name__}: {cut(str(exc))})"
         ) from None
+    with ThreadPoolExecutor(1) as pool:  # its own event loop, even where one runs (a notebook)
+        try:
+            pool.submit(asyncio.run, _handshake(scheduler)).result()
+        except TimeoutError:
+            raise InputError(
+                f"--scheduler: {cut(scheduler)} took the connection but sent no dask handshake within "
+                f"{HANDSHAKE_SECONDS:g} s (not a dask scheduler?)"
+            ) from None
+        except MemoryError:  # dask read another protocol's first bytes as a frame length
+            raise InputError(
+                f"--scheduler: {cut(scheduler)} does not speak dask's protocol (not a dask scheduler?)"
+            ) from None
+        except Exception as exc:  # noqa: BLE001 (whatever the peer sent, it is not a scheduler's handshake)
+            raise InputError(
+                f"--scheduler: {cut(scheduler)} did not answer dask's handshake "
+                f"({exc.__class__.__name__}: {cut(str(exc))})"
+            ) from None
+
+
+async def _handshake(scheduler: str) -> None:
+    """Connect to ``scheduler`` as a client does (its security settings from the dask
+    configuration), exchange dask's handshake, within :data:`HANDSHAKE_SECONDS`, and close."""
+    from distributed.comm import connect  # noqa: PLC0415
+    from distributed.security import Security  # noqa: PLC0415
+
+    args = Security().get_connection_args("client")
+    comm = await asyncio.wait_for(connect(scheduler, timeout=CONNECT_SECONDS, **args), HANDSHAKE_SECONDS)
+    await comm.close()
 
 
 def _running(prefix: str) -> Any:
