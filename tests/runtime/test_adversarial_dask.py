@@ -39,7 +39,9 @@ GUARD_SECONDS = 300
 #: worker (``os._exit``); once one has, a restarted worker dies as it starts
 #: (``PPSFDA_TEST_MARK``), so none is left.  With ``PPSFDA_TEST_DIE_AT_START``, every worker
 #: dies as it starts.  A worker that exits normally logs an error on its way out, after
-#: its own silencing has ended: it must not reach the terminal
+#: its own silencing has ended; and every worker writes on its stdout and stderr as it
+#: starts, as the traceback of a worker closed while it starts does (``multiprocessing``
+#: prints it): none of it must reach the terminal
 PRELOAD = """
 import atexit
 import logging
@@ -50,6 +52,8 @@ MARK = os.environ.get("PPSFDA_TEST_MARK")
 atexit.register(lambda: logging.getLogger("distributed.worker").error("a worker's late log line"))
 
 def dask_setup(worker):
+    os.write(1, b"a worker's stdout\\n")
+    os.write(2, b"Process Dask Worker process (from Nanny):\\nTraceback (most recent call last):\\n")
     if os.environ.get("PPSFDA_TEST_DIE_AT_START") or (MARK and os.path.exists(MARK)):
         os._exit(1)
 
@@ -121,6 +125,7 @@ def test_workers_dying_on_a_block_fail_in_one_line(tmp_path):
         "error: --scheduler: the workers running a block died, time after time (dask's KilledWorker); "
         "nothing written\n"
     )
+    assert done.stdout == ""
     assert _left(tmp_path) == ["in.npy"]
 
 

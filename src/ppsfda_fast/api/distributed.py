@@ -73,6 +73,8 @@ POLL_SECONDS = 0.5
 #: the local cluster's workers log nothing below CRITICAL, from their start to their exit
 #: (restarts too: set in their environment before each is spawned)
 _QUIET_WORKERS = {"distributed.nanny.pre-spawn-environ.DASK_LOGGING__DISTRIBUTED": "critical"}
+#: the first preload of every local worker: its stdout and stderr go to ``os.devnull``
+QUIET_PRELOAD = "ppsfda_fast.api.quiet_worker"
 
 
 def _dask(flag: str = "--scheduler") -> Any:
@@ -92,6 +94,18 @@ def _distributed(flag: str = "--scheduler") -> Any:
     except ImportError:
         raise InputError(f"{flag}: running on dask needs dask and distributed: {DASK_EXTRA}") from None
     return distributed
+
+
+def _quiet_preloads() -> dict[str, Any]:
+    """The local workers' preloads: :data:`QUIET_PRELOAD` first, then those of the dask
+    configuration (with their arguments)."""
+    import dask  # noqa: PLC0415
+
+    preload = dask.config.get("distributed.worker.preload")
+    argv = dask.config.get("distributed.worker.preload-argv")
+    if argv and not isinstance(argv[0], str):  # one list of arguments a preload
+        argv = [[], *argv]
+    return {"preload": [QUIET_PRELOAD, *([preload] if isinstance(preload, str) else preload)], "preload_argv": argv}
 
 
 def require() -> None:
@@ -238,7 +252,8 @@ def solve_dask(
 def client_for(scheduler: str) -> Iterator[Client]:
     """A ``distributed.Client`` of the cluster at ``scheduler`` (an address such as
     ``tcp://10.0.0.1:8786``), or of a new ``LocalCluster`` (``"local"``: one single-threaded
-    worker process per core), closed at the end.  An address is first tried by a plain TCP
+    worker process per core, whose output goes to ``os.devnull``:
+    :mod:`ppsfda_fast.api.quiet_worker`), closed at the end.  An address is first tried by a plain TCP
     connect of at most :data:`CONNECT_SECONDS`; every failure to reach or start a cluster
     is one line naming ``--scheduler``."""
     distributed = _distributed()
@@ -254,6 +269,7 @@ def client_for(scheduler: str) -> Iterator[Client]:
                     processes=True,
                     dashboard_address=None,
                     silence_logs=logging.CRITICAL,  # a refused row is one line from the client, not a worker's traceback
+                    **_quiet_preloads(),  # nor anything else a worker prints, as it starts or stops
                 )
         except (OSError, RuntimeError, TimeoutError) as exc:
             raise InputError(
