@@ -317,3 +317,13 @@ def test_a_real_scheduler_address_passes_the_handshake(tmp_path):
     assert result.exit_code == 0, (result.output, result.exception)
     assert result.stdout == f"wrote {tmp_path / 'o.zarr'}: 1 rows\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in.npy", "o.zarr"]
+
+
+def test_the_quiet_preload_comes_first_and_keeps_the_configured_ones():
+    import dask
+
+    quiet = on_dask.QUIET_PRELOAD
+    with dask.config.set({"distributed.worker.preload": ["a.py"], "distributed.worker.preload-argv": [["--x"]]}):
+        assert on_dask._quiet_preloads() == {"preload": [quiet, "a.py"], "preload_argv": [[], ["--x"]]}
+    with dask.config.set({"distributed.worker.preload": "a.py", "distributed.worker.preload-argv": ["--x"]}):
+        assert on_dask._quiet_preloads() == {"preload": [quiet, "a.py"], "preload_argv": ["--x"]}  # given to each
