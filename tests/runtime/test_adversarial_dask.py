@@ -10,10 +10,12 @@ timing assertions."""
 from __future__ import annotations
 
 import json
+import logging
 import os
 import socket
 import subprocess
 import sys
+import threading
 from contextlib import contextmanager
 
 import numpy as np
@@ -37,7 +39,9 @@ GUARD_SECONDS = 300
 #: worker (``os._exit``); once one has, a restarted worker dies as it starts
 #: (``PPSFDA_TEST_MARK``), so none is left.  With ``PPSFDA_TEST_DIE_AT_START``, every worker
 #: dies as it starts.  A worker that exits normally logs an error on its way out, after
-#: its own silencing has ended: it must not reach the terminal
+#: its own silencing has ended; and every worker writes on its stdout and stderr as it
+#: starts, as the traceback of a worker closed while it starts does (``multiprocessing``
+#: prints it): none of it must reach the terminal
 PRELOAD = """
 import atexit
 import logging
@@ -48,6 +52,8 @@ MARK = os.environ.get("PPSFDA_TEST_MARK")
 atexit.register(lambda: logging.getLogger("distributed.worker").error("a worker's late log line"))
 
 def dask_setup(worker):
+    os.write(1, b"a worker's stdout\\n")
+    os.write(2, b"Process Dask Worker process (from Nanny):\\nTraceback (most recent call last):\\n")
     if os.environ.get("PPSFDA_TEST_DIE_AT_START") or (MARK and os.path.exists(MARK)):
         os._exit(1)
 
@@ -119,6 +125,7 @@ def test_workers_dying_on_a_block_fail_in_one_line(tmp_path):
         "error: --scheduler: the workers running a block died, time after time (dask's KilledWorker); "
         "nothing written\n"
     )
+    assert done.stdout == ""
     assert _left(tmp_path) == ["in.npy"]
 
 
@@ -235,3 +242,88 @@ def test_rows_of_a_degenerate_scale_are_refused_on_the_client(tmp_path, no_clust
     result = CliRunner().invoke(main, ["batch", "example1", *args, "--scheduler", "local"])
     one_line_error(result, "--inputs: row 250 has a value of 1e+149" if suffix == ".npy" else "inputs: row 250")
     assert sorted(p.name for p in tmp_path.iterdir()) == [f"in{suffix}"]
+
+
+@contextmanager
+def _peer(answer: bytes | None):
+    """The address of a local TCP server (a thread) that is no dask scheduler: it answers
+    each connection with ``answer`` and closes it, or (``None``) takes it and stays silent."""
+    server = socket.create_server(("127.0.0.1", 0))
+    taken: list[socket.socket] = []
+
+    def serve() -> None:
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:  # closed: the test is over
+                return
+            if answer is None:
+                taken.append(conn)  # open and silent until the end
+            else:
+                with conn:
+                    conn.sendall(answer)
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    try:
+        yield f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    finally:
+        server.close()
+        for conn in taken:
+            conn.close()
+
+
+def _batch_at(tmp_path, address: str):
+    """``ppsfda batch ... --scheduler address`` in a thread, with a guard against a hang."""
+    np.save(tmp_path / "in.npy", load_mechanism("example1").inputs[None, :])
+    args = ["batch", "example1", "--inputs", str(tmp_path / "in.npy"), "--out", str(tmp_path / "o.zarr")]
+    done: list = []
+    run = threading.Thread(target=lambda: done.append(CliRunner().invoke(main, [*args, "--scheduler", address])))
+    run.daemon = True  # a hang fails the test, and does not hold the test run
+    run.start()
+    run.join(GUARD_SECONDS)
+    assert done, f"batch --scheduler {address} still runs after {GUARD_SECONDS} s"
+    return done[0]
+
+
+def test_a_scheduler_address_that_speaks_another_protocol_is_one_line(tmp_path):
+    """An HTTP server's first bytes, read by dask as a frame length, asked for 3 EiB (a
+    69-line MemoryError traceback, rc 1)."""
+    with _peer(b"HTTP/1.1 400 Bad Request\r\n\r\n") as address:
+        result = _batch_at(tmp_path, address)
+    one_line_error(result, f"--scheduler: {address} does not speak dask's protocol (not a dask scheduler?)")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.npy"]
+
+
+def test_a_scheduler_address_that_stays_silent_is_one_line_after_a_bound(tmp_path, monkeypatch):
+    """dask's handshake waits for ever on a peer that takes the connection and says nothing."""
+    monkeypatch.setattr(on_dask, "HANDSHAKE_SECONDS", 0.5)  # the constant bounds the wait
+    with _peer(None) as address:
+        result = _batch_at(tmp_path, address)
+    one_line_error(
+        result, f"--scheduler: {address} took the connection but sent no dask handshake within 0.5 s (not a dask"
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.npy"]
+
+
+def test_a_real_scheduler_address_passes_the_handshake(tmp_path):
+    """The check lets a dask scheduler through: a batch at its address is written."""
+    import distributed
+
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None, silence_logs=logging.CRITICAL
+    ) as cluster:
+        result = _batch_at(tmp_path, cluster.scheduler_address)
+    assert result.exit_code == 0, (result.output, result.exception)
+    assert result.stdout == f"wrote {tmp_path / 'o.zarr'}: 1 rows\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.npy", "o.zarr"]
+
+
+def test_the_quiet_preload_comes_first_and_keeps_the_configured_ones():
+    import dask
+
+    quiet = on_dask.QUIET_PRELOAD
+    with dask.config.set({"distributed.worker.preload": ["a.py"], "distributed.worker.preload-argv": [["--x"]]}):
+        assert on_dask._quiet_preloads() == {"preload": [quiet, "a.py"], "preload_argv": [[], ["--x"]]}
+    with dask.config.set({"distributed.worker.preload": "a.py", "distributed.worker.preload-argv": ["--x"]}):
+        assert on_dask._quiet_preloads() == {"preload": [quiet, "a.py"], "preload_argv": ["--x"]}  # given to each
