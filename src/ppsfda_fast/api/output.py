@@ -340,22 +340,31 @@ class Replacement:
         if directory:
             self.partial.mkdir()
 
-    def commit(self) -> None:
-        """Rename the complete sibling to the output (for a directory, the old one is swapped
-        out first and removed after)."""
+    def ready(self) -> bool:
+        """Check, renaming nothing, that the sibling was written and the output may still be
+        replaced, and give the sibling the old output's mode; whether an old output exists.
+        :func:`ppsfda_fast.cli.support.write_outputs` readies every output before it renames
+        one, so that a refusal here leaves every output as it was."""
+        if not (self.partial.exists() or self.partial.is_symlink()):
+            raise InputError(f"{self.flag}: {cut(str(self.final))} was not written (its writer made no file)")
         try:
             old = self.final.stat()
         except FileNotFoundError:
-            old = None
-        if old is not None:
-            expected = stat.S_ISDIR(old.st_mode) if self.directory else stat.S_ISREG(old.st_mode)
-            if not expected or (self.directory and not _written_by_us(self.final)):
-                raise InputError(
-                    f"{self.flag}: {cut(str(self.final))} became {file_kind(old.st_mode)} while it was written; "
-                    "it is not replaced"
-                )
-            os.chmod(self.partial, stat.S_IMODE(old.st_mode))
-        if self.directory and old is not None:  # a directory cannot be replaced in one rename
+            return False
+        expected = stat.S_ISDIR(old.st_mode) if self.directory else stat.S_ISREG(old.st_mode)
+        if not expected or (self.directory and not _written_by_us(self.final)):
+            raise InputError(
+                f"{self.flag}: {cut(str(self.final))} became {file_kind(old.st_mode)} while it was written; "
+                "it is not replaced"
+            )
+        os.chmod(self.partial, stat.S_IMODE(old.st_mode))
+        return True
+
+    def commit(self) -> None:
+        """Rename the complete sibling to the output (for a directory, the old one is swapped
+        out first and removed after), once :meth:`ready`."""
+        old = self.ready()
+        if self.directory and old:  # a directory cannot be replaced in one rename
             swapped = sibling(self.final, "old")
             self.final.rename(swapped)
             try:

@@ -161,7 +161,8 @@ def _segments(edges: np.ndarray, points: np.ndarray, shape: tuple[int, int]) -> 
 def save_npz(wm: WorkMap, path: str | Path) -> None:
     """The numbers: one array per grid axis under its input's name (e.g. ``l1``, ``l2``),
     ``counts`` (``counts[i, j]`` at ``l1[i]``, ``l2[j]``), ``axes`` (the two names),
-    the fixed input under its name, and ``mechanism``."""
+    the fixed input under its name, and ``mechanism``.  Written at ``path`` exactly, whatever
+    its suffix (NumPy would add ``.npz`` to a name without it)."""
     arrays: dict[str, Any] = {
         wm.names[0]: wm.x,
         wm.names[1]: wm.y,
@@ -172,4 +173,5 @@ def save_npz(wm: WorkMap, path: str | Path) -> None:
         "axes": np.array(wm.names),
         "mechanism": np.array(wm.mechanism),
     }
-    np.savez(path, **arrays)
+    with open(path, "wb") as handle:
+        np.savez(handle, **arrays)

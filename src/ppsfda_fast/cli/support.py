@@ -211,6 +211,8 @@ def write_outputs(
                 results.append(writer(replacements[-1].partial))
             except OSError as exc:
                 raise _cannot_write(out, flag, exc) from None
+        for replacement in replacements:  # every check first: a refusal renames none
+            replacement.ready()
         for replacement in replacements:
             replacement.commit()
         return results

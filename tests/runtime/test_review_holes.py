@@ -1,0 +1,35 @@
+"""The holes an adversarial review found after issue 17's fixes (review items A, D, E, I,
+J): each test fails on the hole, by message, exit code and files left."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ppsfda_fast.cli import viz_commands
+from tests.runtime.test_adversarial_files import listing, one_line_error, run
+
+MAP = ["map", "example1", "--l1", "4:6:3", "--l2", "4:6:3", "--l3", "5", "-o"]
+
+
+# --- D. map's .npz through a symbolic link; both outputs or neither ------------------------------
+
+
+def test_map_writes_its_npz_through_a_symbolic_link_and_leaves_nothing(tmp_path):
+    (tmp_path / "in2.csv").write_text("l1,l2,l3\n5,5,5\n")
+    (tmp_path / "in2.npz").symlink_to("in2.csv")
+    result = run(*MAP, str(tmp_path / "in2.png"))
+    assert result.exit_code == 0, result.output
+    assert listing(tmp_path) == ["in2.csv", "in2.npz", "in2.png"]
+    assert (tmp_path / "in2.npz").is_symlink()
+    with np.load(tmp_path / "in2.npz") as data:
+        assert data["counts"].shape == (3, 3)
+
+
+def test_map_replaces_neither_output_when_one_cannot_be_committed(tmp_path, monkeypatch):
+    (tmp_path / "m.png").write_bytes(b"old picture")
+    monkeypatch.setattr(viz_commands, "save_npz", lambda wm, path: None)  # a writer that makes no file
+    result = run(*MAP, str(tmp_path / "m.png"))
+    one_line_error(result, "-o: ")
+    assert "m.npz was not written" in result.stderr
+    assert listing(tmp_path) == ["m.png"]
+    assert (tmp_path / "m.png").read_bytes() == b"old picture"
