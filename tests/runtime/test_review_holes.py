@@ -3,11 +3,17 @@ J): each test fails on the hole, by message, exit code and files left."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
+import pytest
 
 from ppsfda_fast.cli import viz_commands
 from tests.runtime.test_adversarial_files import listing, one_line_error, run
 
+PPSFDA = [sys.executable, "-m", "ppsfda_fast"]
 MAP = ["map", "example1", "--l1", "4:6:3", "--l2", "4:6:3", "--l3", "5", "-o"]
 
 
@@ -33,3 +39,18 @@ def test_map_replaces_neither_output_when_one_cannot_be_committed(tmp_path, monk
     assert "m.npz was not written" in result.stderr
     assert listing(tmp_path) == ["m.png"]
     assert (tmp_path / "m.png").read_bytes() == b"old picture"
+
+
+# --- I. stdout that cannot be written -----------------------------------------------------------
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full")
+@pytest.mark.parametrize("args", [["solve", "example1"], ["solve", "example1", "--json"], ["batch"]])
+def test_a_full_stdout_is_one_line_naming_stdout(tmp_path, args):
+    if args == ["batch"]:
+        (tmp_path / "in.csv").write_text("l1,l2,l3\n5,5,5\n")
+        args = ["batch", "example1", "--inputs", str(tmp_path / "in.csv"), "--out", str(tmp_path / "o.npz")]
+    with open("/dev/full", "w") as full:
+        done = subprocess.run([*PPSFDA, *args], stdout=full, stderr=subprocess.PIPE, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr == "error: stdout: cannot write (No space left on device)\n"

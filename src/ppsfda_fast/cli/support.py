@@ -103,6 +103,31 @@ class OneLineErrors(click.Group):
             fail("aborted")
         except PpsfdaError as exc:  # a refusal raised outside refusals()
             fail(str(exc))
+        except OSError as exc:
+            if not _echoed_to_stdout(exc):
+                raise
+            fail(f"stdout: cannot write ({exc.strerror or exc.__class__.__name__})")
+
+
+def _echoed_to_stdout(exc: OSError) -> bool:
+    """Whether ``exc`` was raised by ``click.echo`` writing to stdout (a full disk,
+    ``> /dev/full``).  If so, stdout is pointed at ``os.devnull``, so that what is left in
+    its buffer cannot fail a second time at the exit."""
+    frame = exc.__traceback__
+    while frame is not None:
+        code, names = frame.tb_frame.f_code, frame.tb_frame.f_locals
+        if code is click.utils.echo.__code__ and not names.get("err"):
+            break
+        frame = frame.tb_next
+    else:
+        return False
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+        os.close(null)
+    except (OSError, ValueError):  # no file descriptor (a test's captured stdout)
+        pass
+    return True
 
 
 #: rows (steps or grid points) from which a progress bar is drawn, on a terminal only
