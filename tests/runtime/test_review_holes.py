@@ -3,6 +3,7 @@ J): each test fails on the hole, by message, exit code and files left."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -54,3 +55,28 @@ def test_a_full_stdout_is_one_line_naming_stdout(tmp_path, args):
         done = subprocess.run([*PPSFDA, *args], stdout=full, stderr=subprocess.PIPE, text=True, timeout=60)
     assert done.returncode == 2
     assert done.stderr == "error: stdout: cannot write (No space left on device)\n"
+
+
+# --- E. a folder that os.access calls writable and that refuses a new file ----------------------
+
+
+def test_map_into_a_folder_that_refuses_new_files_is_refused_before_the_work(tmp_path, monkeypatch):
+    if os.geteuid() == 0:  # root passes os.access and mode bits: /sys refuses it a new file
+        folder = Path("/sys")
+        if not folder.is_dir():
+            pytest.skip("no /sys")
+    else:
+        folder = tmp_path / "ro"
+        folder.mkdir()
+        folder.chmod(0o555)
+        monkeypatch.setattr(os, "access", lambda *args, **kwargs: True)
+    before = listing(folder)
+
+    def worked(*args, **kwargs):
+        raise AssertionError("mapped before the folder was checked")
+
+    monkeypatch.setattr(viz_commands, "count_map", worked)
+    result = run(*MAP, str(folder / "x.png"))
+    one_line_error(result, "-o: ")
+    assert "its folder is not writable" in result.stderr
+    assert listing(folder) == before

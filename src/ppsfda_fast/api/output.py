@@ -214,6 +214,20 @@ def _written_by_us(store: Path) -> bool:
     return False
 
 
+def _probe(target: Path, named: str, flag: str) -> None:
+    """Create (and remove) a hidden sibling of ``target``: a folder that ``os.access`` calls
+    writable may still refuse a new file (``/sys`` as root, a read-only mount).  A probe left
+    by a killed process is a stale partial (:func:`clean_stale`)."""
+    probe = sibling(target)
+    try:
+        os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+    except OSError as exc:
+        raise InputError(
+            f"{flag}: cannot write {named} (its folder is not writable: {exc.strerror or exc.__class__.__name__})"
+        ) from None
+    probe.unlink(missing_ok=True)
+
+
 def _check_target(path: Path, kind: str, flag: str = "--out") -> None:
     """Refuse, before anything is solved, an output that could not be written or must not be
     replaced: a missing or unwritable folder, a name longer than the file system takes, an
@@ -232,6 +246,7 @@ def _check_target(path: Path, kind: str, flag: str = "--out") -> None:
             raise InputError(f"{flag}: cannot write {named} (its folder does not exist)")
         if not os.access(target.parent, os.W_OK | os.X_OK):
             raise InputError(f"{flag}: cannot write {named} (its folder is not writable)")
+        _probe(target, named, flag)
         if not (target.exists() or target.is_symlink()):
             return
         mode = target.stat().st_mode
