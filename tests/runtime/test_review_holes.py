@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -80,3 +81,20 @@ def test_map_into_a_folder_that_refuses_new_files_is_refused_before_the_work(tmp
     one_line_error(result, "-o: ")
     assert "its folder is not writable" in result.stderr
     assert listing(folder) == before
+
+
+# --- J. control characters in the titles of the pictures -----------------------------------------
+
+
+@pytest.mark.parametrize("command", ["plot", "map"])
+def test_a_name_with_control_characters_is_escaped_in_the_picture(tmp_path, command):
+    pytest.importorskip("matplotlib")
+    example = (Path(__file__).parents[2] / "src/ppsfda_fast/examples/example1.toml").read_text()
+    mech = tmp_path / "mech.toml"
+    mech.write_text(example.replace('name = "example1"', 'name = "ex\\u001b[31mRED\\r"'))
+    args = ["plot", str(mech), "-o"] if command == "plot" else [*MAP[:1], str(mech), *MAP[2:]]
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        result = run(*args, str(tmp_path / "p.png"))
+    assert result.exit_code == 0, result.output
+    assert [str(w.message) for w in seen] == []

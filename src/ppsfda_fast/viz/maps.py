@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ppsfda_fast.api.workmap import WorkMap
+from ppsfda_fast.errors import printable
 from ppsfda_fast.viz.plot import Picture, new_figure, save_png
 
 #: size of the map picture, inches
@@ -15,7 +16,7 @@ MAP_INCHES = (7.0, 5.6)
 
 
 def _axis_label(name: str, unit: str) -> str:
-    return f"{name} ({unit})" if unit else f"{name} (length unit of the mechanism file)"
+    return f"{name} ({printable(unit)})" if unit else f"{name} (length unit of the mechanism file)"
 
 
 def render_map(wm: WorkMap, out: str | Path) -> Picture:
@@ -43,7 +44,7 @@ def render_map(wm: WorkMap, out: str | Path) -> Picture:
     ax.set_xlabel(_axis_label(wm.names[0], wm.length_unit))
     ax.set_ylabel(_axis_label(wm.names[1], wm.length_unit))
     ax.set_title(
-        f"{wm.mechanism}: real assembly modes, {wm.fixed_name} = {wm.fixed:g}\n"
+        f"{printable(wm.mechanism)}: real assembly modes, {wm.fixed_name} = {wm.fixed:g}\n"
         f"(black: singularity curves, where two real modes merge)",
         fontsize=10,
     )

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ppsfda_fast.api.solve import solve
-from ppsfda_fast.errors import InputError
+from ppsfda_fast.errors import InputError, printable
 from ppsfda_fast.model.mechanism import Mechanism
 
 if TYPE_CHECKING:
@@ -127,7 +127,7 @@ def plot_modes(mech: Mechanism, out: str | Path, inputs: np.ndarray | None = Non
     fig.subplots_adjust(left=0.02, right=0.96, bottom=0.35 / height, top=1 - 0.5 / height, wspace=0.15, hspace=0.1)
     passive = "t" if mech.actuated == "l" else "l"
     fig.suptitle(
-        f"{mech.name}: {n} real assembly mode(s) at {mech.actuated} = ({values})"
+        f"{printable(mech.name)}: {n} real assembly mode(s) at {mech.actuated} = ({values})"
         f"   (thick: actuated joint {mech.actuated}, dashed: passive {passive})",
         fontsize=10,
     )
