@@ -4,6 +4,9 @@ The octic and the back substitution are generated from the CGA derivation of
 Huang, Ma and Su, Mech. Mach. Theory 137 (2019) 280-296 (see ``derive/``).
 """
 
+# first: on the command line, a stop signal from here on is one line (ppsfda_fast.signals)
+from ppsfda_fast import signals  # noqa: F401, I001
+
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 

@@ -1,39 +1,28 @@
 """Stopping a command: SIGINT, SIGTERM and SIGHUP end it with one line on stderr,
 ``error: interrupted by SIGINT; nothing was written``, and exit code ``128 + signal``.
 
-Light on purpose (the standard library only): the command line's entry points install
-:func:`quit_while_loading` before they import NumPy, click and the rest, so that a signal
-in the first second is that one line too, not a ``KeyboardInterrupt`` traceback.
+Light on purpose (the standard library only), and first: the package's first statement
+imports this module, whose first statements (with only ``os``, ``signal`` and ``sys``
+imported) install :func:`_quit` when the process is the command line (:func:`_command_line`),
+so that a signal while Python loads the rest (NumPy, click) is that one line too, not a
+``KeyboardInterrupt`` traceback.  What remains before it is Python's own start-up (``site``
+and the ``.pth`` files of the installed packages, the console script's first line).
 """
 
+# ruff: noqa: E402 (the handlers of the stop signals come before the other imports)
 from __future__ import annotations
 
 import os
 import signal
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from typing import Any
+import sys
 
 #: the signals a command is stopped by, where the platform has them
 STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
-
-Handlers = dict[int, Any]
 
 
 def interrupted_line(signum: int) -> str:
     """The one line a stopped command prints."""
     return f"error: interrupted by {signal.Signals(signum).name}; nothing was written"
-
-
-class Interrupted(BaseException):
-    """SIGINT, SIGTERM or SIGHUP during a command.  A BaseException that click does not
-    catch (click turns KeyboardInterrupt into an Abort after printing a blank line); the
-    writers remove their partial files on any exception, so nothing is left behind."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
-        self.name = signal.Signals(signum).name
 
 
 def _install(handler: Callable[[int, Any], None] | int) -> Handlers:
@@ -48,22 +37,56 @@ def _install(handler: Callable[[int, Any], None] | int) -> Handlers:
     return previous
 
 
+def _quit(signum: int, frame: object) -> None:
+    os.write(2, (interrupted_line(signum) + "\n").encode())
+    os._exit(128 + signum)
+
+
+def _command_line() -> bool:
+    """Whether this process is the ``ppsfda`` command line: its console script, or
+    ``python -m ppsfda_fast`` (while the package loads, ``sys.argv[0]`` is ``-m``)."""
+    argv = getattr(sys, "orig_argv", [])
+    module = next((after for flag, after in zip(argv, argv[1:]) if flag == "-m"), None)
+    script = os.path.basename(getattr(sys, "argv", [""])[0] or "")
+    return script in ("ppsfda", "ppsfda.exe") or (module == "ppsfda_fast" and sys.argv[:1] == ["-m"])
+
+
+#: the handlers replaced at the command line's first statement (none elsewhere)
+_STARTED = _install(_quit) if _command_line() else {}
+
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+Handlers = dict[int, Any]
+
+
+class Interrupted(BaseException):
+    """SIGINT, SIGTERM or SIGHUP during a command.  A BaseException that click does not
+    catch (click turns KeyboardInterrupt into an Abort after printing a blank line); the
+    writers remove their partial files on any exception, so nothing is left behind."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+        self.name = signal.Signals(signum).name
+
+
 def restore(previous: Handlers) -> None:
     """Put back the handlers :func:`_install` replaced."""
     for s, handler in previous.items():
         signal.signal(s, handler)
 
 
-def _quit(signum: int, frame: object) -> None:
-    os.write(2, (interrupted_line(signum) + "\n").encode())
-    os._exit(128 + signum)
-
-
 def quit_while_loading() -> Handlers:
     """Until :func:`restore` is called with what this returns, a stop signal prints its one
     line and ends the process at once: while modules load, nothing has been written yet, and
-    an exception raised inside an import would end in a traceback."""
-    return _install(_quit)
+    an exception raised inside an import would end in a traceback.  On the command line
+    the handlers returned are those from before its first statement (:data:`_STARTED`)."""
+    previous = _install(_quit)
+    previous.update(_STARTED)
+    _STARTED.clear()
+    return previous
 
 
 @contextmanager

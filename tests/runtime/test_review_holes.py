@@ -16,6 +16,15 @@ from ppsfda_fast.cli import viz_commands
 from tests.runtime.test_adversarial_files import listing, one_line_error, run
 
 PPSFDA = [sys.executable, "-m", "ppsfda_fast"]
+#: a SIGINT at the first module imported once the package has begun to load
+TRIP = """
+import signal, sys
+class Trip:
+    def find_spec(self, name, path=None, target=None):
+        if "ppsfda_fast" in sys.modules and not name.startswith("ppsfda_fast"):
+            signal.raise_signal(signal.SIGINT)
+sys.meta_path.insert(0, Trip())
+"""
 MAP = ["map", "example1", "--l1", "4:6:3", "--l2", "4:6:3", "--l3", "5", "-o"]
 
 
@@ -98,3 +107,18 @@ def test_a_name_with_control_characters_is_escaped_in_the_picture(tmp_path, comm
         result = run(*args, str(tmp_path / "p.png"))
     assert result.exit_code == 0, result.output
     assert [str(w.message) for w in seen] == []
+
+
+# --- A. a stop signal while the command line starts -----------------------------------------------
+
+
+@pytest.mark.parametrize("how", ["module", "script"])
+def test_a_signal_at_the_first_import_after_the_package_is_one_line(tmp_path, how):
+    (tmp_path / "sitecustomize.py").write_text(TRIP)
+    script = Path(sys.executable).with_name("ppsfda")
+    if how == "script" and not script.exists():
+        pytest.skip("no console script beside the interpreter")
+    command = [*PPSFDA] if how == "module" else [sys.executable, str(script)]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    done = subprocess.run([*command, "examples"], capture_output=True, text=True, env=env, timeout=60)
+    assert (done.returncode, done.stdout, done.stderr) == (130, "", "error: interrupted by SIGINT; nothing was written\n")
