@@ -2,8 +2,8 @@
 ``error: interrupted by SIGINT; nothing was written``, and exit code ``128 + signal``.
 
 Light on purpose (the standard library only), and first: the package's first statement
-imports this module, whose first statements (with only ``os``, ``signal`` and ``sys``
-imported) install :func:`_quit` when the process is the command line (:func:`_command_line`),
+imports this module, whose first statements (with only ``os``, ``sys`` and ``_signal``,
+the C module under ``signal`` that loads no ``enum``, imported) install :func:`_quit` when the process is the command line (:func:`_command_line`),
 so that a signal while Python loads the rest (NumPy, click) is that one line too, not a
 ``KeyboardInterrupt`` traceback.  What remains before it is Python's own start-up (``site``
 and the ``.pth`` files of the installed packages, the console script's first line).
@@ -12,26 +12,29 @@ and the ``.pth`` files of the installed packages, the console script's first lin
 # ruff: noqa: E402 (the handlers of the stop signals come before the other imports)
 from __future__ import annotations
 
+import _signal
 import os
-import signal
 import sys
 
-#: the signals a command is stopped by, where the platform has them
-STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
+#: the name of each signal a command is stopped by, where the platform has it
+_NAMES = {getattr(_signal, name): name for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(_signal, name)}
+#: the signals a command is stopped by
+STOP_SIGNALS = tuple(_NAMES)
 
 
 def interrupted_line(signum: int) -> str:
     """The one line a stopped command prints."""
-    return f"error: interrupted by {signal.Signals(signum).name}; nothing was written"
+    return f"error: interrupted by {_NAMES[signum]}; nothing was written"
 
 
 def _install(handler: Callable[[int, Any], None] | int) -> Handlers:
     """``handler`` for every stop signal; the handlers it replaced (none off the main thread,
     where they cannot be set)."""
     previous: Handlers = {}
+    handler = handler if callable(handler) else int(handler)  # _signal takes no enum
     try:
         for s in STOP_SIGNALS:
-            previous[s] = signal.signal(s, handler)
+            previous[s] = _signal.signal(s, handler)
     except ValueError:  # not the main thread
         pass
     return previous
@@ -51,9 +54,11 @@ def _command_line() -> bool:
     return script in ("ppsfda", "ppsfda.exe") or (module == "ppsfda_fast" and sys.argv[:1] == ["-m"])
 
 
-#: the handlers replaced at the command line's first statement (none elsewhere)
-_STARTED = _install(_quit) if _command_line() else {}
+#: whether this process is the command line; if so, the handlers replaced at its first statement
+COMMAND_LINE = _command_line()
+_STARTED = _install(_quit) if COMMAND_LINE else {}
 
+import signal
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -69,7 +74,7 @@ class Interrupted(BaseException):
     def __init__(self, signum: int) -> None:
         super().__init__(signum)
         self.signum = signum
-        self.name = signal.Signals(signum).name
+        self.name = _NAMES[signum]
 
 
 def restore(previous: Handlers) -> None:

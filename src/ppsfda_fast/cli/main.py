@@ -187,4 +187,5 @@ def examples_command() -> None:
         click.echo(name)
 
 
-signals.restore(_LOADING)  # loaded: each command installs its own (OneLineErrors.main)
+if not signals.COMMAND_LINE:  # loaded: each command installs its own (OneLineErrors.main); the command
+    signals.restore(_LOADING)  # line's process keeps quitting in one line until it does
