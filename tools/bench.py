@@ -30,6 +30,7 @@ import numpy as np
 
 from ppsfda_fast.api.batch import CHUNK, BatchResult, solve_batch
 from ppsfda_fast.api.solve import solve
+from ppsfda_fast.cli.support import check_outputs, refusals, write_output
 from ppsfda_fast.engine import compiled, invariants, kantorovich
 from ppsfda_fast.engine.branches import best_start, branch_starts, every_branch
 from ppsfda_fast.engine.certify import certify_problem
@@ -663,7 +664,7 @@ def report(
     default=None,
     help=f"Designs of each exact-path family, one solve call each [{FULL.latency}].",
 )
-@click.option("--seed", type=int, default=SEED, show_default=True, help="Seed of the random inputs.")
+@click.option("--seed", type=click.IntRange(min=0), default=SEED, show_default=True, help="Seed of the random inputs.")
 @click.option("--quick", is_flag=True, help="A short run (seconds): small sizes, one repeat.")
 @click.option(
     "--markdown",
@@ -696,6 +697,9 @@ def bench_command(
         "latency": latency,
     }
     sizes = replace(sizes, **{key: value for key, value in given.items() if value is not None})
+    if markdown is not None:
+        with refusals():  # before the work, not after it
+            check_outputs([(markdown, "--markdown")])
     measured = run_benchmarks(sizes, seed, progress=lambda name: click.echo(f"measuring: {name}", err=True))
     click.echo("measuring: time split", err=True)
     stages = time_split(sizes, seed)
@@ -708,4 +712,5 @@ def bench_command(
     text = report(measured, stages, sizes, seed, targets, latencies)
     click.echo(text)
     if markdown is not None:
-        markdown.write_text(text, encoding="utf-8")
+        with refusals():
+            write_output(markdown, "--markdown", lambda path: path.write_text(text, encoding="utf-8"))

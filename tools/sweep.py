@@ -634,7 +634,7 @@ def format_summary(reports: list[SweepReport]) -> str:
 
 @click.command("sweep")
 @click.option("--n", "n", type=click.IntRange(1), default=100_000, show_default=True, help="Mechanisms per family.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random designs.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the random designs.")
 @click.option(
     "--family",
     type=click.Choice([*FAMILIES, "all"]),

@@ -36,10 +36,14 @@ from sympy.polys.rings import PolyElement
 from derive.model.construction import T2
 from derive.model.octic import TrigRing
 from derive.model.paper_base import PARAMETERS, C, D, L, S, derive_paper_base
+from ppsfda_fast.errors import PpsfdaError, cut
+from ppsfda_fast.model.readers import open_regular
 
 TRANSCRIPTION = Path(__file__).resolve().parent / "appendix_eq37.toml"
 #: how reports name the built-in transcription
 TRANSCRIPTION_NAME = "derive/paper/appendix_eq37.toml"
+#: the largest transcription read (the one installed is about 50 kB)
+TRANSCRIPTION_MAX_BYTES = 1 << 22
 #: the coefficients, highest power first (the paper prints a8 first)
 COEFFICIENTS: tuple[str, ...] = tuple(f"a{k}" for k in range(8, -1, -1))
 #: the paper's normalisation of Eq. 37
@@ -96,11 +100,20 @@ def _parse(name: str, table: object) -> Transcribed:
 
 
 def load_transcription(path: Path = TRANSCRIPTION) -> dict[str, Transcribed]:
-    """The tables ``a0..a8`` of the transcription of the appendix (Eq. 37)."""
+    """The tables ``a0..a8`` of the transcription of the appendix (Eq. 37): a regular file
+    (a FIFO or a device is refused without blocking: the runtime's reader) of at most
+    :data:`TRANSCRIPTION_MAX_BYTES`."""
+    where = cut(str(path))
     try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        with open_regular(Path(path), where) as handle:
+            raw = handle.read(TRANSCRIPTION_MAX_BYTES + 1)
+        if len(raw) > TRANSCRIPTION_MAX_BYTES:
+            raise TranscriptionError(f"{where}: larger than {TRANSCRIPTION_MAX_BYTES} bytes; it is not read")
+        data = tomllib.loads(raw.decode("utf-8"))
+    except PpsfdaError as exc:
+        raise TranscriptionError(str(exc)) from None
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise TranscriptionError(f"{path}: cannot read ({exc.__class__.__name__}: {exc})") from None
+        raise TranscriptionError(f"{where}: cannot read ({exc.__class__.__name__}: {cut(str(exc))})") from None
     return {name: _parse(name, data.get(name)) for name in COEFFICIENTS}
 
 

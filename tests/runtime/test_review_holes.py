@@ -121,4 +121,8 @@ def test_a_signal_at_the_first_import_after_the_package_is_one_line(tmp_path, ho
     command = [*PPSFDA] if how == "module" else [sys.executable, str(script)]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
     done = subprocess.run([*command, "examples"], capture_output=True, text=True, env=env, timeout=60)
-    assert (done.returncode, done.stdout, done.stderr) == (130, "", "error: interrupted by SIGINT; nothing was written\n")
+    assert (done.returncode, done.stdout, done.stderr) == (
+        130,
+        "",
+        "error: interrupted by SIGINT; nothing was written\n",
+    )
