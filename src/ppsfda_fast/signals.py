@@ -2,11 +2,12 @@
 ``error: interrupted by SIGINT; nothing was written``, and exit code ``128 + signal``.
 
 Light on purpose (the standard library only), and first: the package's first statement
-imports this module, whose first statements (with only ``os``, ``sys`` and ``_signal``,
-the C module under ``signal`` that loads no ``enum``, imported) install :func:`_quit` when the process is the command line (:func:`_command_line`),
-so that a signal while Python loads the rest (NumPy, click) is that one line too, not a
-``KeyboardInterrupt`` traceback.  What remains before it is Python's own start-up (``site``
-and the ``.pth`` files of the installed packages, the console script's first line).
+imports this module, whose first statements install :func:`_quit` when the process is the
+command line (:func:`_command_line`), with only ``os``, ``sys`` and ``_signal`` imported
+(the C module under ``signal``, which loads no ``enum``).  A signal while Python loads the
+rest (NumPy, click) is then that one line too, not a ``KeyboardInterrupt`` traceback.
+What remains before it is Python's own start-up (``site`` and the ``.pth`` files of the
+installed packages, the console script's first line, the import system finding the package).
 """
 
 # ruff: noqa: E402 (the handlers of the stop signals come before the other imports)
