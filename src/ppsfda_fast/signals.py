@@ -1,28 +1,70 @@
 """Stopping a command: SIGINT, SIGTERM and SIGHUP end it with one line on stderr,
 ``error: interrupted by SIGINT; nothing was written``, and exit code ``128 + signal``.
 
-Light on purpose (the standard library only): the command line's entry points install
-:func:`quit_while_loading` before they import NumPy, click and the rest, so that a signal
-in the first second is that one line too, not a ``KeyboardInterrupt`` traceback.
+Light on purpose (the standard library only), and first: the package's first statement
+imports this module, whose first statements install :func:`_quit` when the process is the
+command line (:func:`_command_line`), with only ``os``, ``sys`` and ``_signal`` imported
+(the C module under ``signal``, which loads no ``enum``).  A signal while Python loads the
+rest (NumPy, click) is then that one line too, not a ``KeyboardInterrupt`` traceback.
+What remains before it is Python's own start-up (``site`` and the ``.pth`` files of the
+installed packages, the console script's first line, the import system finding the package).
 """
 
+# ruff: noqa: E402 (the handlers of the stop signals come before the other imports)
 from __future__ import annotations
 
+import _signal
 import os
+import sys
+
+#: the name of each signal a command is stopped by, where the platform has it
+_NAMES = {getattr(_signal, name): name for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(_signal, name)}
+#: the signals a command is stopped by
+STOP_SIGNALS = tuple(_NAMES)
+
+
+def interrupted_line(signum: int) -> str:
+    """The one line a stopped command prints."""
+    return f"error: interrupted by {_NAMES[signum]}; nothing was written"
+
+
+def _install(handler: Callable[[int, Any], None] | int) -> Handlers:
+    """``handler`` for every stop signal; the handlers it replaced (none off the main thread,
+    where they cannot be set)."""
+    previous: Handlers = {}
+    handler = handler if callable(handler) else int(handler)  # _signal takes no enum
+    try:
+        for s in STOP_SIGNALS:
+            previous[s] = _signal.signal(s, handler)
+    except ValueError:  # not the main thread
+        pass
+    return previous
+
+
+def _quit(signum: int, frame: object) -> None:
+    os.write(2, (interrupted_line(signum) + "\n").encode())
+    os._exit(128 + signum)
+
+
+def _command_line() -> bool:
+    """Whether this process is the ``ppsfda`` command line: its console script, or
+    ``python -m ppsfda_fast`` (while the package loads, ``sys.argv[0]`` is ``-m``)."""
+    argv = getattr(sys, "orig_argv", [])
+    module = next((after for flag, after in zip(argv, argv[1:]) if flag == "-m"), None)
+    script = os.path.basename(getattr(sys, "argv", [""])[0] or "")
+    return script in ("ppsfda", "ppsfda.exe") or (module == "ppsfda_fast" and sys.argv[:1] == ["-m"])
+
+
+#: whether this process is the command line; if so, the handlers replaced at its first statement
+COMMAND_LINE = _command_line()
+_STARTED = _install(_quit) if COMMAND_LINE else {}
+
 import signal
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
-#: the signals a command is stopped by, where the platform has them
-STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
-
 Handlers = dict[int, Any]
-
-
-def interrupted_line(signum: int) -> str:
-    """The one line a stopped command prints."""
-    return f"error: interrupted by {signal.Signals(signum).name}; nothing was written"
 
 
 class Interrupted(BaseException):
@@ -33,19 +75,7 @@ class Interrupted(BaseException):
     def __init__(self, signum: int) -> None:
         super().__init__(signum)
         self.signum = signum
-        self.name = signal.Signals(signum).name
-
-
-def _install(handler: Callable[[int, Any], None] | int) -> Handlers:
-    """``handler`` for every stop signal; the handlers it replaced (none off the main thread,
-    where they cannot be set)."""
-    previous: Handlers = {}
-    try:
-        for s in STOP_SIGNALS:
-            previous[s] = signal.signal(s, handler)
-    except ValueError:  # not the main thread
-        pass
-    return previous
+        self.name = _NAMES[signum]
 
 
 def restore(previous: Handlers) -> None:
@@ -54,16 +84,15 @@ def restore(previous: Handlers) -> None:
         signal.signal(s, handler)
 
 
-def _quit(signum: int, frame: object) -> None:
-    os.write(2, (interrupted_line(signum) + "\n").encode())
-    os._exit(128 + signum)
-
-
 def quit_while_loading() -> Handlers:
     """Until :func:`restore` is called with what this returns, a stop signal prints its one
     line and ends the process at once: while modules load, nothing has been written yet, and
-    an exception raised inside an import would end in a traceback."""
-    return _install(_quit)
+    an exception raised inside an import would end in a traceback.  On the command line
+    the handlers returned are those from before its first statement (:data:`_STARTED`)."""
+    previous = _install(_quit)
+    previous.update(_STARTED)
+    _STARTED.clear()
+    return previous
 
 
 @contextmanager

@@ -214,6 +214,20 @@ def _written_by_us(store: Path) -> bool:
     return False
 
 
+def _probe(target: Path, named: str, flag: str) -> None:
+    """Create (and remove) a hidden sibling of ``target``: a folder that ``os.access`` calls
+    writable may still refuse a new file (``/sys`` as root, a read-only mount).  A probe left
+    by a killed process is a stale partial (:func:`clean_stale`)."""
+    probe = sibling(target)
+    try:
+        os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+    except OSError as exc:
+        raise InputError(
+            f"{flag}: cannot write {named} (its folder is not writable: {exc.strerror or exc.__class__.__name__})"
+        ) from None
+    probe.unlink(missing_ok=True)
+
+
 def _check_target(path: Path, kind: str, flag: str = "--out") -> None:
     """Refuse, before anything is solved, an output that could not be written or must not be
     replaced: a missing or unwritable folder, a name longer than the file system takes, an
@@ -232,6 +246,7 @@ def _check_target(path: Path, kind: str, flag: str = "--out") -> None:
             raise InputError(f"{flag}: cannot write {named} (its folder does not exist)")
         if not os.access(target.parent, os.W_OK | os.X_OK):
             raise InputError(f"{flag}: cannot write {named} (its folder is not writable)")
+        _probe(target, named, flag)
         if not (target.exists() or target.is_symlink()):
             return
         mode = target.stat().st_mode
@@ -340,22 +355,31 @@ class Replacement:
         if directory:
             self.partial.mkdir()
 
-    def commit(self) -> None:
-        """Rename the complete sibling to the output (for a directory, the old one is swapped
-        out first and removed after)."""
+    def ready(self) -> bool:
+        """Check, renaming nothing, that the sibling was written and the output may still be
+        replaced, and give the sibling the old output's mode; whether an old output exists.
+        :func:`ppsfda_fast.cli.support.write_outputs` readies every output before it renames
+        one, so that a refusal here leaves every output as it was."""
+        if not (self.partial.exists() or self.partial.is_symlink()):
+            raise InputError(f"{self.flag}: {cut(str(self.final))} was not written (its writer made no file)")
         try:
             old = self.final.stat()
         except FileNotFoundError:
-            old = None
-        if old is not None:
-            expected = stat.S_ISDIR(old.st_mode) if self.directory else stat.S_ISREG(old.st_mode)
-            if not expected or (self.directory and not _written_by_us(self.final)):
-                raise InputError(
-                    f"{self.flag}: {cut(str(self.final))} became {file_kind(old.st_mode)} while it was written; "
-                    "it is not replaced"
-                )
-            os.chmod(self.partial, stat.S_IMODE(old.st_mode))
-        if self.directory and old is not None:  # a directory cannot be replaced in one rename
+            return False
+        expected = stat.S_ISDIR(old.st_mode) if self.directory else stat.S_ISREG(old.st_mode)
+        if not expected or (self.directory and not _written_by_us(self.final)):
+            raise InputError(
+                f"{self.flag}: {cut(str(self.final))} became {file_kind(old.st_mode)} while it was written; "
+                "it is not replaced"
+            )
+        os.chmod(self.partial, stat.S_IMODE(old.st_mode))
+        return True
+
+    def commit(self) -> None:
+        """Rename the complete sibling to the output (for a directory, the old one is swapped
+        out first and removed after), once :meth:`ready`."""
+        old = self.ready()
+        if self.directory and old:  # a directory cannot be replaced in one rename
             swapped = sibling(self.final, "old")
             self.final.rename(swapped)
             try:
