@@ -11,8 +11,8 @@ installed packages, the console script's first line, the import system finding t
 """
 
 # ruff: noqa: E402 (the handlers of the stop signals come before the other imports)
-from __future__ import annotations
-
+# (no ``from __future__ import annotations``: importing ``__future__`` would be an import
+# before the handlers; the two annotations above the imports are strings)
 import _signal
 import os
 import sys
@@ -28,7 +28,7 @@ def interrupted_line(signum: int) -> str:
     return f"error: interrupted by {_NAMES[signum]}; nothing was written"
 
 
-def _install(handler: Callable[[int, Any], None] | int) -> Handlers:
+def _install(handler: "Callable[[int, Any], None] | int") -> "Handlers":
     """``handler`` for every stop signal; the handlers it replaced (none off the main thread,
     where they cannot be set)."""
     previous: Handlers = {}

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from ppsfda_fast.cli import viz_commands
-from tests.runtime.test_adversarial_files import listing, one_line_error, run
+from tests.runtime.test_adversarial_files import listing, needs_plot, one_line_error, run
 
 PPSFDA = [sys.executable, "-m", "ppsfda_fast"]
 #: a SIGINT at the first module imported once the package has begun to load
@@ -31,6 +31,7 @@ MAP = ["map", "example1", "--l1", "4:6:3", "--l2", "4:6:3", "--l3", "5", "-o"]
 # --- D. map's .npz through a symbolic link; both outputs or neither ------------------------------
 
 
+@needs_plot
 def test_map_writes_its_npz_through_a_symbolic_link_and_leaves_nothing(tmp_path):
     (tmp_path / "in2.csv").write_text("l1,l2,l3\n5,5,5\n")
     (tmp_path / "in2.npz").symlink_to("in2.csv")
@@ -42,6 +43,7 @@ def test_map_writes_its_npz_through_a_symbolic_link_and_leaves_nothing(tmp_path)
         assert data["counts"].shape == (3, 3)
 
 
+@needs_plot
 def test_map_replaces_neither_output_when_one_cannot_be_committed(tmp_path, monkeypatch):
     (tmp_path / "m.png").write_bytes(b"old picture")
     monkeypatch.setattr(viz_commands, "save_npz", lambda wm, path: None)  # a writer that makes no file
