@@ -28,6 +28,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from ppsfda_fast import load_mechanism
+from ppsfda_fast.engine.modes import parallel_axes
 from ppsfda_fast.generated.contracts import DEGENERATE_COPLANAR
 from ppsfda_fast.model.mechanism import Mechanism
 from tests.helpers.mechanisms import ENGINES, assert_reference_modes, needs_msolve, solve_modes
@@ -205,9 +206,12 @@ def test_near_parallel_reproducer(engine, angle):
     actuated=st.sampled_from("lt"),
 )
 def test_near_parallel_axes(engine, tilt, exponent, a, gamma, inputs, passive, actuated):
-    """All three axes within 1e-3 ... 1e-9 rad of one direction, built around a pose."""
+    """All three axes within 1e-3 ... 1e-9 rad of one direction, built around a pose (not
+    parallel to rounding, as equal tilts make them: those rows are undecided by design,
+    tests/runtime/test_exact_path_findings.py)."""
     Z = np.array([unit(np.array([0, 0, 1.0]) + 10**-exponent * np.asarray(t)) for t in tilt])
     mech = around_pose(np.array([a, a[::-1], a[1:] + a[:1]]), Z, gamma, inputs, passive, actuated)
+    assume(not parallel_axes(mech.lines()[1][None])[0])
     assert_reference_modes(mech, engine)
 
 
