@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.helpers.c_harness import PRELUDE
 from tests.runtime import test_proof_audit as audit
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -24,8 +25,9 @@ GCC = shutil.which("gcc")
 pytestmark = pytest.mark.skipif(GCC is None, reason="gcc is not installed")
 DEGREE = audit.DEGREE
 
-HARNESS = r"""
-#include "ppsfda.c"
+HARNESS = (
+    PRELUDE
+    + r"""
 
 /* out: ok, r_exist, r_unique, norm_y, delta, K, beta, h */
 static void fill(const Zero *z, const Bound *b, double *out)
@@ -52,12 +54,7 @@ int proof_bound(const double complex *x, const double complex *f, const double c
 int proof_verify(const double *Q, const double *u, const double *d, double qerr, const double complex *x,
                  double *out, double complex *y, double complex *jac)
 {
-    Problem pr;
-    memset(&pr, 0, sizeof pr);
-    memcpy(pr.Q, Q, sizeof pr.Q);
-    memcpy(pr.u, u, sizeof pr.u);
-    memcpy(pr.dq, d, sizeof pr.dq);
-    pr.qerr = qerr;
+    Problem pr = problem_of(Q, u, d, qerr);
     Zero z;
     memcpy(z.x, x, sizeof z.x);
     double complex f[3], J[3][3], diff[3][3], Y[3][3];
@@ -124,6 +121,7 @@ int proof_collect(int n, const double complex *x, const int *ok, const double *r
     return 1;
 }
 """
+)
 
 
 @pytest.fixture(scope="module")

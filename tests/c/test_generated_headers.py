@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from ppsfda_fast.generated import cga_octic, contracts, distance_equations, universal_octic
+from tests.helpers.c_harness import PRELUDE
 from tests.helpers.tolerances import C_HEADER_TOL
 
 GENERATED_MODULES = {
@@ -132,24 +133,21 @@ def test_c_distance_equations_equal_numpy_bit_for_bit(root, tmp_path):
                 assert np.array_equal(out_z, expected_z), (name, z)
 
 
-ENGINE_HARNESS = r"""
-#include "ppsfda.c"
+ENGINE_HARNESS = (
+    PRELUDE
+    + r"""
 
 /* the C engine's f, J and error bounds at x of lines Q, u, d (qerr), as Kantorovich's test takes them */
 void engine_equations(const double *Q, const double *u, const double *d, double qerr, const double complex *x,
                       double complex *f, double complex *jac, double *errors)
 {
-    Problem pr;
-    memset(&pr, 0, sizeof pr);
-    memcpy(pr.Q, Q, sizeof pr.Q);
-    memcpy(pr.u, u, sizeof pr.u);
-    memcpy(pr.dq, d, sizeof pr.dq);
-    pr.qerr = qerr;
+    Problem pr = problem_of(Q, u, d, qerr);
     double complex diff[3][3];
     distances_c(&pr, x, f, (double complex (*)[3])jac, diff);
     equation_errors(&pr, x, diff, &errors[0], &errors[1]);
 }
 """
+)
 
 
 @pytest.fixture(scope="module")
