@@ -197,14 +197,14 @@ def _read_csv(handle: IO[bytes], actuated: str, where: str) -> np.ndarray:
         if count == rows.shape[0]:
             rows.resize((2 * count, 3), refcheck=False)
         cells = [row[k].strip(" \t") for k in order]
-        for name, cell in zip(names, cells):
+        for k, (name, cell) in enumerate(zip(names, cells)):
             if not _NUMBER.fullmatch(cell):
                 raise InputError(
                     f"{where}: line {line}: {name} is not a number ({cut(cell)!r}; ASCII decimal digits only)"
                 )
-            if not math.isfinite(float(cell)):
+            rows[count, k] = value = float(cell)
+            if not math.isfinite(value):
                 raise InputError(f"{where}: line {line}: {name} is not finite ({cut(cell)!r})")
-        rows[count] = [float(cell) for cell in cells]
         count += 1
     if count == 0:
         raise InputError(f"{where}: no rows after the header")
