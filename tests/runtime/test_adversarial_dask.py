@@ -327,3 +327,17 @@ def test_the_quiet_preload_comes_first_and_keeps_the_configured_ones():
         assert on_dask._quiet_preloads() == {"preload": [quiet, "a.py"], "preload_argv": [[], ["--x"]]}
     with dask.config.set({"distributed.worker.preload": "a.py", "distributed.worker.preload-argv": ["--x"]}):
         assert on_dask._quiet_preloads() == {"preload": [quiet, "a.py"], "preload_argv": ["--x"]}  # given to each
+
+
+def test_a_broken_npy_is_refused_by_its_header_before_any_cluster(tmp_path, no_cluster):
+    """inputs_from_npy checks the header first, as the local batch does: an empty file and
+    pickled objects are the local batch's one line, before anything is mapped or sent."""
+    (tmp_path / "empty.npy").write_bytes(b"")
+    np.save(tmp_path / "objects.npy", np.array([[1, "a", None]], dtype=object), allow_pickle=True)
+    for name in ("empty.npy", "objects.npy"):
+        args = ["--inputs", str(tmp_path / name), "--out", str(tmp_path / "out.zarr")]
+        result = CliRunner().invoke(main, ["batch", "example1", *args, "--scheduler", "local"])
+        local = CliRunner().invoke(main, ["batch", "example1", *args])
+        one_line_error(result, f"--inputs: {tmp_path / name}: ")
+        assert local.exit_code == 2 and result.stderr == local.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty.npy", "objects.npy"]

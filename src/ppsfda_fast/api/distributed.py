@@ -47,7 +47,7 @@ from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.choice import default_threads, engine_in_use, threads_in_use
 from ppsfda_fast.errors import InputError, cut
 from ppsfda_fast.model.mechanism import Mechanism
-from ppsfda_fast.model.readers import as_inputs
+from ppsfda_fast.model.readers import as_inputs, check_npy
 
 if TYPE_CHECKING:
     import dask.array as da
@@ -163,6 +163,7 @@ def inputs_from_npy(path: Path | str, chunk: int = CHUNK, mech: Mechanism | None
     import dask  # noqa: PLC0415
     import dask.array as da  # noqa: PLC0415
 
+    check_npy(Path(path))  # a regular file, its header: before it is mapped
     path = Path(path).resolve()
     try:
         mapped = np.load(path, mmap_mode="r", allow_pickle=False)

@@ -26,7 +26,7 @@ from ppsfda_fast.engine.cga_path import METHODS
 from ppsfda_fast.engine.choice import ENGINES
 from ppsfda_fast.errors import InputError, cut
 from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES
-from ppsfda_fast.model.readers import check_npy, read_inputs
+from ppsfda_fast.model.readers import read_inputs
 
 
 @click.group(cls=OneLineErrors)
@@ -147,8 +147,6 @@ def batch_command(
             if kind != "zarr":
                 raise InputError("--scheduler: the workers write a Zarr store; give --out NAME.zarr")
             distributed.require()
-            if inputs_path.suffix == ".npy":
-                check_npy(inputs_path)  # a regular file, its header: before dask maps it
             inputs = (
                 distributed.inputs_from_npy(inputs_path, chunk, mech)
                 if inputs_path.suffix == ".npy"
