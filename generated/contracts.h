@@ -58,6 +58,15 @@
 /* the computed distance equations are within EQUATION_ROUNDING * EPS * (span_k^2 + d_k^2) of the exact ones (span_k as for JACOBIAN_ROUNDING): at most 11 roundings a term, gamma_11 < 5.6 EPS, derived in engine/kantorovich.py */
 #define PPSFDA_EQUATION_ROUNDING 16.0
 
+/* the environment variable that forces the C library's variant: ISA_AUTO (or unset, or empty) for the best this CPU runs, else one of ISA_NAMES */
+#define PPSFDA_ISA_ENV "PPSFDA_ISA"
+
+/* the value of ISA_ENV that asks for the best variant this CPU runs */
+#define PPSFDA_ISA_AUTO "auto"
+
+/* the name of each ISA code, indexed by the code */
+#define PPSFDA_ISA_NAMES { "baseline", "avx2", "avx512" }
+
 /* the side order: side k joins limbs SIDES[k] (Eqs. 23, 29, 30: d1 = |B1B2|, d2 = |B2B3|, d3 = |B3B1|) */
 #define PPSFDA_SIDE_I { 0, 1, 2 }
 #define PPSFDA_SIDE_J { 1, 2, 0 }
@@ -74,7 +83,8 @@ enum ppsfda_row {
 enum ppsfda_call {
     PPSFDA_CALL_DONE = 0, /* every row asked for was solved */
     PPSFDA_CALL_NULL = -1, /* a pointer that must not be NULL was NULL: nothing was read or written */
-    PPSFDA_CALL_STOPPED = -2 /* the stop flag was raised: only the rows reported done were solved */
+    PPSFDA_CALL_STOPPED = -2, /* the stop flag was raised: only the rows reported done were solved */
+    PPSFDA_CALL_ISA = -3 /* PPSFDA_ISA names no variant, or one this build or CPU cannot run: nothing was read or written */
 };
 
 /* how a row was decided */
@@ -96,6 +106,13 @@ enum ppsfda_degenerate {
     PPSFDA_DEGENERATE_COPLANAR = 1, /* coplanar axes */
     PPSFDA_DEGENERATE_NOT_FINITE = 2, /* coefficients not finite */
     PPSFDA_DEGENERATE_PARALLEL = 3 /* parallel axes */
+};
+
+/* an instruction set the C library has a variant for (src/libppsfda/dispatch.c), from the least to the most */
+enum ppsfda_isa {
+    PPSFDA_ISA_BASELINE = 0, /* the compiler's default target (x86-64: SSE2) */
+    PPSFDA_ISA_AVX2 = 1, /* AVX2 and FMA (x86-64 only) */
+    PPSFDA_ISA_AVX512 = 2 /* AVX-512 F, DQ and VL, 512-bit vectors (x86-64 only) */
 };
 
 /* the DEGENERATE code of each ROW status, indexed by the status */

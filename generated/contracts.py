@@ -123,6 +123,15 @@ RESIDUAL_GOAL = 1e-12
 #: a mode agrees with an exact reference within this (relative)
 MATCH_TOL = 1e-09
 
+#: the environment variable that forces the C library's variant: ISA_AUTO (or unset, or empty) for the best this CPU runs, else one of ISA_NAMES
+ISA_ENV = 'PPSFDA_ISA'
+
+#: the value of ISA_ENV that asks for the best variant this CPU runs
+ISA_AUTO = 'auto'
+
+#: the name of each ISA code, indexed by the code
+ISA_NAMES = ('baseline', 'avx2', 'avx512')
+
 #: the side order: side k joins limbs SIDES[k] (Eqs. 23, 29, 30: d1 = |B1B2|, d2 = |B2B3|, d3 = |B3B1|)
 SIDES = ((0, 1), (1, 2), (2, 0))
 
@@ -136,6 +145,7 @@ ROW_PARALLEL = 3  # all three axes are parallel to rounding: undecided, the mode
 CALL_DONE = 0  # every row asked for was solved
 CALL_NULL = -1  # a pointer that must not be NULL was NULL: nothing was read or written
 CALL_STOPPED = -2  # the stop flag was raised: only the rows reported done were solved
+CALL_ISA = -3  # PPSFDA_ISA names no variant, or one this build or CPU cannot run: nothing was read or written
 
 # how a row was decided
 PATH_DIRECT = 0  # one Newton start per root of the octic, all 8 zeros verified
@@ -151,6 +161,11 @@ DEGENERATE_NONE = 0  # a regular row
 DEGENERATE_COPLANAR = 1  # coplanar axes
 DEGENERATE_NOT_FINITE = 2  # coefficients not finite
 DEGENERATE_PARALLEL = 3  # parallel axes
+
+# an instruction set the C library has a variant for (src/libppsfda/dispatch.c), from the least to the most
+ISA_BASELINE = 0  # the compiler's default target (x86-64: SSE2)
+ISA_AVX2 = 1  # AVX2 and FMA (x86-64 only)
+ISA_AVX512 = 2  # AVX-512 F, DQ and VL, 512-bit vectors (x86-64 only)
 
 #: what each DEGENERATE code tells the user
 DEGENERATE_TEXT = {

@@ -17,7 +17,7 @@ class Constant:
     """A named number.  ``c``: whether the C solver needs it (then ``PPSFDA_<NAME>``)."""
 
     name: str
-    value: int | float | tuple[int | float, ...]
+    value: int | float | str | tuple[int | float | str, ...]
     doc: str
     c: bool = False
 
@@ -43,6 +43,18 @@ class Codes:
     doc: str
     members: tuple[Code, ...]
 
+
+#: the instruction sets the C library is compiled for (src/libppsfda/isa_*.c), each member's
+#: text its name (``ppsfda_isa_name``, the values of ``PPSFDA_ISA``)
+ISA = Codes(
+    "ISA",
+    "an instruction set the C library has a variant for (src/libppsfda/dispatch.c), from the least to the most",
+    (
+        Code("ISA_BASELINE", 0, "the compiler's default target (x86-64: SSE2)", "baseline"),
+        Code("ISA_AVX2", 1, "AVX2 and FMA (x86-64 only)", "avx2"),
+        Code("ISA_AVX512", 2, "AVX-512 F, DQ and VL, 512-bit vectors (x86-64 only)", "avx512"),
+    ),
+)
 
 CONSTANTS: tuple[Constant, ...] = (
     # the octic and its roots
@@ -209,6 +221,16 @@ CONSTANTS: tuple[Constant, ...] = (
     Constant("SAME_POSE_TOL", 1e-7, "two modes are the same pose within this (relative)"),
     Constant("RESIDUAL_GOAL", 1e-12, "residual every reported mode should reach (relative)"),
     Constant("MATCH_TOL", 1e-9, "a mode agrees with an exact reference within this (relative)"),
+    # the C library's variants per instruction set (src/libppsfda/dispatch.c)
+    Constant(
+        "ISA_ENV",
+        "PPSFDA_ISA",
+        "the environment variable that forces the C library's variant: ISA_AUTO (or unset, or empty) for the "
+        "best this CPU runs, else one of ISA_NAMES",
+        c=True,
+    ),
+    Constant("ISA_AUTO", "auto", "the value of ISA_ENV that asks for the best variant this CPU runs", c=True),
+    Constant("ISA_NAMES", tuple(m.text for m in ISA.members), "the name of each ISA code, indexed by the code", c=True),
 )
 
 SIDES: tuple[tuple[int, int], ...] = ((0, 1), (1, 2), (2, 0))
@@ -236,6 +258,11 @@ CODES: tuple[Codes, ...] = (
             Code("CALL_DONE", 0, "every row asked for was solved"),
             Code("CALL_NULL", -1, "a pointer that must not be NULL was NULL: nothing was read or written"),
             Code("CALL_STOPPED", -2, "the stop flag was raised: only the rows reported done were solved"),
+            Code(
+                "CALL_ISA",
+                -3,
+                "PPSFDA_ISA names no variant, or one this build or CPU cannot run: nothing was read or written",
+            ),
         ),
     ),
     Codes(
@@ -287,6 +314,7 @@ CODES: tuple[Codes, ...] = (
             ),
         ),
     ),
+    ISA,
 )
 
 #: the degenerate code a row status means (ROW name -> DEGENERATE name)

@@ -7,6 +7,7 @@ Every generated file starts with the do-not-edit banner of ``templates/_header.j
 from __future__ import annotations
 
 import difflib
+import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -84,7 +85,12 @@ CONTRACTS_DOC = (
 )
 
 
-def _c_value(value: int | float) -> str:
+def _c_value(value: int | float | str | tuple) -> str:
+    """A constant as C writes it: a string as a literal, a tuple as an initializer list."""
+    if isinstance(value, tuple):
+        return "{ " + ", ".join(_c_value(v) for v in value) + " }"
+    if isinstance(value, str):
+        return json.dumps(value)
     return repr(float(value)) if isinstance(value, float) else str(value)
 
 
@@ -112,7 +118,7 @@ def render_contracts(modules: Sequence[Module], backend: Backend) -> str:
                 "doc": c.doc,
                 "c": c.c,
                 "py": repr(c.value),
-                "c_value": None if isinstance(c.value, tuple) else _c_value(c.value),
+                "c_value": _c_value(c.value) if c.c else None,
             }
             for c in contracts.CONSTANTS
         ],
