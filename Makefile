@@ -62,11 +62,17 @@ sweep: $(EXT)
 ## extension's flags: with them the library reproduces the extension bit for bit).
 CLIB_CFLAGS ?= -std=c99 -O3 -fcx-limited-range -fno-math-errno -Wall -Wextra -Werror -pedantic
 CLIB_INC    := -Igenerated -Isrc/libppsfda
+## The library's objects are setup.py's: the dispatch and one variant of the solver
+## (ppsfda.c, included) per instruction set.
+CLIB_UNITS  := dispatch isa_baseline isa_avx2 isa_avx512
+CLIB_OBJS   := $(CLIB_UNITS:%=build/%.o)
 clib: build/libppsfda.a build/controller
-build/libppsfda.a: src/libppsfda/ppsfda.c src/libppsfda/ppsfda.h $(wildcard generated/*.h)
+build/%.o: src/libppsfda/%.c src/libppsfda/ppsfda.c src/libppsfda/ppsfda.h src/libppsfda/portable.h $(wildcard generated/*.h)
 	mkdir -p build
-	$(CC) $(CLIB_CFLAGS) $(CLIB_INC) -c src/libppsfda/ppsfda.c -o build/ppsfda.o
-	$(AR) rcs $@ build/ppsfda.o
+	$(CC) $(CLIB_CFLAGS) $(CLIB_INC) -c $< -o $@
+build/libppsfda.a: $(CLIB_OBJS)
+	rm -f $@
+	$(AR) rcs $@ $(CLIB_OBJS)
 build/controller: examples/c/controller.c build/libppsfda.a
 	$(CC) $(CLIB_CFLAGS) $(CLIB_INC) examples/c/controller.c build/libppsfda.a -lm -o $@
 

@@ -2,7 +2,8 @@
 
 The extension ``ppsfda_fast.engine._fastmodes`` is the CPython binding of the C99
 solver library ``src/libppsfda`` (which includes the generated headers,
-``generated/*.h``).  It is optional: without a C compiler the package installs and
+``generated/*.h``), with a variant of the solver per instruction set, chosen at run
+time (``src/libppsfda/dispatch.c``).  It is optional: without a C compiler the package installs and
 uses NumPy only.
 """
 
@@ -12,7 +13,15 @@ setup(
     ext_modules=[
         Extension(
             "ppsfda_fast.engine._fastmodes",
-            sources=["src/fastmodes/fastmodes.c", "src/libppsfda/ppsfda.c"],
+            # the solver ppsfda.c is not a source: each isa_*.c includes it, compiled for one
+            # instruction set, and dispatch.c chooses between them at every call
+            sources=[
+                "src/fastmodes/fastmodes.c",
+                "src/libppsfda/dispatch.c",
+                "src/libppsfda/isa_baseline.c",
+                "src/libppsfda/isa_avx2.c",
+                "src/libppsfda/isa_avx512.c",
+            ],
             include_dirs=["generated", "src/libppsfda"],
             # complex products and quotients without the overflow guards of Annex G:
             # the moduli here are far from the limits of double

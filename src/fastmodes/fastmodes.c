@@ -7,7 +7,10 @@
  * outputs writable), and a mismatch raises ValueError naming the argument.
  * solve_inputs solves in worker threads while the calling thread watches for
  * signals: a handler that raises (Ctrl-C) stops the rows within one block of
- * PPSFDA_STOP_ROWS and the call raises it.
+ * PPSFDA_STOP_ROWS and the call raises it.  isa() names the instruction set the
+ * library's next call runs (ppsfda_isa).  When the environment variable PPSFDA_ISA
+ * asks for one that does not run here, every function raises one line naming it
+ * (ppsfda_fast.errors.InputError) and nothing is solved.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -142,6 +145,67 @@ fail:
     return 0;
 }
 
+/* the names of the variants that run here, ", "-separated, into buf */
+static void names_running(char *buf, size_t size)
+{
+    buf[0] = '\0';
+    for (int isa = 0; ppsfda_isa_name(isa) != NULL; ++isa)
+        if (ppsfda_isa_runs(isa)) {
+            size_t at = strlen(buf);
+            snprintf(buf + at, size - at, "%s%s", at ? ", " : "", ppsfda_isa_name(isa));
+        }
+}
+
+/* Raise the one-line refusal of PPSFDA_ISA (what ppsfda_isa refused: an unknown value, or
+ * a variant that does not run here) as ppsfda_fast.errors.InputError, the value echoed by
+ * ppsfda_fast.errors.shown (a ValueError and repr when the package does not import);
+ * returns NULL. */
+static PyObject *refuse_isa(void)
+{
+    const char *want = getenv(PPSFDA_ISA_ENV);
+    PyObject *errors = PyImport_ImportModule("ppsfda_fast.errors");
+    if (errors == NULL) PyErr_Clear();
+    PyObject *type = errors != NULL ? PyObject_GetAttrString(errors, "InputError") : NULL;
+    PyObject *shown = errors != NULL ? PyObject_GetAttrString(errors, "shown") : NULL;
+    Py_XDECREF(errors);
+    PyErr_Clear();
+    PyObject *value = PyUnicode_DecodeFSDefault(want != NULL ? want : "");
+    PyObject *echo = value == NULL ? NULL
+                     : shown != NULL ? PyObject_CallFunctionObjArgs(shown, value, NULL)
+                                     : PyObject_Repr(value);
+    Py_XDECREF(shown);
+    Py_XDECREF(value);
+    if (echo == NULL) {
+        Py_XDECREF(type);
+        return NULL;
+    }
+    char runs[128], every[128] = PPSFDA_ISA_AUTO;
+    names_running(runs, sizeof runs);
+    int known = 0;
+    for (int isa = 0; ppsfda_isa_name(isa) != NULL; ++isa) {
+        size_t at = strlen(every);
+        snprintf(every + at, sizeof every - at, ", %s", ppsfda_isa_name(isa));
+        known |= want != NULL && strcmp(want, ppsfda_isa_name(isa)) == 0;
+    }
+    PyObject *message = known ? PyUnicode_FromFormat("%s: %U does not run here (this build on this CPU runs %s)",
+                                                     PPSFDA_ISA_ENV, echo, runs)
+                              : PyUnicode_FromFormat("%s: must be one of %s, got %U", PPSFDA_ISA_ENV, every, echo);
+    Py_DECREF(echo);
+    if (message != NULL) PyErr_SetObject(type != NULL ? type : PyExc_ValueError, message);
+    Py_XDECREF(message);
+    Py_XDECREF(type);
+    return NULL;
+}
+
+static PyObject *isa(PyObject *self, PyObject *args)
+{
+    (void)self;
+    (void)args;
+    int code = ppsfda_isa();
+    if (code < 0) return refuse_isa();
+    return PyUnicode_FromString(ppsfda_isa_name(code));
+}
+
 static PyObject *solve_rows(PyObject *self, PyObject *args)
 {
     (void)self;
@@ -152,16 +216,17 @@ static PyObject *solve_rows(PyObject *self, PyObject *args)
                           &obj[5], &obj[6], &obj[7], &obj[8], &obj[9]))
         return NULL;
     Py_ssize_t n = -1;
-    int got = 0;
+    int got = 0, code = PPSFDA_CALL_DONE;
     while (got < N_ARGS && get_buffer(obj[got], &SPECS[got], &n, &view[got])) ++got;
     if (got == N_ARGS) {
         Py_BEGIN_ALLOW_THREADS
-        ppsfda_solve_rows((size_t)n, view[0].buf, view[1].buf, view[2].buf, cga, view[3].buf, view[4].buf,
-                          view[5].buf, view[6].buf, view[7].buf, view[8].buf, view[9].buf);
+        code = ppsfda_solve_rows((size_t)n, view[0].buf, view[1].buf, view[2].buf, cga, view[3].buf, view[4].buf,
+                                 view[5].buf, view[6].buf, view[7].buf, view[8].buf, view[9].buf);
         Py_END_ALLOW_THREADS
     }
     for (int k = 0; k < got; ++k) PyBuffer_Release(&view[k]);
     if (got < N_ARGS) return NULL;
+    if (code == PPSFDA_CALL_ISA) return refuse_isa();
     Py_RETURN_NONE;
 }
 
@@ -181,12 +246,13 @@ struct Share {
     const ppsfda_batch *out;
     size_t first, count;
     Batch *batch;
+    int code;  /* what ppsfda_solve_inputs returned */
 };
 
 static void *solve_share(void *arg)
 {
-    const Share *sh = arg;
-    ppsfda_solve_inputs(sh->design, sh->inputs, sh->first, sh->count, sh->out, &sh->batch->stop, NULL);
+    Share *sh = arg;
+    sh->code = ppsfda_solve_inputs(sh->design, sh->inputs, sh->first, sh->count, sh->out, &sh->batch->stop, NULL);
 #ifndef _WIN32
     pthread_mutex_lock(&sh->batch->lock);
     if (--sh->batch->running == 0) pthread_cond_signal(&sh->batch->finished);
@@ -230,7 +296,8 @@ static int wait_for_shares(Batch *batch)
 
 /* rows split into `threads` contiguous ranges, one worker thread each, while this thread
  * (holding the GIL) watches for signals; a row's result does not depend on the split.
- * Returns 0 with the Python exception set when a signal handler raised. */
+ * Returns 0 with the Python exception set when a signal handler raised or a share was
+ * refused its instruction set (PPSFDA_ISA changed during the call). */
 static int solve_threaded(const ppsfda_design *design, const double *inputs, size_t n, int threads,
                           const ppsfda_batch *out)
 {
@@ -242,7 +309,7 @@ static int solve_threaded(const ppsfda_design *design, const double *inputs, siz
     size_t at = 0;
     for (int k = 0; k < threads; ++k) {
         size_t count = n / (size_t)threads + ((size_t)k < n % (size_t)threads);
-        shares[k] = (Share){design, inputs, out, at, count, &batch};
+        shares[k] = (Share){design, inputs, out, at, count, &batch, PPSFDA_CALL_DONE};
         at += count;
     }
 #ifndef _WIN32
@@ -263,13 +330,18 @@ static int solve_threaded(const ppsfda_design *design, const double *inputs, siz
     Py_END_ALLOW_THREADS
     pthread_cond_destroy(&batch.finished);
     pthread_mutex_destroy(&batch.lock);
-    return ok;
+    if (!ok) return 0;
 #else
     Py_BEGIN_ALLOW_THREADS
     for (int k = 0; k < threads; ++k) solve_share(&shares[k]);
     Py_END_ALLOW_THREADS
-    return 1;
 #endif
+    for (int k = 0; k < threads; ++k)
+        if (shares[k].code == PPSFDA_CALL_ISA) {
+            refuse_isa();
+            return 0;
+        }
+    return 1;
 }
 
 /* a float64 array of the design: its data copied into dst (count doubles) */
@@ -308,6 +380,10 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
         held[k] = ok;
         if (ok) buf[k] = view[k].buf;
     }
+    if (ok && ppsfda_isa() < 0) {  /* before any thread starts */
+        refuse_isa();
+        ok = 0;
+    }
     if (ok && buf[11] == NULL) {
         PyErr_SetString(PyExc_ValueError, "status: required (a row that is not OK needs the exact path)");
         ok = 0;
@@ -324,6 +400,11 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
 }
 
 static PyMethodDef methods[] = {
+    {"isa", isa, METH_NOARGS,
+     "isa()\n\n"
+     "The instruction set (\"baseline\", \"avx2\", \"avx512\") the next call runs: the one the environment\n"
+     "variable PPSFDA_ISA forces, or the best this build runs on this CPU; a one-line InputError when\n"
+     "PPSFDA_ISA names none, or one that does not run here."},
     {"solve_inputs", solve_inputs, METH_VARARGS,
      "solve_inputs(A, w, z, d, actuated_t, cga, threads, inputs, roots, real, n_real, t, l, B, rotation,\n"
      "             position, residual,\n"

@@ -21,6 +21,16 @@
 
 #include "contracts.h"
 #include "ppsfda.h"
+/* the public functions' names: with PPSFDA_ISA_SUFFIX (the wrappers isa_*.c, one per
+ * instruction set) ppsfda_solve_row_avx2 and so on, which dispatch.c chooses from;
+ * without it (this file compiled alone) the names of ppsfda.h */
+#ifdef PPSFDA_ISA_SUFFIX
+#define PPSFDA_PASTE(name, suffix) name##suffix
+#define PPSFDA_SUFFIXED(name, suffix) PPSFDA_PASTE(name, suffix)
+#define PPSFDA_ENTRY(name) PPSFDA_SUFFIXED(name, PPSFDA_ISA_SUFFIX)
+#else
+#define PPSFDA_ENTRY(name) name
+#endif
 /* the generated functions share one argument list per octic, so most leave some
  * arguments unused: -Wextra's unused-parameter is not ours to fix there */
 #if defined(__GNUC__)
@@ -664,7 +674,7 @@ static int before(const RowResult *r, int a, int b)
     return cimag(r->roots[a]) < cimag(r->roots[b]);
 }
 
-int ppsfda_solve_row(const double P[3][3], const double u[3][3], const double d[3], int cga,
+int PPSFDA_ENTRY(ppsfda_solve_row)(const double P[3][3], const double u[3][3], const double d[3], int cga,
                      ppsfda_row_result *out)
 {
     if (P == NULL || u == NULL || d == NULL || out == NULL) return PPSFDA_CALL_NULL;
@@ -695,7 +705,7 @@ int ppsfda_solve_row(const double P[3][3], const double u[3][3], const double d[
     return status;
 }
 
-int ppsfda_solve_rows(size_t n, const double *P, const double *u, const double *d, int cga,
+int PPSFDA_ENTRY(ppsfda_solve_rows)(size_t n, const double *P, const double *u, const double *d, int cga,
                       double *roots, signed char *real, double *travels, double *residual,
                       double *residual_raw, int *status, signed char *path)
 {
@@ -704,7 +714,7 @@ int ppsfda_solve_rows(size_t n, const double *P, const double *u, const double *
         return PPSFDA_CALL_NULL;
     for (size_t row = 0; row < n; ++row) {
         ppsfda_row_result r;
-        status[row] = ppsfda_solve_row((const double (*)[3])(P + 9 * row), (const double (*)[3])(u + 9 * row),
+        status[row] = PPSFDA_ENTRY(ppsfda_solve_row)((const double (*)[3])(P + 9 * row), (const double (*)[3])(u + 9 * row),
                                        d + 3 * row, cga, &r);
         path[row] = (signed char)r.path;
         memcpy(roots + 2 * PPSFDA_DEGREE * row, r.roots, sizeof r.roots);
@@ -739,7 +749,7 @@ static void platform_frame(const double B[3][3], double R[3][3], double origin[3
     for (int r = 0; r < 3; ++r) { R[r][0] = x[r]; R[r][1] = y[r]; R[r][2] = z[r]; }
 }
 
-int ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
+int PPSFDA_ENTRY(ppsfda_solve_inputs)(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
                         const ppsfda_batch *out, const volatile int *stop, size_t *done)
 {
     if (done != NULL) *done = 0;
@@ -756,7 +766,7 @@ int ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_
         for (int i = 0; i < 3; ++i)
             for (int c = 0; c < 3; ++c) P[i][c] = design->A[i][c] + x[i] * moving[i][c];
         ppsfda_row_result r;
-        int status = ppsfda_solve_row((const double (*)[3])P, fixed, design->d, design->cga, &r);
+        int status = PPSFDA_ENTRY(ppsfda_solve_row)((const double (*)[3])P, fixed, design->d, design->cga, &r);
         if (out->status) out->status[row] = status;
         if (out->path) out->path[row] = (signed char)r.path;
         if (out->roots) memcpy(out->roots + 2 * PPSFDA_DEGREE * row, r.roots, sizeof r.roots);

@@ -9,10 +9,13 @@
  * of the distance equations over C^3 by Kantorovich's test, decides which are
  * real, and polishes the real ones by Newton on the user's lines.
  *
- * Build: this header, ppsfda.c and the generated headers (generated/contracts.h,
- * universal_octic.h, cga_octic.h) on the include path; C99 and libm only, no
- * Python.  The CPython extension ppsfda_fast.engine._fastmodes is a thin
- * binding of ppsfda_solve_rows.  Its results are reproduced bit for bit when
+ * Build: compile dispatch.c and the variants isa_baseline.c, isa_avx2.c and
+ * isa_avx512.c (each includes ppsfda.c, the solver, for one instruction set: see
+ * portable.h), with this header, ppsfda.c, portable.h and the generated headers
+ * (generated/contracts.h, universal_octic.h, cga_octic.h) on the include path; C99
+ * and libm only, no Python.  ppsfda.c compiled alone is the baseline solver under
+ * the names below, without the dispatch.  The CPython extension
+ * ppsfda_fast.engine._fastmodes is a thin binding of ppsfda_solve_rows.  Its results are reproduced bit for bit when
  * this library is compiled with the extension's flags (setup.py:
  * -std=c99 -O3 -fcx-limited-range -fno-math-errno): the complex quotients
  * round differently without -fcx-limited-range.
@@ -134,6 +137,27 @@ typedef struct {
  * stopped).  Returns PPSFDA_CALL_DONE when every row was solved. */
 int ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
                         const ppsfda_batch *out, const volatile int *stop, size_t *done);
+
+/* Instruction sets.  Each call of the functions above runs the solver compiled for one
+ * instruction set (a PPSFDA_ISA_* code of contracts.h, from the least to the most):
+ * the one the environment variable PPSFDA_ISA (PPSFDA_ISA_ENV) names, one of
+ * PPSFDA_ISA_NAMES ("baseline", "avx2", "avx512"), or, when it is "auto", empty or
+ * unset, the best that ppsfda_isa_runs.  The environment is read at every call.  Every
+ * variant gives the same results, bit for bit.  When PPSFDA_ISA names no variant, or
+ * one that ppsfda_isa_runs not, nothing is run in its place: every call returns
+ * PPSFDA_CALL_ISA (negative, so never a row status) and reads and writes nothing
+ * (*done, when given, is 0). */
+
+/* The PPSFDA_ISA_* code the next call would run, or PPSFDA_CALL_ISA. */
+int ppsfda_isa(void);
+
+/* 1 when this build has the variant `isa` and this CPU, under this operating system,
+ * runs it; else 0 (also for a value that is not a PPSFDA_ISA_* code).  The baseline
+ * always runs; x86 builds by GCC or clang have the others. */
+int ppsfda_isa_runs(int isa);
+
+/* The name of the PPSFDA_ISA_* code `isa` ("avx2"), or NULL when it is none. */
+const char *ppsfda_isa_name(int isa);
 
 #ifdef __cplusplus
 }
