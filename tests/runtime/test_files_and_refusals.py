@@ -214,7 +214,7 @@ def test_x_beyond_the_tolerance_is_refused():
 
 def test_version():
     result = CliRunner().invoke(main, ["--version"])
-    assert result.exit_code == 0 and result.stdout == f"ppsfda {ppsfda_fast.__version__}\n"
+    assert result.exit_code == 0 and result.stdout.startswith(f"ppsfda {ppsfda_fast.__version__}\ncompiled engine: ")
     assert ppsfda_fast.__version__ and ppsfda_fast.__version__ != "0+unknown"
 
 

@@ -17,11 +17,13 @@ from pathlib import Path
 
 import click
 
+import ppsfda_fast
 from ppsfda_fast.api.batch import CHUNK, EXTRA_FIELDS
 from ppsfda_fast.api.output import DEFAULT_FIELDS, output_kind, parse_fields, write_batch
 from ppsfda_fast.api.solve import solve
 from ppsfda_fast.cli.solve_report import solution_table, solution_to_json
 from ppsfda_fast.cli.support import OneLineErrors, mechanism_with_inputs, progress_bar, refusals, write_output
+from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine.cga_path import METHODS
 from ppsfda_fast.engine.choice import ENGINES
 from ppsfda_fast.errors import InputError, cut
@@ -29,8 +31,20 @@ from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES
 from ppsfda_fast.model.readers import read_inputs
 
 
+def _version(ctx: click.Context, _param: click.Parameter, value: bool) -> None:
+    """``--version``: the version, then the instruction set the compiled engine runs here
+    (a ``PPSFDA_ISA`` that does not run is refused in one line)."""
+    if not value or ctx.resilient_parsing:
+        return
+    engine = compiled.isa() if compiled.AVAILABLE else "not built (the NumPy engine serves)"
+    click.echo(f"ppsfda {ppsfda_fast.__version__}\ncompiled engine: {engine}")
+    ctx.exit()
+
+
 @click.group(cls=OneLineErrors)
-@click.version_option(None, "--version", package_name="ppsfda", prog_name="ppsfda", message="%(prog)s %(version)s")
+@click.option(
+    "--version", is_flag=True, expose_value=False, is_eager=True, callback=_version, help="Show the version and exit."
+)
 def main() -> None:
     """Forward displacement analysis of 3-PPS parallel mechanisms (Huang, Ma, Su 2019)."""
 

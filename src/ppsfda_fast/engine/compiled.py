@@ -2,7 +2,9 @@
 floating-point algorithm row by row in C (generated headers, Aberth-Ehrlich roots,
 Kantorovich's test); the rows it cannot decide go to the exact path.
 
-``AVAILABLE`` is False when the package was installed without a C compiler.
+``AVAILABLE`` is False when the package was installed without a C compiler.  The
+extension runs the variant of the C solver compiled for the best instruction set of
+this CPU, or the one ``PPSFDA_ISA`` forces (:func:`isa`); the results are the same bits.
 """
 
 from __future__ import annotations
@@ -33,6 +35,17 @@ BATCH_FIELDS: dict[str, tuple[tuple[int, ...], type]] = {
     "residual": ((DEGREE,), np.float64),
     "residual_raw": ((DEGREE,), np.float64),
 }
+
+
+def isa() -> str:
+    """The instruction set (``ISA_NAMES``: "baseline", "avx2", "avx512") the compiled
+    solver runs next: the one the environment variable ``ISA_ENV`` (``PPSFDA_ISA``) forces,
+    or the best this build runs on this CPU.  Raises :class:`~ppsfda_fast.errors.InputError`
+    (one line naming ``PPSFDA_ISA``) when it names none, or one that does not run here;
+    every compiled call then raises the same."""
+    if not AVAILABLE:
+        raise RuntimeError("the compiled extension is not built")
+    return str(_fastmodes.isa())
 
 
 def solve_inputs(
