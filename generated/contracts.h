@@ -111,8 +111,8 @@ enum ppsfda_degenerate {
 /* an instruction set the C library has a variant for (src/libppsfda/dispatch.c), from the least to the most */
 enum ppsfda_isa {
     PPSFDA_ISA_BASELINE = 0, /* the compiler's default target (x86-64: SSE2) */
-    PPSFDA_ISA_AVX2 = 1, /* AVX2 and FMA (x86-64 only) */
-    PPSFDA_ISA_AVX512 = 2 /* AVX-512 F, DQ and VL, 512-bit vectors (x86-64 only) */
+    PPSFDA_ISA_AVX2 = 1, /* AVX2, without FMA (x86 only) */
+    PPSFDA_ISA_AVX512 = 2 /* AVX-512 F, DQ and VL, 512-bit vectors (x86 only) */
 };
 
 /* the DEGENERATE code of each ROW status, indexed by the status */

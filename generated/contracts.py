@@ -164,8 +164,8 @@ DEGENERATE_PARALLEL = 3  # parallel axes
 
 # an instruction set the C library has a variant for (src/libppsfda/dispatch.c), from the least to the most
 ISA_BASELINE = 0  # the compiler's default target (x86-64: SSE2)
-ISA_AVX2 = 1  # AVX2 and FMA (x86-64 only)
-ISA_AVX512 = 2  # AVX-512 F, DQ and VL, 512-bit vectors (x86-64 only)
+ISA_AVX2 = 1  # AVX2, without FMA (x86 only)
+ISA_AVX512 = 2  # AVX-512 F, DQ and VL, 512-bit vectors (x86 only)
 
 #: what each DEGENERATE code tells the user
 DEGENERATE_TEXT = {

@@ -51,8 +51,8 @@ ISA = Codes(
     "an instruction set the C library has a variant for (src/libppsfda/dispatch.c), from the least to the most",
     (
         Code("ISA_BASELINE", 0, "the compiler's default target (x86-64: SSE2)", "baseline"),
-        Code("ISA_AVX2", 1, "AVX2 and FMA (x86-64 only)", "avx2"),
-        Code("ISA_AVX512", 2, "AVX-512 F, DQ and VL, 512-bit vectors (x86-64 only)", "avx512"),
+        Code("ISA_AVX2", 1, "AVX2, without FMA (x86 only)", "avx2"),
+        Code("ISA_AVX512", 2, "AVX-512 F, DQ and VL, 512-bit vectors (x86 only)", "avx512"),
     ),
 )
 

@@ -28,7 +28,7 @@
 
 #define PPSFDA_PRAGMA(text) _Pragma(#text)
 /* compile what follows, up to PPSFDA_TARGET_END, for the target `features` (a string
- * literal, GCC's spelling: "avx2,fma") */
+ * literal, GCC's spelling: "avx2") */
 #if defined(__clang__)
 #define PPSFDA_TARGET_BEGIN(features) \
     PPSFDA_PRAGMA(clang attribute push(__attribute__((target(features))), apply_to = function))
@@ -45,7 +45,7 @@ static inline int ppsfda_cpu_runs(int isa)
     __builtin_cpu_init();  /* idempotent; needed only before the constructors have run */
     switch (isa) {
     case PPSFDA_ISA_BASELINE: return 1;
-    case PPSFDA_ISA_AVX2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    case PPSFDA_ISA_AVX2: return __builtin_cpu_supports("avx2");
     case PPSFDA_ISA_AVX512:
         return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq")
                && __builtin_cpu_supports("avx512vl");
