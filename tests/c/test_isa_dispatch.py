@@ -173,11 +173,12 @@ def test_the_isa_contracts_are_the_same_in_c(tmp_path):
 
 
 @pytest.mark.parametrize("unit", UNITS)
-def test_every_unit_compiles_strictly(unit, tmp_path):
-    """Each variant and the dispatch, with the extension's flags and -Werror -pedantic (the
-    target pragmas and the included solver raise no warning)."""
+def test_every_unit_compiles_strictly(unit):
+    """Each variant and the dispatch, with the extension's flags and -Werror -pedantic: the
+    target pragmas and the included solver raise no warning (syntax only, to be quick;
+    ``make clib`` compiles them so at -O3)."""
     done = subprocess.run(
-        [GCC, *STRICT, *EXTENSION_FLAGS, *INCLUDES, "-c", str(LIBRARY / f"{unit}.c"), "-o", str(tmp_path / "u.o")],
+        [GCC, *STRICT, *EXTENSION_FLAGS, *INCLUDES, "-fsyntax-only", str(LIBRARY / f"{unit}.c")],
         capture_output=True,
         text=True,
         timeout=120,
