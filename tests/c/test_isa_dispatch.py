@@ -37,17 +37,16 @@ from click.testing import CliRunner
 
 from ppsfda_fast.cli.main import main
 from tests.c.test_c_library import (
-    A,
-    D,
     EXTENSION_FLAGS,
     INCLUDES,
     LIBRARY,
-    ROOT,
     STRICT,
+    A,
+    C,
+    D,
+    RowResult,
     W,
     Z,
-    C,
-    RowResult,
     example1_rows,
     extension,
     outputs,
@@ -241,7 +240,9 @@ def stub_harness(tmp_path) -> list[Path]:
 
 
 def _dispatched(stdout: str) -> dict[str, str]:
-    return {line.split()[0] + (line.split()[1] if line.startswith("variant") else ""): line for line in stdout.splitlines()}
+    return {
+        line.split()[0] + (line.split()[1] if line.startswith("variant") else ""): line for line in stdout.splitlines()
+    }
 
 
 @pytest.mark.parametrize("value, runs", FORCED + [(value, "") for value in REFUSED])
