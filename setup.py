@@ -22,6 +22,8 @@ setup(
                 "src/libppsfda/isa_avx2.c",
                 "src/libppsfda/isa_avx512.c",
             ],
+            # included, not compiled alone: the solver and the headers (rebuilt when they change)
+            depends=["src/libppsfda/ppsfda.c", "src/libppsfda/ppsfda.h", "src/libppsfda/portable.h"],
             include_dirs=["generated", "src/libppsfda"],
             # complex products and quotients without the overflow guards of Annex G:
             # the moduli here are far from the limits of double
