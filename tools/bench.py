@@ -82,10 +82,11 @@ class Sizes:
     repeats: int = 5  # best of this many, for every method but the SymPy ones
     process: int = 1_000_000  # rows of the whole-process `ppsfda batch` of the targets
     latency: int = 100  # designs of each exact-path family, one solve call each
+    core: int = 100_000  # rows of each order of the C core against 7746e0a (tools/core_bench.py); 0: not run
 
 
 FULL = Sizes()
-QUICK = Sizes(compiled=2000, numpy=1000, loop=50, dixon=1, resultant=1, repeats=1, process=20000, latency=5)
+QUICK = Sizes(compiled=2000, numpy=1000, loop=50, dixon=1, resultant=1, repeats=1, process=20000, latency=5, core=2000)
 
 
 @dataclass(frozen=True)
@@ -579,7 +580,8 @@ def command_line(sizes: Sizes, seed: int) -> str:
     """The ``ppsfda bench`` command that repeats a run of these sizes."""
     return (
         f"ppsfda bench --rows {sizes.compiled} {sizes.numpy} --loops {sizes.loop} --dixon {sizes.dixon} "
-        f"--resultant {sizes.resultant} --repeats {sizes.repeats} --latency {sizes.latency} --seed {seed}"
+        f"--resultant {sizes.resultant} --repeats {sizes.repeats} --latency {sizes.latency} "
+        f"--core-rows {sizes.core} --seed {seed}"
     )
 
 
@@ -590,8 +592,10 @@ def report(
     seed: int,
     targets: Sequence[Target] = (),
     latencies: Sequence[Latency] = (),
+    core: str = "",
 ) -> str:
-    """The whole report in Markdown: date, command, inputs, machine and the tables."""
+    """The whole report in Markdown: date, command, inputs, machine and the tables; ``core``,
+    the section of :mod:`ppsfda_tools.core_bench`, last."""
     mech = load_mechanism(MECHANISM)
     facts = machine()
     return "\n".join(
@@ -636,6 +640,7 @@ def report(
                 if targets
                 else []
             ),
+            *([core, ""] if core else []),
         ]
     )
 
@@ -664,6 +669,12 @@ def report(
     default=None,
     help=f"Designs of each exact-path family, one solve call each [{FULL.latency}].",
 )
+@click.option(
+    "--core-rows",
+    type=click.IntRange(0),
+    default=None,
+    help=f"Rows of each order of the C core against 7746e0a, both built now; 0: not run [{FULL.core}].",
+)
 @click.option("--seed", type=click.IntRange(min=0), default=SEED, show_default=True, help="Seed of the random inputs.")
 @click.option("--quick", is_flag=True, help="A short run (seconds): small sizes, one repeat.")
 @click.option(
@@ -680,6 +691,7 @@ def bench_command(
     resultant: int | None,
     repeats: int | None,
     latency: int | None,
+    core_rows: int | None,
     seed: int,
     quick: bool,
     markdown: Path | None,
@@ -695,6 +707,7 @@ def bench_command(
         "resultant": resultant,
         "repeats": repeats,
         "latency": latency,
+        "core": core_rows,
     }
     sizes = replace(sizes, **{key: value for key, value in given.items() if value is not None})
     if markdown is not None:
@@ -709,7 +722,11 @@ def bench_command(
     targets = measure_targets(inputs, min(sizes.compiled, CHUNK * 5), sizes.loop, sizes.process, sizes.repeats)
     click.echo("measuring: the exact path's latency", err=True)
     latencies = exact_latency(sizes.latency, seed) if sizes.latency else []
-    text = report(measured, stages, sizes, seed, targets, latencies)
+    click.echo("measuring: the C core against 7746e0a", err=True)
+    from ppsfda_tools.core_bench import format_core, run_core_bench  # it imports this module
+
+    core = format_core(run_core_bench(sizes.core, sizes.repeats, seed), targets)
+    text = report(measured, stages, sizes, seed, targets, latencies, core)
     click.echo(text)
     if markdown is not None:
         with refusals():

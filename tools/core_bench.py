@@ -17,7 +17,7 @@ Old and new are timed round by round (``bench.best_of_each``), best of the repea
 one process per value of ``PPSFDA_ISA`` (``auto``, then each ISA forced), so that each
 ratio compares times of the same rounds.  Each process also counts the rows the new core
 hands to a fallback (status ``ROW_EXACT``, path ``PATH_BRANCHES``) and the rows where
-the two cores disagree on the status or the number of real modes.
+the two cores disagree (status, number of real modes, roots).
 
 Nothing here is a test: the figures are this run's (``ppsfda bench`` prints them as its
 last section; ``python -m ppsfda_tools.core_bench`` runs this section alone).
@@ -49,7 +49,7 @@ from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.compiled import BATCH_FIELDS
 from ppsfda_fast.generated.contracts import PATH_BRANCHES, ROW_EXACT, ROW_OK
 from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
-from ppsfda_tools.bench import MECHANISM, SEED, _duration, best_of_each, random_inputs, trajectory_inputs
+from ppsfda_tools.bench import FULL, MECHANISM, QUICK, SEED, _duration, best_of_each, random_inputs, trajectory_inputs
 from ppsfda_tools.targets import Target, sweep_inputs
 
 #: the core the issue's speed-ups are measured against
@@ -63,9 +63,6 @@ ISAS = ("baseline", "avx2", "avx512")
 NO_DISPATCH = "no dispatch in this tree (the variable is ignored)"
 #: the C fields wanted: those of ``ppsfda batch``'s default output the C core writes
 FIELDS = tuple(name for name in BATCH_FIELDS if name in DEFAULT_FIELDS)
-ROWS = 100_000
-QUICK_ROWS = 2000
-REPEATS = 5
 #: the orders of the rows: name -> the rows of the mechanism (rows, seed)
 ORDERS: dict[str, Callable[[Mechanism, int, int], np.ndarray]] = {
     "random": random_inputs,
@@ -76,6 +73,8 @@ ORDERS: dict[str, Callable[[Mechanism, int, int], np.ndarray]] = {
 SPEEDUP_GOALS = {"random": 10.0, "raster": 16.0}
 #: the ISAs that, forced, must still beat the old core (issue 18)
 FORCED_FASTER = ("baseline", "avx2")
+#: two verified roots of one octic differ by rounding; a row solved on other inputs, by far more
+ROOT_TOLERANCE = 1e-9
 #: issue 18's goals for targets the bench measures already (tools/targets.py): name prefix -> ratio
 ISSUE_GOALS = {
     "solve_batch(threads=1) against the numpy.roots loop": 50.0,
@@ -257,27 +256,38 @@ def design_of(mech: Mechanism) -> Design:
     return Design(*arrays, mech.actuated == "t", cga_path.uses_cga(mech, "auto"))
 
 
-@dataclass(frozen=True)
-class Outcome:
-    """What a core decided on each row: status, path, number of real modes."""
-
-    status: np.ndarray
-    path: np.ndarray
-    n_real: np.ndarray
-
-
 class Buffers:
-    """Output arrays for up to ``rows`` rows: the :data:`FIELDS`, status and path."""
+    """Output arrays for up to ``rows`` rows: every field of ``ppsfda_batch``, status and path."""
 
     def __init__(self, rows: int) -> None:
         self.fields = {name: np.empty((rows, *shape), dtype) for name, (shape, dtype) in BATCH_FIELDS.items()}
         self.status = np.empty(rows, np.intc)
         self.path = np.empty(rows, np.int8)
 
-    def pointers(self, wanted: Sequence[str]) -> list[int | None]:
-        """The harness's field arguments, in ``BATCH_FIELDS`` order: NULL where not wanted."""
-        fields = [self.fields[name].ctypes.data if name in wanted else None for name in BATCH_FIELDS]
+    def pointers(self) -> list[int | None]:
+        """The harness's field arguments, in ``BATCH_FIELDS`` order: NULL but for :data:`FIELDS`."""
+        fields = [self.fields[name].ctypes.data if name in FIELDS else None for name in BATCH_FIELDS]
         return [*fields, self.status.ctypes.data, self.path.ctypes.data]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a core decided on each row: status, path, number of real modes, roots."""
+
+    status: np.ndarray
+    path: np.ndarray
+    n_real: np.ndarray
+    roots: np.ndarray
+
+    @classmethod
+    def of(cls, out: Buffers, rows: int) -> Outcome:
+        """A copy of the first ``rows`` rows of ``out``."""
+        return cls(
+            out.status[:rows].copy(),
+            out.path[:rows].copy(),
+            out.fields["n_real"][:rows].copy(),
+            out.fields["roots"][:rows].copy(),
+        )
 
 
 class Core:
@@ -304,10 +314,9 @@ class Core:
         self.library.ppsfda_isa_name.restype = ctypes.c_char_p
         return str(self.library.ppsfda_isa_name(code).decode())
 
-    def solve(self, design: Design, inputs: np.ndarray, out: Buffers, wanted: Sequence[str] = FIELDS) -> Outcome:
-        """``ppsfda_solve_inputs`` on every row of ``inputs`` (N, 3), one thread, into ``out``."""
-        x = np.ascontiguousarray(inputs, dtype=np.float64)
-        n = x.shape[0]
+    def run(self, design: Design, inputs: np.ndarray, out: Buffers) -> None:
+        """``ppsfda_solve_inputs`` on every row of ``inputs`` (N, 3, C-contiguous doubles), one
+        thread, the :data:`FIELDS` into ``out``: what is timed."""
         code = self._solve(
             design.A.ctypes.data,
             design.w.ctypes.data,
@@ -315,14 +324,18 @@ class Core:
             design.d.ctypes.data,
             int(design.actuated_t),
             int(design.cga),
-            x.ctypes.data,
-            n,
-            *out.pointers(wanted),
+            inputs.ctypes.data,
+            inputs.shape[0],
+            *out.pointers(),
         )
         if code != 0:
             raise RuntimeError(f"ppsfda_solve_inputs returned {code}")
-        n_real = out.fields["n_real"][:n].copy() if "n_real" in wanted else np.full(n, -1, np.intc)
-        return Outcome(out.status[:n].copy(), out.path[:n].copy(), n_real)
+
+    def solve(self, design: Design, inputs: np.ndarray, out: Buffers) -> Outcome:
+        """:meth:`run`, and what it decided."""
+        x = np.ascontiguousarray(inputs, dtype=np.float64)
+        self.run(design, x, out)
+        return Outcome.of(out, x.shape[0])
 
 
 @dataclass(frozen=True)
@@ -336,13 +349,17 @@ class Order:
     old_branches: int
     new_exact: int
     new_branches: int
-    disagree: int  # rows where the cores differ on the status, or on the real count of an OK row
+    disagree: int  # rows where the cores disagree (:func:`disagreements`)
 
 
 def disagreements(old: Outcome, new: Outcome) -> int:
-    """Rows where ``old`` and ``new`` differ on the status, or both are OK with different real counts."""
-    both = (old.status == ROW_OK) & (new.status == ROW_OK)
-    return int(np.sum((old.status != new.status) | (both & (old.n_real != new.n_real))))
+    """Rows where ``old`` and ``new`` differ on the status, or both are OK and differ on the
+    number of real modes or on a root by more than :data:`ROOT_TOLERANCE`."""
+    ok = (old.status == ROW_OK) & (new.status == ROW_OK)
+    scale = np.maximum(1.0, np.abs(old.roots))
+    close = (old.roots == new.roots) | (np.abs(old.roots - new.roots) <= ROOT_TOLERANCE * scale)
+    differ = (old.n_real != new.n_real) | ~np.all(close, axis=1)
+    return int(np.sum((old.status != new.status) | (ok & differ)))
 
 
 def _counts(outcome: Outcome) -> tuple[int, int]:
@@ -354,21 +371,25 @@ def measure(old: Core, new: Core, rows: int, repeats: int, seed: int = SEED) -> 
     round by round, best of ``repeats``."""
     mech = load_mechanism(MECHANISM)
     design = design_of(mech)
-    inputs = {name: make(mech, rows, seed) for name, make in ORDERS.items()}
+    inputs = {name: np.ascontiguousarray(make(mech, rows, seed)) for name, make in ORDERS.items()}
     out = Buffers(max(len(x) for x in inputs.values()))
     cores = {"old": old, "new": new}
-    runs: dict[tuple[str, str], Callable[[], Outcome]] = {
-        (core, order): (lambda c=cores[core], x=x: c.solve(design, x, out))
+    runs: dict[tuple[str, str], Callable[[], None]] = {
+        (core, order): (lambda c=cores[core], x=x: c.run(design, x, out))
         for order, x in inputs.items()
         for core in cores
     }
     timed = best_of_each(runs, repeats)
     result = {}
     for order, x in inputs.items():
-        (t_old, o_old), (t_new, o_new) = timed["old", order], timed["new", order]
-        assert isinstance(o_old, Outcome) and isinstance(o_new, Outcome)
+        o_old, o_new = old.solve(design, x, out), new.solve(design, x, out)  # once more, untimed
         result[order] = Order(
-            len(x), t_old / len(x), t_new / len(x), *_counts(o_old), *_counts(o_new), disagreements(o_old, o_new)
+            len(x),
+            timed["old", order][0] / len(x),
+            timed["new", order][0] / len(x),
+            *_counts(o_old),
+            *_counts(o_new),
+            disagreements(o_old, o_new),
         )
     return result
 
@@ -423,7 +444,7 @@ class CoreReport:
 
 
 def run_core_bench(
-    rows: int = ROWS, repeats: int = REPEATS, seed: int = SEED, root: Path | None = None
+    rows: int = FULL.core, repeats: int = FULL.repeats, seed: int = SEED, root: Path | None = None
 ) -> CoreReport:
     """Build both cores under ``root/build`` and measure them: ``PPSFDA_ISA=auto``, then
     each of :data:`ISAS` forced when the tree has a dispatch."""
@@ -469,7 +490,9 @@ def _issue_targets(targets: Sequence[Target]) -> list[str]:
         for t in targets:
             if t.name.startswith(prefix):
                 met = "met" if t.measured >= goal else "NO"
-                lines.append(f"- {t.name}: {t.measured:.3g}x (target >= {goal:g}x: {met}){'; ' + t.note if t.note else ''}")
+                lines.append(
+                    f"- {t.name}: {t.measured:.3g}x (target >= {goal:g}x: {met}){'; ' + t.note if t.note else ''}"
+                )
     return lines
 
 
@@ -506,7 +529,7 @@ def format_core(report: CoreReport, targets: Sequence[Target] = ()) -> str:
         "",
         f"Rows sent to a fallback (`{ISA_VARIABLE}=auto`): status `ROW_EXACT` (the exact path) and path "
         "`PATH_BRANCHES` (every branch), count (fraction); and the rows where the two cores differ on the "
-        "status or on the number of real modes:",
+        f"status, the number of real modes or a root (by more than {ROOT_TOLERANCE:g} relative):",
         "",
         f"| order, rows | this tree: ROW_EXACT | this tree: PATH_BRANCHES | {OLD_COMMIT}: ROW_EXACT "
         f"| {OLD_COMMIT}: PATH_BRANCHES | rows where the cores disagree |",
@@ -524,8 +547,15 @@ def format_core(report: CoreReport, targets: Sequence[Target] = ()) -> str:
 
 
 @click.command("core-bench")
-@click.option("--rows", type=click.IntRange(0), default=None, help=f"Rows in each order [{ROWS}; --quick {QUICK_ROWS}].")
-@click.option("--repeats", type=click.IntRange(1), default=None, help=f"Best of this many [{REPEATS}; --quick 1].")
+@click.option(
+    "--rows", type=click.IntRange(0), default=None, help=f"Rows in each order [{FULL.core}; --quick {QUICK.core}]."
+)
+@click.option(
+    "--repeats",
+    type=click.IntRange(1),
+    default=None,
+    help=f"Best of this many [{FULL.repeats}; --quick {QUICK.repeats}].",
+)
 @click.option("--seed", type=click.IntRange(min=0), default=SEED, show_default=True, help="Seed of the random rows.")
 @click.option("--quick", is_flag=True, help="A short run (seconds): few rows, one repeat.")
 @click.option(
@@ -540,8 +570,9 @@ def core_bench_command(rows: int | None, repeats: int | None, seed: int, quick: 
     if markdown is not None:
         with refusals():
             check_outputs([(markdown, "--markdown")])
-    rows = (QUICK_ROWS if quick else ROWS) if rows is None else rows
-    repeats = (1 if quick else REPEATS) if repeats is None else repeats
+    sizes = QUICK if quick else FULL
+    rows = sizes.core if rows is None else rows
+    repeats = sizes.repeats if repeats is None else repeats
     text = format_core(run_core_bench(rows, repeats, seed))
     click.echo(text)
     if markdown is not None:
