@@ -352,13 +352,20 @@ class Order:
     disagree: int  # rows where the cores disagree (:func:`disagreements`)
 
 
+def _matched(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Rows where every root of ``a`` (N, 8) has one of ``b`` within :data:`ROOT_TOLERANCE`
+    (relative, or equal: infinite roots)."""
+    x, y = a[:, :, None], b[:, None, :]
+    near = (x == y) | (np.abs(x - y) <= ROOT_TOLERANCE * np.maximum(1.0, np.abs(x)))
+    return np.all(np.any(near, axis=2), axis=1)
+
+
 def disagreements(old: Outcome, new: Outcome) -> int:
     """Rows where ``old`` and ``new`` differ on the status, or both are OK and differ on the
-    number of real modes or on a root by more than :data:`ROOT_TOLERANCE`."""
+    number of real modes or on the roots (as sets, within :data:`ROOT_TOLERANCE`: the order
+    of a conjugate pair turns on the last bit of its real part)."""
     ok = (old.status == ROW_OK) & (new.status == ROW_OK)
-    scale = np.maximum(1.0, np.abs(old.roots))
-    close = (old.roots == new.roots) | (np.abs(old.roots - new.roots) <= ROOT_TOLERANCE * scale)
-    differ = (old.n_real != new.n_real) | ~np.all(close, axis=1)
+    differ = (old.n_real != new.n_real) | ~_matched(old.roots, new.roots) | ~_matched(new.roots, old.roots)
     return int(np.sum((old.status != new.status) | (ok & differ)))
 
 
@@ -529,7 +536,7 @@ def format_core(report: CoreReport, targets: Sequence[Target] = ()) -> str:
         "",
         f"Rows sent to a fallback (`{ISA_VARIABLE}=auto`): status `ROW_EXACT` (the exact path) and path "
         "`PATH_BRANCHES` (every branch), count (fraction); and the rows where the two cores differ on the "
-        f"status, the number of real modes or a root (by more than {ROOT_TOLERANCE:g} relative):",
+        f"status, the number of real modes or the set of roots (by more than {ROOT_TOLERANCE:g} relative):",
         "",
         f"| order, rows | this tree: ROW_EXACT | this tree: PATH_BRANCHES | {OLD_COMMIT}: ROW_EXACT "
         f"| {OLD_COMMIT}: PATH_BRANCHES | rows where the cores disagree |",
