@@ -61,6 +61,8 @@ def test_command_prints_and_writes_the_report(tmp_path):
         "1",
         "--latency",
         "1",
+        "--core-rows",
+        "0",
         "--markdown",
         str(out),
     ]
@@ -70,6 +72,7 @@ def test_command_prints_and_writes_the_report(tmp_path):
     assert "ratio to numpy.roots loop" in text and "Where the time goes" in text and "CPU:" in text
     assert "ppsfda bench --rows 200 200 --loops 5" in text and "--latency 1 " in text
     assert "The exact path's latency" in text and "| family | designs | took the exact path | min | median |" in text
+    assert "--core-rows 0 " in text and "The core benchmark was not run (0 rows asked)." in text
     assert text.strip() in result.output
 
 
