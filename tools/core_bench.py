@@ -44,7 +44,6 @@ import click
 import numpy as np
 
 from ppsfda_fast.api.output import DEFAULT_FIELDS
-from ppsfda_fast.cli.support import check_outputs, refusals, write_output
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.compiled import BATCH_FIELDS
 from ppsfda_fast.generated.contracts import PATH_BRANCHES, ROW_EXACT, ROW_OK
@@ -554,37 +553,15 @@ def format_core(report: CoreReport, targets: Sequence[Target] = ()) -> str:
 
 
 @click.command("core-bench")
-@click.option(
-    "--rows", type=click.IntRange(0), default=None, help=f"Rows in each order [{FULL.core}; --quick {QUICK.core}]."
-)
-@click.option(
-    "--repeats",
-    type=click.IntRange(1),
-    default=None,
-    help=f"Best of this many [{FULL.repeats}; --quick {QUICK.repeats}].",
-)
-@click.option("--seed", type=click.IntRange(min=0), default=SEED, show_default=True, help="Seed of the random rows.")
-@click.option("--quick", is_flag=True, help="A short run (seconds): few rows, one repeat.")
-@click.option(
-    "--markdown",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    metavar="PATH",
-    help="Also write the section to PATH.",
-)
-def core_bench_command(rows: int | None, repeats: int | None, seed: int, quick: bool, markdown: Path | None) -> None:
-    """The section of `ppsfda bench` alone: the C core against 7746e0a, both built now."""
-    if markdown is not None:
-        with refusals():
-            check_outputs([(markdown, "--markdown")])
+@click.option("--rows", type=click.IntRange(0), default=None, help=f"Rows in each order [{FULL.core}].")
+@click.option("--repeats", type=click.IntRange(1), default=None, help=f"Best of this many [{FULL.repeats}].")
+@click.option("--quick", is_flag=True, help=f"A short run (seconds): {QUICK.core} rows, {QUICK.repeats} repeat(s).")
+def core_bench_command(rows: int | None, repeats: int | None, quick: bool) -> None:
+    """The last section of `ppsfda bench` alone, in Markdown: the C core against 7746e0a,
+    both built now."""
     sizes = QUICK if quick else FULL
     rows = sizes.core if rows is None else rows
-    repeats = sizes.repeats if repeats is None else repeats
-    text = format_core(run_core_bench(rows, repeats, seed))
-    click.echo(text)
-    if markdown is not None:
-        with refusals():
-            write_output(markdown, "--markdown", lambda path: path.write_text(text + "\n", encoding="utf-8"))
+    click.echo(format_core(run_core_bench(rows, sizes.repeats if repeats is None else repeats)))
 
 
 if __name__ == "__main__":

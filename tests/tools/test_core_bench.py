@@ -133,12 +133,12 @@ def test_without_the_repository_the_section_says_why_in_one_line(tmp_path, monke
     assert title.startswith("## The C core") and blank == "" and line == f"The core benchmark was {report.skipped}."
 
 
-def test_command_writes_the_section(tmp_path):
-    out = tmp_path / "core.md"
-    result = CliRunner().invoke(core_bench_command, ["--rows", "0", "--markdown", str(out)])
+def test_command_prints_the_section():
+    result = CliRunner().invoke(core_bench_command, ["--rows", "0"])
     assert result.exit_code == 0, result.output
-    assert out.read_text(encoding="utf-8").strip() == result.output.strip()
-    assert "The core benchmark was not run (0 rows asked)." in result.output
+    assert (
+        result.output == "## The C core against 7746e0a (issue 18)\n\nThe core benchmark was not run (0 rows asked).\n"
+    )
 
 
 def test_other_targets_are_stated_beside_issue_18s_goals():
