@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import ast
 import ctypes
+import io
 import json
 import os
 import shlex
@@ -205,9 +206,7 @@ def build_cores(root: Path, folder: Path) -> Cores:
     archive = subprocess.run(
         ["git", "-C", str(root), "archive", "--format=tar", OLD_COMMIT, *OLD_PATHS], capture_output=True, check=True
     )
-    archive_path = folder / "old.tar"
-    archive_path.write_bytes(archive.stdout)
-    with tarfile.open(archive_path) as tar:
+    with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
         tar.extractall(old_tree, filter="data")
     harness = folder / "core_bench_harness.c"
     harness.write_text(HARNESS, encoding="utf-8")
