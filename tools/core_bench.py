@@ -39,6 +39,7 @@ import tarfile
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import click
@@ -250,8 +251,8 @@ class Design:
 def design_of(mech: Mechanism) -> Design:
     """``mech``'s design, with the octic ``ppsfda batch`` uses by default."""
     w, z = mech.axes()
-    arrays = (np.ascontiguousarray(a, dtype=np.float64) for a in (mech.A, w, z, mech.d))
-    return Design(*arrays, mech.actuated == "t", cga_path.uses_cga(mech, "auto"))
+    A, w, z, d = (np.ascontiguousarray(a, dtype=np.float64) for a in (mech.A, w, z, mech.d))
+    return Design(A, w, z, d, mech.actuated == "t", cga_path.uses_cga(mech, "auto"))
 
 
 class Buffers:
@@ -379,11 +380,7 @@ def measure(old: Core, new: Core, rows: int, repeats: int, seed: int = SEED) -> 
     inputs = {name: np.ascontiguousarray(make(mech, rows, seed)) for name, make in ORDERS.items()}
     out = Buffers(max(len(x) for x in inputs.values()))
     cores = {"old": old, "new": new}
-    runs: dict[tuple[str, str], Callable[[], None]] = {
-        (core, order): (lambda c=cores[core], x=x: c.run(design, x, out))
-        for order, x in inputs.items()
-        for core in cores
-    }
+    runs = {(core, order): partial(cores[core].run, design, x, out) for order, x in inputs.items() for core in cores}
     timed = best_of_each(runs, repeats)
     result = {}
     for order, x in inputs.items():
