@@ -82,6 +82,7 @@ def test_section_builds_both_cores_and_reports_every_order_and_isa():
         for run in forced:
             assert (run.unavailable == "") == has[run.forced], run
             assert run.unavailable in ("", "not on this CPU") and bool(run.orders) == has[run.forced]
+            assert run.isa == (run.forced if has[run.forced] else None), run  # the variant forced ran
     text = format_core(report)
     assert text.startswith("## The C core against 7746e0a (issue 18)") and "ppsfda_solve_inputs" in text
     for order, o in auto.orders.items():
