@@ -155,22 +155,17 @@ def _repository(root: Path) -> None:
         raise Skipped(f"commit {OLD_COMMIT} is not in the repository at {root} (a shallow clone?)")
 
 
-def _setup_sources(tree: Path) -> list[str]:
-    """The C sources of ``src/libppsfda`` that ``tree/setup.py`` compiles into the extension."""
+def _setup_list(tree: Path, keyword: str) -> list[str]:
+    """The literal list given as ``keyword`` (``sources``, ``extra_compile_args``) in
+    ``tree/setup.py``, or :class:`Skipped`."""
     module = ast.parse((tree / "setup.py").read_text(encoding="utf-8"))
     for node in ast.walk(module):
-        if isinstance(node, ast.keyword) and node.arg == "sources":
-            return [s for s in ast.literal_eval(node.value) if s.startswith("src/libppsfda/")]
-    raise Skipped(f"{tree / 'setup.py'} names no sources")
-
-
-def _setup_flags(tree: Path) -> list[str]:
-    """The ``extra_compile_args`` of ``tree/setup.py``."""
-    module = ast.parse((tree / "setup.py").read_text(encoding="utf-8"))
-    for node in ast.walk(module):
-        if isinstance(node, ast.keyword) and node.arg == "extra_compile_args":
-            return list(ast.literal_eval(node.value))
-    raise Skipped(f"{tree / 'setup.py'} names no compile flags")
+        if isinstance(node, ast.keyword) and node.arg == keyword:
+            try:
+                return [str(item) for item in ast.literal_eval(node.value)]
+            except ValueError:
+                break
+    raise Skipped(f"{tree / 'setup.py'} gives no literal list {keyword}=[...]")
 
 
 def _compiler() -> list[str]:
@@ -198,10 +193,10 @@ def check_checkout(root: Path) -> None:
 
 def build_cores(root: Path, folder: Path) -> Cores:
     """Compile the old core (:data:`OLD_COMMIT`) and the working tree's into ``folder``,
-    concurrently, with the same compiler and flags.  :class:`Skipped` as :func:`check_checkout`."""
-    check_checkout(root)
+    concurrently, with the same compiler and flags; ``root`` has passed :func:`check_checkout`.
+    Each tree's ``setup.py`` names its sources (those under ``src/libppsfda/``)."""
     cc = _compiler()
-    flags = _setup_flags(root)
+    flags = _setup_list(root, "extra_compile_args")
     old_tree = folder / "old"
     old_tree.mkdir()
     archive = subprocess.run(
@@ -223,7 +218,7 @@ def build_cores(root: Path, folder: Path) -> Cores:
             f"-I{tree / 'generated'}",
             f"-I{tree / 'src' / 'libppsfda'}",
             str(harness),
-            *(str(tree / source) for source in _setup_sources(tree)),
+            *(str(tree / c) for c in _setup_list(tree, "sources") if c.startswith("src/libppsfda/")),
             "-o",
             str(library),
             "-lm",
@@ -455,16 +450,16 @@ def run_core_bench(
         return CoreReport(rows, repeats, "not run (0 rows asked)")
     try:
         check_checkout(root)
+        (root / "build").mkdir(exist_ok=True)
+        with tempfile.TemporaryDirectory(prefix="core-bench-", dir=root / "build") as tmp:
+            cores = build_cores(root, Path(tmp))
+            runs = [_run(cores, "auto", rows, repeats, seed)]
+            if runs[0].isa is None:
+                runs.append(Run(", ".join(ISAS), None, unavailable=NO_DISPATCH))
+            else:
+                runs += [_run(cores, isa, rows, repeats, seed) for isa in ISAS]
     except Skipped as why:
         return CoreReport(rows, repeats, f"skipped: {why}")
-    (root / "build").mkdir(exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="core-bench-", dir=root / "build") as tmp:
-        cores = build_cores(root, Path(tmp))
-        runs = [_run(cores, "auto", rows, repeats, seed)]
-        if runs[0].isa is None:
-            runs.append(Run(", ".join(ISAS), None, unavailable=NO_DISPATCH))
-        else:
-            runs += [_run(cores, isa, rows, repeats, seed) for isa in ISAS]
     return CoreReport(rows, repeats, "", cores, tuple(runs))
 
 

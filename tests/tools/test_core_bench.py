@@ -157,3 +157,10 @@ def test_other_targets_are_stated_beside_issue_18s_goals():
     assert "- solve_batch, 2 threads against 1: 1.9x (target >= 1.8x: met)" in text
     assert "NumPy engine" not in text
     assert "| auto | " + NO_DISPATCH + " | random, 10 | 5 µs | 400 ns | 12.5x (target >= 10x: met) |" in text
+
+
+def test_a_setup_py_without_a_literal_source_list_is_a_one_line_skip(tmp_path):
+    (tmp_path / "setup.py").write_text("setup(ext_modules=[Extension('x', sources=SOURCES)])\n", encoding="utf-8")
+    with pytest.raises(Skipped, match=r"setup\.py gives no literal list sources=\[\.\.\.\]$"):
+        core_bench._setup_list(tmp_path, "sources")
+    assert core_bench._setup_list(ROOT, "sources")[-1].startswith("src/libppsfda/")
