@@ -60,7 +60,7 @@ sweep: $(EXT)
 
 ## The pure C99 solver library and the controller example, without Python (the
 ## extension's flags: with them the library reproduces the extension bit for bit).
-CLIB_CFLAGS ?= -std=c99 -O3 -fcx-limited-range -fno-math-errno -Wall -Wextra -Werror -pedantic
+CLIB_CFLAGS ?= -std=c99 -O3 -fcx-limited-range -fno-math-errno -fno-trapping-math -Wall -Wextra -Werror -pedantic
 CLIB_INC    := -Igenerated -Isrc/libppsfda
 clib: build/libppsfda.a build/controller
 build/libppsfda.a: src/libppsfda/ppsfda.c src/libppsfda/ppsfda.h $(wildcard generated/*.h)

@@ -22,6 +22,9 @@
 /* rows a batch solves between two looks at its stop flag (an interrupt is seen within one such block) */
 #define PPSFDA_STOP_ROWS 64
 
+/* rows of a batch's fixed blocks (row // BLOCK_ROWS): the candidates a row takes from earlier rows (sweep extrapolation) come from its own block only, so a result never depends on threads or chunks */
+#define PPSFDA_BLOCK_ROWS 256
+
 /* Tikhonov weight pulling the point nearest the three lines towards their points' centroid */
 #define PPSFDA_CENTROID_WEIGHT 1e-10
 
@@ -81,7 +84,8 @@ enum ppsfda_call {
 enum ppsfda_path {
     PPSFDA_PATH_DIRECT = 0, /* one Newton start per root of the octic, all 8 zeros verified */
     PPSFDA_PATH_BRANCHES = 1, /* every branch combination at every root (clusters) */
-    PPSFDA_PATH_EXACT = 2 /* the exact path (python-flint) */
+    PPSFDA_PATH_EXACT = 2, /* the exact path (python-flint) */
+    PPSFDA_PATH_EXTRAPOLATED = 3 /* sweep order: the zeros of the block's previous rows extrapolated in C^3, all 8 verified as they are (no octic) */
 };
 
 /* the octic that served a row (the batch outputs' method field) */

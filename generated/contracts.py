@@ -18,6 +18,9 @@ ABERTH_MAX_ITER = 500
 #: rows a batch solves between two looks at its stop flag (an interrupt is seen within one such block)
 STOP_ROWS = 64
 
+#: rows of a batch's fixed blocks (row // BLOCK_ROWS): the candidates a row takes from earlier rows (sweep extrapolation) come from its own block only, so a result never depends on threads or chunks
+BLOCK_ROWS = 256
+
 #: Tikhonov weight pulling the point nearest the three lines towards their points' centroid
 CENTROID_WEIGHT = 1e-10
 
@@ -141,6 +144,7 @@ CALL_STOPPED = -2  # the stop flag was raised: only the rows reported done were 
 PATH_DIRECT = 0  # one Newton start per root of the octic, all 8 zeros verified
 PATH_BRANCHES = 1  # every branch combination at every root (clusters)
 PATH_EXACT = 2  # the exact path (python-flint)
+PATH_EXTRAPOLATED = 3  # sweep order: the zeros of the block's previous rows extrapolated in C^3, all 8 verified as they are (no octic)
 
 # the octic that served a row (the batch outputs' method field)
 METHOD_UNIVERSAL = 0  # the universal octic over the side invariants (any base)

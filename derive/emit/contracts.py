@@ -66,6 +66,13 @@ CONSTANTS: tuple[Constant, ...] = (
         "rows a batch solves between two looks at its stop flag (an interrupt is seen within one such block)",
         c=True,
     ),
+    Constant(
+        "BLOCK_ROWS",
+        256,
+        "rows of a batch's fixed blocks (row // BLOCK_ROWS): the candidates a row takes from earlier rows (sweep "
+        "extrapolation) come from its own block only, so a result never depends on threads or chunks",
+        c=True,
+    ),
     # preconditioning (ppsfda_fast.engine.precondition)
     Constant(
         "CENTROID_WEIGHT",
@@ -245,6 +252,12 @@ CODES: tuple[Codes, ...] = (
             Code("PATH_DIRECT", 0, "one Newton start per root of the octic, all 8 zeros verified"),
             Code("PATH_BRANCHES", 1, "every branch combination at every root (clusters)"),
             Code("PATH_EXACT", 2, "the exact path (python-flint)"),
+            Code(
+                "PATH_EXTRAPOLATED",
+                3,
+                "sweep order: the zeros of the block's previous rows extrapolated in C^3, all 8 verified as they are "
+                "(no octic)",
+            ),
         ),
     ),
     Codes(

@@ -228,22 +228,26 @@ static int wait_for_shares(Batch *batch)
 }
 #endif
 
-/* rows split into `threads` contiguous ranges, one worker thread each, while this thread
- * (holding the GIL) watches for signals; a row's result does not depend on the split.
+/* rows first .. n - 1 split into `threads` contiguous ranges of whole blocks of
+ * PPSFDA_BLOCK_ROWS (but the first and last), one worker thread each, while this thread
+ * (holding the GIL) watches for signals; a row's result does not depend on the split (a
+ * range that starts inside a block replays its earlier rows: ppsfda_solve_inputs).
  * Returns 0 with the Python exception set when a signal handler raised. */
-static int solve_threaded(const ppsfda_design *design, const double *inputs, size_t n, int threads,
+static int solve_threaded(const ppsfda_design *design, const double *inputs, size_t first, size_t n, int threads,
                           const ppsfda_batch *out)
 {
+    size_t blocks = (n + PPSFDA_BLOCK_ROWS - 1) / PPSFDA_BLOCK_ROWS - first / PPSFDA_BLOCK_ROWS;
     if (threads < 1) threads = 1;
     if (threads > PPSFDA_MAX_THREADS) threads = PPSFDA_MAX_THREADS;
-    if ((size_t)threads > n) threads = n > 0 ? (int)n : 1;
+    if ((size_t)threads > blocks) threads = blocks > 0 ? (int)blocks : 1;
     Batch batch = {.stop = 0};
     Share shares[PPSFDA_MAX_THREADS];
-    size_t at = 0;
+    size_t at = first, block = first / PPSFDA_BLOCK_ROWS;
     for (int k = 0; k < threads; ++k) {
-        size_t count = n / (size_t)threads + ((size_t)k < n % (size_t)threads);
-        shares[k] = (Share){design, inputs, out, at, count, &batch};
-        at += count;
+        block += blocks / (size_t)threads + ((size_t)k < blocks % (size_t)threads);
+        size_t end = k == threads - 1 || block * PPSFDA_BLOCK_ROWS > n ? n : block * PPSFDA_BLOCK_ROWS;
+        shares[k] = (Share){design, inputs, out, at, end - at, &batch};
+        at = end;
     }
 #ifndef _WIN32
     pthread_mutex_init(&batch.lock, NULL);
@@ -288,8 +292,9 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
     (void)self;
     PyObject *A, *w, *z, *d, *obj[N_BATCH];
     int actuated_t, cga, threads;
-    if (!PyArg_ParseTuple(args, "OOOOppiOOOOOOOOOOOOO:solve_inputs", &A, &w, &z, &d, &actuated_t, &cga, &threads,
-                          &obj[0], &obj[1], &obj[2], &obj[3], &obj[4], &obj[5], &obj[6], &obj[7], &obj[8], &obj[9],
+    Py_ssize_t first;
+    if (!PyArg_ParseTuple(args, "OOOOppinOOOOOOOOOOOOO:solve_inputs", &A, &w, &z, &d, &actuated_t, &cga, &threads,
+                          &first, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4], &obj[5], &obj[6], &obj[7], &obj[8], &obj[9],
                           &obj[10], &obj[11], &obj[12]))
         return NULL;
     ppsfda_design design;
@@ -308,6 +313,10 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
         held[k] = ok;
         if (ok) buf[k] = view[k].buf;
     }
+    if (ok && (first < 0 || first > n)) {
+        PyErr_Format(PyExc_ValueError, "first: must be between 0 and the %zd rows, got %zd", n, first);
+        ok = 0;
+    }
     if (ok && buf[11] == NULL) {
         PyErr_SetString(PyExc_ValueError, "status: required (a row that is not OK needs the exact path)");
         ok = 0;
@@ -315,7 +324,7 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
     if (ok) {
         ppsfda_batch out = {buf[1], buf[2], buf[3], buf[4], buf[5], buf[6], buf[7], buf[8], buf[9], buf[10], buf[11],
                             buf[12]};
-        ok = solve_threaded(&design, buf[0], (size_t)n, threads, &out);  /* releases the GIL itself */
+        ok = solve_threaded(&design, buf[0], (size_t)first, (size_t)n, threads, &out);  /* releases the GIL itself */
     }
     for (int k = 0; k < N_BATCH; ++k)
         if (held[k]) PyBuffer_Release(&view[k]);
@@ -325,11 +334,12 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
 
 static PyMethodDef methods[] = {
     {"solve_inputs", solve_inputs, METH_VARARGS,
-     "solve_inputs(A, w, z, d, actuated_t, cga, threads, inputs, roots, real, n_real, t, l, B, rotation,\n"
+     "solve_inputs(A, w, z, d, actuated_t, cga, threads, first, inputs, roots, real, n_real, t, l, B, rotation,\n"
      "             position, residual,\n"
      "             residual_raw, status, path)\n\n"
-     "libppsfda's ppsfda_solve_inputs on the n rows of inputs (n, 3) of one design (A, w, z (3, 3), d (3,)),\n"
-     "split over `threads` threads, the GIL released: roots (n, 8) complex128, real (n, 8) int8, n_real (n,)\n"
+     "libppsfda's ppsfda_solve_inputs on the rows first .. n - 1 of inputs (n, 3) of one design (A, w, z (3, 3),\n"
+     "d (3,)), split over `threads` threads, the GIL released (rows before first are context:\n"
+     "the earlier rows of first's block of PPSFDA_BLOCK_ROWS, not written): roots (n, 8) complex128, real (n, 8) int8, n_real (n,)\n"
      "intc, t, l (n, 8, 3), B, rotation (n, 8, 3, 3), position (n, 8, 3), residual, residual_raw (n, 8)\n"
      "float64, status (n,) intc, path (n,) int8 out; any\n"
      "output but status may be None (not written)."},

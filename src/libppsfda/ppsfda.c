@@ -41,36 +41,28 @@
 /* the branch combinations of (t1, t3) at one root: 2 x 2 (k = 2 a + b below) */
 typedef char ppsfda_check_branch_starts[PPSFDA_BRANCH_STARTS == 4 * PPSFDA_DEGREE ? 1 : -1];
 
-/* p(z), p'(z) of the monic octic m[0..7] (m[8] = 1) in real arithmetic: the
- * remainder of p by (X - z)(X - conj z) = X^2 - r X + q (Horner-Goertzel), and
- * p'(z) = 2 i Im(z) Q(z) + b1 for the quotient Q.  Also the bound
- * sum |m_k| |z|^k that scales the rounding error of p(z). */
-static void horner(const double *m, double x, double y, double *p, double *dp, double *bound)
+/* The 8 roots of a row (and later its 8 zeros) side by side: lane l is slot l.  The loops
+ * over lanes have no branches, only selects, so the compiler vectorizes them (one row per
+ * 512-bit register with AVX-512, two 256-bit halves with AVX2); isa_*.c build this file
+ * once per instruction set. */
+#define W PPSFDA_DEGREE
+
+/* p(z), p'(z) of the monic octic m[0..7] (m[8] = 1) at the W points (zr, zi), by complex
+ * Horner, and the bound sum |m_k| |z|^k that scales the rounding error of p(z) */
+static void horner_lanes(const double *m, const double *zr, const double *zi, double *pr, double *pi, double *dr,
+                         double *di, double *bound)
 {
-    double r = 2 * x, q = x * x + y * y, az = sqrt(q);
-    /* b_k: coefficients of the quotient Q shifted by two, p = Q (X^2 - r X + q) + b1 X + c0 */
-    double b2 = 0.0, b1 = 1.0, bound_acc = 1.0;
-    /* quotient of Q by the same quadratic, for Q(z) */
-    double e2 = 0.0, e1 = 0.0;
-    for (int k = PPSFDA_DEGREE - 1; k >= 1; --k) {
-        double b0 = m[k] + r * b1 - q * b2;
-        double e0 = b1 + r * e1 - q * e2;
-        b2 = b1; b1 = b0;
-        e2 = e1; e1 = e0;
-        bound_acc = bound_acc * az + fabs(m[k]);
+    for (int l = 0; l < W; ++l) {
+        double x = zr[l], y = zi[l], az = sqrt(x * x + y * y);
+        double p_r = 1.0, p_i = 0.0, d_r = 0.0, d_i = 0.0, acc = 1.0;
+        for (int k = PPSFDA_DEGREE - 1; k >= 0; --k) {
+            double nd_r = d_r * x - d_i * y + p_r, nd_i = d_r * y + d_i * x + p_i;
+            double np_r = p_r * x - p_i * y + m[k], np_i = p_r * y + p_i * x;
+            d_r = nd_r; d_i = nd_i; p_r = np_r; p_i = np_i;
+            acc = acc * az + fabs(m[k]);
+        }
+        pr[l] = p_r; pi[l] = p_i; dr[l] = d_r; di[l] = d_i; bound[l] = acc;
     }
-    bound_acc = bound_acc * az + fabs(m[0]);
-    /* after the loop b1 is the remainder's X coefficient and b2 the quotient's
-     * constant term: p(z) = b1 z + m0 - q b2.  The e recurrence ran one step
-     * further (b2 was its last input): Q(z) = e2 (z - r) + e1. */
-    double c0 = m[0] - q * b2;
-    p[0] = b1 * x + c0;
-    p[1] = b1 * y;
-    double qre = e1 - x * e2, qim = e2 * y;
-    /* p'(z) = 2 i y Q(z) + b1 */
-    dp[0] = b1 - 2 * y * qim;
-    dp[1] = 2 * y * qre;
-    *bound = bound_acc;
 }
 
 /* Bini's starting points: for each edge of the upper convex hull of
@@ -104,46 +96,53 @@ static void starting_points(const double *m, double complex *z)
     }
 }
 
-/* Aberth-Ehrlich iteration on the monic octic m (m[8] = 1), all roots updated
- * together from the pairwise 1/(z_i - z_j), in real arithmetic; 0 when
- * converged.  A root is settled when |p(z)| is at the level of its rounding
- * error (Bini's rule); it still takes that iteration's correction. */
+/* Aberth-Ehrlich iteration on the monic octic m (m[8] = 1), all roots updated together
+ * from the pairwise 1/(z_l - z_j), in lanes: z_j = z_(l + s) for the rotations s = 1 .. 7
+ * (each lane's coordinates are stored twice over, so lane l + s is slot (l + s) mod 8);
+ * 0 when converged.  A root is settled when |p(z)| is at the level of its rounding error
+ * (Bini's rule); it still takes that iteration's correction, then stays.  The roots are
+ * only Newton starts: they play no part in the proof (kantorovich_bound). */
 static int aberth(const double *m, double complex *z)
 {
-    double zr[PPSFDA_DEGREE], zi[PPSFDA_DEGREE];
+    double zr[2 * W], zi[2 * W];
+    int done[W];
     starting_points(m, z);
-    for (int k = 0; k < PPSFDA_DEGREE; ++k) { zr[k] = creal(z[k]); zi[k] = cimag(z[k]); }
-    int done[PPSFDA_DEGREE] = {0};
+    for (int l = 0; l < W; ++l) {
+        zr[l] = zr[l + W] = creal(z[l]);
+        zi[l] = zi[l + W] = cimag(z[l]);
+        done[l] = 0;
+    }
     for (int iter = 0; iter < PPSFDA_ABERTH_MAX_ITER; ++iter) {
-        double sr[PPSFDA_DEGREE] = {0}, si[PPSFDA_DEGREE] = {0}, step_r[PPSFDA_DEGREE], step_i[PPSFDA_DEGREE];
-        for (int i = 0; i < PPSFDA_DEGREE; ++i)
-            for (int j = i + 1; j < PPSFDA_DEGREE; ++j) {
-                if (done[i] && done[j]) continue;
-                double wr = zr[i] - zr[j], wi = zi[i] - zi[j], inv = 1.0 / (wr * wr + wi * wi);
-                sr[i] += wr * inv; si[i] -= wi * inv;  /* 1 / (z_i - z_j) */
-                sr[j] -= wr * inv; si[j] += wi * inv;
+        double sr[W], si[W], pr[W], pi[W], dr[W], di[W], bound[W];
+        for (int l = 0; l < W; ++l) sr[l] = si[l] = 0.0;
+        for (int s = 1; s < W; ++s)
+            for (int l = 0; l < W; ++l) {
+                double wr = zr[l] - zr[l + s], wi = zi[l] - zi[l + s], inv = 1.0 / (wr * wr + wi * wi);
+                sr[l] += wr * inv; si[l] -= wi * inv;  /* 1 / (z_l - z_(l+s)) */
             }
-        int remaining = 0;
-        for (int i = 0; i < PPSFDA_DEGREE; ++i) {
-            step_r[i] = step_i[i] = 0.0;
-            if (done[i]) continue;
-            double p[2], dp[2], bound;
-            horner(m, zr[i], zi[i], p, dp, &bound);
-            double tol = 16 * DBL_EPSILON * bound;
-            int settled = p[0] * p[0] + p[1] * p[1] <= tol * tol;
-            /* w = p / (p' - p * sum) */
-            double den_r = dp[0] - (p[0] * sr[i] - p[1] * si[i]);
-            double den_i = dp[1] - (p[0] * si[i] + p[1] * sr[i]);
+        horner_lanes(m, zr, zi, pr, pi, dr, di, bound);
+        double wr[W], wi[W];
+        int settled[W], failed = 0, remaining = 0;
+        for (int l = 0; l < W; ++l) {  /* w = p / (p' - p * sum), vectorized */
+            double tol = 16 * DBL_EPSILON * bound[l];
+            settled[l] = pr[l] * pr[l] + pi[l] * pi[l] <= tol * tol;
+            double den_r = dr[l] - (pr[l] * sr[l] - pi[l] * si[l]);
+            double den_i = di[l] - (pr[l] * si[l] + pi[l] * sr[l]);
             double inv = 1.0 / (den_r * den_r + den_i * den_i);
-            double wr = (p[0] * den_r + p[1] * den_i) * inv, wi = (p[1] * den_r - p[0] * den_i) * inv;
-            if (isfinite(wr) && isfinite(wi)) { step_r[i] = wr; step_i[i] = wi; }
-            else if (!settled) return 1;
-            if (settled) done[i] = 1;
-            else ++remaining;
+            wr[l] = (pr[l] * den_r + pi[l] * den_i) * inv;
+            wi[l] = (pi[l] * den_r - pr[l] * den_i) * inv;
         }
-        for (int i = 0; i < PPSFDA_DEGREE; ++i) { zr[i] -= step_r[i]; zi[i] -= step_i[i]; }
+        for (int l = 0; l < W; ++l) {
+            int finite = isfinite(wr[l]) && isfinite(wi[l]), moves = !done[l] && finite;
+            failed |= !done[l] && !finite && !settled[l];
+            if (moves) { zr[l] -= wr[l]; zi[l] -= wi[l]; }
+            done[l] |= settled[l];
+            remaining += !done[l];
+        }
+        if (failed) return 1;
+        for (int l = 0; l < W; ++l) { zr[l + W] = zr[l]; zi[l + W] = zi[l]; }
         if (!remaining) {
-            for (int k = 0; k < PPSFDA_DEGREE; ++k) z[k] = zr[k] + I * zi[k];
+            for (int l = 0; l < W; ++l) z[l] = zr[l] + I * zi[l];
             return 0;
         }
     }
@@ -154,7 +153,7 @@ static int aberth(const double *m, double complex *z)
 static const int SIDE_I[3] = PPSFDA_SIDE_I, SIDE_J[3] = PPSFDA_SIDE_J;
 
 /* the larger of a and b, NaN when either is: a NaN never hides in a bound */
-static inline double maxp(double a, double b) { return (a > b || a != a) ? a : b; }
+static inline double maxp(double a, double b) { double m = a > b ? a : b; return a != a ? a : m; }
 
 static inline double floor_log2(double x) { return floor(log2(x)); }
 
@@ -292,20 +291,19 @@ static void paper_parameters(const Problem *pr, double *p)
     }
 }
 
-/* f_k = |B_i - B_j|^2 - d_k^2, its Jacobian and the side vectors over C^3, on the
- * preconditioned problem (generated: distance_equations.h) */
-static void distances_c(const Problem *pr, const double complex *t, double complex *f, double complex jac[3][3],
-                        double complex diff[3][3])
+/* f_k = |B_i - B_j|^2 - d_k^2, its Jacobian and the side vectors over C^3, on the lines v
+ * (lines_of) (generated: distance_equations.h) */
+static inline void distances_v(const double *v, const double complex *t, double complex *f, double complex jac[3][3],
+                               double complex diff[3][3])
 {
-    double v[PPSFDA_DISTANCE_COUNT];
-    lines_of(v, pr->Q, pr->u, pr->dq);
     ppsfda_distance_equations_side_vectors_complex(t[0], t[1], t[2], PPSFDA_DISTANCE_LINES_ARGS(v), diff[0]);
     ppsfda_distance_equations_values_complex(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), f);
     ppsfda_distance_equations_jacobian_complex(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), jac[0]);
 }
 
-/* inverse of a 3x3 complex matrix by the adjugate; 0 when singular */
-static int inverse_c(double complex m[3][3], double complex out[3][3])
+/* inverse of a 3x3 complex matrix by the adjugate; 0 when singular (then out is not the
+ * inverse).  No branch: it runs in lanes (refine_lanes). */
+static inline int inverse_c(double complex m[3][3], double complex out[3][3])
 {
     for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) {
@@ -313,11 +311,10 @@ static int inverse_c(double complex m[3][3], double complex out[3][3])
             out[c][r] = m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1];
         }
     double complex det = m[0][0] * out[0][0] + m[0][1] * out[1][0] + m[0][2] * out[2][0];
-    if (det == 0 || !isfinite(creal(det)) || !isfinite(cimag(det))) return 0;
     double complex scale = 1.0 / det;
     for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) out[r][c] *= scale;
-    return isfinite(abs_hi(scale));
+    return (det != 0) & isfinite(creal(det)) & isfinite(cimag(det)) & isfinite(abs_hi(scale));
 }
 
 
@@ -332,19 +329,18 @@ typedef struct { double complex x[3], start[3]; double r_exist, r_unique; int ok
 /* engine.kantorovich.Bound: the bounds of one test */
 typedef struct { double norm_y, delta, K, beta, h, noise; } Bound;
 
-/* engine.kantorovich.bound: Kantorovich's test at z->x of a system with a PPSFDA_LIPSCHITZ-
+/* engine.kantorovich.bound: Kantorovich's test at x of a system with a PPSFDA_LIPSCHITZ-
  * Lipschitz Jacobian, from its computed f and J there, known to within ferr (max_k) and jerr
- * (infinity norm), and Y ~ J^-1.  Fills z's verdict and radii and *b; every bound rounded up. */
-static void kantorovich_bound(Zero *z, const double complex *f, double complex jac[3][3], double complex Y[3][3],
-                              double ferr, double jerr, Bound *b)
+ * (infinity norm), and Y ~ J^-1.  Fills the verdict *ok, the radii and *b; every bound rounded
+ * up.  No branch: it runs in lanes (refine_lanes). */
+static inline void kantorovich_bound(const double complex *x, const double complex *f, double complex jac[3][3],
+                                     double complex Y[3][3], double ferr, double jerr, Bound *b, int *ok,
+                                     double *r_exist, double *r_unique)
 {
-    z->ok = 0;
-    z->r_exist = INFINITY;
-    z->r_unique = 0.0;
     double norm_y = 0.0, norm_j = 0.0, defect = 0.0, step = 0.0, fmaxv = 0.0, xmax = 0.0;
     for (int k = 0; k < 3; ++k) {
         fmaxv = maxp(fmaxv, abs_hi(f[k]));
-        xmax = maxp(xmax, abs_hi(z->x[k]));
+        xmax = maxp(xmax, abs_hi(x[k]));
     }
     for (int r = 0; r < 3; ++r) {
         double ry = 0.0, rj = 0.0, re = 0.0;
@@ -370,71 +366,115 @@ static void kantorovich_bound(Zero *z, const double complex *f, double complex j
     double beta = (step / rest + noise) * UP;
     double h = K * PPSFDA_LIPSCHITZ * beta * UP;
     b->norm_y = norm_y; b->delta = delta; b->K = K; b->beta = beta; b->h = h; b->noise = noise;
-    if (!(delta < PPSFDA_INVERSE_DEFECT_MAX) || !(h <= PPSFDA_H_MAX) || !isfinite(h)) return;
+    /* no branch (it runs in lanes): the radii are kept only when the test passes */
+    int passes = (delta < PPSFDA_INVERSE_DEFECT_MAX) & (h <= PPSFDA_H_MAX) & isfinite(h);
     double root = sqrt(maxp(1 - 2 * h, 0.0)) * DOWN;
-    z->ok = 1;
-    z->r_exist = 2 * beta / (1 + root) * UP;  /* (1 - root) / (K L), without cancellation */
-    z->r_unique = (1 + root) / (K * PPSFDA_LIPSCHITZ) * DOWN;
+    double exist = 2 * beta / (1 + root) * UP;  /* (1 - root) / (K L), without cancellation */
+    double unique = (1 + root) / (K * PPSFDA_LIPSCHITZ) * DOWN;
+    *ok = passes;
+    *r_exist = passes ? exist : INFINITY;
+    *r_unique = passes ? unique : 0.0;
 }
 
 /* engine.kantorovich.equations_at: bounds on max_k |f_k - f_k(x)| and ||J - J(x)|| of the
- * computed f and J at x (side vectors diff) against the exact ones of the lines, Q known to pr->qerr */
-static void equation_errors(const Problem *pr, const double complex *x, double complex diff[3][3], double *ferr,
-                            double *jerr)
+ * computed f and J at x (side vectors diff) against the exact ones of the lines v
+ * (lines_of), their coordinates known to qerr */
+static inline void equation_errors_v(const double *v, double qerr, const double complex *x, double complex diff[3][3],
+                                     double *ferr, double *jerr)
 {
-    double abs_s[3][3], fe[3], je[3], v[PPSFDA_DISTANCE_COUNT];
-    lines_of(v, pr->Q, pr->u, pr->dq);
+    double abs_s[3][3], fe[3], je[3];
     for (int k = 0; k < 3; ++k)
         for (int c = 0; c < 3; ++c) abs_s[k][c] = abs_hi(diff[k][c]);
     /* the rounding of f and J and their perturbation by the error of Q (generated) */
-    ppsfda_distance_equations_f_error(PPSFDA_NINE(abs_s), abs_hi(x[0]), abs_hi(x[1]), abs_hi(x[2]), pr->qerr,
+    ppsfda_distance_equations_f_error(PPSFDA_NINE(abs_s), abs_hi(x[0]), abs_hi(x[1]), abs_hi(x[2]), qerr,
                                       PPSFDA_DISTANCE_LINES_ARGS(v), fe);
-    ppsfda_distance_equations_jac_error(abs_hi(x[0]), abs_hi(x[1]), abs_hi(x[2]), pr->qerr,
-                                        PPSFDA_DISTANCE_LINES_ARGS(v), je);
+    ppsfda_distance_equations_jac_error(abs_hi(x[0]), abs_hi(x[1]), abs_hi(x[2]), qerr, PPSFDA_DISTANCE_LINES_ARGS(v),
+                                        je);
     *ferr = maxp(fe[0], maxp(fe[1], fe[2]));
     *jerr = maxp(je[0], maxp(je[1], je[2]));
 }
 
-/* engine.kantorovich.verify at z->x from f, J and Y = J^-1 there; returns the part of beta
- * that is rounding (inf when the test cannot be made) */
-static double kantorovich(const Problem *pr, Zero *z, const double complex *f, double complex jac[3][3],
-                          double complex diff[3][3], double complex Y[3][3])
+/* engine.kantorovich.refine on the W zeros z[0 .. W-1] at once, lane l for z[l]: Newton steps
+ * from z[l].x until Kantorovich's test passes with the step at the level of rounding, at
+ * most PPSFDA_NEWTON_STEPS, the test made at the final point; the first step is a plain
+ * one (a root of the octic, or an extrapolated zero, is never final).  Every lane follows this rule on its own: a
+ * finished lane keeps its point and its verdict (selects, no branches, so the compiler
+ * vectorizes the loop over lanes).  Returns the number of tests made (the last lane's).
+ * Where the starts came from plays no part in the verdict: kantorovich_bound proves each zero from its own f, J and bounds alone. */
+static int refine_lanes(const Problem *pr, Zero *z)
 {
-    double ferr, jerr;
-    Bound b;
-    equation_errors(pr, z->x, diff, &ferr, &jerr);
-    kantorovich_bound(z, f, jac, Y, ferr, jerr, &b);
-    return b.delta < PPSFDA_INVERSE_DEFECT_MAX ? b.noise : INFINITY;
-}
-
-/* engine.kantorovich.refine: Newton steps from z->x until the
- * test passes with the step at the level of rounding, at most PPSFDA_NEWTON_STEPS; the
- * test is made at the final point */
-static void refine(const Problem *pr, Zero *z)
-{
-    double complex f[3], jac[3][3], diff[3][3], Y[3][3];
-    z->ok = 0;
-    z->r_exist = INFINITY;
-    z->r_unique = 0.0;
-    for (int step = 0; step <= PPSFDA_NEWTON_STEPS; ++step) {
-        distances_c(pr, z->x, f, jac, diff);
-        if (!inverse_c(jac, Y)) return;
-        double complex dx[3];
-        double size = 0.0;
+    double v[PPSFDA_DISTANCE_COUNT], xr[3][W], xi[3][W], r_exist[W], r_unique[W];
+    int active[W], ok[W], moving[W];
+    const double qerr = pr->qerr;
+    lines_of(v, pr->Q, pr->u, pr->dq);
+    for (int l = 0; l < W; ++l) {
+        for (int c = 0; c < 3; ++c) { xr[c][l] = creal(z[l].x[c]); xi[c][l] = cimag(z[l].x[c]); }
+        active[l] = 1; ok[l] = 0; r_exist[l] = INFINITY; r_unique[l] = 0.0;
+    }
+    for (int l = 0; l < W; ++l) {  /* the plain step: Newton's alone, no test (vectorized) */
+        double complex x[3], f[3], jac[3][3], diff[3][3], Y[3][3], dx[3];
+        for (int c = 0; c < 3; ++c) x[c] = xr[c][l] + I * xi[c][l];
+        distances_v(v, x, f, jac, diff);
+        int inverted = inverse_c(jac, Y);
+        double top = 0.0;
         for (int r = 0; r < 3; ++r) {
             dx[r] = Y[r][0] * f[0] + Y[r][1] * f[1] + Y[r][2] * f[2];
-            size = maxp(size, abs_hi(dx[r]));
+            top = maxp(top, abs_hi(dx[r]));
         }
-        if (step == 0) {  /* a first plain step: a root of the octic is never final */
-            if (isfinite(size))
-                for (int r = 0; r < 3; ++r) z->x[r] -= dx[r];
-            continue;
+        int moves = inverted & isfinite(top);  /* a step that is not finite is not taken */
+        for (int c = 0; c < 3; ++c) {
+            xr[c][l] -= moves ? creal(dx[c]) : 0.0;
+            xi[c][l] -= moves ? cimag(dx[c]) : 0.0;
         }
-        double noise = kantorovich(pr, z, f, jac, diff, Y);
-        if (z->ok && (size <= noise || step == PPSFDA_NEWTON_STEPS)) return;
-        if (!isfinite(size) || step == PPSFDA_NEWTON_STEPS) { z->ok = 0; return; }
-        for (int r = 0; r < 3; ++r) z->x[r] -= dx[r];
+        active[l] = inverted;
     }
+    int step = 1;
+    for (; step <= PPSFDA_NEWTON_STEPS; ++step) {
+        const int last = step == PPSFDA_NEWTON_STEPS;
+        double dxr[3][W], dxi[3][W], size[W], noise[W], exist[W], unique[W];
+        int inverted[W], passes[W], any = 0;
+        for (int l = 0; l < W; ++l) {  /* the arithmetic, vectorized */
+            double complex x[3], f[3], jac[3][3], diff[3][3], Y[3][3];
+            for (int c = 0; c < 3; ++c) x[c] = xr[c][l] + I * xi[c][l];
+            distances_v(v, x, f, jac, diff);
+            inverted[l] = inverse_c(jac, Y);
+            double top = 0.0, ferr, jerr;
+            for (int r = 0; r < 3; ++r) {
+                double complex dx = Y[r][0] * f[0] + Y[r][1] * f[1] + Y[r][2] * f[2];
+                dxr[r][l] = creal(dx);
+                dxi[r][l] = cimag(dx);
+                top = maxp(top, abs_hi(dx));
+            }
+            size[l] = top;
+            Bound b;
+            equation_errors_v(v, qerr, x, diff, &ferr, &jerr);
+            kantorovich_bound(x, f, jac, Y, ferr, jerr, &b, &passes[l], &exist[l], &unique[l]);
+            noise[l] = b.delta < PPSFDA_INVERSE_DEFECT_MAX ? b.noise : INFINITY;
+        }
+        for (int l = 0; l < W; ++l) {  /* refine's rule, lane by lane */
+            int done = active[l] && inverted[l] && passes[l] && (size[l] <= noise[l] || last);
+            int fails = active[l] && (!inverted[l] || (!done && (!isfinite(size[l]) || last)));
+            int moves = active[l] && !done && !fails && isfinite(size[l]);
+            if (done) { ok[l] = 1; r_exist[l] = exist[l]; r_unique[l] = unique[l]; }
+            active[l] = active[l] && !done && !fails;
+            moving[l] = moves;
+            any |= active[l];
+        }
+        for (int c = 0; c < 3; ++c)
+            for (int l = 0; l < W; ++l) {
+                xr[c][l] -= moving[l] ? dxr[c][l] : 0.0;
+                xi[c][l] -= moving[l] ? dxi[c][l] : 0.0;
+            }
+        if (!any) break;
+    }
+    int tests = step <= PPSFDA_NEWTON_STEPS ? step : PPSFDA_NEWTON_STEPS;
+    for (int l = 0; l < W; ++l) {
+        for (int c = 0; c < 3; ++c) z[l].x[c] = xr[c][l] + I * xi[c][l];
+        z[l].ok = ok[l];
+        z[l].r_exist = r_exist[l];
+        z[l].r_unique = r_unique[l];
+    }
+    return tests;
 }
 
 /* bounds of max_c |a_c - b_c| */
@@ -588,14 +628,56 @@ typedef struct {
     double complex roots[PPSFDA_DEGREE];
     int real[PPSFDA_DEGREE];
     double travels[PPSFDA_DEGREE][3], residual[PPSFDA_DEGREE], residual_raw[PPSFDA_DEGREE];
-    int path;
+    double complex zeros[W][3];  /* the verified zeros in the user's travels, in the solve's lane order */
+    int path, tests;             /* tests: refine_lanes' count on the extrapolated candidates (0 untried) */
 } RowResult;
 
-/* One row: PPSFDA_ROW_OK with out filled, or another status. */
-static int solve_row(Problem *pr, int cga, RowResult *out)
+/* out from the 8 verified zeros of a row: roots, real flags, and for each real mode its travels
+ * polished on the user's lines and the side errors before and after */
+static int finish_row(const Problem *pr, const Zero *zeros, RowResult *out)
+{
+    for (int k = 0; k < PPSFDA_DEGREE; ++k) {
+        const Zero *zk = &zeros[k];
+        for (int c = 0; c < 3; ++c) out->zeros[k][c] = zk->x[c] * pr->factor + pr->shift[c];
+        out->real[k] = classify(zk) == 1;
+        out->roots[k] = creal(zk->x[1]) * pr->factor + pr->shift[1] + I * (cimag(zk->x[1]) * pr->factor);
+        if (!out->real[k]) continue;
+        double start[3] = {creal(zk->start[0]), creal(zk->start[1]), creal(zk->start[2])};
+        out->residual_raw[k] = side_error(pr, start, 1) * pr->factor;
+        for (int c = 0; c < 3; ++c) out->travels[k][c] = creal(zk->x[c]) * pr->factor + pr->shift[c];
+        out->residual[k] = polish(pr, out->travels[k]);
+        out->roots[k] = out->travels[k][1];  /* a real mode's root is its polished t2 */
+    }
+    return PPSFDA_ROW_OK;
+}
+
+
+/* The sweep's direct path: the candidates guess (the user's travels, one zero a lane), tested
+ * as they are and refined (refine_lanes); 1 when all 8 are verified zeros, each real or not,
+ * with pairwise disjoint existence balls: then by Bezout they are all the zeros, whatever
+ * the guess was (the guess plays no part in the proof).  *tests: refine_lanes' count. */
+static int extrapolated(const Problem *pr, const double complex guess[W][3], Zero *zeros, int *tests)
+{
+    for (int l = 0; l < W; ++l)
+        for (int c = 0; c < 3; ++c) zeros[l].x[c] = zeros[l].start[c] = (guess[l][c] - pr->shift[c]) / pr->factor;
+    *tests = refine_lanes(pr, zeros);
+    for (int l = 0; l < W; ++l)
+        if (!zeros[l].ok || classify(&zeros[l]) < 0) return 0;
+    return distinct_all(zeros, W);
+}
+
+/* One row: PPSFDA_ROW_OK with out filled, or another status.  With guess (W zeros, or NULL)
+ * the sweep's direct path is tried first (extrapolated), then the octic. */
+static int solve_row(Problem *pr, int cga, const double complex (*guess)[3], RowResult *out)
 {
     if (parallel_axes(pr)) return PPSFDA_ROW_PARALLEL;
     precondition(pr);
+    Zero zeros[PPSFDA_DEGREE], cand[PPSFDA_BRANCH_STARTS];
+    out->tests = 0;
+    if (guess != NULL && extrapolated(pr, guess, zeros, &out->tests)) {
+        out->path = PPSFDA_PATH_EXTRAPOLATED;
+        return finish_row(pr, zeros, out);
+    }
     double a[PPSFDA_DEGREE + 1], m[PPSFDA_DEGREE];
     double complex z[PPSFDA_DEGREE];
     if (cga) {
@@ -612,7 +694,6 @@ static int solve_row(Problem *pr, int cga, RowResult *out)
     if (aberth(m, z)) return PPSFDA_ROW_EXACT;
     if (cga)  /* the CGA octic's t2 is B2's second coordinate */
         for (int k = 0; k < PPSFDA_DEGREE; ++k) z[k] -= pr->Q[1][1];
-    Zero zeros[PPSFDA_DEGREE], cand[PPSFDA_BRANCH_STARTS];
     double complex starts[PPSFDA_DEGREE][4][3];
     int decided = 1;
     for (int k = 0; k < PPSFDA_DEGREE; ++k) {
@@ -623,9 +704,9 @@ static int solve_row(Problem *pr, int cga, RowResult *out)
             if (f3[b] < f3[best]) best = b;
         memcpy(zeros[k].start, starts[k][best], sizeof zeros[k].start);
         memcpy(zeros[k].x, starts[k][best], sizeof zeros[k].x);
-        refine(pr, &zeros[k]);
-        decided &= zeros[k].ok && classify(&zeros[k]) >= 0;
     }
+    refine_lanes(pr, zeros);
+    for (int k = 0; k < PPSFDA_DEGREE; ++k) decided &= zeros[k].ok && classify(&zeros[k]) >= 0;
     decided = decided && distinct_all(zeros, PPSFDA_DEGREE);
     out->path = PPSFDA_PATH_DIRECT;
     if (!decided) {
@@ -634,25 +715,14 @@ static int solve_row(Problem *pr, int cga, RowResult *out)
                 Zero *c = &cand[4 * k + b];
                 memcpy(c->start, starts[k][b], sizeof c->start);
                 memcpy(c->x, starts[k][b], sizeof c->x);
-                refine(pr, c);
             }
+        for (int g = 0; g < PPSFDA_BRANCH_STARTS; g += W) refine_lanes(pr, cand + g);
         if (!collect(cand, PPSFDA_BRANCH_STARTS, zeros)) return PPSFDA_ROW_EXACT;
         for (int k = 0; k < PPSFDA_DEGREE; ++k)
             if (classify(&zeros[k]) < 0) return PPSFDA_ROW_EXACT;
         out->path = PPSFDA_PATH_BRANCHES;
     }
-    for (int k = 0; k < PPSFDA_DEGREE; ++k) {
-        Zero *zk = &zeros[k];
-        out->real[k] = classify(zk) == 1;
-        out->roots[k] = creal(zk->x[1]) * pr->factor + pr->shift[1] + I * (cimag(zk->x[1]) * pr->factor);
-        if (!out->real[k]) continue;
-        double start[3] = {creal(zk->start[0]), creal(zk->start[1]), creal(zk->start[2])};
-        out->residual_raw[k] = side_error(pr, start, 1) * pr->factor;
-        for (int c = 0; c < 3; ++c) out->travels[k][c] = creal(zk->x[c]) * pr->factor + pr->shift[c];
-        out->residual[k] = polish(pr, out->travels[k]);
-        out->roots[k] = out->travels[k][1];  /* a real mode's root is its polished t2 */
-    }
-    return PPSFDA_ROW_OK;
+    return finish_row(pr, zeros, out);
 }
 
 /* Order: real modes first by t2, then complex roots by (re, im). */
@@ -664,35 +734,42 @@ static int before(const RowResult *r, int a, int b)
     return cimag(r->roots[a]) < cimag(r->roots[b]);
 }
 
-int ppsfda_solve_row(const double P[3][3], const double u[3][3], const double d[3], int cga,
-                     ppsfda_row_result *out)
+/* One row into *out, sorted (before), with its unsorted result in *r; guess as in solve_row */
+static int solve_sorted(const double P[3][3], const double u[3][3], const double d[3], int cga,
+                        const double complex (*guess)[3], ppsfda_row_result *out, RowResult *r)
 {
-    if (P == NULL || u == NULL || d == NULL || out == NULL) return PPSFDA_CALL_NULL;
     Problem pr;
     memcpy(pr.P, P, sizeof pr.P);
     memcpy(pr.u, u, sizeof pr.u);
     memcpy(pr.d, d, sizeof pr.d);
-    RowResult r;
-    int status = solve_row(&pr, cga, &r), done = status == PPSFDA_ROW_OK;
+    int status = solve_row(&pr, cga, guess, r), done = status == PPSFDA_ROW_OK;
     int order[PPSFDA_DEGREE];
     for (int k = 0; k < PPSFDA_DEGREE; ++k) order[k] = k;
     if (done)
         for (int k = 1; k < PPSFDA_DEGREE; ++k)  /* insertion sort of 8 slots */
-            for (int j = k; j > 0 && before(&r, order[j], order[j - 1]); --j) {
+            for (int j = k; j > 0 && before(r, order[j], order[j - 1]); --j) {
                 int tmp = order[j]; order[j] = order[j - 1]; order[j - 1] = tmp;
             }
     out->status = status;
-    out->path = done ? r.path : 0;
+    out->path = done ? r->path : 0;
     for (int k = 0; k < PPSFDA_DEGREE; ++k) {
-        int s = order[k], is_real = done && r.real[s];
-        out->roots[k][0] = done ? creal(r.roots[s]) : NAN;
-        out->roots[k][1] = done ? cimag(r.roots[s]) : NAN;
+        int s = order[k], is_real = done && r->real[s];
+        out->roots[k][0] = done ? creal(r->roots[s]) : NAN;
+        out->roots[k][1] = done ? cimag(r->roots[s]) : NAN;
         out->real[k] = (signed char)is_real;
-        for (int c = 0; c < 3; ++c) out->travels[k][c] = is_real ? r.travels[s][c] : NAN;
-        out->residual[k] = is_real ? r.residual[s] : NAN;
-        out->residual_raw[k] = is_real ? r.residual_raw[s] : NAN;
+        for (int c = 0; c < 3; ++c) out->travels[k][c] = is_real ? r->travels[s][c] : NAN;
+        out->residual[k] = is_real ? r->residual[s] : NAN;
+        out->residual_raw[k] = is_real ? r->residual_raw[s] : NAN;
     }
     return status;
+}
+
+int ppsfda_solve_row(const double P[3][3], const double u[3][3], const double d[3], int cga,
+                     ppsfda_row_result *out)
+{
+    if (P == NULL || u == NULL || d == NULL || out == NULL) return PPSFDA_CALL_NULL;
+    RowResult r;
+    return solve_sorted(P, u, d, cga, NULL, out, &r);
 }
 
 int ppsfda_solve_rows(size_t n, const double *P, const double *u, const double *d, int cga,
@@ -704,8 +781,9 @@ int ppsfda_solve_rows(size_t n, const double *P, const double *u, const double *
         return PPSFDA_CALL_NULL;
     for (size_t row = 0; row < n; ++row) {
         ppsfda_row_result r;
-        status[row] = ppsfda_solve_row((const double (*)[3])(P + 9 * row), (const double (*)[3])(u + 9 * row),
-                                       d + 3 * row, cga, &r);
+        RowResult unsorted;
+        status[row] = solve_sorted((const double (*)[3])(P + 9 * row), (const double (*)[3])(u + 9 * row), d + 3 * row,
+                                   cga, NULL, &r, &unsorted);
         path[row] = (signed char)r.path;
         memcpy(roots + 2 * PPSFDA_DEGREE * row, r.roots, sizeof r.roots);
         memcpy(real + PPSFDA_DEGREE * row, r.real, sizeof r.real);
@@ -739,6 +817,86 @@ static void platform_frame(const double B[3][3], double R[3][3], double origin[3
     for (int r = 0; r < 3; ++r) { R[r][0] = x[r]; R[r][1] = y[r]; R[r][2] = z[r]; }
 }
 
+/* Sweep order: the zeros of a block's last rows, newest first, all in the lane order of the
+ * newest cold solve, and their inputs; from them the next row's candidates (sweep_guess).
+ * It is reset at every block start (row % PPSFDA_BLOCK_ROWS == 0): a row's candidates depend
+ * on its block only, never on how the blocks are split over threads or calls. */
+#define SWEEP_ROWS 3
+typedef struct {
+    double complex zeros[SWEEP_ROWS][W][3];
+    double inputs[SWEEP_ROWS][3];
+    int rows;              /* how many rows the history holds (0 .. SWEEP_ROWS) */
+    int used;              /* how many of them the last guess used */
+    size_t wait, backoff;  /* rows to skip before the next try after a miss, and the next such wait */
+} Sweep;
+
+static void sweep_reset(Sweep *sw)
+{
+    sw->rows = sw->used = 0;
+    sw->wait = 0;
+    sw->backoff = 1;
+}
+
+/* The candidates for the row of inputs x, 0 when there is none to try: the history's zeros
+ * extrapolated to x by Lagrange's polynomial in the parameter sigma of the inputs along the
+ * last step (sigma = 0 at x, -1 at the newest row; quadratic when the inputs step evenly,
+ * linear or constant with fewer rows, or where the older rows do not precede in sigma). */
+static int sweep_guess(Sweep *sw, const double *x, double complex guess[W][3])
+{
+    if (sw->rows == 0 || sw->wait > 0) return 0;
+    double step[3], norm = 0.0, sigma[SWEEP_ROWS], weight[SWEEP_ROWS];
+    for (int c = 0; c < 3; ++c) {
+        step[c] = x[c] - sw->inputs[0][c];
+        norm += step[c] * step[c];
+    }
+    int n = 1;
+    sigma[0] = -1.0;
+    for (; norm > 0 && n < sw->rows; ++n) {
+        double back[3] = {sw->inputs[n][0] - x[0], sw->inputs[n][1] - x[1], sw->inputs[n][2] - x[2]};
+        sigma[n] = dot3(back, step) / norm;
+        if (!(sigma[n] < sigma[n - 1])) break;
+    }
+    sw->used = n;
+    for (int j = 0; j < n; ++j) {
+        weight[j] = 1.0;
+        for (int i = 0; i < n; ++i)
+            if (i != j) weight[j] *= sigma[i] / (sigma[i] - sigma[j]);
+    }
+    for (int l = 0; l < W; ++l)
+        for (int c = 0; c < 3; ++c) {
+            guess[l][c] = 0;
+            for (int j = 0; j < n; ++j) guess[l][c] += weight[j] * sw->zeros[j][l][c];
+        }
+    return 1;
+}
+
+/* The history after a row of inputs x (status, result r; tried: whether it had candidates) */
+static void sweep_record(Sweep *sw, const double *x, int status, const RowResult *r, int tried)
+{
+    if (sw->wait > 0) --sw->wait;
+    if (status != PPSFDA_ROW_OK) {
+        sw->rows = 0;
+        return;
+    }
+    int continued = r->path == PPSFDA_PATH_EXTRAPOLATED;
+    /* a miss: no zeros from the candidates, or not in one test (two from a single earlier row,
+     * a constant guess): random rows, where the candidates cost more than the octic.  Then
+     * wait longer before the next try. */
+    if (tried && (!continued || r->tests > (sw->used > 1 ? 1 : 2))) {
+        sw->wait = sw->backoff;
+        sw->backoff = sw->backoff < PPSFDA_BLOCK_ROWS ? 2 * sw->backoff : sw->backoff;
+    } else if (tried) {
+        sw->backoff = 1;
+    }
+    /* a cold solve starts a new lane order: the older rows no longer match it */
+    int keep = continued ? (sw->rows < SWEEP_ROWS ? sw->rows : SWEEP_ROWS - 1) : 0;
+    memmove(sw->zeros[1], sw->zeros[0], (size_t)keep * sizeof sw->zeros[0]);
+    memmove(sw->inputs[1], sw->inputs[0], (size_t)keep * sizeof sw->inputs[0]);
+    memcpy(sw->zeros[0], r->zeros, sizeof sw->zeros[0]);
+    memcpy(sw->inputs[0], x, sizeof sw->inputs[0]);
+    sw->rows = keep + 1;
+}
+
 int ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
                         const ppsfda_batch *out, const volatile int *stop, size_t *done)
 {
@@ -746,17 +904,27 @@ int ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_
     if (design == NULL || out == NULL || (count > 0 && inputs == NULL)) return PPSFDA_CALL_NULL;
     const double (*moving)[3] = design->actuated_t ? design->z : design->w;
     const double (*fixed)[3] = design->actuated_t ? design->w : design->z;
-    for (size_t row = first; row < first + count; ++row) {
-        if (stop != NULL && (row - first) % PPSFDA_STOP_ROWS == 0 && *stop) {  /* between blocks of rows */
+    Sweep sweep;
+    /* a range that starts inside a block first replays the block's earlier rows (not written):
+     * the same history, so the same results, however the rows are split */
+    for (size_t row = first - first % PPSFDA_BLOCK_ROWS; row < first + count; ++row) {
+        if (stop != NULL && row >= first && (row - first) % PPSFDA_STOP_ROWS == 0 && *stop) {  /* between blocks of rows */
             if (done != NULL) *done = row - first;
             return PPSFDA_CALL_STOPPED;
         }
+        if (row % PPSFDA_BLOCK_ROWS == 0) sweep_reset(&sweep);
         const double *x = inputs + 3 * row;
         double P[3][3];
         for (int i = 0; i < 3; ++i)
             for (int c = 0; c < 3; ++c) P[i][c] = design->A[i][c] + x[i] * moving[i][c];
         ppsfda_row_result r;
-        int status = ppsfda_solve_row((const double (*)[3])P, fixed, design->d, design->cga, &r);
+        RowResult unsorted;
+        double complex guess[W][3];
+        int tried = sweep_guess(&sweep, x, guess);
+        int status = solve_sorted((const double (*)[3])P, fixed, design->d, design->cga,
+                                  tried ? (const double complex (*)[3])guess : NULL, &r, &unsorted);
+        sweep_record(&sweep, x, status, &unsorted, tried);
+        if (row < first) continue;
         if (out->status) out->status[row] = status;
         if (out->path) out->path[row] = (signed char)r.path;
         if (out->roots) memcpy(out->roots + 2 * PPSFDA_DEGREE * row, r.roots, sizeof r.roots);

@@ -21,6 +21,8 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
+
+from tests.helpers.c_harness import EXTENSION_FLAGS
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -31,8 +33,6 @@ pytestmark = pytest.mark.skipif(GCC is None, reason="gcc is not installed")
 
 INCLUDES = ["-I", str(ROOT / "generated"), "-I", str(LIBRARY)]
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
-#: setup.py's flags: with them the library reproduces the extension bit for bit
-EXTENSION_FLAGS = ["-O3", "-fcx-limited-range", "-fno-math-errno"]
 RESIDUAL_LIMIT = 1e-9
 
 

@@ -1,4 +1,4 @@
-"""The C library's proof (``src/libppsfda/ppsfda.c``: ``kantorovich_bound``, ``equation_errors``,
+"""The C library's proof (``src/libppsfda/ppsfda.c``: ``kantorovich_bound``, ``equation_errors_v``,
 ``classify``, ``same``, ``disjoint``, ``distinct_all``, ``collect``) on the cases of
 ``tests/runtime/test_proof_audit.py``, each a case a planted bug in the proof gets wrong.
 
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.helpers.c_harness import PRELUDE
+from tests.helpers.c_harness import EXTENSION_FLAGS, PRELUDE
 from tests.runtime import test_proof_audit as audit
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -45,7 +45,7 @@ int proof_bound(const double complex *x, const double complex *f, const double c
     memcpy(J, jac, sizeof J);
     if (!inverse_c(J, Y)) return 0;
     Bound b;
-    kantorovich_bound(&z, f, J, Y, ferr, jerr, &b);
+    kantorovich_bound(z.x, f, J, Y, ferr, jerr, &b, &z.ok, &z.r_exist, &z.r_unique);
     fill(&z, &b, out);
     memcpy(y, Y, sizeof Y);
     return 1;
@@ -58,12 +58,14 @@ int proof_verify(const double *Q, const double *u, const double *d, double qerr,
     Zero z;
     memcpy(z.x, x, sizeof z.x);
     double complex f[3], J[3][3], diff[3][3], Y[3][3];
-    distances_c(&pr, z.x, f, J, diff);
+    double v[PPSFDA_DISTANCE_COUNT];
+    lines_of(v, pr.Q, pr.u, pr.dq);
+    distances_v(v, z.x, f, J, diff);
     if (!inverse_c(J, Y)) return 0;
     double ferr, jerr;
-    equation_errors(&pr, z.x, diff, &ferr, &jerr);
+    equation_errors_v(v, pr.qerr, z.x, diff, &ferr, &jerr);
     Bound b;
-    kantorovich_bound(&z, f, J, Y, ferr, jerr, &b);
+    kantorovich_bound(z.x, f, J, Y, ferr, jerr, &b, &z.ok, &z.r_exist, &z.r_unique);
     fill(&z, &b, out);
     memcpy(y, Y, sizeof Y);
     memcpy(jac, J, sizeof J);
@@ -131,7 +133,7 @@ def library(tmp_path_factory) -> ctypes.CDLL:
     source = build / "proof.c"
     source.write_text(HARNESS)
     target = build / "libproof.so"
-    cmd = [GCC, "-std=c99", "-O3", "-fcx-limited-range", "-fno-math-errno", "-shared", "-fPIC"]
+    cmd = [GCC, "-std=c99", *EXTENSION_FLAGS, "-shared", "-fPIC"]
     cmd += ["-I", str(ROOT / "generated"), "-I", str(ROOT / "src" / "libppsfda"), str(source), "-o", str(target), "-lm"]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr

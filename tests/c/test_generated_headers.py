@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from ppsfda_fast.generated import cga_octic, contracts, distance_equations, universal_octic
-from tests.helpers.c_harness import PRELUDE
+from tests.helpers.c_harness import EXTENSION_FLAGS, PRELUDE
 from tests.helpers.tolerances import C_HEADER_TOL
 
 GENERATED_MODULES = {
@@ -143,8 +143,10 @@ void engine_equations(const double *Q, const double *u, const double *d, double 
 {
     Problem pr = problem_of(Q, u, d, qerr);
     double complex diff[3][3];
-    distances_c(&pr, x, f, (double complex (*)[3])jac, diff);
-    equation_errors(&pr, x, diff, &errors[0], &errors[1]);
+    double v[PPSFDA_DISTANCE_COUNT];
+    lines_of(v, pr.Q, pr.u, pr.dq);
+    distances_v(v, x, f, (double complex (*)[3])jac, diff);
+    equation_errors_v(v, pr.qerr, x, diff, &errors[0], &errors[1]);
 }
 """
 )
@@ -155,7 +157,7 @@ def engine_library(root, tmp_path_factory) -> ctypes.CDLL:
     """``ENGINE_HARNESS`` built with setup.py's flags (the extension's arithmetic)."""
     build = tmp_path_factory.mktemp("engine")
     (build / "engine.c").write_text(ENGINE_HARNESS)
-    cmd = ["gcc", "-std=c99", "-O3", "-fcx-limited-range", "-fno-math-errno", "-shared", "-fPIC"]
+    cmd = ["gcc", "-std=c99", *EXTENSION_FLAGS, "-shared", "-fPIC"]
     cmd += ["-I", str(root / "generated"), "-I", str(root / "src" / "libppsfda"), str(build / "engine.c")]
     subprocess.run([*cmd, "-o", str(build / "engine.so"), "-lm"], check=True)
     lib = ctypes.CDLL(str(build / "engine.so"))
@@ -166,7 +168,7 @@ def engine_library(root, tmp_path_factory) -> ctypes.CDLL:
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
 @pytest.mark.parametrize("kind", ["random", "far", "mixed", "long"])
 def test_c_engine_takes_the_generated_equations_as_numpy_does(engine_library, kind):
-    """``ppsfda.c`` (``distances_c``, ``equation_errors``, built with the extension's flags)
+    """``ppsfda.c`` (``distances_v``, ``equation_errors_v``, built with the extension's flags)
     gives the NumPy engine's ``kantorovich.equations_at`` bit for bit: the same generated
     functions, called with the same arguments (a C call that passed 0 for ``|x|`` differs).
     One exception: NumPy's complex product of two arrays is fused (FMA) where the CPU has

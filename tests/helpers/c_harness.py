@@ -1,6 +1,25 @@
 """The start of the C harnesses that include the library's own source (``ppsfda.c``) to call
 its internal functions: the source, and the ``Problem`` of lines ``Q``, ``u``, sides ``d``
-and the error bound ``qerr`` of ``Q``."""
+and the error bound ``qerr`` of ``Q``; and setup.py's compiler flags, with which a harness
+computes what the extension computes, bit for bit."""
+
+import ast
+from pathlib import Path
+
+
+def _extension_flags() -> list[str]:
+    """The ``extra_compile_args`` of setup.py's extension, but ``-std`` and ``-pthread``
+    (each harness sets its standard; threads are the binding's)."""
+    tree = ast.parse((Path(__file__).resolve().parents[2] / "setup.py").read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.keyword) and node.arg == "extra_compile_args":
+            flags = ast.literal_eval(node.value)
+            return [f for f in flags if f != "-pthread" and not f.startswith("-std")]
+    raise LookupError("setup.py has no extra_compile_args")
+
+
+#: setup.py's flags: with them a harness reproduces the extension bit for bit
+EXTENSION_FLAGS = _extension_flags()
 
 PRELUDE = r"""
 #include "ppsfda.c"

@@ -12,7 +12,7 @@ from ppsfda_fast.engine import cga_path, compiled
 from ppsfda_fast.engine.choice import ModeFinder, engine_in_use, mode_finder, threads_in_use
 from ppsfda_fast.engine.modes import find_modes, unsolved
 from ppsfda_fast.errors import InputError, PpsfdaError, shown
-from ppsfda_fast.generated.contracts import ROW_DEGENERATE, ROW_EXACT
+from ppsfda_fast.generated.contracts import BLOCK_ROWS, ROW_DEGENERATE, ROW_EXACT
 from ppsfda_fast.model.kinematics import jacobians, platform_frames
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import as_inputs
@@ -93,10 +93,12 @@ def _numpy_part(mech: Mechanism, values: np.ndarray, cga: bool, finder: ModeFind
 
 
 def _compiled_part(
-    mech: Mechanism, values: np.ndarray, cga: bool, threads: int, extras: tuple[str, ...]
+    mech: Mechanism, context: np.ndarray, lead: int, cga: bool, threads: int, extras: tuple[str, ...]
 ) -> BatchResult:
-    """One chunk in C (lines, modes, joints and ``B`` together, over ``threads``); the rows
-    the C solver leaves undecided go to the exact path."""
+    """One chunk, ``context[lead:]``, in C (lines, modes, joints and ``B`` together, over
+    ``threads``; the ``lead`` rows before it are the earlier rows of its first block, for
+    the sweep candidates); the rows the C solver leaves undecided go to the exact path."""
+    values = context[lead:]
     w, z = mech.axes()
     fields_, status, _ = compiled.solve_inputs(
         mech.A,
@@ -105,9 +107,10 @@ def _compiled_part(
         mech.d,
         mech.actuated == "t",
         cga,
-        values,
+        context,
         threads,
         wanted=("roots", "n_real", "t", "l", "B", "residual", *(e for e in extras if e in _FRAMES)),
+        lead=lead,
     )
     part = BatchResult(
         roots=fields_["roots"],
@@ -171,28 +174,37 @@ def iter_batch(
     chunk: int = CHUNK,
     threads: int | None = None,
     extras: str | Sequence[str] = (),
+    lead: int = 0,
 ) -> Iterator[tuple[slice, BatchResult]]:
-    """Solve ``inputs`` (N, 3) chunk by chunk, yielding ``(rows, result of those rows)``.
-    The compiled engine splits each chunk over ``threads`` (default: every core); the
-    result does not depend on ``threads`` or ``chunk``.  ``extras``: the
-    :data:`EXTRA_FIELDS` to compute as well."""
+    """Solve ``inputs[lead:]`` (N, 3) chunk by chunk, yielding ``(rows, result of those
+    rows)`` (rows of ``inputs[lead:]``).  The compiled engine splits each chunk over
+    ``threads`` (default: every core); the result does not depend on ``threads`` or
+    ``chunk``: the C solver's candidates come from the earlier rows of a row's block of
+    ``BLOCK_ROWS`` rows (counted from row 0 of ``inputs``), which each chunk takes along.
+    ``lead``: rows of context (fewer than ``BLOCK_ROWS``) before the rows to solve, for a
+    part of a larger batch (dask's blocks): its rows' results are then those of the larger
+    batch.  ``extras``: the :data:`EXTRA_FIELDS` to compute as well."""
     inputs = _rows_of(inputs)
     mech.check_resolution(inputs, "inputs")  # before the work: such rows would all be undecided
     if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
         raise InputError(f"chunk: must be a whole number of at least 1, got {shown(chunk)}")
+    if isinstance(lead, bool) or not isinstance(lead, int | np.integer) or not 0 <= lead < BLOCK_ROWS:
+        raise InputError(f"lead: must be a whole number from 0 to {BLOCK_ROWS - 1}, got {shown(lead)}")
+    if lead > inputs.shape[0]:
+        raise InputError(f"lead: {lead} rows of context, but inputs has only {inputs.shape[0]}")
     extras = _extra_names(extras)
     in_use = engine_in_use(engine)
     n_threads = threads_in_use(threads)
     finder = mode_finder(engine)
     cga = cga_path.uses_cga(mech, method)  # refuses a method that cannot serve
-    for start in range(0, inputs.shape[0], chunk):
-        rows = slice(start, min(start + chunk, inputs.shape[0]))
-        values = inputs[rows]
+    for start in range(lead, inputs.shape[0], chunk):
+        stop = min(start + chunk, inputs.shape[0])
         if in_use == "compiled":
-            part = _compiled_part(mech, values, cga, n_threads, extras)
+            back = start % BLOCK_ROWS  # the block's earlier rows, counted from row 0 of inputs
+            part = _compiled_part(mech, inputs[start - back : stop], back, cga, n_threads, extras)
         else:
-            part = _numpy_part(mech, values, cga, finder)
-        yield rows, _with_extras(part, mech, extras) if extras else part
+            part = _numpy_part(mech, inputs[start:stop], cga, finder)
+        yield slice(start - lead, stop - lead), _with_extras(part, mech, extras) if extras else part
 
 
 def solve_batch(
@@ -204,16 +216,17 @@ def solve_batch(
     progress: Callable[[int], None] | None = None,
     threads: int | None = None,
     extras: str | Sequence[str] = (),
+    lead: int = 0,
 ) -> BatchResult:
-    """All roots and real modes for each row of ``inputs`` (N, 3): the actuated ``l_i``
-    (or ``t_i``).  ``engine``: ``"compiled"`` (the C extension), ``"numpy"``, or
+    """All roots and real modes for each row of ``inputs[lead:]`` (N, 3): the actuated ``l_i``
+    (or ``t_i``); ``lead`` rows of context as in :func:`iter_batch`.  ``engine``: ``"compiled"`` (the C extension), ``"numpy"``, or
     ``"auto"`` (compiled when it is built).  ``progress`` is called with the number
     of rows done after each chunk.  ``threads``: the compiled engine's threads (default:
     every core); results are the same for any number.  ``extras``: the
     :data:`EXTRA_FIELDS` to compute as well (platform frames, Jacobians): names, or one
     string of comma-separated names.  Malformed inputs raise :class:`InputError`."""
     parts = []
-    for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras):
+    for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras, lead):
         parts.append(part)
         if progress is not None:
             progress(rows.stop)

@@ -46,6 +46,7 @@ from ppsfda_fast.api.batch import CHUNK, solve_batch
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.choice import default_threads, engine_in_use, threads_in_use
 from ppsfda_fast.errors import InputError, cut
+from ppsfda_fast.generated.contracts import BLOCK_ROWS
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import as_inputs, check_npy
 
@@ -120,13 +121,31 @@ def _block_values(block: Any, start: int) -> np.ndarray:
 
 
 def _solve_block(
-    mech: Mechanism, block: Any, start: int, method: str, engine: str, threads: int, fields: Sequence[str]
+    mech: Mechanism,
+    block: Any,
+    start: int,
+    method: str,
+    engine: str,
+    threads: int,
+    fields: Sequence[str],
+    context: Any = None,
 ) -> dict[str, np.ndarray]:
-    """One block of rows through :func:`solve_batch`: the ``fields`` asked for."""
-    result = solve_batch(
-        mech, _block_values(block, start), method, engine, threads=threads, extras=output.extras_of(fields)
-    )
+    """One block of rows through :func:`solve_batch`: the ``fields`` asked for.  ``context``:
+    the rows before ``start`` in its block of ``BLOCK_ROWS`` (:func:`_context`), so that
+    every row's result is the one it has in a local batch."""
+    values = _block_values(block, start)
+    lead = 0 if context is None else len(context)
+    if lead:
+        values = np.concatenate([_block_values(context, start - lead), values])
+    result = solve_batch(mech, values, method, engine, threads=threads, extras=output.extras_of(fields), lead=lead)
     return {name: output.field_rows(result, name) for name in fields}
+
+
+def _context(inputs: da.Array, start: int) -> da.Array | None:
+    """The rows of ``inputs`` before ``start`` in its block of ``BLOCK_ROWS`` (None when
+    ``start`` begins a block)."""
+    lead = start % BLOCK_ROWS
+    return inputs[start - lead : start] if lead else None
 
 
 def _store_block(
@@ -138,9 +157,10 @@ def _store_block(
     threads: int,
     fields: Sequence[str],
     store: str,
+    context: Any = None,
 ) -> int:
     """Solve one block and write its rows into the Zarr store at ``store`` (on the worker)."""
-    solved = _solve_block(mech, block, start, method, engine, threads, fields)
+    solved = _solve_block(mech, block, start, method, engine, threads, fields, context)
     group = output.zarr_module().open_group(store, mode="r+")
     for name, rows in solved.items():
         group[name][start : start + len(rows)] = rows
@@ -241,7 +261,7 @@ def solve_dask(
     pieces: dict[str, list] = {name: [] for name in names}
     start = 0
     for block, rows in zip(inputs.to_delayed().ravel(), inputs.chunks[0]):
-        part = solve(mech, block, start, method, engine, n_threads, names)
+        part = solve(mech, block, start, method, engine, n_threads, names, _context(inputs, start))
         for name in names:
             tail, dtype = output.LAYOUT[name]
             pieces[name].append(da.from_delayed(part[name], shape=(rows, *tail), dtype=dtype))
@@ -433,7 +453,7 @@ def write_zarr_dask(
                 tasks.append(
                     store(
                         mech, block, start, method, engine, n_threads, names, str(partial.resolve()),
-                        dask_key_name=f"{prefix}-{k}",
+                        _context(inputs, start), dask_key_name=f"{prefix}-{k}",
                     )
                 )  # fmt: skip
                 start += rows

@@ -45,12 +45,16 @@ def solve_inputs(
     inputs: np.ndarray,
     threads: int,
     wanted: tuple[str, ...] = tuple(BATCH_FIELDS),
+    lead: int = 0,
 ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
     """One design (base points ``A``, axes ``w``, ``z`` (3, 3), sides ``d``) at every row of
     ``inputs`` (N, 3), in C: the lines, the modes, the joints and ``B``, split over
     ``threads`` threads with the GIL released.  Returns the ``wanted`` fields of
     :data:`BATCH_FIELDS`, the row statuses (``ROW_*``) and paths.  Rows whose status is
-    ``ROW_EXACT`` are left for the exact path (NaN here).  A signal handler that raises
+    ``ROW_EXACT`` are left for the exact path (NaN here).  The first ``lead`` rows of
+    ``inputs`` are context only, not returned: the rows of a larger batch that precede these
+    in their block of ``BLOCK_ROWS`` (row 0 of ``inputs`` starts a block), from which the C
+    solver takes its sweep candidates, so each row's result is the one it has in that batch.  A signal handler that raises
     meanwhile (Ctrl-C) stops the rows within a block of ``STOP_ROWS`` and its exception
     propagates from here."""
     if not AVAILABLE:
@@ -65,12 +69,13 @@ def solve_inputs(
         bool(actuated_t),
         bool(cga),
         int(threads),
+        int(lead),
         np.ascontiguousarray(inputs, dtype=np.float64),
         *(out.get(name) for name in BATCH_FIELDS),
         status,
         path,
     )
-    return out, status, path
+    return {name: array[lead:] for name, array in out.items()}, status[lead:], path[lead:]
 
 
 def find_modes_compiled(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool = False) -> Modes:
