@@ -18,7 +18,14 @@ setup(
             # the moduli here are far from the limits of double; no floating-point trap is
             # relied on, so the selects of the lane loops (ppsfda.c) may compute both sides
             # and vectorize (-ffp-contract stays off under -std=c99: no fused products)
-            extra_compile_args=["-O3", "-std=c99", "-fcx-limited-range", "-fno-math-errno", "-fno-trapping-math", "-pthread"],
+            extra_compile_args=[
+                "-O3",
+                "-std=c99",
+                "-fcx-limited-range",
+                "-fno-math-errno",
+                "-fno-trapping-math",
+                "-pthread",
+            ],
             extra_link_args=["-pthread"],
             optional=True,
         )

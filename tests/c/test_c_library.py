@@ -21,9 +21,9 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tests.helpers.c_harness import EXTENSION_FLAGS
-import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 LIBRARY = ROOT / "src" / "libppsfda"
