@@ -271,40 +271,50 @@ def test_dispatch_names_and_runs_each_variant(stub_harness, tmp_path):
 # --- the extension's variants -------------------------------------------------------------------
 
 
-def _instructions(module) -> dict[str, str]:
-    """The disassembly of each variant's ppsfda_solve_row in the extension: name -> text."""
+def _instructions(tmp_path_factory) -> dict[str, str]:
+    """The disassembly of each variant, all its functions (the solver's static functions,
+    where the lane loops are, included): each wrapper ``isa_<name>.c`` compiled as setup.py
+    compiles it for the extension: name -> text."""
     if OBJDUMP is None:
         pytest.skip("objdump is not installed")
     if not X86:
         pytest.skip(f"{platform.machine()} is not x86: only the baseline variant is built")
-    text = subprocess.run(
-        [OBJDUMP, "-d", "--no-show-raw-insn", module.__file__], capture_output=True, text=True, timeout=120, check=True
-    ).stdout
+    build = tmp_path_factory.mktemp("variants")
     bodies = {}
     for name in NAMES:
-        found = re.search(rf"^[0-9a-f]+ <ppsfda_solve_row_{name}>:\n(.*?)(?:\n\n|\Z)", text, re.M | re.S)
-        assert found, f"ppsfda_solve_row_{name} is not in {module.__file__}"
-        bodies[name] = found.group(1)
+        obj = build / f"isa_{name}.o"
+        cmd = [GCC, "-std=c99", *EXTENSION_FLAGS, *INCLUDES, "-c", str(LIBRARY / f"isa_{name}.c"), "-o", str(obj)]
+        subprocess.run(cmd, check=True, capture_output=True, timeout=300)
+        text = subprocess.run(
+            [OBJDUMP, "-d", "--no-show-raw-insn", str(obj)], capture_output=True, text=True, timeout=120, check=True
+        ).stdout
+        assert f"<ppsfda_solve_row_{name}>:" in text, f"ppsfda_solve_row_{name} is not in isa_{name}.c's object"
+        bodies[name] = text
     return bodies
 
 
-def test_each_variant_is_compiled_for_its_instruction_set(module):
+@pytest.fixture(scope="module")
+def variants(tmp_path_factory) -> dict[str, str]:
+    return _instructions(tmp_path_factory)
+
+
+def test_each_variant_is_compiled_for_its_instruction_set(variants):
     """The target pragma took effect on the solver (and on the generated headers' inline
     functions, inlined there): ymm registers in the AVX2 variant, zmm in the AVX-512 one,
     neither in the baseline."""
-    bodies = _instructions(module)
+    bodies = variants
     assert "%ymm" not in bodies["baseline"] and "%zmm" not in bodies["baseline"]
     assert "%ymm" in bodies["avx2"] and "%zmm" not in bodies["avx2"]
     assert "%zmm" in bodies["avx512"]
 
 
-def test_no_variant_fuses_a_multiply_and_an_add(module):
+def test_no_variant_fuses_a_multiply_and_an_add(variants):
     """No fused multiply-add in any variant: each would round once where the baseline
     rounds twice.  -ffp-contract=off is not enough: GCC 12 fuses SLP-vectorized complex
     products when FMA or AVX-512F is on (isa_avx2.c, isa_avx512.c).  This guards the
     AVX-512 variant where the CPU cannot run it.  (The solver calls no fma(); one that it
     called would show here too.)"""
-    for name, body in _instructions(module).items():
+    for name, body in variants.items():
         assert FUSED.findall(body) == [], name
 
 
@@ -339,7 +349,9 @@ def _solve_all(module, P, u, d) -> dict[str, bytes]:
         out = outputs(len(P))
         module.solve_rows(P, u, d, cga, *out.values())
         got.update({f"rows cga={cga} {name}": value.tobytes() for name, value in out.items()})
-    inputs = np.random.default_rng(5).uniform(2, 9, (40, 3))
+    # random rows, then a smooth loop over three blocks (the sweep's extrapolated path)
+    loop = 6 + np.sin(np.linspace(0, 2 * np.pi, 3 * C.BLOCK_ROWS)[:, None] + np.array([0.0, 2.0, 4.0]))
+    inputs = np.concatenate([np.random.default_rng(5).uniform(2, 9, (40, 3)), loop])
     n = len(inputs)
     for threads in (1, 2):
         fields = [
@@ -353,7 +365,7 @@ def _solve_all(module, P, u, d) -> dict[str, bytes]:
             np.empty(n, np.intc),
             np.empty(n, np.int8),
         ]
-        module.solve_inputs(A, W, Z, D, False, False, threads, inputs, *fields)
+        module.solve_inputs(A, W, Z, D, False, False, threads, 0, inputs, *fields)
         got.update({f"inputs threads={threads} field {k}": f.tobytes() for k, f in enumerate(fields)})
     return got
 
@@ -368,7 +380,8 @@ def test_each_variant_gives_the_baseline_bytes(module, monkeypatch, name):
     status = np.frombuffer(reference["rows cga=False status"], np.intc)
     path = np.frombuffer(reference["rows cga=True path"], np.int8)
     assert set(status) == {C.ROW_OK, C.ROW_EXACT, C.ROW_PARALLEL, C.ROW_NOT_FINITE}  # every status compared
-    assert {C.PATH_DIRECT, C.PATH_BRANCHES} <= set(path)  # and both float paths
+    assert {C.PATH_DIRECT, C.PATH_BRANCHES} <= set(path)  # and every float path
+    assert C.PATH_EXTRAPOLATED in set(np.frombuffer(reference["inputs threads=1 field 11"], np.int8))
     monkeypatch.setenv(ENV, name)
     assert module.isa() == name
     got = _solve_all(module, P, u, d)
