@@ -22,6 +22,9 @@
 /* rows a batch solves between two looks at its stop flag (an interrupt is seen within one such block) */
 #define PPSFDA_STOP_ROWS 64
 
+/* a warm start of Aberth's iteration (the previous row's roots in the block) is moved by this times (1 + |z|) (1 + i) (l + 1) in lane l: off the real axis and apart, as the iteration needs */
+#define PPSFDA_WARM_OFFSET 9.5367431640625e-07
+
 /* rows of a batch's fixed blocks (row // BLOCK_ROWS): the candidates a row takes from earlier rows (sweep extrapolation) come from its own block only, so a result never depends on threads or chunks */
 #define PPSFDA_BLOCK_ROWS 256
 

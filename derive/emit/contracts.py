@@ -79,6 +79,13 @@ CONSTANTS: tuple[Constant, ...] = (
         c=True,
     ),
     Constant(
+        "WARM_OFFSET",
+        2.0**-20,
+        "a warm start of Aberth's iteration (the previous row's roots in the block) is moved by this times "
+        "(1 + |z|) (1 + i) (l + 1) in lane l: off the real axis and apart, as the iteration needs",
+        c=True,
+    ),
+    Constant(
         "BLOCK_ROWS",
         256,
         "rows of a batch's fixed blocks (row // BLOCK_ROWS): the candidates a row takes from earlier rows (sweep "

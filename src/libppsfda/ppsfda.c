@@ -111,12 +111,12 @@ static void starting_points(const double *m, double complex *z)
  * (each lane's coordinates are stored twice over, so lane l + s is slot (l + s) mod 8);
  * 0 when converged.  A root is settled when |p(z)| is at the level of its rounding error
  * (Bini's rule); it still takes that iteration's correction, then stays.  The roots are
- * only Newton starts: they play no part in the proof (kantorovich_bound). */
+ * only Newton starts: they play no part in the proof (kantorovich_bound).  z holds the
+ * starting points on entry (starting_points, or a warm start). */
 static int aberth(const double *m, double complex *z)
 {
     double zr[2 * W], zi[2 * W];
     int done[W];
-    starting_points(m, z);
     for (int l = 0; l < W; ++l) {
         zr[l] = zr[l + W] = creal(z[l]);
         zi[l] = zi[l + W] = cimag(z[l]);
@@ -508,32 +508,60 @@ static int classify(const Zero *z)
     return im > z->r_exist ? 0 : -1;
 }
 
-/* both roots of n x^2 + b x + c (the stable pair q / n, c / q) */
-static void pair_c(const double complex *nbc, double complex *out)
+/* the principal square root of w in real arithmetic and without branches (it runs in
+ * lanes): t = sqrt((|a| + |w|) / 2), then (t, b / 2t) or (|b| / 2t, +-t); |w| scaled by
+ * max(|a|, |b|), so no square overflows */
+static inline double complex sqrt_c(double complex w)
 {
-    double complex n = nbc[0], b = nbc[1], c = nbc[2], r = csqrt(b * b - 4 * n * c);
-    if (creal(conj(b) * r) < 0) r = -r;
+    double a = creal(w), b = cimag(w), top = maxp(fabs(a), fabs(b)), scale = top > 0 ? top : 1.0;
+    double as = a / scale, bs = b / scale, modulus = scale * sqrt(as * as + bs * bs);
+    double t = sqrt((fabs(a) + modulus) / 2), half = t > 0 ? 1 / (2 * t) : 0.0;
+    return (a >= 0 ? t : fabs(b) * half) + I * (a >= 0 ? b * half : copysign(t, b));
+}
+
+/* both roots of n x^2 + b x + c (the stable pair q / n, c / q), without branches */
+static inline void pair_c(const double complex *nbc, double complex *out)
+{
+    double complex n = nbc[0], b = nbc[1], c = nbc[2], r = sqrt_c(b * b - 4 * n * c);
+    r = creal(conj(b) * r) < 0 ? -r : r;
     double complex q = -(b + r) / 2;
     out[0] = q / n;
     out[1] = q != 0 ? c / q : q;
 }
 
-/* engine.modes.branch_starts at one root: the four (t1, t2, t3), combination k = 2 a + b */
-static void branch_starts(const Problem *pr, double complex t2, double complex starts[4][3], double *f3abs)
+/* engine.modes.branch_starts at the W roots z of the octic, in lanes: for each, the four
+ * (t1, t2, t3) (combination k = 2 a + b) into starts, and in best the k where the third
+ * conic is smallest */
+static void branch_starts(const Problem *pr, const double complex *z, double complex starts[W][4][3], int *best)
 {
-    double complex q1[3], q3[3], t1[2], t3[2], f3;
-    ppsfda_universal_octic_conic1_in_t1_complex(t2, PPSFDA_UNIVERSAL_INVARIANTS_ARGS(pr->inv), q1);
-    ppsfda_universal_octic_conic2_in_t3_complex(t2, PPSFDA_UNIVERSAL_INVARIANTS_ARGS(pr->inv), q3);
-    pair_c(q1, t1);
-    pair_c(q3, t3);
-    for (int k = 0; k < 4; ++k) {
-        starts[k][0] = t1[k / 2];
-        starts[k][1] = t2;
-        starts[k][2] = t3[k % 2];
-        ppsfda_universal_octic_conic3_complex(starts[k][2], starts[k][0], PPSFDA_UNIVERSAL_INVARIANTS_ARGS(pr->inv),
-                                              &f3);
-        f3abs[k] = isfinite(abs_hi(f3)) ? abs_hi(f3) : INFINITY;
+    double inv[PPSFDA_UNIVERSAL_COUNT], t1r[2][W], t1i[2][W], t3r[2][W], t3i[2][W];
+    memcpy(inv, pr->inv, sizeof inv);
+    for (int l = 0; l < W; ++l) {  /* vectorized */
+        double complex q1[3], q3[3], t1[2], t3[2], f3;
+        ppsfda_universal_octic_conic1_in_t1_complex(z[l], PPSFDA_UNIVERSAL_INVARIANTS_ARGS(inv), q1);
+        ppsfda_universal_octic_conic2_in_t3_complex(z[l], PPSFDA_UNIVERSAL_INVARIANTS_ARGS(inv), q3);
+        pair_c(q1, t1);
+        pair_c(q3, t3);
+        double top = INFINITY;
+        int pick = 0;
+        for (int k = 0; k < 4; ++k) {
+            ppsfda_universal_octic_conic3_complex(t3[k % 2], t1[k / 2], PPSFDA_UNIVERSAL_INVARIANTS_ARGS(inv), &f3);
+            double size = isfinite(abs_hi(f3)) ? abs_hi(f3) : INFINITY;
+            pick = size < top ? k : pick;
+            top = size < top ? size : top;
+        }
+        best[l] = pick;
+        for (int a = 0; a < 2; ++a) {
+            t1r[a][l] = creal(t1[a]); t1i[a][l] = cimag(t1[a]);
+            t3r[a][l] = creal(t3[a]); t3i[a][l] = cimag(t3[a]);
+        }
     }
+    for (int l = 0; l < W; ++l)
+        for (int k = 0; k < 4; ++k) {
+            starts[l][k][0] = t1r[k / 2][l] + I * t1i[k / 2][l];
+            starts[l][k][1] = z[l];
+            starts[l][k][2] = t3r[k % 2][l] + I * t3i[k % 2][l];
+        }
 }
 
 /* engine.kantorovich.same: the zero in a's existence ball is b's (it lies in b's uniqueness ball) */
@@ -677,8 +705,10 @@ static int extrapolated(const Problem *pr, const double complex guess[W][3], Zer
 }
 
 /* One row: PPSFDA_ROW_OK with out filled, or another status.  With guess (W zeros, or NULL)
- * the sweep's direct path is tried first (extrapolated), then the octic. */
-static int solve_row(Problem *pr, int cga, const double complex (*guess)[3], RowResult *out)
+ * the sweep's direct path is tried first (extrapolated), then the octic, whose roots Aberth's
+ * iteration starts from warm (the t2 of W zeros in the user's travels, or NULL: cold). */
+static int solve_row(Problem *pr, int cga, const double complex (*guess)[3], const double complex *warm,
+                     RowResult *out)
 {
     if (parallel_axes(pr)) return PPSFDA_ROW_PARALLEL;
     precondition(pr);
@@ -701,19 +731,25 @@ static int solve_row(Problem *pr, int cga, const double complex (*guess)[3], Row
         if (!isfinite(a[k])) return PPSFDA_ROW_NOT_FINITE;
     if (a[PPSFDA_DEGREE] == 0.0) return PPSFDA_ROW_EXACT;
     for (int k = 0; k < PPSFDA_DEGREE; ++k) m[k] = a[k] / a[PPSFDA_DEGREE];
-    if (aberth(m, z)) return PPSFDA_ROW_EXACT;
+    int cold = warm == NULL;
+    if (!cold)  /* the block's previous roots, in this row's variable, moved apart (WARM_OFFSET) */
+        for (int l = 0; l < W; ++l) {
+            double complex t = (warm[l] - pr->shift[1]) / pr->factor + (cga ? pr->Q[1][1] : 0.0);
+            z[l] = t + PPSFDA_WARM_OFFSET * (1 + abs_hi(t)) * (1 + I) * (l + 1);
+        }
+    if (!cold && aberth(m, z)) cold = 1;  /* then from the cold start */
+    if (cold) {
+        starting_points(m, z);
+        if (aberth(m, z)) return PPSFDA_ROW_EXACT;
+    }
     if (cga)  /* the CGA octic's t2 is B2's second coordinate */
         for (int k = 0; k < PPSFDA_DEGREE; ++k) z[k] -= pr->Q[1][1];
     double complex starts[PPSFDA_DEGREE][4][3];
-    int decided = 1;
+    int decided = 1, best[W];
+    branch_starts(pr, z, starts, best);
     for (int k = 0; k < PPSFDA_DEGREE; ++k) {
-        double f3[4];
-        branch_starts(pr, z[k], starts[k], f3);
-        int best = 0;
-        for (int b = 1; b < 4; ++b)
-            if (f3[b] < f3[best]) best = b;
-        memcpy(zeros[k].start, starts[k][best], sizeof zeros[k].start);
-        memcpy(zeros[k].x, starts[k][best], sizeof zeros[k].x);
+        memcpy(zeros[k].start, starts[k][best[k]], sizeof zeros[k].start);
+        memcpy(zeros[k].x, starts[k][best[k]], sizeof zeros[k].x);
     }
     refine_lanes(pr, zeros);
     for (int k = 0; k < PPSFDA_DEGREE; ++k) decided &= zeros[k].ok && classify(&zeros[k]) >= 0;
@@ -744,15 +780,16 @@ static int before(const RowResult *r, int a, int b)
     return cimag(r->roots[a]) < cimag(r->roots[b]);
 }
 
-/* One row into *out, sorted (before), with its unsorted result in *r; guess as in solve_row */
+/* One row into *out, sorted (before), with its unsorted result in *r; guess, warm as in solve_row */
 static int solve_sorted(const double P[3][3], const double u[3][3], const double d[3], int cga,
-                        const double complex (*guess)[3], ppsfda_row_result *out, RowResult *r)
+                        const double complex (*guess)[3], const double complex *warm, ppsfda_row_result *out,
+                        RowResult *r)
 {
     Problem pr;
     memcpy(pr.P, P, sizeof pr.P);
     memcpy(pr.u, u, sizeof pr.u);
     memcpy(pr.d, d, sizeof pr.d);
-    int status = solve_row(&pr, cga, guess, r), done = status == PPSFDA_ROW_OK;
+    int status = solve_row(&pr, cga, guess, warm, r), done = status == PPSFDA_ROW_OK;
     int order[PPSFDA_DEGREE];
     for (int k = 0; k < PPSFDA_DEGREE; ++k) order[k] = k;
     if (done)
@@ -779,7 +816,7 @@ int PPSFDA_ENTRY(ppsfda_solve_row)(const double P[3][3], const double u[3][3], c
 {
     if (P == NULL || u == NULL || d == NULL || out == NULL) return PPSFDA_CALL_NULL;
     RowResult r;
-    return solve_sorted(P, u, d, cga, NULL, out, &r);
+    return solve_sorted(P, u, d, cga, NULL, NULL, out, &r);
 }
 
 int PPSFDA_ENTRY(ppsfda_solve_rows)(size_t n, const double *P, const double *u, const double *d, int cga,
@@ -793,7 +830,7 @@ int PPSFDA_ENTRY(ppsfda_solve_rows)(size_t n, const double *P, const double *u, 
         ppsfda_row_result r;
         RowResult unsorted;
         status[row] = solve_sorted((const double (*)[3])(P + 9 * row), (const double (*)[3])(u + 9 * row), d + 3 * row,
-                                   cga, NULL, &r, &unsorted);
+                                   cga, NULL, NULL, &r, &unsorted);
         path[row] = (signed char)r.path;
         memcpy(roots + 2 * PPSFDA_DEGREE * row, r.roots, sizeof r.roots);
         memcpy(real + PPSFDA_DEGREE * row, r.real, sizeof r.real);
@@ -889,10 +926,10 @@ static void sweep_record(Sweep *sw, const double *x, int status, const RowResult
         return;
     }
     int continued = r->path == PPSFDA_PATH_EXTRAPOLATED;
-    /* a miss: no zeros from the candidates, or not in one test (two from a single earlier row,
-     * a constant guess): random rows, where the candidates cost more than the octic.  Then
-     * wait longer before the next try. */
-    if (tried && (!continued || r->tests > (sw->used > 1 ? 1 : 2))) {
+    /* a miss: no zeros from the candidates, or not in two tests (three from a single earlier
+     * row, a constant guess): random rows, where the candidates cost more than the octic.
+     * Then wait longer before the next try. */
+    if (tried && (!continued || r->tests > (sw->used > 1 ? 2 : 3))) {
         sw->wait = sw->backoff;
         sw->backoff = sw->backoff < PPSFDA_BLOCK_ROWS ? 2 * sw->backoff : sw->backoff;
     } else if (tried) {
@@ -929,10 +966,12 @@ int PPSFDA_ENTRY(ppsfda_solve_inputs)(const ppsfda_design *design, const double 
             for (int c = 0; c < 3; ++c) P[i][c] = design->A[i][c] + x[i] * moving[i][c];
         ppsfda_row_result r;
         RowResult unsorted;
-        double complex guess[W][3];
+        double complex guess[W][3], warm[W];
         int tried = sweep_guess(&sweep, x, guess);
+        for (int l = 0; l < W; ++l) warm[l] = sweep.zeros[0][l][1];
         int status = solve_sorted((const double (*)[3])P, fixed, design->d, design->cga,
-                                  tried ? (const double complex (*)[3])guess : NULL, &r, &unsorted);
+                                  tried ? (const double complex (*)[3])guess : NULL, sweep.rows > 0 ? warm : NULL, &r,
+                                  &unsorted);
         sweep_record(&sweep, x, status, &unsorted, tried);
         if (row < first) continue;
         if (out->status) out->status[row] = status;
