@@ -573,12 +573,28 @@ static int disjoint(const Zero *a, const Zero *b)
     return gap_lo(a->x, b->x) > a->r_exist + b->r_exist;  /* one rounding a side: no margin */
 }
 
+/* the n existence balls of z pairwise disjoint: lane l against lane l + s (mod n) for the
+ * rotations s = 1 .. n / 2, which meet every pair (each lane's data stored twice over, as in
+ * aberth); no branch, so the loop over lanes vectorizes */
 static int distinct_all(const Zero *z, int n)
 {
-    for (int i = 0; i < n; ++i)
-        for (int j = 0; j < i; ++j)
-            if (!disjoint(&z[i], &z[j])) return 0;
-    return 1;
+    double xr[3][2 * PPSFDA_BRANCH_STARTS], xi[3][2 * PPSFDA_BRANCH_STARTS], r[2 * PPSFDA_BRANCH_STARTS];
+    for (int l = 0; l < n; ++l) {
+        for (int c = 0; c < 3; ++c) {
+            xr[c][l] = xr[c][l + n] = creal(z[l].x[c]);
+            xi[c][l] = xi[c][l + n] = cimag(z[l].x[c]);
+        }
+        r[l] = r[l + n] = z[l].r_exist;
+    }
+    int apart = 1;
+    for (int s = 1; s <= n / 2; ++s)
+        for (int l = 0; l < n; ++l) {
+            double gap = 0.0;  /* gap_lo: one rounding a side, no margin (disjoint) */
+            for (int c = 0; c < 3; ++c)
+                gap = maxp(gap, maxp(fabs(xr[c][l] - xr[c][l + s]), fabs(xi[c][l] - xi[c][l + s])));
+            apart &= gap > r[l] + r[l + s];
+        }
+    return apart;
 }
 
 /* engine.modes._collect: 8 distinct verified zeros among the candidates, into out; 0 if not */
@@ -608,58 +624,71 @@ static int collect(Zero *cand, int n, Zero *out)
     return kept == PPSFDA_DEGREE;
 }
 
-/* side error max | |B_i - B_j| - d_k | of real travels on the user's problem
- * (or, with pre, on the preconditioned one) */
-static double side_error(const Problem *pr, const double *t, int pre)
+/* side error max_k | |B_i - B_j| - d_k | of real travels t on the lines v (lines_of) with sides d */
+static inline double side_error(const double *v, const double *d, const double *t)
 {
-    double v[PPSFDA_DISTANCE_COUNT], diff[3][3], f[3], worst = 0.0;
-    lines_of(v, pre ? pr->Q : pr->P, pr->u, pre ? pr->dq : pr->d);
+    double diff[3][3], f[3], worst = 0.0;
     ppsfda_distance_equations_side_vectors(t[0], t[1], t[2], PPSFDA_DISTANCE_LINES_ARGS(v), diff[0]);
     ppsfda_distance_equations_values(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), f);
-    for (int k = 0; k < 3; ++k) {
-        double dk = pre ? pr->dq[k] : pr->d[k], e = fabs(f[k]) / (sqrt(maxp(f[k] + dk * dk, 0.0)) + dk);
-        if (e > worst) worst = e;
-    }
+    for (int k = 0; k < 3; ++k) worst = maxp(worst, fabs(f[k]) / (sqrt(maxp(f[k] + d[k] * d[k], 0.0)) + d[k]));
     return worst;
 }
 
-/* f_k and the Jacobian rows on the user's problem, real travels (generated) */
-static void distances(const Problem *pr, const double *t, double *f, double jac[3][3])
+/* f_k and the Jacobian rows at real travels t on the lines v (generated) */
+static inline void distances(const double *v, const double *t, double *f, double jac[3][3])
 {
-    double v[PPSFDA_DISTANCE_COUNT], diff[3][3];
-    lines_of(v, pr->P, pr->u, pr->d);
+    double diff[3][3];
     ppsfda_distance_equations_side_vectors(t[0], t[1], t[2], PPSFDA_DISTANCE_LINES_ARGS(v), diff[0]);
     ppsfda_distance_equations_values(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), f);
     ppsfda_distance_equations_jacobian(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), jac[0]);
 }
 
-static double max_abs3(const double *f) { return maxp(fabs(f[0]), maxp(fabs(f[1]), fabs(f[2]))); }
+static inline double max_abs3(const double *f) { return maxp(fabs(f[0]), maxp(fabs(f[1]), fabs(f[2]))); }
 
-/* engine.equations.polish_travels: Newton on the user's lines while a step helps, at most eight */
-static double polish(const Problem *pr, double *t)
+/* engine.equations.polish_travels on the W lanes of t (the user's travels) where real[l]:
+ * Newton on the user's lines while a step helps, at most PPSFDA_POLISH_STEPS, each lane on
+ * its own (selects: the loops over lanes vectorize); residual[l] the side error after it
+ * (side_error; not used where the lane is not real) */
+static void polish(const Problem *pr, double t[3][W], const int *real, double *residual)
 {
-    double f[3], jac[3][3];
-    distances(pr, t, f, jac);
-    double size = max_abs3(f);
-    for (int step = 0; step < PPSFDA_POLISH_STEPS; ++step) {
-        double c12[3], c20[3], c01[3];
-        const double *r0 = jac[0], *r1 = jac[1], *r2 = jac[2];
-        c12[0] = r1[1] * r2[2] - r1[2] * r2[1]; c12[1] = r1[2] * r2[0] - r1[0] * r2[2]; c12[2] = r1[0] * r2[1] - r1[1] * r2[0];
-        c20[0] = r2[1] * r0[2] - r2[2] * r0[1]; c20[1] = r2[2] * r0[0] - r2[0] * r0[2]; c20[2] = r2[0] * r0[1] - r2[1] * r0[0];
-        c01[0] = r0[1] * r1[2] - r0[2] * r1[1]; c01[1] = r0[2] * r1[0] - r0[0] * r1[2]; c01[2] = r0[0] * r1[1] - r0[1] * r1[0];
-        double det = dot3(r0, c12);
-        if (det == 0.0 || !isfinite(det)) break;
-        double trial[3], ft[3], jt[3][3];
-        for (int c = 0; c < 3; ++c) trial[c] = t[c] - (f[0] * c12[c] + f[1] * c20[c] + f[2] * c01[c]) / det;
-        distances(pr, trial, ft, jt);
-        double size_trial = max_abs3(ft);
-        if (!(size_trial < size)) break;
-        memcpy(t, trial, sizeof trial);
-        memcpy(f, ft, sizeof ft);
-        memcpy(jac, jt, sizeof jt);
-        size = size_trial;
+    double v[PPSFDA_DISTANCE_COUNT], d[3], f[3][W], jac[9][W], size[W];
+    int active[W];
+    lines_of(v, pr->P, pr->u, pr->d);
+    memcpy(d, pr->d, sizeof d);
+    for (int l = 0; l < W; ++l) {
+        double tl[3] = {t[0][l], t[1][l], t[2][l]}, fl[3], jl[3][3];
+        distances(v, tl, fl, jl);
+        for (int k = 0; k < 3; ++k) f[k][l] = fl[k];
+        for (int k = 0; k < 9; ++k) jac[k][l] = jl[k / 3][k % 3];
+        size[l] = max_abs3(fl);
+        active[l] = real[l];
     }
-    return side_error(pr, t, 0);
+    for (int step = 0; step < PPSFDA_POLISH_STEPS; ++step) {
+        int any = 0;
+        for (int l = 0; l < W; ++l) {  /* vectorized */
+            double r0[3] = {jac[0][l], jac[1][l], jac[2][l]}, r1[3] = {jac[3][l], jac[4][l], jac[5][l]};
+            double r2[3] = {jac[6][l], jac[7][l], jac[8][l]}, c12[3], c20[3], c01[3];
+            c12[0] = r1[1] * r2[2] - r1[2] * r2[1]; c12[1] = r1[2] * r2[0] - r1[0] * r2[2]; c12[2] = r1[0] * r2[1] - r1[1] * r2[0];
+            c20[0] = r2[1] * r0[2] - r2[2] * r0[1]; c20[1] = r2[2] * r0[0] - r2[0] * r0[2]; c20[2] = r2[0] * r0[1] - r2[1] * r0[0];
+            c01[0] = r0[1] * r1[2] - r0[2] * r1[1]; c01[1] = r0[2] * r1[0] - r0[0] * r1[2]; c01[2] = r0[0] * r1[1] - r0[1] * r1[0];
+            double det = dot3(r0, c12), trial[3], ft[3], jt[3][3];
+            for (int c = 0; c < 3; ++c) trial[c] = t[c][l] - (f[0][l] * c12[c] + f[1][l] * c20[c] + f[2][l] * c01[c]) / det;
+            distances(v, trial, ft, jt);
+            double size_trial = max_abs3(ft);
+            int better = active[l] & (det != 0.0) & isfinite(det) & (size_trial < size[l]);
+            for (int c = 0; c < 3; ++c) t[c][l] = better ? trial[c] : t[c][l];
+            for (int k = 0; k < 3; ++k) f[k][l] = better ? ft[k] : f[k][l];
+            for (int k = 0; k < 9; ++k) jac[k][l] = better ? jt[k / 3][k % 3] : jac[k][l];
+            size[l] = better ? size_trial : size[l];
+            active[l] = better;
+        }
+        for (int l = 0; l < W; ++l) any |= active[l];
+        if (!any) break;
+    }
+    for (int l = 0; l < W; ++l) {
+        double tl[3] = {t[0][l], t[1][l], t[2][l]};
+        residual[l] = side_error(v, d, tl);
+    }
 }
 
 typedef struct {
@@ -674,17 +703,30 @@ typedef struct {
  * polished on the user's lines and the side errors before and after */
 static int finish_row(const Problem *pr, const Zero *zeros, RowResult *out)
 {
+    double q[PPSFDA_DISTANCE_COUNT], dq[3], t[3][W], start[3][W], raw[W], residual[W];
+    lines_of(q, pr->Q, pr->u, pr->dq);
+    memcpy(dq, pr->dq, sizeof dq);
     for (int k = 0; k < PPSFDA_DEGREE; ++k) {
         const Zero *zk = &zeros[k];
         for (int c = 0; c < 3; ++c) out->zeros[k][c] = zk->x[c] * pr->factor + pr->shift[c];
         out->real[k] = classify(zk) == 1;
         out->roots[k] = creal(zk->x[1]) * pr->factor + pr->shift[1] + I * (cimag(zk->x[1]) * pr->factor);
+        for (int c = 0; c < 3; ++c) {
+            t[c][k] = creal(zk->x[c]) * pr->factor + pr->shift[c];
+            start[c][k] = creal(zk->start[c]);
+        }
+    }
+    for (int l = 0; l < W; ++l) {  /* at the Newton start, on the preconditioned lines (vectorized) */
+        double at[3] = {start[0][l], start[1][l], start[2][l]};
+        raw[l] = side_error(q, dq, at) * pr->factor;
+    }
+    polish(pr, t, out->real, residual);
+    memcpy(out->residual_raw, raw, sizeof raw);
+    for (int k = 0; k < PPSFDA_DEGREE; ++k) {
         if (!out->real[k]) continue;
-        double start[3] = {creal(zk->start[0]), creal(zk->start[1]), creal(zk->start[2])};
-        out->residual_raw[k] = side_error(pr, start, 1) * pr->factor;
-        for (int c = 0; c < 3; ++c) out->travels[k][c] = creal(zk->x[c]) * pr->factor + pr->shift[c];
-        out->residual[k] = polish(pr, out->travels[k]);
-        out->roots[k] = out->travels[k][1];  /* a real mode's root is its polished t2 */
+        for (int c = 0; c < 3; ++c) out->travels[k][c] = t[c][k];
+        out->residual[k] = residual[k];
+        out->roots[k] = t[1][k];  /* a real mode's root is its polished t2 */
     }
     return PPSFDA_ROW_OK;
 }
