@@ -69,7 +69,7 @@ typedef struct {
     double travels[PPSFDA_DEGREE][3];       /* (t1, t2, t3) of a real mode: B_i = P_i + t_i u_i; NaN otherwise */
     double residual[PPSFDA_DEGREE];         /* max_k | |B_i - B_j| - d_k | after polishing; NaN when not real */
     double residual_raw[PPSFDA_DEGREE];     /* the same before polishing (at the octic's root); NaN when not real */
-    int path;                               /* PPSFDA_PATH_DIRECT or PPSFDA_PATH_BRANCHES when status is OK, else 0 */
+    int path;                               /* a PPSFDA_PATH_* when status is OK (DIRECT or BRANCHES here), else 0 */
     int status;                             /* a PPSFDA_ROW_* status, as returned */
 } ppsfda_row_result;
 
@@ -124,10 +124,21 @@ typedef struct {
 } ppsfda_batch;
 
 /* Rows first .. first + count - 1 of the n rows of inputs (n, 3) (the actuated l_i or
- * t_i of each row): the lines B_i = A_i + input_i moving_i + passive_i fixed_i, then
- * ppsfda_solve_row, written at the same rows of *out.  Disjoint ranges may run
- * concurrently (that is how the binding uses threads); the result of a row does not
- * depend on the range it was solved in.
+ * t_i of each row): the lines B_i = A_i + input_i moving_i + passive_i fixed_i, each
+ * solved as ppsfda_solve_row solves it, written at the same rows of *out.
+ *
+ * Sweep order.  The rows fall in fixed blocks of PPSFDA_BLOCK_ROWS (row / BLOCK_ROWS,
+ * counted from row 0 of inputs).  Inside a block a row first tries the zeros of the
+ * block's previous rows, extrapolated to its inputs (Lagrange in the inputs' step),
+ * as Newton starts: when all 8 pass Kantorovich's test with pairwise disjoint balls
+ * they are all the solutions (Bezout) and the row is solved without the octic (path
+ * PPSFDA_PATH_EXTRAPOLATED; residual_raw is then at the extrapolated start); else the
+ * octic, Aberth's iteration starting from the previous row's roots.  The candidates
+ * never enter the proof.  A range that starts inside a block first solves the block's
+ * earlier rows (rows first - first % BLOCK_ROWS .. first - 1, which inputs must hold;
+ * they are not written), so the result of a row depends on its block only: disjoint
+ * ranges may run concurrently (that is how the binding uses threads, splitting at
+ * block starts) and give the same bytes however the rows are split.
  *
  * design and out must not be NULL, nor inputs when count > 0 (else PPSFDA_CALL_NULL).
  * stop may be NULL (never stop): otherwise it is read before every block of
