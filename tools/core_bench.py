@@ -48,7 +48,7 @@ import numpy as np
 from ppsfda_fast.api.output import DEFAULT_FIELDS
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.compiled import BATCH_FIELDS
-from ppsfda_fast.generated.contracts import PATH_BRANCHES, ROW_EXACT, ROW_OK
+from ppsfda_fast.generated.contracts import ISA_ENV, ISA_NAMES, MATCH_TOL, PATH_BRANCHES, ROW_EXACT, ROW_OK
 from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
 from ppsfda_tools.bench import FULL, MECHANISM, QUICK, SEED, _duration, best_of_each, random_inputs, trajectory_inputs
 from ppsfda_tools.targets import Target, sweep_inputs
@@ -58,8 +58,8 @@ OLD_COMMIT = "7746e0a"
 #: what the old core is built from (``git archive``)
 OLD_PATHS = ("src/libppsfda", "generated", "setup.py")
 #: the environment variable that forces the new core's ISA, and the values tried
-ISA_VARIABLE = "PPSFDA_ISA"
-ISAS = ("baseline", "avx2", "avx512")
+ISA_VARIABLE = ISA_ENV
+ISAS = ISA_NAMES
 #: said of the forced ISAs when the tree's library has no ``ppsfda_isa``
 NO_DISPATCH = "no dispatch in this tree (the variable is ignored)"
 #: the C fields wanted: those of ``ppsfda batch``'s default output the C core writes
@@ -75,7 +75,8 @@ SPEEDUP_GOALS = {"random": 10.0, "raster": 16.0}
 #: the ISAs that, forced, must still beat the old core (issue 18)
 FORCED_FASTER = ("baseline", "avx2")
 #: two verified roots of one octic differ by rounding; a row solved on other inputs, by far more
-ROOT_TOLERANCE = 1e-9
+#: (the tolerance of matching roots across engines)
+ROOT_TOLERANCE = MATCH_TOL
 #: issue 18's goals for targets the bench measures already (tools/targets.py): name prefix -> ratio
 ISSUE_GOALS = {
     "solve_batch(threads=1) against the numpy.roots loop": 50.0,

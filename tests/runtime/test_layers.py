@@ -338,6 +338,7 @@ KNOWN_LITERALS = {
     ("src/ppsfda_fast/viz/plot.py", "_cube", 1e-09): "a drawing size: the smallest half-width of the plotted cube",
     ("tools/bench.py", None, 1e-300): "data, not the floor TINY: an entry of A in the exact path's latency family",
     ("tools/bench.py", "_duration", 1e-06): "unit: microseconds",
+    ("tools/core_bench.py", None, 16.0): "a speed goal of issue 18 (16x the old core in raster order), not a tolerance",
     ("tools/bench.py", "_duration", 1e-09): "unit: nanoseconds",
     ("tools/reproduction.py", "_timings_section", 1000000.0): "unit: microseconds",
     ("tools/sweep.py", "format_report", 1000000.0): "unit: microseconds",
