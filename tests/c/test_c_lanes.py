@@ -111,6 +111,34 @@ int lanes_extrapolated(const double *P, const double *u, const double *d, const 
     return verdict;
 }
 
+/* refine_lanes from the starts (8 x 3, user's travels) on the preconditioned row: each lane's
+ * verdict and radius, and Kantorovich's test made again, alone, at the point it ends on */
+int lanes_refine(const double *P, const double *u, const double *d, const double complex *starts, int *ok,
+                 double *r_exist, int *passes, double *exist)
+{
+    Problem pr = user_problem(P, u, d);
+    precondition(&pr);
+    Zero z[W];
+    for (int l = 0; l < W; ++l)
+        for (int c = 0; c < 3; ++c) z[l].x[c] = z[l].start[c] = (starts[3 * l + c] - pr.shift[c]) / pr.factor;
+    int tests = refine_lanes(&pr, z);
+    double v[PPSFDA_DISTANCE_COUNT];
+    lines_of(v, pr.Q, pr.u, pr.dq);
+    for (int l = 0; l < W; ++l) {
+        double complex f[3], J[3][3], diff[3][3], Y[3][3];
+        double ferr, jerr, unique;
+        Bound b;
+        distances_v(v, z[l].x, f, J, diff);
+        int inverted = inverse_c(J, Y);
+        equation_errors_v(v, pr.qerr, z[l].x, diff, &ferr, &jerr);
+        kantorovich_bound(z[l].x, f, J, Y, ferr, jerr, &b, &passes[l], &exist[l], &unique);
+        passes[l] &= inverted;
+        ok[l] = z[l].ok;
+        r_exist[l] = z[l].r_exist;
+    }
+    return tests;
+}
+
 /* ppsfda_solve_inputs on all n rows of inputs of one design: statuses, paths, sorted roots */
 int lanes_solve_inputs(const double *A, const double *w, const double *z, const double *d, int actuated_t, int cga,
                        const double *inputs, size_t n, int *status, signed char *path, double *roots)
@@ -156,7 +184,7 @@ def lib(tmp_path_factory) -> ctypes.CDLL:
     cmd += ["-I", str(ROOT / "generated"), "-I", str(ROOT / "src" / "libppsfda"), str(source), "-o", str(target), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True)
     out = ctypes.CDLL(str(target))
-    for name in ("lanes_counters", "lanes_aberth", "lanes_solve", "lanes_extrapolated", "lanes_solve_inputs"):
+    for name in ("lanes_counters", "lanes_aberth", "lanes_solve", "lanes_extrapolated", "lanes_solve_inputs", "lanes_refine"):
         getattr(out, name).restype = ctypes.c_int if name != "lanes_counters" else ctypes.c_long
     return out
 
@@ -300,6 +328,27 @@ def test_a_guess_far_from_every_zero_is_not_reported(lib, cold):
                 left.pop(k)
         else:
             assert got["roots"].tobytes() == row["roots"].tobytes()
+
+
+def test_a_zero_is_verified_only_where_its_test_passes(lib, cold):
+    """refine_lanes' verdict: a lane is a verified zero only where Kantorovich's test, made
+    again alone at the point the lane ends on, passes, with that test's radius.  Far starts
+    (some lanes never pass in NEWTON_STEPS) and the zeros themselves (every lane passes)."""
+    refused = 0
+    for x, row, guess in far_guesses(cold):
+        for starts in (guess, row["zeros"]):
+            P, u, d = lines(x)
+            ok, passes = np.zeros(DEGREE, np.intc), np.zeros(DEGREE, np.intc)
+            r_exist, exist = np.zeros(DEGREE), np.zeros(DEGREE)
+            starts = np.ascontiguousarray(starts, complex)
+            lib.lanes_refine(_ptr(P), _ptr(u), _ptr(d), _ptr(starts), _ptr(ok), _ptr(r_exist), _ptr(passes), _ptr(exist))
+            assert np.all(passes[ok == 1] == 1), (ok, passes)
+            assert np.array_equal(r_exist[ok == 1], exist[ok == 1])
+            assert np.all(np.isinf(r_exist[ok == 0]))
+            refused += int(np.sum(ok == 0))
+            if starts is not guess:
+                assert ok.all()
+    assert refused > 0, "no start was refused: the test would not see a verdict without its test"
 
 
 @pytest.mark.xfail(
