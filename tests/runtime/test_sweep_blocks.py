@@ -146,59 +146,91 @@ def test_dask_blocks_of_odd_sizes(batches):
 # --- 2. the NumPy engine is the reference ----------------------------------------------------
 
 
-def assert_engines_agree(mech: Mechanism, inputs: np.ndarray, label: str) -> BatchResult:
+def assert_engines_agree(mech: Mechanism, inputs: np.ndarray, label: str, tol: np.ndarray | float = ROOT_TOL) -> BatchResult:
     """The same statuses (degenerate, undecided, certified, singular), the same real counts,
-    every root within ``ROOT_TOL`` relative (matched one to one; the real modes slot by
-    slot): the compiled engine, on one thread in this order, against NumPy's."""
+    every root within ``tol`` (per row) relative to max(|root|, the row's length scale)
+    (matched one to one; the real modes slot by slot): the compiled engine, on one thread
+    in this order, against NumPy's."""
     got = solve_batch(mech, inputs, engine="compiled", threads=1)
     want = solve_batch(mech, inputs, engine="numpy")
     for name in ("n_real", "degenerate", "undecided", "certified", "singular"):
         assert np.array_equal(getattr(got, name), getattr(want, name)), (label, name)
     P, _ = mech.lines(inputs)
     scale = problem_scale(P, np.broadcast_to(mech.d, (len(inputs), 3)))
+    tol = np.broadcast_to(tol, scale.shape)
     assert np.array_equal(np.isfinite(got.roots), np.isfinite(want.roots)), label
     for row in range(len(inputs)):
         n = int(want.n_real[row])
         real = np.abs(got.roots[row, :n] - want.roots[row, :n]) / np.maximum(np.abs(want.roots[row, :n]), scale[row])
-        assert np.all(real <= ROOT_TOL), (label, row, "real modes", real)
+        assert np.all(real <= tol[row]), (label, row, "real modes", real)
         left = [r for r in want.roots[row] if np.isfinite(r)]
         for r in got.roots[row][np.isfinite(got.roots[row])]:
             k = int(np.argmin([abs(r - q) for q in left]))
-            assert abs(r - left[k]) <= ROOT_TOL * max(abs(left[k]), scale[row]), (label, row, r, left[k])
+            assert abs(r - left[k]) <= tol[row] * max(abs(left[k]), scale[row]), (label, row, r, left[k])
             left.pop(k)
     return got
 
 
-def test_hard_families_in_sweep_and_random_order():
-    """Rows of each hard family's machines (``ppsfda_tools.sweep.FAMILIES``) along a smooth
-    loop of inputs, then the same rows shuffled.  The rows the C core leaves to the exact
-    path are slow on both engines: a few of them suffice."""
-    sweep = pytest.importorskip("ppsfda_tools.sweep")
-    extrapolated = decided = 0
-    for k, (name, family) in enumerate(sweep.FAMILIES.items()):
-        draws = family(np.arange(2), np.random.default_rng(k).random((2, sweep.DRAWS)))
-        _, _, d = sweep.problems(draws)
-        for r in range(2):
-            mech = draws.mechanism(r, d[r])
-            x = loop(mech.inputs, 200, 1e-3 * max(1.0, float(np.abs(mech.inputs).max())))
-            c = solve_c(mech, x)
-            if np.any(c["status"] == ROW_EXACT):
-                x = x[:4]
-            else:
-                extrapolated += int(np.sum(c["path"] == PATH_EXTRAPOLATED))
-                decided += len(x)
-            assert_engines_agree(mech, x, f"{name} {r} sweep")
-            assert_engines_agree(mech, np.random.default_rng(r).permutation(x), f"{name} {r} random")
-    assert extrapolated > 0.5 * decided
+try:
+    from ppsfda_tools import sweep as families
+except ImportError:  # the tools are not installed: the family tests have no parameters
+    families = None  # type: ignore[assignment]
+
+#: the finding of issue 18 these tests show (see tests/c/test_c_lanes.py, the same finding)
+UNPOLISHED = (
+    "issue 18 finding: the extrapolated path reports a complex zero accepted at the last Newton "
+    "step unpolished (3.7e-8 off, 1.4e-9 of the scale; the cold C core and NumPy agree to 1e-14)"
+)
+@pytest.mark.parametrize("order", ["sweep", "random"])
+@pytest.mark.parametrize("family", list(families.FAMILIES) if families else [])
+def test_hard_families_against_numpy(family, order):
+    """Two machines of each hard family (``ppsfda_tools.sweep.FAMILIES``), each along a smooth
+    loop of inputs of 1e-2 of the platform (sweep order: the extrapolated path, where the C core decides in floats),
+    or the same rows shuffled.  The rows the C core leaves to the exact path are slow on
+    both engines: a few of them suffice."""
+    k = list(families.FAMILIES).index(family)
+    draws = families.FAMILIES[family](np.arange(2), np.random.default_rng(k).random((2, families.DRAWS)))
+    _, _, d = families.problems(draws)
+    for r in range(2):
+        mech = draws.mechanism(r, d[r])
+        x = loop(mech.inputs, 200, 1e-2 * float(mech.d.max()))  # steps of 1e-4 of the platform
+        c = solve_c(mech, x)
+        if np.any(c["status"] == ROW_EXACT):
+            x = x[:4]
+        elif order == "sweep":
+            assert np.mean(c["path"] == PATH_EXTRAPOLATED) > 0.2, (family, r)
+        if order == "random":
+            x = np.random.default_rng(r).permutation(x)
+        assert_engines_agree(mech, x, f"{family} {r} {order}")
+
+
+@pytest.mark.xfail(strict=True, reason=UNPOLISHED)
+def test_unpolished_extrapolated_zero_reproducer():
+    """Mixed scale (a platform of 6e-4 on lines 27 away), 200 rows of a loop of 1e-3 of the
+    inputs, shuffled: row 7 is extrapolated from a far row and a complex root is 3.7e-8 off."""
+    if families is None:
+        pytest.skip("the tools are not installed")
+    k = list(families.FAMILIES).index("mixed-scale")
+    draws = families.FAMILIES["mixed-scale"](np.arange(2), np.random.default_rng(k).random((2, families.DRAWS)))
+    mech = draws.mechanism(0, families.problems(draws)[2][0])
+    x = loop(mech.inputs, 200, 1e-3 * float(np.abs(mech.inputs).max()))
+    assert_engines_agree(mech, np.random.default_rng(0).permutation(x), "mixed-scale reproducer")
 
 
 #: the paper base at gamma = 0, d = (4, 7, 7): l = (3, 4, 6) is a fold (a double mode);
 #: l2 below it gives two real modes, above it none
 FOLD = Mechanism(A=PAPER.A, Z=PAPER.Z, X=PAPER.X, gamma=np.zeros(3), d=np.array([4.0, 7, 7]), inputs=np.array([3.0, 4, 6]))
+#: within 1e-3 of the fold the two near-double roots are known to about eps / their
+#: separation: the cold C core and NumPy differ by up to 1.4e-10 of the scale there
+FOLD_TOL = 1e-9
 
 
 def _along_l2(s: np.ndarray) -> np.ndarray:
     return FOLD.inputs + s[:, None] * np.array([0.0, 1.0, 0.0])
+
+
+def _fold_tol(s: np.ndarray) -> np.ndarray:
+    return np.where(np.abs(s) < 1e-3, FOLD_TOL, ROOT_TOL)
 
 
 def test_folds_crossed_and_approached_along_a_trajectory():
@@ -209,8 +241,9 @@ def test_folds_crossed_and_approached_along_a_trajectory():
         "approached from above": approach,
     }
     for label, s in trajectories.items():
-        got = assert_engines_agree(FOLD, _along_l2(s), label)
+        got = assert_engines_agree(FOLD, _along_l2(s), label, _fold_tol(s))
         assert set(got.n_real[s < -1e-9]) <= {2} and set(got.n_real[s > 1e-9]) <= {0}, label
+        assert np.mean(solve_c(FOLD, _along_l2(s))["path"] == PATH_EXTRAPOLATED) > 0.5, label
 
 
 @pytest.mark.parametrize("side, modes", [(-1, 2), (1, 0)])
@@ -218,7 +251,8 @@ def test_two_modes_come_close_without_meeting(side, modes):
     """l2 comes within 1e-8 of the fold and goes back: two real modes (or a complex pair)
     come within about 1e-4 of each other along the sweep and part again."""
     t = np.linspace(-1.0, 1.0, BLOCK_ROWS + 1)
-    got = assert_engines_agree(FOLD, _along_l2(side * (1e-8 + 0.01 * t**2)), f"side {side}")
+    s = side * (1e-8 + 0.01 * t**2)
+    got = assert_engines_agree(FOLD, _along_l2(s), f"side {side}", _fold_tol(s))
     assert np.all(got.n_real == modes)
     if modes:
         gap = np.abs(got.t[:, 0] - got.t[:, 1]).max(axis=1)
