@@ -184,8 +184,7 @@ def lib(tmp_path_factory) -> ctypes.CDLL:
     cmd += ["-I", str(ROOT / "generated"), "-I", str(ROOT / "src" / "libppsfda"), str(source), "-o", str(target), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True)
     out = ctypes.CDLL(str(target))
-    for name in ("lanes_counters", "lanes_aberth", "lanes_solve", "lanes_extrapolated", "lanes_solve_inputs", "lanes_refine"):
-        getattr(out, name).restype = ctypes.c_int if name != "lanes_counters" else ctypes.c_long
+    out.lanes_counters.restype = ctypes.c_long  # the other entries return int, ctypes' default
     return out
 
 
@@ -221,7 +220,12 @@ def solve(lib, inputs: np.ndarray, guess: np.ndarray | None = None, warm: np.nda
 def extrapolate(lib, inputs: np.ndarray, guess: np.ndarray) -> dict:
     P, u, d = lines(inputs)
     guess = np.ascontiguousarray(guess, complex)
-    zeros, ok, r_exist, tests = np.zeros((DEGREE, 3), complex), np.zeros(DEGREE, np.intc), np.zeros(DEGREE), ctypes.c_int()
+    zeros, ok, r_exist, tests = (
+        np.zeros((DEGREE, 3), complex),
+        np.zeros(DEGREE, np.intc),
+        np.zeros(DEGREE),
+        ctypes.c_int(),
+    )
     verdict = lib.lanes_extrapolated(
         _ptr(P), _ptr(u), _ptr(d), _ptr(guess), _ptr(zeros), _ptr(ok), _ptr(r_exist), ctypes.byref(tests)
     )
@@ -341,7 +345,9 @@ def test_a_zero_is_verified_only_where_its_test_passes(lib, cold):
             ok, passes = np.zeros(DEGREE, np.intc), np.zeros(DEGREE, np.intc)
             r_exist, exist = np.zeros(DEGREE), np.zeros(DEGREE)
             starts = np.ascontiguousarray(starts, complex)
-            lib.lanes_refine(_ptr(P), _ptr(u), _ptr(d), _ptr(starts), _ptr(ok), _ptr(r_exist), _ptr(passes), _ptr(exist))
+            lib.lanes_refine(
+                _ptr(P), _ptr(u), _ptr(d), _ptr(starts), _ptr(ok), _ptr(r_exist), _ptr(passes), _ptr(exist)
+            )
             assert np.all(passes[ok == 1] == 1), (ok, passes)
             assert np.array_equal(r_exist[ok == 1], exist[ok == 1])
             assert np.all(np.isinf(r_exist[ok == 0]))
@@ -396,7 +402,7 @@ def test_warm_starts_save_aberth_work_and_change_nothing(lib, cold):
     assert used["iterations"] / len(warm) < 0.8 * alone["iterations"] / len(ROWS), (used, alone)
 
 
-def test_the_batch_warm_starts_from_the_previous_row(lib, cold):
+def test_the_batch_warm_starts_from_the_previous_row(lib):
     """Through ppsfda_solve_inputs (random rows of one block: the octic, warm-started): one
     cold start per block, the rest warm, and fewer iterations than cold.  A warm start taken
     from the wrong coordinate of the history shows here as a cold restart or more work."""

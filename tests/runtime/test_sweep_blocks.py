@@ -146,7 +146,9 @@ def test_dask_blocks_of_odd_sizes(batches):
 # --- 2. the NumPy engine is the reference ----------------------------------------------------
 
 
-def assert_engines_agree(mech: Mechanism, inputs: np.ndarray, label: str, tol: np.ndarray | float = ROOT_TOL) -> BatchResult:
+def assert_engines_agree(
+    mech: Mechanism, inputs: np.ndarray, label: str, tol: np.ndarray | float = ROOT_TOL
+) -> BatchResult:
     """The same statuses (degenerate, undecided, certified, singular), the same real counts,
     every root within ``tol`` (per row) relative to max(|root|, the row's length scale)
     (matched one to one; the real modes slot by slot): the compiled engine, on one thread
@@ -181,6 +183,8 @@ UNPOLISHED = (
     "issue 18 finding: the extrapolated path reports a complex zero accepted at the last Newton "
     "step unpolished (3.7e-8 off, 1.4e-9 of the scale; the cold C core and NumPy agree to 1e-14)"
 )
+
+
 @pytest.mark.parametrize("order", ["sweep", "random"])
 @pytest.mark.parametrize("family", list(families.FAMILIES) if families else [])
 def test_hard_families_against_numpy(family, order):
@@ -219,7 +223,9 @@ def test_unpolished_extrapolated_zero_reproducer():
 
 #: the paper base at gamma = 0, d = (4, 7, 7): l = (3, 4, 6) is a fold (a double mode);
 #: l2 below it gives two real modes, above it none
-FOLD = Mechanism(A=PAPER.A, Z=PAPER.Z, X=PAPER.X, gamma=np.zeros(3), d=np.array([4.0, 7, 7]), inputs=np.array([3.0, 4, 6]))
+FOLD = Mechanism(
+    A=PAPER.A, Z=PAPER.Z, X=PAPER.X, gamma=np.zeros(3), d=np.array([4.0, 7, 7]), inputs=np.array([3.0, 4, 6])
+)
 #: within 1e-3 of the fold the two near-double roots are known to about eps / their
 #: separation: the cold C core and NumPy differ by up to 1.4e-10 of the scale there
 FOLD_TOL = 1e-9
