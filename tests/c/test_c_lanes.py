@@ -252,19 +252,25 @@ def cold(lib) -> list[dict]:
 
 # --- 4. lane rotations ----------------------------------------------------------------------
 
-#: separated roots, real and complex pairs, of different moduli
-KNOWN = np.array([-3.0, -1.5, 0.5, 2.0, 1 + 1j, 1 - 1j, -0.5 + 2j, -0.5 - 2j])
+#: octics of known roots: separated, real and complex pairs; moduli from 1e-3 to 1e3
+KNOWN = {
+    "separated": np.array([-3.0, -1.5, 0.5, 2.0, 1 + 1j, 1 - 1j, -0.5 + 2j, -0.5 - 2j]),
+    "spread": np.array([1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0, 1000.0, -5.0]),
+}
 
 
+@pytest.mark.parametrize("known", KNOWN)
 @pytest.mark.parametrize("cold_start", [True, False])
-def test_aberth_finds_the_roots_of_a_known_octic(lib, cold_start):
+def test_aberth_finds_the_roots_of_a_known_octic(lib, known, cold_start):
     """Every pairwise term 1/(z_l - z_j), j != l, once (rotations s = 1 .. 7): the roots of
-    prod (z - r_k), from the cold start and from a warm one, to 1e-12 (numpy.roots agrees)."""
-    m = np.ascontiguousarray(np.poly(KNOWN)[::-1][:DEGREE].real)
-    z = np.ascontiguousarray(KNOWN + 0.05 * (1 + 1j) * np.arange(1, DEGREE + 1))
+    prod (z - r_k), from the cold start and from a warm one, to 1e-12 (numpy.roots agrees).
+    A rotation short lets two lanes settle on one root of the spread octic."""
+    roots = KNOWN[known]
+    m = np.ascontiguousarray(np.poly(roots)[::-1][:DEGREE].real)
+    z = np.ascontiguousarray(roots + 0.05 * (1 + 1j) * np.arange(1, DEGREE + 1))
     assert lib.lanes_aberth(_ptr(m), _ptr(z), int(cold_start)) == 0
-    assert_same_roots(z, KNOWN)
-    assert_same_roots(np.roots(np.poly(KNOWN)), KNOWN, 1e-12)
+    assert_same_roots(z, roots)
+    assert_same_roots(np.roots(np.poly(roots)), roots)
 
 
 def test_rows_solved_cold_are_the_numpy_engines(cold):
