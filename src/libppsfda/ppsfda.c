@@ -328,7 +328,11 @@ static inline int inverse_c(double complex m[3][3], double complex out[3][3])
 }
 
 
-typedef struct { double complex x[3], start[3]; double r_exist, r_unique; int ok; } Zero;
+/* a candidate zero: ok when Kantorovich's test passed (radii r_exist, r_unique about x), precise
+ * when it passed with the Newton step at the level of rounding (not only at the last step);
+ * newton, the Newton point from x, is what is reported of the zero (x is where it is proved:
+ * classify, same and disjoint use x and the radii) */
+typedef struct { double complex x[3], start[3], newton[3]; double r_exist, r_unique; int ok, precise; } Zero;
 
 /* 1 + PPSFDA_BOUND_ROUNDINGS EPS: a computed upper bound times UP (a lower bound times DOWN)
  * bounds its formula's exact value (engine/kantorovich.py, "Rounding", derives every term
@@ -413,13 +417,13 @@ static inline void equation_errors_v(const double *v, double qerr, const double 
  * Where the starts came from plays no part in the verdict: kantorovich_bound proves each zero from its own f, J and bounds alone. */
 static int refine_lanes(const Problem *pr, Zero *z)
 {
-    double v[PPSFDA_DISTANCE_COUNT], xr[3][W], xi[3][W], r_exist[W], r_unique[W];
-    int active[W], ok[W], moving[W];
+    double v[PPSFDA_DISTANCE_COUNT], xr[3][W], xi[3][W], nr[3][W], ni[3][W], r_exist[W], r_unique[W];
+    int active[W], ok[W], precise[W], moving[W];
     const double qerr = pr->qerr;
     lines_of(v, pr->Q, pr->u, pr->dq);
     for (int l = 0; l < W; ++l) {
         for (int c = 0; c < 3; ++c) { xr[c][l] = creal(z[l].x[c]); xi[c][l] = cimag(z[l].x[c]); }
-        active[l] = 1; ok[l] = 0; r_exist[l] = INFINITY; r_unique[l] = 0.0;
+        active[l] = 1; ok[l] = precise[l] = 0; r_exist[l] = INFINITY; r_unique[l] = 0.0;
     }
     for (int l = 0; l < W; ++l) {  /* the plain step: Newton's alone, no test (vectorized) */
         double complex x[3], f[3], jac[3][3], diff[3][3], Y[3][3], dx[3];
@@ -465,7 +469,17 @@ static int refine_lanes(const Problem *pr, Zero *z)
             int done = active[l] && inverted[l] && passes[l] && (size[l] <= noise[l] || last);
             int fails = active[l] && (!inverted[l] || (!done && (!isfinite(size[l]) || last)));
             int moves = active[l] && !done && !fails && isfinite(size[l]);
-            if (done) { ok[l] = 1; r_exist[l] = exist[l]; r_unique[l] = unique[l]; }
+            if (done) {
+                int finite = isfinite(size[l]);
+                ok[l] = 1;
+                precise[l] = size[l] <= noise[l];
+                r_exist[l] = exist[l];
+                r_unique[l] = unique[l];
+                for (int c = 0; c < 3; ++c) {  /* the Newton point: its error is of the order of the step squared */
+                    nr[c][l] = finite ? xr[c][l] - dxr[c][l] : xr[c][l];
+                    ni[c][l] = finite ? xi[c][l] - dxi[c][l] : xi[c][l];
+                }
+            }
             active[l] = active[l] && !done && !fails;
             moving[l] = moves;
             any |= active[l];
@@ -479,8 +493,12 @@ static int refine_lanes(const Problem *pr, Zero *z)
     }
     int tests = step <= PPSFDA_NEWTON_STEPS ? step : PPSFDA_NEWTON_STEPS;
     for (int l = 0; l < W; ++l) {
-        for (int c = 0; c < 3; ++c) z[l].x[c] = xr[c][l] + I * xi[c][l];
+        for (int c = 0; c < 3; ++c) {
+            z[l].x[c] = xr[c][l] + I * xi[c][l];
+            z[l].newton[c] = ok[l] ? nr[c][l] + I * ni[c][l] : z[l].x[c];
+        }
         z[l].ok = ok[l];
+        z[l].precise = precise[l];
         z[l].r_exist = r_exist[l];
         z[l].r_unique = r_unique[l];
     }
@@ -708,11 +726,11 @@ static int finish_row(const Problem *pr, const Zero *zeros, RowResult *out)
     memcpy(dq, pr->dq, sizeof dq);
     for (int k = 0; k < PPSFDA_DEGREE; ++k) {
         const Zero *zk = &zeros[k];
-        for (int c = 0; c < 3; ++c) out->zeros[k][c] = zk->x[c] * pr->factor + pr->shift[c];
+        for (int c = 0; c < 3; ++c) out->zeros[k][c] = zk->newton[c] * pr->factor + pr->shift[c];
         out->real[k] = classify(zk) == 1;
-        out->roots[k] = creal(zk->x[1]) * pr->factor + pr->shift[1] + I * (cimag(zk->x[1]) * pr->factor);
+        out->roots[k] = creal(zk->newton[1]) * pr->factor + pr->shift[1] + I * (cimag(zk->newton[1]) * pr->factor);
         for (int c = 0; c < 3; ++c) {
-            t[c][k] = creal(zk->x[c]) * pr->factor + pr->shift[c];
+            t[c][k] = creal(zk->newton[c]) * pr->factor + pr->shift[c];
             start[c][k] = creal(zk->start[c]);
         }
     }
@@ -741,8 +759,8 @@ static int extrapolated(const Problem *pr, const double complex guess[W][3], Zer
     for (int l = 0; l < W; ++l)
         for (int c = 0; c < 3; ++c) zeros[l].x[c] = zeros[l].start[c] = (guess[l][c] - pr->shift[c]) / pr->factor;
     *tests = refine_lanes(pr, zeros);
-    for (int l = 0; l < W; ++l)
-        if (!zeros[l].ok || classify(&zeros[l]) < 0) return 0;
+    for (int l = 0; l < W; ++l)  /* a zero passed only at the last step is proved, not yet accurate: the octic */
+        if (!zeros[l].ok || !zeros[l].precise || classify(&zeros[l]) < 0) return 0;
     return distinct_all(zeros, W);
 }
 

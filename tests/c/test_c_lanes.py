@@ -363,13 +363,10 @@ def test_a_zero_is_verified_only_where_its_test_passes(lib, cold):
     assert refused > 0, "no start was refused: the test would not see a verdict without its test"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 18 finding: refine_lanes accepts a zero at its last Newton step (NEWTON_STEPS) with "
-    "the radius it has then, and the extrapolated path reports it unpolished: complex roots up to 1e-2 "
-    "off (inside their proved radius) where the octic's are at 1e-15",
-)
 def test_extrapolated_roots_are_as_accurate_as_the_octics(lib, cold):
+    """Poor candidates are refused or refined to rounding: a zero that passes Kantorovich's
+    test only at the last Newton step is proved but not accurate (its radius), so the
+    extrapolated path leaves the row to the octic (``Zero.precise``)."""
     for x, row, guess in far_guesses(cold):
         assert_same_roots(solve(lib, x, guess=guess)["roots"], row["roots"])
 

@@ -178,13 +178,8 @@ try:
 except ImportError:  # the tools are not installed: the family tests have no parameters
     families = None  # type: ignore[assignment]
 
+
 #: the finding of issue 18 these tests show (see tests/c/test_c_lanes.py, the same finding)
-UNPOLISHED = (
-    "issue 18 finding: the extrapolated path reports a complex zero accepted at the last Newton "
-    "step unpolished (3.7e-8 off, 1.4e-9 of the scale; the cold C core and NumPy agree to 1e-14)"
-)
-
-
 @pytest.mark.parametrize("order", ["sweep", "random"])
 @pytest.mark.parametrize("family", list(families.FAMILIES) if families else [])
 def test_hard_families_against_numpy(family, order):
@@ -208,10 +203,10 @@ def test_hard_families_against_numpy(family, order):
         assert_engines_agree(mech, x, f"{family} {r} {order}")
 
 
-@pytest.mark.xfail(strict=True, reason=UNPOLISHED)
 def test_unpolished_extrapolated_zero_reproducer():
     """Mixed scale (a platform of 6e-4 on lines 27 away), 200 rows of a loop of 1e-3 of the
-    inputs, shuffled: row 7 is extrapolated from a far row and a complex root is 3.7e-8 off."""
+    inputs, shuffled: row 7 was extrapolated from a far row and reported a complex root
+    3.7e-8 off (accepted at the last Newton step); now it is as accurate as NumPy's."""
     if families is None:
         pytest.skip("the tools are not installed")
     k = list(families.FAMILIES).index("mixed-scale")
