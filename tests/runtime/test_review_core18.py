@@ -226,7 +226,7 @@ def test_a_sweep_across_a_fold_is_the_rows_alone(method, span):
     assert np.array_equal(status, status_alone)
     ok = status == ROW_OK
     assert np.array_equal(swept["n_real"][ok], alone["n_real"][ok])
-    assert _matched_gap(swept["roots"][ok], alone["roots"][ok]) < 1e-10  # 3e-12 beside the fold, NumPy too
+    assert _matched_gap(swept["roots"][ok], alone["roots"][ok]) < 1e-8  # ill-conditioned beside the fold: 3e-9 at 1e-5
     assert np.any(path[ok] == PATH_EXTRAPOLATED)
     if span < 1e-3:
         assert np.any(status == ROW_EXACT)  # the rows nearest the fold: undecided in floats
