@@ -34,7 +34,9 @@ EXAMPLE1 = load_mechanism("example1")
 PAPER = load_mechanism("example2")
 #: the fold of the paper base (tests/runtime/test_modes_hard_families.py): l = (3, 4, 6) with
 #: d = (4, 7, 7) is a double mode; l1 swept across it
-FOLD = Mechanism(A=PAPER.A, Z=PAPER.Z, X=PAPER.X, gamma=np.zeros(3), d=np.array([4.0, 7, 7]), inputs=np.array([3.0, 4, 6]))
+FOLD = Mechanism(
+    A=PAPER.A, Z=PAPER.Z, X=PAPER.X, gamma=np.zeros(3), d=np.array([4.0, 7, 7]), inputs=np.array([3.0, 4, 6])
+)
 
 
 def _line(mech: Mechanism, rows: int, step) -> np.ndarray:
@@ -46,7 +48,9 @@ def _rows_alone(mech: Mechanism, x: np.ndarray, cga: bool = False) -> tuple[dict
     """Every row of ``x`` through ``compiled.solve_inputs`` on its own (a block of one row: no
     sweep candidates, no warm start): the fields, statuses and paths, stacked."""
     w, z = mech.axes()
-    outs = [compiled.solve_inputs(mech.A, w, z, mech.d, mech.actuated == "t", cga, x[i : i + 1], 1) for i in range(len(x))]
+    outs = [
+        compiled.solve_inputs(mech.A, w, z, mech.d, mech.actuated == "t", cga, x[i : i + 1], 1) for i in range(len(x))
+    ]
     fields = {name: np.concatenate([o[0][name] for o in outs]) for name in outs[0][0]}
     return fields, np.concatenate([o[1] for o in outs]), np.concatenate([o[2] for o in outs])
 
@@ -209,6 +213,63 @@ def test_both_engines_put_a_conjugate_pair_in_the_same_slots():
 
 
 # --- what the review found right (each guards a planted bug) -------------------------------------
+
+
+_EXTRAPOLATED_HARNESS = (
+    PRELUDE
+    + r"""
+/* the sweep's direct path (extrapolated) on the row P, u, d, its candidates the row's own 8 zeros
+ * (a cold solve), lane `lane` then replaced: by lane 0's zero (how = 1), or by NaN (how = 2);
+ * returns extrapolated's verdict, or -1 when the cold solve fails */
+int review_extrapolated(const double *P, const double *u, const double *d, int lane, int how)
+{
+    Problem pr;
+    RowResult r;
+    memcpy(pr.P, P, sizeof pr.P);
+    memcpy(pr.u, u, sizeof pr.u);
+    memcpy(pr.d, d, sizeof pr.d);
+    if (solve_row(&pr, 0, NULL, NULL, &r) != PPSFDA_ROW_OK) return -1;
+    double complex guess[W][3];
+    memcpy(guess, r.zeros, sizeof guess);
+    for (int c = 0; c < 3; ++c) guess[lane][c] = how == 1 ? guess[0][c] : how == 2 ? NAN : guess[lane][c];
+    Zero zeros[W];
+    int tests;
+    return extrapolated(&pr, (const double complex (*)[3])guess, zeros, &tests);
+}
+"""
+)
+
+
+@pytest.fixture(scope="module")
+def extrapolated(tmp_path_factory):
+    """ppsfda.c's static ``extrapolated`` (the sweep's direct path) through a harness."""
+    if GCC is None:
+        pytest.skip("gcc is not installed")
+    folder = tmp_path_factory.mktemp("review_extrapolated")
+    source, target = folder / "harness.c", folder / "harness.so"
+    source.write_text(_EXTRAPOLATED_HARNESS)
+    include = ["-I", str(ROOT / "generated"), "-I", str(ROOT / "src" / "libppsfda")]
+    cmd = [GCC, "-std=c99", *EXTENSION_FLAGS, "-shared", "-fPIC", *include, str(source), "-o", str(target), "-lm"]
+    subprocess.run(cmd, check=True, capture_output=True)
+    lib = ctypes.CDLL(str(target))
+    P, u = EXAMPLE1.lines()
+    buffers = [np.ascontiguousarray(a, dtype=float) for a in (P, u, EXAMPLE1.d)]
+
+    def call(lane: int, how: int) -> int:
+        return lib.review_extrapolated(*(b.ctypes.data_as(ctypes.c_void_p) for b in buffers), lane, how)
+
+    return call
+
+
+@needs_gcc
+@pytest.mark.parametrize("lane", [1, 4, 7])
+def test_extrapolated_candidates_are_proved_and_apart(extrapolated, lane):
+    """The sweep path takes a row's 8 candidates only when each is a verified zero and their
+    existence balls are pairwise disjoint: the row's own zeros pass; two lanes at one zero
+    (each verified) or a lane that is no zero at all do not."""
+    assert extrapolated(lane, 0) == 1
+    assert extrapolated(lane, 1) == 0  # the disjointness check
+    assert extrapolated(lane, 2) == 0  # the test of every lane
 
 
 @needs_compiled
