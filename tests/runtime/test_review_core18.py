@@ -212,6 +212,43 @@ def test_both_engines_put_a_conjugate_pair_in_the_same_slots():
     assert np.max(np.abs(c.roots - n.roots) / np.maximum(1.0, np.abs(n.roots))) < 1e-12  # ... and slots
 
 
+def _solve_rows_c(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``ppsfda_solve_rows`` of the extension's library on rows ``P``, ``u``, ``d`` (N, 3, 3 / N, 3)
+    as given (no normalisation): the statuses and the real flags (N, 8)."""
+    lib = ctypes.CDLL(compiled._fastmodes.__file__)
+    n = len(P)
+    outs = [
+        np.empty((n, 8), complex),
+        np.empty((n, 8), np.int8),
+        np.empty((n, 8, 3)),
+        np.empty((n, 8)),
+        np.empty((n, 8)),
+    ]
+    status, path = np.empty(n, np.intc), np.empty(n, np.int8)
+    given = [np.ascontiguousarray(a, dtype=float) for a in (P, u, d)]
+    pointers = [a.ctypes.data_as(ctypes.c_void_p) for a in (*given, *outs, status, path)]
+    lib.ppsfda_solve_rows(ctypes.c_size_t(n), *pointers[:3], ctypes.c_int(0), *pointers[3:])
+    return status, outs[1]
+
+
+@needs_compiled
+@pytest.mark.xfail(
+    strict=True,
+    reason="the C API takes directions u that are not unit (ppsfda.h asks for unit ones, nothing "
+    "checks): the Lipschitz constant and the rounding bounds assume |u_i| = 1, so with u scaled by 30 "
+    "this Example 1 row is OK with 8 real modes (its 2 complex pairs called real, a mode twice) "
+    "where the same lines have 4; the core of 4cb5c24 too",
+)
+def test_directions_that_are_not_unit_are_refused_or_solved_right():
+    x = np.array([[3.3010607025902168, 7.950452242529673, 6.733016377618197]])
+    P, u = EXAMPLE1.lines(x)
+    d = EXAMPLE1.d[None]
+    status, real = _solve_rows_c(P, u, d)
+    assert status[0] == ROW_OK and real[0].sum() == 4  # the lines as given: 4 real modes
+    status, real = _solve_rows_c(P, 30 * u, d)  # the same lines, travels divided by 30
+    assert status[0] != ROW_OK or real[0].sum() == 4, (status, real)
+
+
 # --- what the review found right (each guards a planted bug) -------------------------------------
 
 
