@@ -24,6 +24,8 @@ from ppsfda_fast.generated.contracts import BLOCK_ROWS, PATH_EXTRAPOLATED, ROW_E
 from ppsfda_fast.model.mechanism import Mechanism
 from tests.helpers.batches import assert_same_result
 from tests.helpers.c_harness import EXTENSION_FLAGS, PRELUDE
+from tests.helpers.mechanisms import needs_msolve
+from tests.helpers.msolve_reference import real_solutions
 
 ROOT = Path(__file__).resolve().parents[2]
 GCC = shutil.which("gcc")
@@ -385,3 +387,22 @@ def test_a_mixed_sweep_is_the_same_for_any_threads_chunk_and_lead():
         part = solve_batch(EXAMPLE1, x[start - lead :], engine="compiled", threads=2, lead=lead)
         for name in ("roots", "n_real", "t", "B", "residual"):
             assert getattr(part, name).tobytes() == getattr(ref, name)[start:].tobytes(), (start, name)
+
+
+@needs_compiled
+@needs_msolve
+def test_extrapolated_rows_across_a_fold_have_msolve_s_real_modes():
+    """The sweep path beside the fold (1e-3 either side, CGA octic): every 16th row it decided
+    has msolve's real modes on the same lines, the same number and each within 1e-9."""
+    x = FOLD.inputs + np.linspace(-1e-3, 1e-3, 96)[:, None] * np.array([1.0, 0, 0])
+    result = solve_batch(FOLD, x, method="cga", engine="compiled", threads=1)
+    _, _, path = compiled.solve_inputs(FOLD.A, *FOLD.axes(), FOLD.d, False, True, x, 1)
+    P, u = FOLD.lines(x)
+    rows = np.flatnonzero(path == PATH_EXTRAPOLATED)[::16]
+    assert rows.size >= 4
+    for i in rows:
+        reference = real_solutions(P[i], u[i], FOLD.d)
+        got = result.t[i, : result.n_real[i]]
+        assert len(got) == len(reference), i
+        for mode in got:
+            assert np.min(np.max(np.abs(reference - mode), axis=1)) < 1e-9, (i, mode)
