@@ -251,6 +251,21 @@ def test_directions_that_are_not_unit_are_refused_or_solved_right():
     assert status[0] != ROW_OK or real[0].sum() == 4, (status, real)
 
 
+@needs_compiled
+@pytest.mark.xfail(
+    strict=True,
+    reason="modes that share one t2 (Example 2 at symmetric inputs: 4 modes a t2) are ordered by t2 "
+    "alone, ties left in lane order: in a sweep that is the history's order, so the slots of t, l, B "
+    "differ from the row alone (32 rows in 64) and from the NumPy engine (36; alone: 24)",
+)
+def test_modes_that_share_a_t2_take_the_same_slots_in_a_sweep_and_alone():
+    x = np.repeat(np.linspace(1, 30, 64)[:, None], 3, axis=1)
+    swept = solve_batch(PAPER, x, engine="compiled", threads=1)
+    alone, status, _ = _rows_alone(PAPER, x, True)
+    assert np.all(status == ROW_OK) and np.all(swept.n_real == 8)
+    assert np.allclose(swept.t, alone["t"], rtol=0, atol=1e-9)
+
+
 # --- what the review found right (each guards a planted bug) -------------------------------------
 
 
