@@ -256,7 +256,7 @@ def test_directions_that_are_not_unit_are_refused_or_solved_right():
     strict=True,
     reason="modes that share one t2 (Example 2 at symmetric inputs: 4 modes a t2) are ordered by t2 "
     "alone, ties left in lane order: in a sweep that is the history's order, so the slots of t, l, B "
-    "differ from the row alone (32 rows in 64) and from the NumPy engine (36; alone: 24)",
+    "differ from the row alone (32 rows in 64) and from the NumPy engine (36; alone, pre-existing: 34)",
 )
 def test_modes_that_share_a_t2_take_the_same_slots_in_a_sweep_and_alone():
     x = np.repeat(np.linspace(1, 30, 64)[:, None], 3, axis=1)
