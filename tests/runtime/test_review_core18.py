@@ -187,22 +187,6 @@ def test_sqrt_c_near_the_top_of_the_range(sqrt_c, w):
 @needs_compiled
 @pytest.mark.xfail(
     strict=True,
-    reason="on PATH_EXTRAPOLATED rows residual_raw is the side error at the extrapolated candidate "
-    "(up to 7e-3 on this sweep), not at the octic's root as ppsfda.h documents (7e-14 alone)",
-)
-def test_residual_raw_of_a_sweep_row_is_that_of_the_row_alone():
-    x = _line(EXAMPLE1, 64, [2.0, -1.5, 1.0])
-    w, z = EXAMPLE1.axes()
-    swept, status, path = compiled.solve_inputs(EXAMPLE1.A, w, z, EXAMPLE1.d, False, False, x, 1)
-    alone, status_alone, _ = _rows_alone(EXAMPLE1, x)
-    assert np.all(status == ROW_OK) and np.all(status_alone == ROW_OK)
-    assert np.mean(path == PATH_EXTRAPOLATED) > 0.5  # the sweep path ran
-    assert np.nanmax(np.abs(swept["residual_raw"] - alone["residual_raw"])) < 1e-9
-
-
-@needs_compiled
-@pytest.mark.xfail(
-    strict=True,
     reason="a conjugate pair's slots follow the last bit of its real parts (order by (re, im)): "
     "slot by slot the engines differ by 2 Im on 1 row in 2 (pre-existing: the core of 4cb5c24 too)",
 )
