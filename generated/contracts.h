@@ -22,6 +22,9 @@
 /* rows a batch solves between two looks at its stop flag (an interrupt is seen within one such block) */
 #define PPSFDA_STOP_ROWS 64
 
+/* the C library takes an axis u as a unit vector when | u.u - 1 | <= UNIT_TOL (a normalised vector is within 3 EPS; JACOBIAN_ROUNDING's doubling covers |u| = 1 to rounding); else the call is refused (CALL_NOT_UNIT) */
+#define PPSFDA_UNIT_TOL 1.7763568394002505e-15
+
 /* a warm start of Aberth's iteration (the previous row's roots in the block) is moved by this times (1 + |z|) (1 + i) (l + 1) in lane l: off the real axis and apart, as the iteration needs */
 #define PPSFDA_WARM_OFFSET 9.5367431640625e-07
 
@@ -90,7 +93,8 @@ enum ppsfda_call {
     PPSFDA_CALL_DONE = 0, /* every row asked for was solved */
     PPSFDA_CALL_NULL = -1, /* a pointer that must not be NULL was NULL: nothing was read or written */
     PPSFDA_CALL_STOPPED = -2, /* the stop flag was raised: only the rows reported done were solved */
-    PPSFDA_CALL_ISA = -3 /* PPSFDA_ISA names no variant, or one this build or CPU cannot run: nothing was read or written */
+    PPSFDA_CALL_ISA = -3, /* PPSFDA_ISA names no variant, or one this build or CPU cannot run: nothing was read or written */
+    PPSFDA_CALL_NOT_UNIT = -4 /* an axis (a line's direction u_i, or a design's w_i, z_i) is not a unit vector to UNIT_TOL: the bounds of the proof (LIPSCHITZ, the generated rounding bounds) assume |u_i| = 1; nothing was written */
 };
 
 /* how a row was decided */

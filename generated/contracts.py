@@ -18,6 +18,9 @@ ABERTH_MAX_ITER = 500
 #: rows a batch solves between two looks at its stop flag (an interrupt is seen within one such block)
 STOP_ROWS = 64
 
+#: the C library takes an axis u as a unit vector when | u.u - 1 | <= UNIT_TOL (a normalised vector is within 3 EPS; JACOBIAN_ROUNDING's doubling covers |u| = 1 to rounding); else the call is refused (CALL_NOT_UNIT)
+UNIT_TOL = 1.7763568394002505e-15
+
 #: a warm start of Aberth's iteration (the previous row's roots in the block) is moved by this times (1 + |z|) (1 + i) (l + 1) in lane l: off the real axis and apart, as the iteration needs
 WARM_OFFSET = 9.5367431640625e-07
 
@@ -152,6 +155,7 @@ CALL_DONE = 0  # every row asked for was solved
 CALL_NULL = -1  # a pointer that must not be NULL was NULL: nothing was read or written
 CALL_STOPPED = -2  # the stop flag was raised: only the rows reported done were solved
 CALL_ISA = -3  # PPSFDA_ISA names no variant, or one this build or CPU cannot run: nothing was read or written
+CALL_NOT_UNIT = -4  # an axis (a line's direction u_i, or a design's w_i, z_i) is not a unit vector to UNIT_TOL: the bounds of the proof (LIPSCHITZ, the generated rounding bounds) assume |u_i| = 1; nothing was written
 
 # how a row was decided
 PATH_DIRECT = 0  # one Newton start per root of the octic, all 8 zeros verified

@@ -79,6 +79,13 @@ CONSTANTS: tuple[Constant, ...] = (
         c=True,
     ),
     Constant(
+        "UNIT_TOL",
+        8 * 2.0**-52,
+        "the C library takes an axis u as a unit vector when | u.u - 1 | <= UNIT_TOL (a normalised vector is within "
+        "3 EPS; JACOBIAN_ROUNDING's doubling covers |u| = 1 to rounding); else the call is refused (CALL_NOT_UNIT)",
+        c=True,
+    ),
+    Constant(
         "WARM_OFFSET",
         2.0**-20,
         "a warm start of Aberth's iteration (the previous row's roots in the block) is moved by this times "
@@ -276,6 +283,12 @@ CODES: tuple[Codes, ...] = (
                 "CALL_ISA",
                 -3,
                 "PPSFDA_ISA names no variant, or one this build or CPU cannot run: nothing was read or written",
+            ),
+            Code(
+                "CALL_NOT_UNIT",
+                -4,
+                "an axis (a line's direction u_i, or a design's w_i, z_i) is not a unit vector to UNIT_TOL: the bounds "
+                "of the proof (LIPSCHITZ, the generated rounding bounds) assume |u_i| = 1; nothing was written",
             ),
         ),
     ),

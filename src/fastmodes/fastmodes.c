@@ -227,6 +227,10 @@ static PyObject *solve_rows(PyObject *self, PyObject *args)
     for (int k = 0; k < got; ++k) PyBuffer_Release(&view[k]);
     if (got < N_ARGS) return NULL;
     if (code == PPSFDA_CALL_ISA) return refuse_isa();
+    if (code == PPSFDA_CALL_NOT_UNIT) {
+        PyErr_SetString(PyExc_ValueError, "u: every axis must be a unit vector (|u.u - 1| <= PPSFDA_UNIT_TOL)");
+        return NULL;
+    }
     Py_RETURN_NONE;
 }
 
@@ -340,11 +344,16 @@ static int solve_threaded(const ppsfda_design *design, const double *inputs, siz
     for (int k = 0; k < threads; ++k) solve_share(&shares[k]);
     Py_END_ALLOW_THREADS
 #endif
-    for (int k = 0; k < threads; ++k)
+    for (int k = 0; k < threads; ++k) {
         if (shares[k].code == PPSFDA_CALL_ISA) {
             refuse_isa();
             return 0;
         }
+        if (shares[k].code == PPSFDA_CALL_NOT_UNIT) {
+            PyErr_SetString(PyExc_ValueError, "w, z: every axis must be a unit vector (|u.u - 1| <= PPSFDA_UNIT_TOL)");
+            return 0;
+        }
+    }
     return 1;
 }
 

@@ -527,13 +527,13 @@ static int classify(const Zero *z)
 }
 
 /* the principal square root of w in real arithmetic and without branches (it runs in
- * lanes): t = sqrt((|a| + |w|) / 2), then (t, b / 2t) or (|b| / 2t, +-t); |w| scaled by
- * max(|a|, |b|), so no square overflows */
+ * lanes): t = sqrt((|a| + |w|) / 2), then (t, b / 2t) or (|b| / 2t, +-t); w scaled by
+ * s = max(|a|, |b|) and t = sqrt(s) sqrt((|a| + |w|) / 2s), so nothing overflows */
 static inline double complex sqrt_c(double complex w)
 {
     double a = creal(w), b = cimag(w), top = maxp(fabs(a), fabs(b)), scale = top > 0 ? top : 1.0;
-    double as = a / scale, bs = b / scale, modulus = scale * sqrt(as * as + bs * bs);
-    double t = sqrt((fabs(a) + modulus) / 2), half = t > 0 ? 1 / (2 * t) : 0.0;
+    double as = a / scale, bs = b / scale, modulus = sqrt(as * as + bs * bs);  /* |w| / scale, in [1, sqrt 2] */
+    double t = sqrt(scale) * sqrt((fabs(as) + modulus) / 2), half = t > 0 ? 0.5 / t : 0.0;
     return (a >= 0 ? t : fabs(b) * half) + I * (a >= 0 ? b * half : copysign(t, b));
 }
 
@@ -831,13 +831,24 @@ static int solve_row(Problem *pr, int cga, const double complex (*guess)[3], con
     return finish_row(pr, zeros, out);
 }
 
-/* Order: real modes first by t2, then complex roots by (re, im). */
+/* Order: real modes first by t2 (then t1, t3), then complex roots by (re, im). */
 static int before(const RowResult *r, int a, int b)
 {
     if (r->real[a] != r->real[b]) return r->real[a] > r->real[b];
     double ra = creal(r->roots[a]), rb = creal(r->roots[b]);
     if (ra != rb) return ra < rb;
-    return cimag(r->roots[a]) < cimag(r->roots[b]);
+    if (cimag(r->roots[a]) != cimag(r->roots[b]) || !r->real[a]) return cimag(r->roots[a]) < cimag(r->roots[b]);
+    /* real modes that share t2 (symmetric machines): by t1, then t3 (engine.modes.Table.modes) */
+    if (r->travels[a][0] != r->travels[b][0]) return r->travels[a][0] < r->travels[b][0];
+    return r->travels[a][2] < r->travels[b][2];
+}
+
+/* the n axes v[k] (3 each) all unit vectors to PPSFDA_UNIT_TOL: the proof's bounds assume it */
+static int unit_axes(const double *v, size_t n)
+{
+    int unit = 1;
+    for (size_t k = 0; k < n; ++k) unit &= fabs(dot3(v + 3 * k, v + 3 * k) - 1) <= PPSFDA_UNIT_TOL;
+    return unit;
 }
 
 /* One row into *out, sorted (before), with its unsorted result in *r; guess, warm as in solve_row */
@@ -875,6 +886,7 @@ int PPSFDA_ENTRY(ppsfda_solve_row)(const double P[3][3], const double u[3][3], c
                                    ppsfda_row_result *out)
 {
     if (P == NULL || u == NULL || d == NULL || out == NULL) return PPSFDA_CALL_NULL;
+    if (!unit_axes(u[0], 3)) return PPSFDA_CALL_NOT_UNIT;
     RowResult r;
     return solve_sorted(P, u, d, cga, NULL, NULL, out, &r);
 }
@@ -886,6 +898,7 @@ int PPSFDA_ENTRY(ppsfda_solve_rows)(size_t n, const double *P, const double *u, 
     if (n > 0 && (P == NULL || u == NULL || d == NULL || roots == NULL || real == NULL || travels == NULL
                   || residual == NULL || residual_raw == NULL || status == NULL || path == NULL))
         return PPSFDA_CALL_NULL;
+    if (n > 0 && !unit_axes(u, 3 * n)) return PPSFDA_CALL_NOT_UNIT;
     for (size_t row = 0; row < n; ++row) {
         ppsfda_row_result r;
         RowResult unsorted;
@@ -1009,12 +1022,13 @@ int PPSFDA_ENTRY(ppsfda_solve_inputs)(const ppsfda_design *design, const double 
 {
     if (done != NULL) *done = 0;
     if (design == NULL || out == NULL || (count > 0 && inputs == NULL)) return PPSFDA_CALL_NULL;
+    if (count > 0 && (!unit_axes(design->w[0], 3) || !unit_axes(design->z[0], 3))) return PPSFDA_CALL_NOT_UNIT;
     const double (*moving)[3] = design->actuated_t ? design->z : design->w;
     const double (*fixed)[3] = design->actuated_t ? design->w : design->z;
     Sweep sweep;
     /* a range that starts inside a block first replays the block's earlier rows (not written):
-     * the same history, so the same results, however the rows are split */
-    for (size_t row = first - first % PPSFDA_BLOCK_ROWS; row < first + count; ++row) {
+     * the same history, so the same results, however the rows are split (no rows: nothing) */
+    for (size_t row = count > 0 ? first - first % PPSFDA_BLOCK_ROWS : first; row < first + count; ++row) {
         if (stop != NULL && row >= first && (row - first) % PPSFDA_STOP_ROWS == 0 && *stop) {  /* between blocks of rows */
             if (done != NULL) *done = row - first;
             return PPSFDA_CALL_STOPPED;

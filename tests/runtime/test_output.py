@@ -15,7 +15,7 @@ from click.testing import CliRunner
 
 from ppsfda_fast import load_mechanism, solve
 from ppsfda_fast.api import output
-from ppsfda_fast.api.batch import EXTRA_FIELDS, solve_batch
+from ppsfda_fast.api.batch import EXTRA_FIELDS, chunk_rows, solve_batch
 from ppsfda_fast.cli.main import main
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.errors import InputError
@@ -106,7 +106,8 @@ def test_npz_holds_exactly_solve_batch(tmp_path, example1, reference, compress):
     out = tmp_path / "out.npz"
     done = []
     output.write_npz(mech, inputs, out, chunk=3000, progress=done.append, compress=compress)
-    assert done == [3000, 6000, 9000, ROWS]
+    step = chunk_rows(3000)  # 3072 on the compiled engine: whole blocks of BLOCK_ROWS
+    assert done == [*range(step, ROWS, step), ROWS]
     with zipfile.ZipFile(out) as archive:
         assert archive.testzip() is None  # every CRC right
         kinds = {info.compress_type for info in archive.infolist()}

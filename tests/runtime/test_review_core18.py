@@ -20,7 +20,7 @@ import pytest
 
 from ppsfda_fast import load_mechanism, solve_batch
 from ppsfda_fast.engine import compiled
-from ppsfda_fast.generated.contracts import BLOCK_ROWS, PATH_EXTRAPOLATED, ROW_EXACT, ROW_OK
+from ppsfda_fast.generated.contracts import BLOCK_ROWS, CALL_DONE, CALL_NOT_UNIT, PATH_EXTRAPOLATED, ROW_EXACT, ROW_OK
 from ppsfda_fast.model.mechanism import Mechanism
 from tests.helpers.batches import assert_same_result
 from tests.helpers.c_harness import EXTENSION_FLAGS, PRELUDE
@@ -105,12 +105,9 @@ def test_no_rows_from_a_block_start_reads_no_inputs():
 
 
 @needs_compiled
-@pytest.mark.xfail(
-    strict=True,
-    reason="ppsfda_solve_inputs replays the rows of first's block before first even when count = 0, "
-    "so inputs = NULL (allowed when count = 0) is dereferenced: SIGSEGV for first = 300",
-)
 def test_no_rows_inside_a_block_reads_no_inputs():
+    """Review finding: with count = 0 the block's earlier rows were replayed, so inputs = NULL
+    (allowed when count = 0) was dereferenced (SIGSEGV for first = 300)."""
     run = _solve_no_rows(BLOCK_ROWS + 44)
     assert run.returncode == 0 and run.stdout.split() == ["0", "0"], run
 
@@ -174,12 +171,9 @@ def test_sqrt_c_on_hostile_values(sqrt_c, re, im, root_re, root_im):
 
 @needs_gcc
 @pytest.mark.parametrize("w", [complex(-1e308, 1e308), complex(1e308, 1e308), complex(-1.7e308, 0.0)])
-@pytest.mark.xfail(
-    strict=True,
-    reason="sqrt_c forms |a| + |w| before halving it: it overflows for |w| above DBL_MAX / 2, "
-    "(1e308 + 1e308i) gives (inf, 0), (-1.7e308) NaN + inf i; csqrt (the previous core's) is finite",
-)
 def test_sqrt_c_near_the_top_of_the_range(sqrt_c, w):
+    """Review finding: sqrt_c formed |a| + |w| before halving it and overflowed for |w| above
+    DBL_MAX / 2 ((1e308 + 1e308i) gave (inf, 0)); it scales by max(|a|, |b|) now."""
     got, want = sqrt_c(w), complex(np.sqrt(np.complex128(w)))
     assert abs(got - want) <= 1e-15 * abs(want), (got, want)
 
@@ -210,37 +204,36 @@ def _solve_rows_c(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> tuple[np.ndarr
         np.empty((n, 8)),
         np.empty((n, 8)),
     ]
-    status, path = np.empty(n, np.intc), np.empty(n, np.int8)
+    status, path = np.full(n, -99, np.intc), np.empty(n, np.int8)
     given = [np.ascontiguousarray(a, dtype=float) for a in (P, u, d)]
     pointers = [a.ctypes.data_as(ctypes.c_void_p) for a in (*given, *outs, status, path)]
-    lib.ppsfda_solve_rows(ctypes.c_size_t(n), *pointers[:3], ctypes.c_int(0), *pointers[3:])
-    return status, outs[1]
+    code = lib.ppsfda_solve_rows(ctypes.c_size_t(n), *pointers[:3], ctypes.c_int(0), *pointers[3:])
+    return code, status, outs[1]
 
 
 @needs_compiled
-@pytest.mark.xfail(
-    strict=True,
-    reason="the C API takes directions u that are not unit (ppsfda.h asks for unit ones, nothing "
-    "checks): the Lipschitz constant and the rounding bounds assume |u_i| = 1, so with u scaled by 30 "
-    "this Example 1 row is OK with 8 real modes (its 2 complex pairs called real, a mode twice) "
-    "where the same lines have 4; the core of 4cb5c24 too",
-)
-def test_directions_that_are_not_unit_are_refused_or_solved_right():
+def test_directions_that_are_not_unit_are_refused():
+    """Review finding: the C API took directions u that are not unit vectors (the Lipschitz
+    constant and the rounding bounds assume |u_i| = 1): with u scaled by 30 this Example 1 row
+    was OK with 8 real modes (2 complex pairs called real) where the same lines have 4.  Now the
+    call is refused (CALL_NOT_UNIT) and writes nothing."""
     x = np.array([[3.3010607025902168, 7.950452242529673, 6.733016377618197]])
     P, u = EXAMPLE1.lines(x)
     d = EXAMPLE1.d[None]
-    status, real = _solve_rows_c(P, u, d)
-    assert status[0] == ROW_OK and real[0].sum() == 4  # the lines as given: 4 real modes
-    status, real = _solve_rows_c(P, 30 * u, d)  # the same lines, travels divided by 30
-    assert status[0] != ROW_OK or real[0].sum() == 4, (status, real)
+    code, status, real = _solve_rows_c(P, u, d)
+    assert code == CALL_DONE and status[0] == ROW_OK and real[0].sum() == 4  # the lines as given: 4 real modes
+    code, status, real = _solve_rows_c(P, 30 * u, d)  # the same lines, travels divided by 30
+    assert code == CALL_NOT_UNIT and status[0] == -99  # refused, nothing written
+    code, status, real = _solve_rows_c(P, u * (1 + 2 * np.finfo(float).eps), d)  # unit to rounding: solved
+    assert code == CALL_DONE and status[0] == ROW_OK and real[0].sum() == 4
 
 
 @needs_compiled
 @pytest.mark.xfail(
     strict=True,
-    reason="modes that share one t2 (Example 2 at symmetric inputs: 4 modes a t2) are ordered by t2 "
-    "alone, ties left in lane order: in a sweep that is the history's order, so the slots of t, l, B "
-    "differ from the row alone (32 rows in 64) and from the NumPy engine (36; alone, pre-existing: 34)",
+    reason="modes that share one t2 (Example 2 at symmetric inputs: 4 modes a t2) are ordered by t2, "
+    "then t1, t3 (exact ties), but their t2 differ in the last bits between the sweep and the row "
+    "alone, so the slots of t, l, B can differ (the modes agree as sets); open",
 )
 def test_modes_that_share_a_t2_take_the_same_slots_in_a_sweep_and_alone():
     x = np.repeat(np.linspace(1, 30, 64)[:, None], 3, axis=1)

@@ -166,6 +166,14 @@ def _rows_of(inputs: Any) -> np.ndarray:
         ) from None
 
 
+def chunk_rows(chunk: int, engine: str = "auto") -> int:
+    """The rows a chunk of :func:`iter_batch` holds: ``chunk``, rounded up to a multiple of
+    ``BLOCK_ROWS`` on the compiled engine, whose sweep candidates come from fixed blocks of
+    ``BLOCK_ROWS`` rows (a chunk that started inside a block would solve the block's earlier
+    rows again, as context: ``chunk=1`` would cost 128 rows a row)."""
+    return -(-chunk // BLOCK_ROWS) * BLOCK_ROWS if engine_in_use(engine) == "compiled" else chunk
+
+
 def iter_batch(
     mech: Mechanism,
     inputs: np.ndarray,
@@ -177,9 +185,9 @@ def iter_batch(
     lead: int = 0,
 ) -> Iterator[tuple[slice, BatchResult]]:
     """Solve ``inputs[lead:]`` (N, 3) chunk by chunk, yielding ``(rows, result of those
-    rows)`` (rows of ``inputs[lead:]``).  The compiled engine splits each chunk over
-    ``threads`` (default: every core); the result does not depend on ``threads`` or
-    ``chunk``: the C solver's candidates come from the earlier rows of a row's block of
+    rows)`` (rows of ``inputs[lead:]``), ``chunk`` rows at a time (:func:`chunk_rows`).  The
+    compiled engine splits each chunk over ``threads`` (default: every core); the result
+    does not depend on ``threads`` or ``chunk``: the C solver's candidates come from the earlier rows of a row's block of
     ``BLOCK_ROWS`` rows (counted from row 0 of ``inputs``), which each chunk takes along.
     ``lead``: rows of context (fewer than ``BLOCK_ROWS``) before the rows to solve, for a
     part of a larger batch (dask's blocks): its rows' results are then those of the larger
@@ -194,6 +202,7 @@ def iter_batch(
         raise InputError(f"lead: {lead} rows of context, but inputs has only {inputs.shape[0]}")
     extras = _extra_names(extras)
     in_use = engine_in_use(engine)
+    chunk = chunk_rows(chunk, in_use)
     n_threads = threads_in_use(threads)
     finder = mode_finder(engine)
     cga = cga_path.uses_cga(mech, method)  # refuses a method that cannot serve

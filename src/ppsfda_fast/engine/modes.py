@@ -196,8 +196,10 @@ class _Table:
         self.path[row], self.method[row] = PATH_EXACT, "universal"
 
     def modes(self) -> Modes:
-        """The table as :class:`Modes`, real modes first by ``t2``, then the other roots by (re, im)."""
-        order = np.lexsort((self.roots.imag, self.roots.real, ~self.real), axis=-1)
+        """The table as :class:`Modes`, real modes first by ``t2`` (modes that share it, as on
+        symmetric machines, by ``t1``, then ``t3``), then the other roots by (re, im)."""
+        t1, t3 = self.passive[..., 0], self.passive[..., 2]
+        order = np.lexsort((t3, t1, self.roots.imag, self.roots.real, ~self.real), axis=-1)
         slots = {
             key: np.take_along_axis(getattr(self, key), order, axis=-1)
             for key in ("roots", "real", "residual", "residual_raw")
