@@ -1,15 +1,79 @@
-"""Build of the optional compiled path; everything else is in pyproject.toml.
+"""Build of the compiled engine; everything else is in pyproject.toml.
 
 The extension ``ppsfda_fast.engine._fastmodes`` is the CPython binding of the C99
 solver library ``src/libppsfda`` (which includes the generated headers,
 ``generated/*.h``), with a variant of the solver per instruction set, chosen at run
-time (``src/libppsfda/dispatch.c``).  It is optional: without a C compiler the package installs and
-uses NumPy only.
+time (``src/libppsfda/dispatch.c``).
+
+It is optional in one sense only: when no C99 compiler is found (the configured
+compiler's program is not on the PATH, or it is MSVC, which has no C99 complex
+arithmetic), the package installs without it and uses NumPy; the runtime says so
+(``ppsfda --version``, a warning at import).  When a compiler is found, a failed
+build fails the install, with the compiler's message: never a quiet fallback.
 """
 
+from __future__ import annotations
+
+import shutil
+import tempfile
+from pathlib import Path
+
 from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+#: the extension's flags for GCC and clang.  LIMITED_RANGE: complex products and quotients without the
+#: overflow guards of Annex G: the moduli here are far from the limits of double; no
+#: floating-point trap is relied on, so the selects of the lane loops (ppsfda.c) may
+#: compute both sides and vectorize (-ffp-contract stays off under -std=c99: no fused
+#: products)
+GNU_FLAGS = ["-O3", "-std=c99", "-fno-math-errno", "-fno-trapping-math", "-pthread"]
+#: GCC's; clang before 18 has none (it then calls the Annex G routines for complex
+#: products and quotients: the same proofs, results that may differ by an ulp from GCC's)
+LIMITED_RANGE = "-fcx-limited-range"
+
+
+def compiler_missing(compiler: object) -> str | None:
+    """Why ``compiler`` (a setuptools compiler, customized) cannot build the C99 engine,
+    or None when it can try: its program is not on the PATH, or it is MSVC."""
+    if getattr(compiler, "compiler_type", "") == "msvc":
+        return "MSVC has no C99 complex arithmetic (build with GCC or clang)"
+    program = (getattr(compiler, "compiler_so", None) or [""])[0]
+    if not shutil.which(program):
+        return f"no C compiler found (CC={program or '(none)'} is not on the PATH)"
+    return None
+
+
+def accepts(compiler: object, flag: str) -> bool:
+    """Whether ``compiler`` compiles an empty C file with ``flag``."""
+    with tempfile.TemporaryDirectory() as folder:
+        source = Path(folder, "flag.c")
+        source.write_text("int ppsfda_flag;\n")
+        try:
+            compiler.compile([str(source)], output_dir=folder, extra_postargs=[flag])  # type: ignore[attr-defined]
+        except Exception:
+            return False
+    return True
+
+
+class BuildEngine(build_ext):
+    """``build_ext`` that skips the engine only when no compiler is found (the reason is
+    printed), and otherwise builds it with :data:`GNU_FLAGS` (and :data:`LIMITED_RANGE` when
+    the compiler accepts it); a build error propagates (the extension is not ``optional``)."""
+
+    def build_extensions(self) -> None:
+        reason = compiler_missing(self.compiler)
+        if reason is not None:
+            print(f"ppsfda: {reason}: the compiled engine is not built; the NumPy engine serves (about 7x slower)")
+            self.extensions = []
+            return
+        flags = GNU_FLAGS + [LIMITED_RANGE] * accepts(self.compiler, LIMITED_RANGE)
+        for extension in self.extensions:
+            extension.extra_compile_args = flags
+        super().build_extensions()
+
 
 setup(
+    cmdclass={"build_ext": BuildEngine},
     ext_modules=[
         Extension(
             "ppsfda_fast.engine._fastmodes",
@@ -25,20 +89,7 @@ setup(
             # included, not compiled alone: the solver and the headers (rebuilt when they change)
             depends=["src/libppsfda/ppsfda.c", "src/libppsfda/ppsfda.h", "src/libppsfda/portable.h"],
             include_dirs=["generated", "src/libppsfda"],
-            # complex products and quotients without the overflow guards of Annex G:
-            # the moduli here are far from the limits of double; no floating-point trap is
-            # relied on, so the selects of the lane loops (ppsfda.c) may compute both sides
-            # and vectorize (-ffp-contract stays off under -std=c99: no fused products)
-            extra_compile_args=[
-                "-O3",
-                "-std=c99",
-                "-fcx-limited-range",
-                "-fno-math-errno",
-                "-fno-trapping-math",
-                "-pthread",
-            ],
             extra_link_args=["-pthread"],
-            optional=True,
         )
-    ]
+    ],
 )

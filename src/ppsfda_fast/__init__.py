@@ -6,6 +6,9 @@ Huang, Ma and Su, Mech. Mach. Theory 137 (2019) 280-296 (see ``derive/``).
 
 # first: on the command line, a stop signal from here on is one line (ppsfda_fast.signals)
 from ppsfda_fast import signals  # noqa: F401, I001
+from ppsfda_fast.engine import fallback  # noqa: I001
+
+fallback.announce()  # once, when the compiled engine is not built (NumPy serves)
 
 from importlib import import_module
 from typing import TYPE_CHECKING, Any

@@ -23,7 +23,7 @@ from ppsfda_fast.api.output import DEFAULT_FIELDS, output_kind, parse_fields, wr
 from ppsfda_fast.api.solve import solve
 from ppsfda_fast.cli.solve_report import solution_table, solution_to_json
 from ppsfda_fast.cli.support import OneLineErrors, mechanism_with_inputs, progress_bar, refusals, write_output
-from ppsfda_fast.engine import compiled
+from ppsfda_fast.engine import compiled, fallback
 from ppsfda_fast.engine.cga_path import METHODS
 from ppsfda_fast.engine.choice import ENGINES
 from ppsfda_fast.errors import InputError, cut
@@ -36,7 +36,7 @@ def _version(ctx: click.Context, _param: click.Parameter, value: bool) -> None:
     (a ``PPSFDA_ISA`` that does not run is refused in one line)."""
     if not value or ctx.resilient_parsing:
         return
-    engine = compiled.isa() if compiled.AVAILABLE else "not built (the NumPy engine serves)"
+    engine = compiled.isa() if compiled.AVAILABLE else fallback.STATE
     click.echo(f"ppsfda {ppsfda_fast.__version__}\ncompiled engine: {engine}")
     ctx.exit()
 

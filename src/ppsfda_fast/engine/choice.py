@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ppsfda_fast.engine import compiled
+from ppsfda_fast.engine import compiled, fallback
 from ppsfda_fast.engine.modes import Modes, find_modes
 from ppsfda_fast.errors import InputError
 from ppsfda_fast.generated.contracts import MAX_THREADS
@@ -28,7 +28,7 @@ def engine_in_use(engine: str) -> str:
     if engine not in ENGINES:
         raise InputError(f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}")
     if engine == "compiled" and not compiled.AVAILABLE:
-        raise InputError("engine: the compiled extension is not built (install with a C compiler)")
+        raise InputError(f"engine: {fallback.NOT_BUILT}")
     return "compiled" if engine != "numpy" and compiled.AVAILABLE else "numpy"
 
 

@@ -2,7 +2,8 @@
 floating-point algorithm row by row in C (generated headers, Aberth-Ehrlich roots,
 Kantorovich's test); the rows it cannot decide go to the exact path.
 
-``AVAILABLE`` is False when the package was installed without a C compiler.  The
+``AVAILABLE`` is False when the package was installed without a C compiler (then
+``import ppsfda_fast`` has warned once: :mod:`ppsfda_fast.engine.fallback`).  The
 extension runs the variant of the C solver compiled for the best instruction set of
 this CPU, or the one ``PPSFDA_ISA`` forces (:func:`isa`); the results are the same bits.
 """
