@@ -21,14 +21,9 @@ from pathlib import Path
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
-#: the extension's flags for GCC and clang.  LIMITED_RANGE: complex products and quotients without the
-#: overflow guards of Annex G: the moduli here are far from the limits of double; no
-#: floating-point trap is relied on, so the selects of the lane loops (ppsfda.c) may
-#: compute both sides and vectorize (-ffp-contract stays off under -std=c99: no fused
-#: products)
-GNU_FLAGS = ["-O3", "-std=c99", "-fno-math-errno", "-fno-trapping-math", "-pthread"]
-#: GCC's; clang before 18 has none (it then calls the Annex G routines for complex
-#: products and quotients: the same proofs, results that may differ by an ulp from GCC's)
+#: GCC's: complex products and quotients without the overflow guards of Annex G; dropped
+#: where the compiler has no such flag (clang before 18: it then calls the Annex G routines,
+#: the same proofs, results that may differ by an ulp from GCC's)
 LIMITED_RANGE = "-fcx-limited-range"
 
 
@@ -57,8 +52,9 @@ def accepts(compiler: object, flag: str) -> bool:
 
 class BuildEngine(build_ext):
     """``build_ext`` that skips the engine only when no compiler is found (the reason is
-    printed), and otherwise builds it with :data:`GNU_FLAGS` (and :data:`LIMITED_RANGE` when
-    the compiler accepts it); a build error propagates (the extension is not ``optional``)."""
+    printed), and otherwise builds it with the extension's flags (:data:`LIMITED_RANGE`
+    only where the compiler accepts it); a build error propagates (the extension is not
+    ``optional``)."""
 
     def build_extensions(self) -> None:
         reason = compiler_missing(self.compiler)
@@ -66,9 +62,9 @@ class BuildEngine(build_ext):
             print(f"ppsfda: {reason}: the compiled engine is not built; the NumPy engine serves (about 7x slower)")
             self.extensions = []
             return
-        flags = GNU_FLAGS + [LIMITED_RANGE] * accepts(self.compiler, LIMITED_RANGE)
-        for extension in self.extensions:
-            extension.extra_compile_args = flags
+        if not accepts(self.compiler, LIMITED_RANGE):
+            for extension in self.extensions:
+                extension.extra_compile_args = [f for f in extension.extra_compile_args if f != LIMITED_RANGE]
         super().build_extensions()
 
 
@@ -89,6 +85,18 @@ setup(
             # included, not compiled alone: the solver and the headers (rebuilt when they change)
             depends=["src/libppsfda/ppsfda.c", "src/libppsfda/ppsfda.h", "src/libppsfda/portable.h"],
             include_dirs=["generated", "src/libppsfda"],
+            # complex products and quotients without the overflow guards of Annex G:
+            # the moduli here are far from the limits of double; no floating-point trap is
+            # relied on, so the selects of the lane loops (ppsfda.c) may compute both sides
+            # and vectorize (-ffp-contract stays off under -std=c99: no fused products)
+            extra_compile_args=[
+                "-O3",
+                "-std=c99",
+                "-fcx-limited-range",  # LIMITED_RANGE, spelled out: tests/helpers/c_harness.py reads this list
+                "-fno-math-errno",
+                "-fno-trapping-math",
+                "-pthread",
+            ],
             extra_link_args=["-pthread"],
         )
     ],
