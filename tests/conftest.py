@@ -3,7 +3,8 @@
 The tests are grouped by layer (docs/architecture.md, "Tests by layer"):
 ``tests/runtime`` and ``tests/c`` need the runtime (``pip install ".[test]"``) and gcc;
 ``tests/derive`` (marker ``derive``) needs the ``[derive]`` extra; ``tests/tools``
-(marker ``tools``) the tools.  The markers are set here from the folder, so
+(marker ``tools``) the tools; ``tests/packaging`` (marker ``packaging``) builds the sdist
+and the wheel and installs them into fresh venvs (the package index and gcc).  The markers are set here from the folder, so
 ``-m "not derive and not tools"`` deselects them.  Shared helpers live in
 ``tests/helpers``, never in a test module.
 """
@@ -17,7 +18,13 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 TESTS = ROOT / "tests"
 #: folder -> marker of its tests (runtime and c have none: they run everywhere)
-LAYERS = {"runtime": None, "c": None, "derive": pytest.mark.derive, "tools": pytest.mark.tools}
+LAYERS = {
+    "runtime": None,
+    "c": None,
+    "derive": pytest.mark.derive,
+    "tools": pytest.mark.tools,
+    "packaging": pytest.mark.packaging,
+}
 
 
 @pytest.fixture(scope="session")
