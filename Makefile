@@ -76,16 +76,17 @@ build/libppsfda.a: $(CLIB_OBJS)
 build/controller: examples/c/controller.c build/libppsfda.a
 	$(CC) $(CLIB_CFLAGS) $(CLIB_INC) examples/c/controller.c build/libppsfda.a -lm -o $@
 
-## A binary wheel of this machine, made manylinux by auditwheel (with patchelf): the
-## compiled engine, every instruction-set variant, no compiler needed where it is installed.
+## A binary wheel of this machine, made manylinux by auditwheel into dist/: the compiled
+## engine, every instruction-set variant, no compiler needed where it is installed.
+## patchelf from PyPI, first on auditwheel's PATH (Debian 12's 0.14.3 is older than the
+## 0.14.5 auditwheel requires).
 WHEEL_BUILD ?= build/wheels
 WHEEL_DIST  ?= dist
 wheel: $(STAMP)
-	command -v patchelf >/dev/null || (apt-get update -qq && apt-get install -y -qq patchelf)
-	$(PY) -m pip install --quiet auditwheel
+	$(PY) -m pip install --quiet auditwheel patchelf
 	rm -rf $(WHEEL_BUILD)
 	$(PY) -m pip wheel --quiet --no-deps --no-cache-dir -w $(WHEEL_BUILD) .
-	$(PY) -m auditwheel repair -w $(WHEEL_DIST) $(WHEEL_BUILD)/ppsfda-*.whl
+	PATH="$(abspath $(dir $(PY))):$$PATH" $(PY) -m auditwheel repair -w $(WHEEL_DIST) $(WHEEL_BUILD)/ppsfda-*.whl
 
 ## Lint and types: ruff (lint and format check) and mypy on the runtime package.
 lint: $(STAMP)
