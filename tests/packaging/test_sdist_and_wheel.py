@@ -127,24 +127,25 @@ def test_without_a_compiler_the_sdist_installs_and_says_so_once(sdist: Path, tmp
     done = install(venv, sdist, env=env)
     assert done.returncode == 0, done.stdout + done.stderr
     python = venv / "bin" / "python"
-    # the warning: once, though the package, the engine and a solve are imported and run
+    # the warning: at the import, and never again, though the engine is imported and a solve runs
     script = (
         "import warnings\nwarnings.simplefilter('always')\n"
-        "with warnings.catch_warnings(record=True) as seen:\n"
+        "with warnings.catch_warnings(record=True) as at_import:\n"
         "    import ppsfda_fast\n"
+        "with warnings.catch_warnings(record=True) as later:\n"
         "    from ppsfda_fast.engine import compiled, fallback\n"
         "    fallback.announce()\n"
         "    mech = ppsfda_fast.load_mechanism('example2')\n"
         "    print(len(ppsfda_fast.solve(mech).poses))\n"
-        "print(compiled.AVAILABLE, [type(w.message).__name__ for w in seen])\n"
-        "print(seen[0].message)\n"
+        "print(compiled.AVAILABLE, [type(w.message).__name__ for w in at_import], len(later))\n"
+        "print(at_import[0].message)\n"
         "try:\n"
         "    ppsfda_fast.solve_batch(mech, [mech.inputs], engine='compiled')\n"
         "except ppsfda_fast.InputError as error:\n"
         "    print(error)\n"
     )
     shown = checked(python, "-c", script, env=env).stdout.splitlines()
-    assert shown == ["8", "False ['EngineFallbackWarning']", NOT_BUILT, f"engine: {NOT_BUILT}"]
+    assert shown == ["8", "False ['EngineFallbackWarning'] 0", NOT_BUILT, f"engine: {NOT_BUILT}"]
     assert "apt install gcc" in HINT
     version = checked(venv / "bin" / "ppsfda", "--version", env=env).stdout
     assert f"compiled engine: {STATE}" in version
