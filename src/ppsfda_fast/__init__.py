@@ -8,10 +8,10 @@ Huang, Ma and Su, Mech. Mach. Theory 137 (2019) 280-296 (see ``derive/``).
 from ppsfda_fast import signals  # noqa: F401, I001
 from ppsfda_fast.engine import fallback  # noqa: I001
 
-fallback.announce()  # once, when the compiled engine is not built (NumPy serves)
-
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
+
+fallback.announce()  # once, when the compiled engine is not built (NumPy serves)
 
 if TYPE_CHECKING:
     from ppsfda_fast.api.batch import BatchResult, solve_batch

@@ -113,9 +113,7 @@ def test_the_sdist_installs_the_compiled_engine(sdist: Path, tmp_path: Path) -> 
 def test_a_failed_build_with_a_compiler_fails_the_install(sdist: Path, tmp_path: Path) -> None:
     """gcc is there, the build breaks (an option gcc refuses): no quiet NumPy-only install."""
     env = {**os.environ, "CFLAGS": "-fno-such-option"}
-    done = run(
-        sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-cache-dir", "-w", tmp_path, sdist, env=env
-    )
+    done = run(sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-cache-dir", "-w", tmp_path, sdist, env=env)
     assert done.returncode != 0
     assert "-fno-such-option" in done.stdout + done.stderr  # the compiler's own message
     assert not list(tmp_path.glob("*.whl"))
