@@ -145,8 +145,9 @@ def test_without_a_compiler_the_sdist_installs_and_says_so_once(sdist: Path, tmp
     shown = checked(python, "-c", script, env=env).stdout.splitlines()
     assert shown == ["8", "False ['EngineFallbackWarning'] 0", NOT_BUILT, f"engine: {NOT_BUILT}"]
     assert "apt install gcc" in HINT
-    version = checked(venv / "bin" / "ppsfda", "--version", env=env).stdout
-    assert f"compiled engine: {STATE}" in version
+    version = checked(venv / "bin" / "ppsfda", "--version", env=env)
+    assert f"compiled engine: {STATE}" in version.stdout
+    assert version.stderr.splitlines() == [f"ppsfda_fast:0: EngineFallbackWarning: {NOT_BUILT}"]  # one line
 
 
 def test_make_wheel_runs_the_compiled_engine_without_a_compiler(tmp_path: Path) -> None:

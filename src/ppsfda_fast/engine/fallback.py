@@ -37,9 +37,11 @@ _announced = False
 
 
 def announce() -> None:
-    """Warn once per process (:class:`EngineFallbackWarning`) when the engine is not built."""
+    """Warn once per process (:class:`EngineFallbackWarning`) when the engine is not built.
+    The warning is the package's, at no source line: it prints as one line, on the
+    command line too (``ppsfda_fast:0: EngineFallbackWarning: ...``)."""
     global _announced
     if _announced or built():
         return
     _announced = True
-    warnings.warn(NOT_BUILT, EngineFallbackWarning, stacklevel=3)
+    warnings.warn_explicit(NOT_BUILT, EngineFallbackWarning, "ppsfda_fast", 0, module="ppsfda_fast")
