@@ -843,11 +843,11 @@ static int before(const RowResult *r, int a, int b)
     return r->travels[a][2] < r->travels[b][2];
 }
 
-/* the n axes v[k] (3 each) all unit vectors to PPSFDA_UNIT_TOL: the proof's bounds assume it */
-static int unit_axes(const double *v, size_t n)
+/* the n axes v[k] all unit vectors to PPSFDA_UNIT_TOL: the proof's bounds assume it */
+static int unit_axes(const double (*v)[3], size_t n)
 {
     int unit = 1;
-    for (size_t k = 0; k < n; ++k) unit &= fabs(dot3(v + 3 * k, v + 3 * k) - 1) <= PPSFDA_UNIT_TOL;
+    for (size_t k = 0; k < n; ++k) unit &= fabs(dot3(v[k], v[k]) - 1) <= PPSFDA_UNIT_TOL;
     return unit;
 }
 
@@ -886,7 +886,7 @@ int PPSFDA_ENTRY(ppsfda_solve_row)(const double P[3][3], const double u[3][3], c
                                    ppsfda_row_result *out)
 {
     if (P == NULL || u == NULL || d == NULL || out == NULL) return PPSFDA_CALL_NULL;
-    if (!unit_axes(u[0], 3)) return PPSFDA_CALL_NOT_UNIT;
+    if (!unit_axes(u, 3)) return PPSFDA_CALL_NOT_UNIT;
     RowResult r;
     return solve_sorted(P, u, d, cga, NULL, NULL, out, &r);
 }
@@ -898,7 +898,7 @@ int PPSFDA_ENTRY(ppsfda_solve_rows)(size_t n, const double *P, const double *u, 
     if (n > 0 && (P == NULL || u == NULL || d == NULL || roots == NULL || real == NULL || travels == NULL
                   || residual == NULL || residual_raw == NULL || status == NULL || path == NULL))
         return PPSFDA_CALL_NULL;
-    if (n > 0 && !unit_axes(u, 3 * n)) return PPSFDA_CALL_NOT_UNIT;
+    if (n > 0 && !unit_axes((const double (*)[3])u, 3 * n)) return PPSFDA_CALL_NOT_UNIT;
     for (size_t row = 0; row < n; ++row) {
         ppsfda_row_result r;
         RowResult unsorted;
@@ -1022,7 +1022,7 @@ int PPSFDA_ENTRY(ppsfda_solve_inputs)(const ppsfda_design *design, const double 
 {
     if (done != NULL) *done = 0;
     if (design == NULL || out == NULL || (count > 0 && inputs == NULL)) return PPSFDA_CALL_NULL;
-    if (count > 0 && (!unit_axes(design->w[0], 3) || !unit_axes(design->z[0], 3))) return PPSFDA_CALL_NOT_UNIT;
+    if (count > 0 && (!unit_axes(design->w, 3) || !unit_axes(design->z, 3))) return PPSFDA_CALL_NOT_UNIT;
     const double (*moving)[3] = design->actuated_t ? design->z : design->w;
     const double (*fixed)[3] = design->actuated_t ? design->w : design->z;
     Sweep sweep;
