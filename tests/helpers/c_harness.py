@@ -4,13 +4,18 @@ and the error bound ``qerr`` of ``Q``; and setup.py's compiler flags, with which
 computes what the extension computes, bit for bit."""
 
 import ast
+import ctypes
+import shutil
+import subprocess
 from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _extension_flags() -> list[str]:
     """The ``extra_compile_args`` of setup.py's extension, but ``-std`` and ``-pthread``
     (each harness sets its standard; threads are the binding's)."""
-    tree = ast.parse((Path(__file__).resolve().parents[2] / "setup.py").read_text())
+    tree = ast.parse((ROOT / "setup.py").read_text())
     for node in ast.walk(tree):
         if isinstance(node, ast.keyword) and node.arg == "extra_compile_args":
             flags = ast.literal_eval(node.value)
@@ -36,3 +41,16 @@ static Problem problem_of(const double *Q, const double *u, const double *d, dou
     return pr;
 }
 """
+
+
+def build_harness(source: str, folder: Path) -> ctypes.CDLL:
+    """``source`` (a harness, usually PRELUDE + its functions) compiled with setup.py's flags
+    into a shared library in ``folder``, loaded."""
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        raise RuntimeError("gcc is not installed")
+    (folder / "harness.c").write_text(source)
+    include = ["-I", str(ROOT / "generated"), "-I", str(ROOT / "src" / "libppsfda")]
+    cmd = [gcc, "-std=c99", *EXTENSION_FLAGS, "-shared", "-fPIC", *include, str(folder / "harness.c")]
+    subprocess.run([*cmd, "-o", str(folder / "harness.so"), "-lm"], check=True, capture_output=True)
+    return ctypes.CDLL(str(folder / "harness.so"))

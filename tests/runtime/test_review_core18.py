@@ -23,7 +23,7 @@ from ppsfda_fast.engine import compiled
 from ppsfda_fast.generated.contracts import BLOCK_ROWS, CALL_DONE, CALL_NOT_UNIT, PATH_EXTRAPOLATED, ROW_EXACT, ROW_OK
 from ppsfda_fast.model.mechanism import Mechanism
 from tests.helpers.batches import assert_same_result
-from tests.helpers.c_harness import EXTENSION_FLAGS, PRELUDE
+from tests.helpers.c_harness import PRELUDE, build_harness
 from tests.helpers.mechanisms import needs_msolve
 from tests.helpers.msolve_reference import real_solutions
 
@@ -131,13 +131,7 @@ def sqrt_c(tmp_path_factory):
     """ppsfda.c's static ``sqrt_c`` through a harness built with setup.py's flags."""
     if GCC is None:
         pytest.skip("gcc is not installed")
-    folder = tmp_path_factory.mktemp("review_sqrt")
-    source, target = folder / "harness.c", folder / "harness.so"
-    source.write_text(_SQRT_HARNESS)
-    include = ["-I", str(ROOT / "generated"), "-I", str(ROOT / "src" / "libppsfda")]
-    cmd = [GCC, "-std=c99", *EXTENSION_FLAGS, "-shared", "-fPIC", *include, str(source), "-o", str(target), "-lm"]
-    subprocess.run(cmd, check=True, capture_output=True)
-    lib = ctypes.CDLL(str(target))
+    lib = build_harness(_SQRT_HARNESS, tmp_path_factory.mktemp("review_sqrt"))
 
     def call(w: complex) -> complex:
         given, out = np.array([w.real, w.imag]), np.empty(2)
@@ -276,13 +270,7 @@ def extrapolated(tmp_path_factory):
     """ppsfda.c's static ``extrapolated`` (the sweep's direct path) through a harness."""
     if GCC is None:
         pytest.skip("gcc is not installed")
-    folder = tmp_path_factory.mktemp("review_extrapolated")
-    source, target = folder / "harness.c", folder / "harness.so"
-    source.write_text(_EXTRAPOLATED_HARNESS)
-    include = ["-I", str(ROOT / "generated"), "-I", str(ROOT / "src" / "libppsfda")]
-    cmd = [GCC, "-std=c99", *EXTENSION_FLAGS, "-shared", "-fPIC", *include, str(source), "-o", str(target), "-lm"]
-    subprocess.run(cmd, check=True, capture_output=True)
-    lib = ctypes.CDLL(str(target))
+    lib = build_harness(_EXTRAPOLATED_HARNESS, tmp_path_factory.mktemp("review_extrapolated"))
     P, u = EXAMPLE1.lines()
     buffers = [np.ascontiguousarray(a, dtype=float) for a in (P, u, EXAMPLE1.d)]
 
