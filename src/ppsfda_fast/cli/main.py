@@ -27,7 +27,7 @@ from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine.cga_path import METHODS
 from ppsfda_fast.engine.choice import ENGINES
 from ppsfda_fast.errors import InputError, cut
-from ppsfda_fast.model.mechanism import BUILTIN_EXAMPLES
+from ppsfda_fast.examples import BUILTIN_EXAMPLES, BUILTIN_FILES, builtin_text
 from ppsfda_fast.model.readers import read_inputs
 
 
@@ -193,10 +193,16 @@ def batch_command(
 
 
 @main.command("examples")
-def examples_command() -> None:
-    """List the built-in examples."""
-    for name in BUILTIN_EXAMPLES:
-        click.echo(name)
+@click.argument("name", required=False, metavar="[NAME]")
+def examples_command(name: str | None) -> None:
+    """List the built-in examples, or print NAME's file as packaged (a mechanism's TOML,
+    or a trajectory CSV for ``track``), to copy and edit: ``ppsfda examples example1 > my.toml``."""
+    if name is None:
+        for example in (*BUILTIN_EXAMPLES, *BUILTIN_FILES):
+            click.echo(example)
+        return
+    with refusals():
+        click.echo(builtin_text(name), nl=False)
 
 
 if not signals.COMMAND_LINE:  # loaded: each command installs its own (OneLineErrors.main); the command

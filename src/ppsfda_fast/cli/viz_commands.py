@@ -25,7 +25,7 @@ from ppsfda_fast.cli.support import (
 from ppsfda_fast.errors import InputError, cut, printable, shown
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import read_inputs
-from ppsfda_fast.viz.maps import render_map
+from ppsfda_fast.viz.maps import PLOT_INSTALL, can_render, render_map
 from ppsfda_fast.viz.plot import plot_modes
 
 
@@ -157,11 +157,16 @@ def map_command(mechanism: str, out: Path, **given: str | None) -> None:
         check_outputs([(out, "-o"), (npz, "-o")], {"FILE": mechanism})
         with progress_bar(len(x) * len(y), "mapping") as progress:
             wm = count_map(mech, axes, x, y, fixed, progress=progress)
-        write_outputs(
-            [(out, "-o", lambda path: render_map(wm, path)), (npz, "-o", lambda path: save_npz(wm, path))],
-            sources={"FILE": mechanism},
-        )
+        picture = can_render()
+        writers = [(npz, "-o", lambda path: save_npz(wm, path))]
+        if picture:
+            writers.insert(0, (out, "-o", lambda path: render_map(wm, path)))
+        write_outputs(writers, sources={"FILE": mechanism})
     values, counts = np.unique(wm.counts, return_counts=True)
     spread = ", ".join(f"{c} point(s) with {v}" for v, c in zip(values, counts))
     click.echo(f"{cut(mech.name)}: {wm.counts.size} grid points, {wm.fixed_name} = {fixed:g}: {spread} real mode(s)")
-    click.echo(f"wrote {cut(str(out))} and {cut(str(npz))}")
+    if picture:
+        click.echo(f"wrote {cut(str(out))} and {cut(str(npz))}")
+    else:
+        click.echo(f"wrote {cut(str(npz))}")
+        click.echo(f"note: {cut(str(out))} not drawn: the picture needs matplotlib ({PLOT_INSTALL})", err=True)

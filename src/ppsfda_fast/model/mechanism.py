@@ -23,13 +23,13 @@ import math
 import os
 import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ppsfda_fast.errors import InputError, MechanismError, cut, shown
+from ppsfda_fast.examples import BUILTIN_EXAMPLES, builtin_text
 from ppsfda_fast.generated.contracts import MAX_MAGNITUDE, MECHANISM_MAX_BYTES, SIDE_RESOLUTION, X_PERPENDICULAR_TOL
 from ppsfda_fast.model.frames import limb_frames
 from ppsfda_fast.model.readers import open_regular
@@ -38,7 +38,6 @@ _KEYS = {"name", "angle_unit", "length_unit", "actuated", "A", "Z", "X", "gamma"
 ACTUATED = ("l", "t")
 #: the largest magnitude of any number in a mechanism: products of a few of them stay finite
 _ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
-BUILTIN_EXAMPLES = ("example1", "example2")
 
 
 @dataclass(frozen=True)
@@ -381,7 +380,7 @@ def load_mechanism(source: str | Path) -> Mechanism:
     except OSError:  # a name too long: reading it says so
         exists = True
     if str(source) in BUILTIN_EXAMPLES and not exists:
-        text = resources.files("ppsfda_fast").joinpath("examples", f"{source}.toml").read_text()
+        text = builtin_text(str(source))
         name = str(source)
     else:
         if not exists and not path.suffix and os.sep not in str(source):

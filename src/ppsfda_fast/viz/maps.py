@@ -3,13 +3,14 @@ heat map and the singularity curves on it."""
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
 import numpy as np
 
 from ppsfda_fast.api.workmap import WorkMap
 from ppsfda_fast.errors import printable
-from ppsfda_fast.viz.plot import Picture, new_figure, save_png
+from ppsfda_fast.viz.plot import PLOT_INSTALL, Picture, new_figure, save_png
 
 #: size of the map picture, inches
 MAP_INCHES = (7.0, 5.6)
@@ -17,6 +18,15 @@ MAP_INCHES = (7.0, 5.6)
 
 def _axis_label(name: str, unit: str) -> str:
     return f"{name} ({printable(unit)})" if unit else f"{name} (length unit of the mechanism file)"
+
+
+def can_render() -> bool:
+    """Whether the picture can be drawn: matplotlib is importable (the ``[plot]`` extra);
+    without it ``ppsfda map`` still writes the numbers."""
+    try:
+        return importlib.util.find_spec("matplotlib") is not None
+    except ValueError:  # a module without a spec (its import failed half way)
+        return False
 
 
 def render_map(wm: WorkMap, out: str | Path) -> Picture:

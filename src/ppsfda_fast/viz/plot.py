@@ -39,13 +39,17 @@ class Picture:
     height: int
 
 
+#: how to get the pictures
+PLOT_INSTALL = "pip install 'ppsfda[plot]'"
+
+
 def new_figure(width_in: float, height_in: float) -> Figure:
     """A matplotlib figure on the Agg canvas (no pyplot, no global state)."""
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
     except ImportError:
-        raise ImportError("matplotlib is not installed (pip install 'ppsfda[plot]')") from None
+        raise ImportError(f"matplotlib is not installed ({PLOT_INSTALL})") from None
     fig = Figure(figsize=(width_in, height_in), dpi=DPI)
     FigureCanvasAgg(fig)
     return fig
