@@ -28,9 +28,17 @@ $(EXT): $(STAMP) $(C_SOURCES)
 
 setup: $(EXT)
 
-## The main job on a built-in example: every assembly mode of the paper's Example 2.
-example: $(EXT)
-	$(VENV)/bin/ppsfda solve example2
+## The main job on a built-in example: every assembly mode of the paper's Example 2, from
+## the runtime alone (`pip install .`, once, into its own environment; no extra).
+EXAMPLE_VENV := .venv-example
+$(EXAMPLE_VENV)/.installed: pyproject.toml $(C_SOURCES) $(wildcard src/ppsfda_fast/*.py src/ppsfda_fast/*/*.py generated/*)
+	rm -rf $(EXAMPLE_VENV)
+	$(PYTHON) -m venv $(EXAMPLE_VENV)
+	$(EXAMPLE_VENV)/bin/python -m pip install --quiet .
+	touch $@
+
+example: $(EXAMPLE_VENV)/.installed
+	$(EXAMPLE_VENV)/bin/ppsfda solve example2
 
 ## Regenerate generated/ from the derivation (deterministic: same bytes every run).
 derive: $(STAMP)
@@ -99,4 +107,4 @@ test-full: $(EXT) lint
 	$(PY) -m pytest -q
 
 clean:
-	rm -rf $(VENV) $(RUNTIME_VENV) build *.egg-info src/*.egg-info .pytest_cache
+	rm -rf $(VENV) $(RUNTIME_VENV) $(EXAMPLE_VENV) build *.egg-info src/*.egg-info .pytest_cache
