@@ -163,7 +163,7 @@ def example2_listings() -> list[Listing]:
 
 
 def example1_is_as_printed() -> bool:
-    """Whether ``examples/example1.toml`` is the listing of Sec. 5.1."""
+    """Whether the built-in ``example1`` is the listing of Sec. 5.1."""
     mech, p = load_mechanism(TABLE2.example), EXAMPLE1_AS_PRINTED
     Z = np.array(p["Z"]) / np.linalg.norm(p["Z"], axis=1)[:, None]
     return bool(
@@ -298,7 +298,7 @@ def _listings_section(e1: TableComparison, listings: Sequence[Listing]) -> list[
         f"Example 1 (Sec. 5.1) as printed: d = {_listing(p['d'])}, gamma = {_listing(p['gamma_deg'])} deg, "
         f"l = {_listing(p['l'])}, A = {', '.join(_listing(a) for a in p['A'])}, "
         f"Z = {', '.join(_listing(z) for z in p['Z'])}, default limb frames.  "
-        f"`examples/example1.toml` is this listing: {'yes' if example1_is_as_printed() else 'NO'}.  "
+        f"The built-in `example1` (`ppsfda examples example1`) is this listing: {'yes' if example1_is_as_printed() else 'NO'}.  "
         f"It gives {len(e1.solution.poses)} real modes and reproduces {e1.within} of {10 * len(TABLE2.rows)} "
         f"entries of Table 2 (section 2).",
         "",
@@ -315,7 +315,7 @@ def _listings_section(e1: TableComparison, listings: Sequence[Listing]) -> list[
         if x.d == EXAMPLE2_AS_PRINTED["d"] and x.l == EXAMPLE2_AS_PRINTED["l"]:
             notes.append("as printed")
         if np.allclose(x.d, shipped.d) and np.allclose(x.l, shipped.inputs):
-            notes.append("`examples/example2.toml` (limbs 1 and 2 exchanged)")
+            notes.append("the built-in `example2` (limbs 1 and 2 exchanged)")
         if x.comparison.within == best:
             notes.append("**reproduces the most**")
         lines.append(
