@@ -222,7 +222,7 @@ def test_unknown_builtin_lists_the_builtins():
     result = CliRunner().invoke(main, ["solve", "exampel1"])
     one_line_error(result, "exampel1: ")
     assert "built-ins: example1, example2" in result.stderr
-    assert CliRunner().invoke(main, ["examples"]).stdout == "example1\nexample2\n"
+    assert CliRunner().invoke(main, ["examples"]).stdout == "example1\nexample2\nexample1-fold.csv\n"
 
 
 def test_the_docs_say_only_what_a_clone_has(root):
@@ -353,7 +353,15 @@ def test_map_checks_both_outputs_first_and_writes_both_or_none(tmp_path):
 def test_a_builtin_name_is_not_an_input_file(tmp_path, root, monkeypatch):
     monkeypatch.chdir(tmp_path)
     result = CliRunner().invoke(
-        main, ["track", "example1", "--inputs", str(root / "src" / "ppsfda_fast" / "examples" / "example1-fold.csv"), "--out", "example1"]
+        main,
+        [
+            "track",
+            "example1",
+            "--inputs",
+            str(root / "src" / "ppsfda_fast" / "examples" / "example1-fold.csv"),
+            "--out",
+            "example1",
+        ],
     )
     assert result.exit_code == 0, result.output
     assert (tmp_path / "example1").is_file()

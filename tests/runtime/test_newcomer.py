@@ -133,7 +133,8 @@ def test_the_c_example_builds_under_build_only(tmp_path, tmp_path_factory):
         if command == "./build/controller":
             assert run.stdout.splitlines()[-1].startswith("summary ticks")
     made = {p for p in tmp_path.rglob("*")} - before
-    assert made and all(p.relative_to(tmp_path).parts[0] == "build" for p in made), sorted(map(str, made))
+    stray = sorted(str(p.relative_to(tmp_path)) for p in made if p.relative_to(tmp_path).parts[0] != "build")
+    assert made and not stray, f"written outside build/: {stray}"
 
 
 # --- the docs' field lists and sizes, from the code -----------------------------------------
@@ -186,4 +187,3 @@ def test_scaling_sizes_are_the_layout_and_a_run(tmp_path):
     inputs = 5 + np.random.default_rng(0).uniform(-1, 1, (n, 3))
     write_batch(load_mechanism("example1"), inputs, tmp_path / "a.npz")
     assert abs((tmp_path / "a.npz").stat().st_size / n - stated) < 1  # the headers: under a byte a row
-

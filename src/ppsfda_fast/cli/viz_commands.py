@@ -6,7 +6,7 @@ naming the field, and exits with code 2.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import click
@@ -25,8 +25,8 @@ from ppsfda_fast.cli.support import (
 from ppsfda_fast.errors import InputError, cut, printable, shown
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import read_inputs
-from ppsfda_fast.viz.maps import PLOT_INSTALL, can_render, render_map
-from ppsfda_fast.viz.plot import plot_modes
+from ppsfda_fast.viz.maps import can_render, render_map
+from ppsfda_fast.viz.plot import PLOT_INSTALL, plot_modes
 
 
 @click.command("plot")
@@ -158,7 +158,7 @@ def map_command(mechanism: str, out: Path, **given: str | None) -> None:
         with progress_bar(len(x) * len(y), "mapping") as progress:
             wm = count_map(mech, axes, x, y, fixed, progress=progress)
         picture = can_render()
-        writers = [(npz, "-o", lambda path: save_npz(wm, path))]
+        writers: list[tuple[Path, str, Callable[[Path], object]]] = [(npz, "-o", lambda path: save_npz(wm, path))]
         if picture:
             writers.insert(0, (out, "-o", lambda path: render_map(wm, path)))
         write_outputs(writers, sources={"FILE": mechanism})

@@ -19,5 +19,7 @@ def builtin_text(name: str) -> str:
     if name in BUILTIN_EXAMPLES:
         name = f"{name}.toml"
     elif name not in BUILTIN_FILES:
-        raise InputError(f"NAME: {cut(name)} is not a built-in (built-ins: {', '.join((*BUILTIN_EXAMPLES, *BUILTIN_FILES))})")
+        raise InputError(
+            f"NAME: {cut(name)} is not a built-in (built-ins: {', '.join((*BUILTIN_EXAMPLES, *BUILTIN_FILES))})"
+        )
     return resources.files(__name__).joinpath(name).read_text(encoding="utf-8")

@@ -10,7 +10,7 @@ import numpy as np
 
 from ppsfda_fast.api.workmap import WorkMap
 from ppsfda_fast.errors import printable
-from ppsfda_fast.viz.plot import PLOT_INSTALL, Picture, new_figure, save_png
+from ppsfda_fast.viz.plot import Picture, new_figure, save_png
 
 #: size of the map picture, inches
 MAP_INCHES = (7.0, 5.6)
