@@ -175,7 +175,7 @@ def test_track_refuses_a_nan_start_pose(root, tmp_path):
             "track",
             "example1",
             "--inputs",
-            str(root / "src" / "ppsfda_fast" / "examples" / "example1-fold.csv"),
+            str(root / "src/ppsfda_fast/examples/example1-fold.csv"),
             "--out",
             str(tmp_path / "t.json"),
             "--start-pose",
@@ -352,17 +352,8 @@ def test_map_checks_both_outputs_first_and_writes_both_or_none(tmp_path):
 
 def test_a_builtin_name_is_not_an_input_file(tmp_path, root, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    result = CliRunner().invoke(
-        main,
-        [
-            "track",
-            "example1",
-            "--inputs",
-            str(root / "src" / "ppsfda_fast" / "examples" / "example1-fold.csv"),
-            "--out",
-            "example1",
-        ],
-    )
+    fold = str(root / "src/ppsfda_fast/examples/example1-fold.csv")
+    result = CliRunner().invoke(main, ["track", "example1", "--inputs", fold, "--out", "example1"])
     assert result.exit_code == 0, result.output
     assert (tmp_path / "example1").is_file()
 

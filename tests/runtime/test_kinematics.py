@@ -81,7 +81,7 @@ def test_distance_to_singularity_vanishes_at_a_fold(root):
     """Along Example 1's trajectory into a fold, sigma_min of the tracked mode falls towards 0
     and the condition number grows; track warns before the fold."""
     mech = load_mechanism("example1")
-    inputs = read_inputs(root / "src" / "ppsfda_fast" / "examples" / "example1-fold.csv", "l")
+    inputs = read_inputs(root / "src/ppsfda_fast/examples/example1-fold.csv", "l")
     tr = track(mech, inputs)
     kept = tr.slot >= 0
     sigma = tr.sigma_min[kept]
