@@ -1,4 +1,4 @@
-"""``python -m derive``: regenerate ``generated/`` (what ``make derive`` runs)."""
+"""``python -m ppsfda_derive``: regenerate ``generated/`` (what ``make derive`` runs)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,13 @@ from pathlib import Path
 
 import click
 
-from derive.emit.render import diff_tree, write_tree
-from derive.emit.targets import generated_files
+from ppsfda_fast.cli.support import DERIVE_INSTALL, fail
+
+try:
+    from ppsfda_derive.emit.render import diff_tree, write_tree
+    from ppsfda_derive.emit.targets import generated_files
+except ImportError as exc:  # installed without its dependencies (SymPy, galgebra, jinja2): one line
+    fail(f"ppsfda_derive: needs the dependencies of ppsfda-derive ({DERIVE_INSTALL}): {exc}")
 
 
 @click.command()

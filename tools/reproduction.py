@@ -3,7 +3,7 @@
 ``python -m ppsfda_tools.reproduction`` (``make reproduction``) writes the report:
 Tables 2 and 3 beside our solutions (every entry that breaks the constraints named,
 with the value that satisfies them), the example listings that do and do not
-reproduce the tables, the verdicts of :mod:`derive.paper.appendix` on Eq. 37, and the
+reproduce the tables, the verdicts of :mod:`ppsfda_derive.paper.appendix` on Eq. 37, and the
 paper's timings.  The report is a function of the code alone, so ``--check`` (and
 ``tests/tools/test_reproduction_report.py``) regenerate it and diff, and running it
 leaves a clean tree.  Our timings depend on the machine: they are measured by the
@@ -26,9 +26,9 @@ from pathlib import Path
 import click
 import numpy as np
 
-from derive.model.paper_base import derive_paper_base
-from derive.paper.appendix import AppendixDiff, derived_octic, diff_appendix, load_transcription
-from derive.paper.tables import (
+from ppsfda_derive.model.paper_base import derive_paper_base
+from ppsfda_derive.paper.appendix import AppendixDiff, derived_octic, diff_appendix, load_transcription
+from ppsfda_derive.paper.tables import (
     CLAIMED_TIMINGS,
     EXAMPLE1_AS_PRINTED,
     EXAMPLE2_AS_PRINTED,
@@ -329,7 +329,7 @@ def _appendix_section(result: AppendixDiff, notes: dict[str, tuple[str, ...]]) -
     lines = [
         "## 4. The appendix: a0..a8 of Eq. 37",
         "",
-        f"`python -m derive.paper.appendix` (`ppsfda appendix-diff`): the transcription `{result.transcription}` against "
+        f"`python -m ppsfda_derive.paper.appendix` (`ppsfda appendix-diff`): the transcription `{result.transcription}` against "
         f"`derive_paper_base()`, modulo s_i^2 + c_i^2 = 1, with the common factor read off a8: paper = ours * "
         f"({result.factor}){', as the paper normalises' if result.factor_as_stated else ', NOT as the paper states'}.  "
         "Where unread passages (ILLEGIBLE_n) could add terms, nothing is compared.",

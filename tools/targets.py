@@ -160,7 +160,7 @@ def measure_targets(inputs: np.ndarray, rows: int, loop: int, process_rows: int,
         import sympy  # noqa: F401  (the derive extra)
 
         with tempfile.TemporaryDirectory() as tmp:
-            derive = _process_seconds([sys.executable, "-m", "derive", "--out", tmp])
+            derive = _process_seconds([sys.executable, "-m", "ppsfda_derive", "--out", tmp])
         out.append(Target("make derive", derive, 60.0, "s", False))
     except ImportError:
         pass

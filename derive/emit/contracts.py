@@ -1,10 +1,10 @@
 """The contracts: every constant, code and order that Python and C must agree on.
 
 This module is their one source.  The derivation writes them into
-``generated/contracts.py`` and ``generated/contracts.h`` (:mod:`derive.emit.targets`),
+``generated/contracts.py`` and ``generated/contracts.h`` (:mod:`ppsfda_derive.emit.targets`),
 which the runtime (``ppsfda_fast``), the C solver library and the tools read; no
 literal of these is written anywhere else.  Argument names of the generated
-functions are added by :mod:`derive.emit.targets` from the derivation itself.
+functions are added by :mod:`ppsfda_derive.emit.targets` from the derivation itself.
 """
 
 from __future__ import annotations

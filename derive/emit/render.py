@@ -14,12 +14,12 @@ from pathlib import Path
 import jinja2
 import sympy as sp
 
-from derive.emit import contracts
-from derive.emit.printers import Backend
-from derive.emit.spec import Module, lower
+from ppsfda_derive.emit import contracts
+from ppsfda_derive.emit.printers import Backend
+from ppsfda_derive.emit.spec import Module, lower
 
 TEMPLATES = Path(__file__).parent / "templates"
-COMMAND = "make derive  (python -m derive --out generated)"
+COMMAND = "make derive  (python -m ppsfda_derive --out generated)"
 NO_ARITHMETIC = "0 (no arithmetic)"
 PACKAGE_INIT_TEMPLATE = "numpy/package_init.py.j2"
 
@@ -95,7 +95,7 @@ def _c_value(value: int | float | str | tuple) -> str:
 
 
 def render_contracts(modules: Sequence[Module], backend: Backend) -> str:
-    """``contracts.py`` or ``contracts.h``: :mod:`derive.emit.contracts` and the argument
+    """``contracts.py`` or ``contracts.h``: :mod:`ppsfda_derive.emit.contracts` and the argument
     names of ``modules``' functions."""
     groups = {}
     for m in modules:

@@ -4,7 +4,7 @@ A :class:`Function` is arguments, outputs and a docstring; :func:`lower` runs it
 outputs through :func:`sympy.cse` together and counts the operations that will be
 printed.  Arguments are grouped: the leading unknowns (``t2``, ``k3``...) and one
 named group of design quantities (the paper base's parameters, or the universal
-invariants), which the contracts (:mod:`derive.emit.contracts`) publish by name.
+invariants), which the contracts (:mod:`ppsfda_derive.emit.contracts`) publish by name.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ class Function:
     complex_args: tuple[sp.Symbol, ...] = ()
     #: a given evaluation order (``(name, expression)`` steps in the arguments and the earlier
     #: names; ``outputs`` are over them), printed as it is, without ``cse``: for code whose
-    #: rounding is counted operation by operation (``derive.model.distance_equations``)
+    #: rounding is counted operation by operation (``ppsfda_derive.model.distance_equations``)
     program: tuple[tuple[sp.Symbol, sp.Expr], ...] | None = None
 
 

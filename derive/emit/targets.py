@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive.emit.printers import BACKENDS
-from derive.emit.render import render_contracts, render_module, render_package_init
-from derive.emit.spec import Function, Module
-from derive.model.construction import K3, T2
-from derive.model.distance_equations import CONSTANTS, LINES, derive_distance_equations
-from derive.model.paper_base import PARAMETERS, derive_paper_base
-from derive.model.universal import INVARIANTS, T1, T3, derive_universal
+from ppsfda_derive.emit.printers import BACKENDS
+from ppsfda_derive.emit.render import render_contracts, render_module, render_package_init
+from ppsfda_derive.emit.spec import Function, Module
+from ppsfda_derive.model.construction import K3, T2
+from ppsfda_derive.model.distance_equations import CONSTANTS, LINES, derive_distance_equations
+from ppsfda_derive.model.paper_base import PARAMETERS, derive_paper_base
+from ppsfda_derive.model.universal import INVARIANTS, T1, T3, derive_universal
 
 CGA_DOC = (
     "FDA of the 3-PPS on the paper's base (all A_i = 0, z_i = e_i, cyclic limb frames), "
@@ -105,7 +105,7 @@ DISTANCE_DOC = (
 
 
 def distance_module() -> Module:
-    """The evaluations of :func:`derive.model.distance_equations.derive_distance_equations`."""
+    """The evaluations of :func:`ppsfda_derive.model.distance_equations.derive_distance_equations`."""
     r = derive_distance_equations()
     return Module(
         "distance_equations",

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import sympy as sp
 from galgebra.mv import Mv
 
-from derive.model.algebra import (
+from ppsfda_derive.model.algebra import (
     E0,
     E1,
     E2,

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.emit.contracts import CONSTANTS as CONTRACTS
-from derive.emit.contracts import SIDES
+from ppsfda_derive.emit.contracts import CONSTANTS as CONTRACTS
+from ppsfda_derive.emit.contracts import SIDES
 
 T = sp.symbols("t1:4")
 Q = sp.Matrix(3, 3, lambda i, c: sp.Symbol(f"q{i + 1}{c + 1}", real=True))

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.model.construction import K3, T2, Limb, construct
-from derive.model.octic import TrigRing, primitive_monic, squared_octic
+from ppsfda_derive.model.construction import K3, T2, Limb, construct
+from ppsfda_derive.model.octic import TrigRing, primitive_monic, squared_octic
 
 D = sp.symbols("d1:4")
 C = sp.symbols("c1:4")

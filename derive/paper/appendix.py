@@ -1,8 +1,8 @@
-"""The paper's appendix (a0..a8 of Eq. 37) against the derived octic: ``python -m derive.paper.appendix``.
+"""The paper's appendix (a0..a8 of Eq. 37) against the derived octic: ``python -m ppsfda_derive.paper.appendix``.
 
-The transcription ``derive/paper/appendix_eq37.toml`` (installed with ``derive``) holds what the appendix prints,
+The transcription ``derive/paper/appendix_eq37.toml`` (installed with ``ppsfda_derive``) holds what the appendix prints,
 unreadable passages replaced by symbols ``ILLEGIBLE_n``.  Both sides are reduced to
-the normal form modulo ``s_i^2 + c_i^2 = 1`` of :class:`derive.octic.TrigRing`
+the normal form modulo ``s_i^2 + c_i^2 = 1`` of :class:`ppsfda_derive.octic.TrigRing`
 (degree at most one in each ``c_i``) and compared term by term, up to one common
 factor for all nine coefficients, read off ``a8``: the paper normalises Eq. 37 to
 ``a8 = -s3^4``, our octic is monic.
@@ -33,9 +33,9 @@ import click
 import sympy as sp
 from sympy.polys.rings import PolyElement
 
-from derive.model.construction import T2
-from derive.model.octic import TrigRing
-from derive.model.paper_base import PARAMETERS, C, D, L, S, derive_paper_base
+from ppsfda_derive.model.construction import T2
+from ppsfda_derive.model.octic import TrigRing
+from ppsfda_derive.model.paper_base import PARAMETERS, C, D, L, S, derive_paper_base
 from ppsfda_fast.errors import PpsfdaError, cut
 from ppsfda_fast.model.readers import open_regular
 
@@ -332,7 +332,7 @@ def diff_appendix(
 
 @functools.cache
 def derived_octic() -> tuple[sp.Expr, ...]:
-    """``a0..a8`` of Eq. 37 on the paper base (:func:`derive.paper_base.derive_paper_base`), once per process."""
+    """``a0..a8`` of Eq. 37 on the paper base (:func:`ppsfda_derive.paper_base.derive_paper_base`), once per process."""
     return derive_paper_base().octic
 
 

@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from derive.paper.command import appendix_diff_command
+from ppsfda_derive.paper.command import appendix_diff_command
 from ppsfda_fast.generated import cga_octic as cga_generated
 from tests.helpers.tolerances import COEFFICIENT_TOL
 
 sp = pytest.importorskip("sympy")
 pytest.importorskip("galgebra")
 
-from derive.paper.appendix import (  # noqa: E402
+from ppsfda_derive.paper.appendix import (  # noqa: E402
     COEFFICIENTS,
     TRANSCRIPTION,
     Relabeling,
@@ -31,7 +31,7 @@ from derive.paper.appendix import (  # noqa: E402
 )
 
 _GAMMA = "after relabeling gamma_1 <-> gamma_2"
-#: A REGRESSION PIN, not an oracle: the verdicts as ``python -m derive.paper.appendix``
+#: A REGRESSION PIN, not an oracle: the verdicts as ``python -m ppsfda_derive.paper.appendix``
 #: printed them when the transcription was checked in; a change of any verdict must be
 #: noticed (and explained).  The fully transcribed a8, a7, a6 are checked independently by
 #: numbers in test_fully_transcribed_coefficients_agree_by_numbers; the partly transcribed

@@ -1,4 +1,4 @@
-"""The paper's CGA construction (derive.model: motors, Eqs. 16-37) on numbers, against
+"""The paper's CGA construction (ppsfda_derive.model: motors, Eqs. 16-37) on numbers, against
 the frames of the runtime and the universal octic (a different elimination)."""
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ from ppsfda_fast.model.mechanism import Mechanism
 sp = pytest.importorskip("sympy")
 pytest.importorskip("galgebra")
 
-from derive.model.algebra import E1, E2, E3, components, sandwich  # noqa: E402
-from derive.model.construction import T2, Limb, axis_rotor, construct, frame_rotor  # noqa: E402
-from derive.model.octic import squared_octic  # noqa: E402
+from ppsfda_derive.model.algebra import E1, E2, E3, components, sandwich  # noqa: E402
+from ppsfda_derive.model.construction import T2, Limb, axis_rotor, construct, frame_rotor  # noqa: E402
+from ppsfda_derive.model.octic import squared_octic  # noqa: E402
 
 
 def test_default_frame_rotor_is_eqs_16_to_20():

@@ -9,8 +9,8 @@ import pytest
 sp = pytest.importorskip("sympy")
 pytest.importorskip("galgebra")
 
-from derive.model import distance_equations as model  # noqa: E402
-from derive.model import universal  # noqa: E402
+from ppsfda_derive.model import distance_equations as model  # noqa: E402
+from ppsfda_derive.model import universal  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,6 @@
 """generated/ is an artefact of the derivation: no drift, deterministic bytes, the header.
 
-These run the derivation (``python -m derive``): they need the ``[derive]`` extra
+These run the derivation (``python -m ppsfda_derive``): they need the ``[derive]`` extra
 (SymPy, galgebra, jinja2) and skip without it.
 """
 
@@ -16,8 +16,8 @@ pytest.importorskip("sympy")
 pytest.importorskip("galgebra")
 pytest.importorskip("jinja2")
 
-from derive.emit.render import diff_tree  # noqa: E402
-from derive.emit.targets import generated_files  # noqa: E402
+from ppsfda_derive.emit.render import diff_tree  # noqa: E402
+from ppsfda_derive.emit.targets import generated_files  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def derived(tmp_path_factory):
     """The derivation run now, written to a temporary folder."""
     out = tmp_path_factory.mktemp("generated")
     subprocess.run(
-        [sys.executable, "-m", "derive", "--out", str(out)],
+        [sys.executable, "-m", "ppsfda_derive", "--out", str(out)],
         check=True,
         capture_output=True,
         env={**os.environ, "PYTHONHASHSEED": "12345"},

@@ -16,8 +16,8 @@ from ppsfda_fast.generated.contracts import SIDES
 pytest.importorskip("sympy")
 pytest.importorskip("galgebra")
 
-from derive.paper.appendix import derived_octic  # noqa: E402
-from derive.paper.tables import CLAIMED_TIMINGS, TABLE2, TABLE3  # noqa: E402
+from ppsfda_derive.paper.appendix import derived_octic  # noqa: E402
+from ppsfda_derive.paper.tables import CLAIMED_TIMINGS, TABLE2, TABLE3  # noqa: E402
 from ppsfda_tools.reproduction import (  # noqa: E402
     REPORT,
     TIMINGS_BEGIN,

@@ -33,7 +33,7 @@ def test_appendix_diff_refuses_a_fifo_without_blocking(tmp_path):
 @pytest.mark.parametrize("kind", ["device", "large"])
 def test_appendix_diff_refuses_a_device_and_a_large_file(tmp_path, kind):
     pytest.importorskip("sympy")
-    from derive.paper.appendix import TRANSCRIPTION_MAX_BYTES
+    from ppsfda_derive.paper.appendix import TRANSCRIPTION_MAX_BYTES
 
     path = tmp_path / "big.toml"
     if kind == "large":

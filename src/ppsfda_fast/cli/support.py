@@ -38,6 +38,12 @@ def fail(message: str) -> None:
 
 #: the entry-point group of the commands other packages add to ``ppsfda``
 PLUGIN_GROUP = "ppsfda.commands"
+#: the commands that the distribution ppsfda-derive (the derivation and the tools) adds to
+#: that group: named here, never imported, so that where it is not installed they say how
+#: to get it (and ``ppsfda --help`` does not list them)
+DERIVE_COMMANDS = ("appendix-diff", "bench", "sweep")
+#: how to install ppsfda-derive
+DERIVE_INSTALL = "pip install ppsfda-derive, or from the repository: pip install ./packaging/ppsfda-derive"
 
 
 class OneLineErrors(click.Group):
@@ -62,6 +68,8 @@ class OneLineErrors(click.Group):
         command = super().get_command(ctx, cmd_name)
         if command is None and cmd_name in self.plugins:
             command = self.plugins[cmd_name].load()
+        if command is None and cmd_name in DERIVE_COMMANDS:
+            fail(f"{cmd_name}: needs ppsfda-derive, which is not installed ({DERIVE_INSTALL})")
         return command
 
     def __call__(self, *args, **kwargs):
