@@ -2,9 +2,11 @@
 
 The tests are grouped by layer (docs/architecture.md, "Tests by layer"):
 ``tests/runtime`` and ``tests/c`` need the runtime (``pip install ".[test]"``) and gcc;
-``tests/derive`` (marker ``derive``) needs the ``[derive]`` extra; ``tests/tools``
-(marker ``tools``) the tools.  The markers are set here from the folder, so
-``-m "not derive and not tools"`` deselects them.  Shared helpers live in
+``tests/derive`` (marker ``derive``) and ``tests/tools`` (marker ``tools``) need the
+second distribution ppsfda-derive (``packaging/ppsfda-derive``); ``tests/packaging``
+(marker ``packaging``) builds and installs the distributions in fresh venvs.  The
+markers are set here from the folder, so ``-m "not derive and not tools"`` deselects
+them.  Shared helpers live in
 ``tests/helpers``, never in a test module.
 """
 
@@ -17,7 +19,13 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 TESTS = ROOT / "tests"
 #: folder -> marker of its tests (runtime and c have none: they run everywhere)
-LAYERS = {"runtime": None, "c": None, "derive": pytest.mark.derive, "tools": pytest.mark.tools}
+LAYERS = {
+    "runtime": None,
+    "c": None,
+    "derive": pytest.mark.derive,
+    "tools": pytest.mark.tools,
+    "packaging": pytest.mark.packaging,
+}
 
 
 @pytest.fixture(scope="session")

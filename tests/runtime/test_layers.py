@@ -2,9 +2,10 @@
 
 - Every module of the runtime package imports, and ``ppsfda solve`` solves and proves
   every row (the hard ones included), in a subprocess where SymPy, galgebra, jinja2,
-  matplotlib, SciPy, ``derive`` and ``ppsfda_tools`` cannot be imported; ``ppsfda solve``
-  imports none of them; ``ppsfda appendix-diff`` without SymPy says what it needs.
-- The sources, read with ``ast``: no runtime module imports ``derive`` or
+  matplotlib, SciPy, ``ppsfda_derive`` and ``ppsfda_tools`` cannot be imported; ``ppsfda solve``
+  imports none of them; ``ppsfda appendix-diff`` without SymPy (or without ppsfda-derive)
+  says what it needs.
+- The sources, read with ``ast``: no runtime module imports ``ppsfda_derive`` or
   ``ppsfda_tools`` at module level (only the CLI may, inside a command); nothing under
   ``src/``, ``tools/`` or ``derive/`` touches ``sys.path``; the distinctive tolerances of
   the contracts are not repeated as literals in the runtime or the tools, nor ``#define``d
@@ -23,15 +24,16 @@ from pathlib import Path
 
 import pytest
 
+from ppsfda_fast.cli.support import DERIVE_INSTALL
 from ppsfda_fast.generated import contracts
 from ppsfda_fast.generated.contracts import RESIDUAL_TOL
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNTIME = ROOT / "src" / "ppsfda_fast"
-#: what the runtime must never need: the derive extra, the plot and bench extras, the layers above it
-BLOCKED = ("sympy", "galgebra", "jinja2", "matplotlib", "scipy", "derive", "ppsfda_tools")
-#: the layers above the runtime (docs/architecture.md)
-UPPER_LAYERS = ("derive", "ppsfda_tools")
+#: what the runtime must never need: the dependencies of ppsfda-derive, the plot extra, the layers above it
+BLOCKED = ("sympy", "galgebra", "jinja2", "matplotlib", "scipy", "ppsfda_derive", "ppsfda_tools")
+#: the layers above the runtime (docs/architecture.md: the distribution ppsfda-derive)
+UPPER_LAYERS = ("ppsfda_derive", "ppsfda_tools")
 
 
 def _blocking(*lines: str) -> str:
@@ -111,7 +113,7 @@ main(["solve", "example2"])
 
 def test_solve_command_imports_no_extra_and_no_upper_layer(tmp_path):
     """``ppsfda solve example2`` loads neither the tools, the derivation, nor the
-    plot and bench extras (the modules loaded, printed at exit)."""
+    plot extra and the dependencies of ppsfda-derive (the modules loaded, printed at exit)."""
     out = run_python(SOLVE_EXAMPLE2, cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     assert "example2: 8 real assembly mode(s)" in out.stdout
@@ -163,7 +165,7 @@ def test_appendix_diff_without_sympy_says_what_it_needs(tmp_path):
     out = run_python(APPENDIX_WITHOUT_SYMPY, cwd=tmp_path)
     assert out.returncode == 2
     assert out.stdout == ""
-    assert out.stderr.count("\n") == 1 and "needs the derive extra (pip install 'ppsfda[derive]')" in out.stderr
+    assert out.stderr.count("\n") == 1 and DERIVE_INSTALL in out.stderr
 
 
 # --- the sources, read with ast -----------------------------------------------------------------
@@ -210,7 +212,7 @@ def imported_modules(node: ast.AST) -> list[str]:
 
 
 def upper_layer_imports(files: list[Path]) -> list[str]:
-    """Imports of ``derive`` or ``ppsfda_tools`` in runtime modules, at module level or in a
+    """Imports of ``ppsfda_derive`` or ``ppsfda_tools`` in runtime modules, at module level or in a
     function: none (the upper layers' commands are plugins, found by entry point)."""
     found = []
     for path in files:
@@ -408,16 +410,20 @@ def test_c_sources_do_not_repeat_the_contracts():
     assert c_problems(files) == []
 
 
-def test_every_package_directory_is_declared(root):
+@pytest.mark.parametrize("project", [".", "packaging/ppsfda-derive"], ids=["ppsfda", "ppsfda-derive"])
+def test_every_package_directory_is_declared(root, project):
     """``pip install .`` warns "Package ... is absent from the packages configuration" for a
     directory of installed files that pyproject.toml does not list: every directory with
-    files under the installed trees is a declared package."""
+    files under the installed trees is a declared package, in both distributions (the
+    runtime, and ppsfda-derive, whose folders are ``derive/`` and ``tools/``)."""
     import tomllib
 
-    config = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
+    base = (root / project).resolve()
+    config = tomllib.loads((base / "pyproject.toml").read_text())["tool"]["setuptools"]
     declared = set(config["packages"])
     for package, folder in config["package-dir"].items():
-        for path in (root / folder).rglob("*"):
+        tree = (base / folder).resolve()
+        for path in tree.rglob("*"):
             if path.is_dir() and "__pycache__" not in path.parts and any(p.is_file() for p in path.iterdir()):
-                name = ".".join([package, *path.relative_to(root / folder).parts])
+                name = ".".join([package, *path.relative_to(tree).parts])
                 assert name in declared, f"{name} ({path.relative_to(root)}) is not in [tool.setuptools] packages"
