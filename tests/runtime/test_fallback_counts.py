@@ -17,9 +17,14 @@ import pytest
 from ppsfda_fast import load_mechanism
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.generated.contracts import MATCH_TOL, PATH_BRANCHES, PATH_DIRECT, PATH_EXACT
-from ppsfda_tools.bench import random_inputs
-from ppsfda_tools.sweep import DRAWS, decode, problems, solve_rows
 from tests.helpers.mechanisms import ENGINES, finder
+
+# the inputs and the random family are the tools' (ppsfda-derive): in the runtime-only
+# environment (pip install ".[test]") these counts are not taken
+pytest.importorskip("ppsfda_tools", reason="the tools (ppsfda-derive) are not installed")
+
+from ppsfda_tools.bench import random_inputs  # noqa: E402
+from ppsfda_tools.sweep import DRAWS, decode, problems, solve_rows  # noqa: E402
 
 #: the largest share of Example 1 rows allowed off the direct path
 EXAMPLE1_SHARE = 1e-3
