@@ -178,3 +178,17 @@ def test_the_editable_install_serves_the_repository_folders():
     assert Path(derive_init).resolve() == ROOT / "derive" / "__init__.py"
     assert Path(tools_init).resolve() == ROOT / "tools" / "__init__.py"
     assert plain == "None"
+
+
+def test_a_command_whose_module_is_gone_is_one_line(runtime_venv, tmp_path):
+    """A ``ppsfda.commands`` entry point left by a package whose code is gone (here a
+    dist-info alone on PYTHONPATH): naming the command, or listing the commands, is one
+    line, not a traceback."""
+    info = tmp_path / "site" / "gone-0.1.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: gone\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[ppsfda.commands]\nbench = ppsfda_gone.bench:bench_command\n")
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "site")}
+    for args in (["bench"], ["--help"]):
+        stderr = one_line_refusal(run(runtime_venv / "ppsfda", *args, env=env))
+        assert stderr.startswith("error: bench: the command's module cannot be imported (ppsfda_gone.bench:"), stderr

@@ -67,7 +67,11 @@ class OneLineErrors(click.Group):
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         command = super().get_command(ctx, cmd_name)
         if command is None and cmd_name in self.plugins:
-            command = self.plugins[cmd_name].load()
+            entry = self.plugins[cmd_name]
+            try:
+                command = entry.load()
+            except ImportError as exc:  # registered by a package that is broken or half removed
+                fail(f"{cmd_name}: the command's module cannot be imported ({entry.value}: {exc})")
         if command is None and cmd_name in DERIVE_COMMANDS:
             fail(f"{cmd_name}: needs ppsfda-derive, which is not installed ({DERIVE_INSTALL})")
         return command
