@@ -2,10 +2,11 @@
 
 The tests are grouped by layer (docs/architecture.md, "Tests by layer"):
 ``tests/runtime`` and ``tests/c`` need the runtime (``pip install ".[test]"``) and gcc;
-``tests/derive`` (marker ``derive``) needs the ``[derive]`` extra; ``tests/tools``
-(marker ``tools``) the tools; ``tests/packaging`` (marker ``packaging``) builds the sdist
-and the wheel and installs them into fresh venvs (the package index and gcc).  The markers are set here from the folder, so
-``-m "not derive and not tools"`` deselects them.  Shared helpers live in
+``tests/derive`` (marker ``derive``) and ``tests/tools`` (marker ``tools``) need the
+second distribution ppsfda-derive (``packaging/ppsfda-derive``); ``tests/packaging``
+(marker ``packaging``) builds and installs the distributions in fresh venvs.  The
+markers are set here from the folder, so ``-m "not derive and not tools"`` deselects
+them.  Shared helpers live in
 ``tests/helpers``, never in a test module.
 """
 

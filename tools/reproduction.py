@@ -3,7 +3,7 @@
 ``python -m ppsfda_tools.reproduction`` (``make reproduction``) writes the report:
 Tables 2 and 3 beside our solutions (every entry that breaks the constraints named,
 with the value that satisfies them), the example listings that do and do not
-reproduce the tables, the verdicts of :mod:`derive.paper.appendix` on Eq. 37, and the
+reproduce the tables, the verdicts of :mod:`ppsfda_derive.paper.appendix` on Eq. 37, and the
 paper's timings.  The report is a function of the code alone, so ``--check`` (and
 ``tests/tools/test_reproduction_report.py``) regenerate it and diff, and running it
 leaves a clean tree.  Our timings depend on the machine: they are measured by the
@@ -26,9 +26,9 @@ from pathlib import Path
 import click
 import numpy as np
 
-from derive.model.paper_base import derive_paper_base
-from derive.paper.appendix import AppendixDiff, derived_octic, diff_appendix, load_transcription
-from derive.paper.tables import (
+from ppsfda_derive.model.paper_base import derive_paper_base
+from ppsfda_derive.paper.appendix import AppendixDiff, derived_octic, diff_appendix, load_transcription
+from ppsfda_derive.paper.tables import (
     CLAIMED_TIMINGS,
     EXAMPLE1_AS_PRINTED,
     EXAMPLE2_AS_PRINTED,
@@ -163,7 +163,7 @@ def example2_listings() -> list[Listing]:
 
 
 def example1_is_as_printed() -> bool:
-    """Whether ``examples/example1.toml`` is the listing of Sec. 5.1."""
+    """Whether the built-in ``example1`` is the listing of Sec. 5.1."""
     mech, p = load_mechanism(TABLE2.example), EXAMPLE1_AS_PRINTED
     Z = np.array(p["Z"]) / np.linalg.norm(p["Z"], axis=1)[:, None]
     return bool(
@@ -298,7 +298,7 @@ def _listings_section(e1: TableComparison, listings: Sequence[Listing]) -> list[
         f"Example 1 (Sec. 5.1) as printed: d = {_listing(p['d'])}, gamma = {_listing(p['gamma_deg'])} deg, "
         f"l = {_listing(p['l'])}, A = {', '.join(_listing(a) for a in p['A'])}, "
         f"Z = {', '.join(_listing(z) for z in p['Z'])}, default limb frames.  "
-        f"`examples/example1.toml` is this listing: {'yes' if example1_is_as_printed() else 'NO'}.  "
+        f"The built-in `example1` (`ppsfda examples example1`) is this listing: {'yes' if example1_is_as_printed() else 'NO'}.  "
         f"It gives {len(e1.solution.poses)} real modes and reproduces {e1.within} of {10 * len(TABLE2.rows)} "
         f"entries of Table 2 (section 2).",
         "",
@@ -315,7 +315,7 @@ def _listings_section(e1: TableComparison, listings: Sequence[Listing]) -> list[
         if x.d == EXAMPLE2_AS_PRINTED["d"] and x.l == EXAMPLE2_AS_PRINTED["l"]:
             notes.append("as printed")
         if np.allclose(x.d, shipped.d) and np.allclose(x.l, shipped.inputs):
-            notes.append("`examples/example2.toml` (limbs 1 and 2 exchanged)")
+            notes.append("the built-in `example2` (limbs 1 and 2 exchanged)")
         if x.comparison.within == best:
             notes.append("**reproduces the most**")
         lines.append(
@@ -329,7 +329,7 @@ def _appendix_section(result: AppendixDiff, notes: dict[str, tuple[str, ...]]) -
     lines = [
         "## 4. The appendix: a0..a8 of Eq. 37",
         "",
-        f"`python -m derive.paper.appendix` (`ppsfda appendix-diff`): the transcription `{result.transcription}` against "
+        f"`python -m ppsfda_derive.paper.appendix` (`ppsfda appendix-diff`): the transcription `{result.transcription}` against "
         f"`derive_paper_base()`, modulo s_i^2 + c_i^2 = 1, with the common factor read off a8: paper = ours * "
         f"({result.factor}){', as the paper normalises' if result.factor_as_stated else ', NOT as the paper states'}.  "
         "Where unread passages (ILLEGIBLE_n) could add terms, nothing is compared.",

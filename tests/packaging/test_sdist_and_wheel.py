@@ -151,7 +151,7 @@ def test_without_a_compiler_the_sdist_installs_and_says_so_once(sdist: Path, tmp
 
 
 def test_make_wheel_runs_the_compiled_engine_without_a_compiler(tmp_path: Path) -> None:
-    """``make wheel`` (pip wheel, then auditwheel repair): a manylinux wheel, installed where
+    """``make wheel`` (the sdist, its wheel, then auditwheel repair): a manylinux wheel, installed where
     no compiler is on the PATH, solves Example 2 on the compiled engine."""
     dist = tmp_path / "dist"
     checked(
