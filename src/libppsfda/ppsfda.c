@@ -411,10 +411,11 @@ static inline void equation_errors_v(const double *v, double qerr, const double 
 /* engine.kantorovich.refine on the W zeros z[0 .. W-1] at once, lane l for z[l]: Newton steps
  * from z[l].x until Kantorovich's test passes with the step at the level of rounding, at
  * most PPSFDA_NEWTON_STEPS, the test made at the final point; the first step is a plain
- * one (a root of the octic, or an extrapolated zero, is never final).  Every lane follows this rule on its own: a
- * finished lane keeps its point and its verdict (selects, no branches, so the compiler
- * vectorizes the loop over lanes).  Returns the number of tests made (the last lane's).
- * Where the starts came from plays no part in the verdict: kantorovich_bound proves each zero from its own f, J and bounds alone. */
+ * one (a root of the octic, or an extrapolated zero, is never final).  Every lane follows
+ * this rule on its own: a finished lane keeps its point and its verdict (selects, no
+ * branches, so the compiler vectorizes the loop over lanes).  Returns the number of tests
+ * made (the last lane's).  Where the starts came from plays no part in the verdict:
+ * kantorovich_bound proves each zero from its own f, J and bounds alone. */
 static int refine_lanes(const Problem *pr, Zero *z)
 {
     double v[PPSFDA_DISTANCE_COUNT], xr[3][W], xi[3][W], nr[3][W], ni[3][W], r_exist[W], r_unique[W];
