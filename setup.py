@@ -59,7 +59,9 @@ class BuildEngine(build_ext):
     def build_extensions(self) -> None:
         reason = compiler_missing(self.compiler)
         if reason is not None:
-            print(f"ppsfda: {reason}: the compiled engine is not built; the NumPy engine serves (about 7x slower)")
+            print(
+                f"ppsfda: {reason}: the compiled engine is not built; the NumPy engine serves (over 10x slower on batches)"
+            )
             self.extensions = []
             return
         if not accepts(self.compiler, LIMITED_RANGE):

@@ -1,7 +1,7 @@
 """Whether the compiled engine was built, and the one announcement when it was not.
 
 An install without a C compiler (``setup.py``: none found) has no extension
-``_fastmodes``; the NumPy engine then serves every call, about 7x slower on batches.
+``_fastmodes``; the NumPy engine then serves every call, over 10x slower on batches (docs/benchmarks.md).
 ``import ppsfda_fast`` says so once per process (:func:`announce`, a
 :class:`EngineFallbackWarning`), ``ppsfda --version`` in its engine line, and
 ``--engine compiled`` in its refusal, each with :data:`HINT`.  The check reads no
@@ -19,7 +19,7 @@ HINT = (
     "pip install --force-reinstall --no-cache-dir --no-binary ppsfda ppsfda, or install a binary wheel of ppsfda"
 )
 #: the engine's state when it is not built (``ppsfda --version``: "compiled engine: ...")
-STATE = f"not built: the NumPy engine serves (about 7x slower on batches); {HINT}"
+STATE = f"not built: the NumPy engine serves (over 10x slower on batches); {HINT}"
 #: what the runtime says when the engine is not built
 NOT_BUILT = f"the compiled engine is {STATE}"
 
