@@ -1043,7 +1043,7 @@ int PPSFDA_ENTRY(ppsfda_solve_inputs)(const ppsfda_design *design, const double 
         RowResult unsorted;
         double complex guess[W][3], warm[W];
         int tried = sweep_guess(&sweep, x, guess);
-        for (int l = 0; l < W; ++l) warm[l] = sweep.zeros[0][l][1];
+        for (int l = 0; l < W && sweep.rows > 0; ++l) warm[l] = sweep.zeros[0][l][1];  /* the previous row's t2 */
         int status = solve_sorted((const double (*)[3])P, fixed, design->d, design->cga,
                                   tried ? (const double complex (*)[3])guess : NULL, sweep.rows > 0 ? warm : NULL, &r,
                                   &unsorted);
