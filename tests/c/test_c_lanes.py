@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import ctypes
 import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +29,7 @@ from ppsfda_fast.api.batch import solve_batch
 from ppsfda_fast.engine import cga_path
 from ppsfda_fast.generated.contracts import BLOCK_ROWS, PATH_DIRECT, PATH_EXTRAPOLATED, ROW_OK
 from tests.helpers.batches import example1_rows
-from tests.helpers.c_harness import EXTENSION_FLAGS, PRELUDE
+from tests.helpers.c_harness import PRELUDE, build_harness
 
 ROOT = Path(__file__).resolve().parents[2]
 SOURCE = ROOT / "src" / "libppsfda" / "ppsfda.c"
@@ -177,13 +176,8 @@ def _ptr(a: np.ndarray | None) -> ctypes.c_void_p | None:
 @pytest.fixture(scope="module")
 def lib(tmp_path_factory) -> ctypes.CDLL:
     folder = tmp_path_factory.mktemp("lanes")
-    (folder / "ppsfda.c").write_text(counted_source())
-    source, target = folder / "harness.c", folder / "harness.so"
-    source.write_text(HARNESS)
-    cmd = [GCC, "-std=c99", *EXTENSION_FLAGS, "-shared", "-fPIC"]
-    cmd += ["-I", str(ROOT / "generated"), "-I", str(ROOT / "src" / "libppsfda"), str(source), "-o", str(target), "-lm"]
-    subprocess.run(cmd, check=True, capture_output=True)
-    out = ctypes.CDLL(str(target))
+    (folder / "ppsfda.c").write_text(counted_source())  # the counted copy, included by the harness
+    out = build_harness(HARNESS, folder)
     out.lanes_counters.restype = ctypes.c_long  # the other entries return int, ctypes' default
     return out
 

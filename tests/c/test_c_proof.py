@@ -11,16 +11,13 @@ from __future__ import annotations
 
 import ctypes
 import shutil
-import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tests.helpers.c_harness import EXTENSION_FLAGS, PRELUDE
+from tests.helpers.c_harness import PRELUDE, build_harness
 from tests.runtime import test_proof_audit as audit
 
-ROOT = Path(__file__).resolve().parents[2]
 GCC = shutil.which("gcc")
 pytestmark = pytest.mark.skipif(GCC is None, reason="gcc is not installed")
 DEGREE = audit.DEGREE
@@ -129,15 +126,7 @@ int proof_collect(int n, const double complex *x, const int *ok, const double *r
 @pytest.fixture(scope="module")
 def library(tmp_path_factory) -> ctypes.CDLL:
     """The harness, built with setup.py's flags (the extension's arithmetic)."""
-    build = tmp_path_factory.mktemp("proof")
-    source = build / "proof.c"
-    source.write_text(HARNESS)
-    target = build / "libproof.so"
-    cmd = [GCC, "-std=c99", *EXTENSION_FLAGS, "-shared", "-fPIC"]
-    cmd += ["-I", str(ROOT / "generated"), "-I", str(ROOT / "src" / "libppsfda"), str(source), "-o", str(target), "-lm"]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
-    lib = ctypes.CDLL(str(target))
+    lib = build_harness(HARNESS, tmp_path_factory.mktemp("proof"))
     p, dbl, i = ctypes.c_void_p, ctypes.c_double, ctypes.c_int
     signatures = {
         "proof_bound": [p, p, p, dbl, dbl, p, p],

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from ppsfda_fast.generated import cga_octic, contracts, distance_equations, universal_octic
-from tests.helpers.c_harness import EXTENSION_FLAGS, PRELUDE
+from tests.helpers.c_harness import PRELUDE, build_harness
 from tests.helpers.tolerances import C_HEADER_TOL
 
 GENERATED_MODULES = {
@@ -153,14 +153,9 @@ void engine_equations(const double *Q, const double *u, const double *d, double 
 
 
 @pytest.fixture(scope="module")
-def engine_library(root, tmp_path_factory) -> ctypes.CDLL:
+def engine_library(tmp_path_factory) -> ctypes.CDLL:
     """``ENGINE_HARNESS`` built with setup.py's flags (the extension's arithmetic)."""
-    build = tmp_path_factory.mktemp("engine")
-    (build / "engine.c").write_text(ENGINE_HARNESS)
-    cmd = ["gcc", "-std=c99", *EXTENSION_FLAGS, "-shared", "-fPIC"]
-    cmd += ["-I", str(root / "generated"), "-I", str(root / "src" / "libppsfda"), str(build / "engine.c")]
-    subprocess.run([*cmd, "-o", str(build / "engine.so"), "-lm"], check=True)
-    lib = ctypes.CDLL(str(build / "engine.so"))
+    lib = build_harness(ENGINE_HARNESS, tmp_path_factory.mktemp("engine"))
     lib.engine_equations.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_double] + [ctypes.c_void_p] * 4
     return lib
 

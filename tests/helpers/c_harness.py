@@ -45,12 +45,15 @@ static Problem problem_of(const double *Q, const double *u, const double *d, dou
 
 def build_harness(source: str, folder: Path) -> ctypes.CDLL:
     """``source`` (a harness, usually PRELUDE + its functions) compiled with setup.py's flags
-    into a shared library in ``folder``, loaded."""
+    into a shared library in ``folder``, loaded (a ``ppsfda.c`` in ``folder`` is the one
+    ``#include "ppsfda.c"`` takes: the folder of the harness comes first)."""
     gcc = shutil.which("gcc")
     if gcc is None:
         raise RuntimeError("gcc is not installed")
     (folder / "harness.c").write_text(source)
     include = ["-I", str(ROOT / "generated"), "-I", str(ROOT / "src" / "libppsfda")]
     cmd = [gcc, "-std=c99", *EXTENSION_FLAGS, "-shared", "-fPIC", *include, str(folder / "harness.c")]
-    subprocess.run([*cmd, "-o", str(folder / "harness.so"), "-lm"], check=True, capture_output=True)
+    done = subprocess.run([*cmd, "-o", str(folder / "harness.so"), "-lm"], capture_output=True, text=True, timeout=300)
+    if done.returncode != 0:
+        raise RuntimeError(f"the harness does not build:\n{done.stderr}")
     return ctypes.CDLL(str(folder / "harness.so"))
