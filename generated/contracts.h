@@ -67,6 +67,21 @@
 /* the computed distance equations are within EQUATION_ROUNDING * EPS * (span_k^2 + d_k^2) of the exact ones (span_k as for JACOBIAN_ROUNDING): at most 11 roundings a term, gamma_11 < 5.6 EPS, derived in engine/kantorovich.py */
 #define PPSFDA_EQUATION_ROUNDING 16.0
 
+/* a radius of ball arithmetic computed in round-to-nearest by at most 6 operations on nonnegative numbers, times BALL_UP (then plus BALL_ETA), bounds its exact value: (1 + 8u)(1 - u) >= (1 - u)^-6, u = 2^-53 */
+#define PPSFDA_BALL_UP 1.0000000000000009
+
+/* added to every radius of ball arithmetic: it covers the absolute errors of underflow (at most 2^-1075 an operation) that the relative bound does not */
+#define PPSFDA_BALL_ETA 9.332636185032189e-302
+
+/* a certified step halves its sub-interval of s on each failed Krawczyk test; below 2^-TRACK_MIN_LEVEL of the step it stops (a fold, or undecided) */
+#define PPSFDA_TRACK_MIN_LEVEL 30
+
+/* most Newton steps on the predicted point at the end of each sub-interval of a certified step, before its enclosure (they only place the box: the proof is the Krawczyk test) */
+#define PPSFDA_TRACK_NEWTON_STEPS 6
+
+/* a certified step's Newton steps stop after a step of at most this times the largest |t_i| (four ulps: the next step could only move t by rounding) */
+#define PPSFDA_NEWTON_SETTLED 8.881784197001252e-16
+
 /* the environment variable that forces the C library's variant: ISA_AUTO (or unset, or empty) for the best this CPU runs, else one of ISA_NAMES */
 #define PPSFDA_ISA_ENV "PPSFDA_ISA"
 
@@ -103,6 +118,14 @@ enum ppsfda_path {
     PPSFDA_PATH_BRANCHES = 1, /* every branch combination at every root (clusters) */
     PPSFDA_PATH_EXACT = 2, /* the exact path (python-flint) */
     PPSFDA_PATH_EXTRAPOLATED = 3 /* sweep order: the zeros of the block's previous rows extrapolated in C^3, all 8 verified as they are (no octic) */
+};
+
+/* what one certified step of tracking (ppsfda_track_step, engine/track_step.py) ends with */
+enum ppsfda_track {
+    PPSFDA_TRACK_CONTINUED = 0, /* the mode is continued to the step's end inputs: for every s in [0, 1] a Krawczyk box holds exactly one zero, the boxes of successive sub-intervals nest at their common s, so the zero reported is the continuation of the one given */
+    PPSFDA_TRACK_FOLD = 1, /* the continuation stops inside the step where the Jacobian's enclosure contains singular matrices, and the verified solves at both ends prove that real modes are lost within the step (a fold) */
+    PPSFDA_TRACK_UNDECIDED = 2, /* the continuation stops inside the step (its sub-interval fell below 2^-TRACK_MIN_LEVEL) and no fold is proved: the mode is not reported */
+    PPSFDA_TRACK_NEEDS_EXACT = 3 /* the continuation stops where the Jacobian's enclosure contains singular matrices, and the verified float solve of an end of the step needs the exact path to count the real modes (the C library stops there; the Python API decides it) */
 };
 
 /* the octic that served a row (the batch outputs' method field) */

@@ -234,7 +234,46 @@ CONSTANTS: tuple[Constant, ...] = (
     ),
     # outputs
     Constant(
-        "SCHEMA_VERSION", 2, "version of the documents ppsfda writes (solve --json, track, batch .zarr attributes)"
+        "SCHEMA_VERSION",
+        3,
+        "version of the documents ppsfda writes (solve --json, track, batch .zarr attributes); 3: track's steps "
+        "carry certified, substeps and radius (the certified continuation) instead of slot and n_real",
+    ),
+    # certified tracking (engine/track_step.py, src/libppsfda/track.c)
+    Constant(
+        "BALL_UP",
+        1.0 + 2.0**-50,
+        "a radius of ball arithmetic computed in round-to-nearest by at most 6 operations on nonnegative numbers, "
+        "times BALL_UP (then plus BALL_ETA), bounds its exact value: (1 + 8u)(1 - u) >= (1 - u)^-6, u = 2^-53",
+        c=True,
+    ),
+    Constant(
+        "BALL_ETA",
+        2.0**-1000,
+        "added to every radius of ball arithmetic: it covers the absolute errors of underflow (at most 2^-1075 an "
+        "operation) that the relative bound does not",
+        c=True,
+    ),
+    Constant(
+        "TRACK_MIN_LEVEL",
+        30,
+        "a certified step halves its sub-interval of s on each failed Krawczyk test; below 2^-TRACK_MIN_LEVEL of the "
+        "step it stops (a fold, or undecided)",
+        c=True,
+    ),
+    Constant(
+        "TRACK_NEWTON_STEPS",
+        6,
+        "most Newton steps on the predicted point at the end of each sub-interval of a certified step, before its "
+        "enclosure (they only place the box: the proof is the Krawczyk test)",
+        c=True,
+    ),
+    Constant(
+        "NEWTON_SETTLED",
+        2.0**-50,
+        "a certified step's Newton steps stop after a step of at most this times the largest |t_i| (four ulps: "
+        "the next step could only move t by rounding)",
+        c=True,
     ),
     # checks of answers (the sweep and the tests): relative to the problem's scale
     Constant("MISS_TOL", 1e-7, "a known mode is missed when no reported mode lies within this (relative)"),
@@ -304,6 +343,38 @@ CODES: tuple[Codes, ...] = (
                 3,
                 "sweep order: the zeros of the block's previous rows extrapolated in C^3, all 8 verified as they are "
                 "(no octic)",
+            ),
+        ),
+    ),
+    Codes(
+        "TRACK",
+        "what one certified step of tracking (ppsfda_track_step, engine/track_step.py) ends with",
+        (
+            Code(
+                "TRACK_CONTINUED",
+                0,
+                "the mode is continued to the step's end inputs: for every s in [0, 1] a Krawczyk box holds exactly "
+                "one zero, the boxes of successive sub-intervals nest at their common s, so the zero reported is the "
+                "continuation of the one given",
+            ),
+            Code(
+                "TRACK_FOLD",
+                1,
+                "the continuation stops inside the step where the Jacobian's enclosure contains singular matrices, "
+                "and the verified solves at both ends prove that real modes are lost within the step (a fold)",
+            ),
+            Code(
+                "TRACK_UNDECIDED",
+                2,
+                "the continuation stops inside the step (its sub-interval fell below 2^-TRACK_MIN_LEVEL) and no fold "
+                "is proved: the mode is not reported",
+            ),
+            Code(
+                "TRACK_NEEDS_EXACT",
+                3,
+                "the continuation stops where the Jacobian's enclosure contains singular matrices, and the verified "
+                "float solve of an end of the step needs the exact path to count the real modes (the C library "
+                "stops there; the Python API decides it)",
             ),
         ),
     ),
