@@ -75,11 +75,11 @@ sweep: $(EXT)
 CLIB_CFLAGS ?= -std=c99 -O3 -fcx-limited-range -fno-math-errno -fno-trapping-math -Wall -Wextra -Werror -pedantic
 CLIB_INC    := -Igenerated -Isrc/libppsfda
 ## The library's objects are setup.py's: the dispatch and one variant of the solver
-## (ppsfda.c, included) per instruction set.
-CLIB_UNITS  := dispatch isa_baseline isa_avx2 isa_avx512
+## (ppsfda.c, included) per instruction set, and the certified step (track.c, compiled once).
+CLIB_UNITS  := dispatch isa_baseline isa_avx2 isa_avx512 track
 CLIB_OBJS   := $(CLIB_UNITS:%=build/%.o)
 clib: build/libppsfda.a build/controller
-build/%.o: src/libppsfda/%.c src/libppsfda/ppsfda.c src/libppsfda/ppsfda.h src/libppsfda/portable.h $(wildcard generated/*.h)
+build/%.o: src/libppsfda/%.c src/libppsfda/ppsfda.c src/libppsfda/ppsfda.h src/libppsfda/portable.h src/libppsfda/axes.h $(wildcard generated/*.h)
 	mkdir -p build
 	$(CC) $(CLIB_CFLAGS) $(CLIB_INC) -c $< -o $@
 build/libppsfda.a: $(CLIB_OBJS)

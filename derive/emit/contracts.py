@@ -376,6 +376,12 @@ CODES: tuple[Codes, ...] = (
                 "float solve of an end of the step needs the exact path to count the real modes (the C library "
                 "stops there; the Python API decides it)",
             ),
+            Code(
+                "TRACK_NOT_RUN",
+                4,
+                "a row of a batch of steps (ppsfda_track_inputs) that was not stepped: an earlier row was not "
+                "continued, or the stop flag was raised; nothing of it is written but its status (NaN)",
+            ),
         ),
     ),
     Codes(

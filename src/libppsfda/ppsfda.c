@@ -20,6 +20,7 @@
 #include <string.h>
 
 #include "contracts.h"
+#include "axes.h"  /* unit_axes: the check of the axes, shared with track.c */
 #include "ppsfda.h"
 /* the public functions' names: with PPSFDA_ISA_SUFFIX (the wrappers isa_*.c, one per
  * instruction set) ppsfda_solve_row_avx2 and so on, which dispatch.c chooses from;
@@ -842,14 +843,6 @@ static int before(const RowResult *r, int a, int b)
     /* real modes that share t2 (symmetric machines): by t1, then t3 (engine.modes.Table.modes) */
     if (r->travels[a][0] != r->travels[b][0]) return r->travels[a][0] < r->travels[b][0];
     return r->travels[a][2] < r->travels[b][2];
-}
-
-/* the n axes v[k] all unit vectors to PPSFDA_UNIT_TOL: the proof's bounds assume it */
-static int unit_axes(const double (*v)[3], size_t n)
-{
-    int unit = 1;
-    for (size_t k = 0; k < n; ++k) unit &= fabs(dot3(v[k], v[k]) - 1) <= PPSFDA_UNIT_TOL;
-    return unit;
 }
 
 /* One row into *out, sorted (before), with its unsorted result in *r; guess, warm as in solve_row */

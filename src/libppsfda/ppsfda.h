@@ -149,7 +149,87 @@ typedef struct {
 int ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_t first, size_t count,
                         const ppsfda_batch *out, const volatile int *stop, size_t *done);
 
-/* Instruction sets.  Each call of the functions above runs the solver compiled for one
+/* Certified tracking (src/libppsfda/track.c, the twin of ppsfda_fast.engine.track_step,
+ * whose docstring is the proof; the same bits).  A controller starts once from a pose of a
+ * verified solve (ppsfda_track_start), then per tick continues that one assembly mode to
+ * the tick's inputs (ppsfda_track_step): along the segment of inputs from the state's to
+ * the new ones, Krawczyk's test over sub-intervals of it proves that a single zero moves
+ * continuously from the one given to the one reported, with no other branch in reach.  The
+ * mode reported is never another branch: where the proof stops, the status says so and
+ * the state keeps the last pose.  Compiled once (no instruction-set variants); no
+ * allocation and no static state: reentrant.  NULL pointers: PPSFDA_CALL_NULL, nothing
+ * read or written; a design's w_i or z_i not unit: PPSFDA_CALL_NOT_UNIT, nothing written. */
+
+/* The followed assembly mode: at the actuated inputs `inputs`, the zero of the distance
+ * equations is within `radius` (infinity norm, proved) of the passive travels `passive`. */
+typedef struct {
+    double inputs[3];
+    double passive[3];
+    double radius;
+} ppsfda_track_state;
+
+/* One certified step.  status is a PPSFDA_TRACK_* code:
+ *   CONTINUED    the mode at the new inputs, proved to be the continuation: s = 1, passive
+ *                and radius are the new state; t, l (both joints), B (the vertices
+ *                B_i = P_i + passive_i u_i, rows) and residual (max_k | |B_i B_j| - d_k |)
+ *                are the pose.
+ *   FOLD         the proof stalled where the Jacobian's enclosure holds a singular matrix,
+ *                and the verified solves of both ends (ppsfda_solve_row) lose real modes.
+ *   NEEDS_EXACT  as FOLD, but an end's solve is not PPSFDA_ROW_OK (the exact path decides).
+ *   UNDECIDED    the sub-interval fell below 2^-PPSFDA_TRACK_MIN_LEVEL, no fold proved.
+ * Other than CONTINUED, s (< 1), passive and radius are the last enclosure proved, at the
+ * inputs state.inputs + s (inputs - state.inputs), and t, l, B and residual are NaN.
+ * substeps: the sub-intervals of s proved. */
+typedef struct {
+    int status;
+    int substeps;
+    double s;
+    double passive[3];
+    double radius;
+    double t[3], l[3];
+    double B[3][3];
+    double residual;
+} ppsfda_track_result;
+
+/* The state at `inputs` from the passive travels `passive` of a mode there (e.g. a real
+ * mode of ppsfda_solve_row on the design's lines): Krawczyk's point test around them.
+ * Returns PPSFDA_TRACK_CONTINUED with *state written, or PPSFDA_TRACK_UNDECIDED (no simple
+ * zero proved near `passive`; *state not written). */
+int ppsfda_track_start(const ppsfda_design *design, const double inputs[3], const double passive[3],
+                       ppsfda_track_state *state);
+
+/* One tick: the mode of *state continued to `inputs` into *out; returns out->status.  On
+ * PPSFDA_TRACK_CONTINUED *state moves to the new inputs, otherwise it is left as it was
+ * (hold the last pose).  A negative return (PPSFDA_CALL_*) writes nothing. */
+int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, const double inputs[3],
+                      ppsfda_track_result *out);
+
+/* Where ppsfda_track_inputs writes: every array has a leading row axis `count`, C-contiguous;
+ * a NULL field is not written (the struct itself must not be NULL). */
+typedef struct {
+    int *status;        /* (count) PPSFDA_TRACK_*, PPSFDA_TRACK_NOT_RUN after the first row not continued */
+    int *substeps;      /* (count) */
+    double *s;          /* (count) */
+    double *passive;    /* (count, 3) */
+    double *radius;     /* (count) */
+    double *t, *l;      /* (count, 3) */
+    double *B;          /* (count, 3, 3) */
+    double *residual;   /* (count) */
+} ppsfda_track_batch;
+
+/* A trajectory: row r (of inputs, (count, 3)) is the step from the state's inputs (r = 0)
+ * or row r - 1 to row r, as ppsfda_track_step, so *state is the pose before row 0 (from
+ * ppsfda_track_start at the trajectory's first inputs, or the last row of a previous call).
+ * At the first row not continued its status and result are written and the call stops
+ * stepping: the later rows are PPSFDA_TRACK_NOT_RUN, NaN (substeps 0), and *state is the
+ * last row continued.  stop may be NULL; otherwise it is read before every PPSFDA_STOP_ROWS
+ * rows and, once non-zero, the rest are NOT_RUN and the call returns PPSFDA_CALL_STOPPED.
+ * done may be NULL; otherwise *done is the number of rows stepped.  Returns
+ * PPSFDA_CALL_DONE otherwise (whatever the statuses). */
+int ppsfda_track_inputs(const ppsfda_design *design, ppsfda_track_state *state, const double *inputs, size_t count,
+                        const ppsfda_track_batch *out, const volatile int *stop, size_t *done);
+
+/* Instruction sets.  Each call of the solve functions above runs the solver compiled for one
  * instruction set (a PPSFDA_ISA_* code of contracts.h, from the least to the most):
  * the one the environment variable PPSFDA_ISA (PPSFDA_ISA_ENV) names, one of
  * PPSFDA_ISA_NAMES ("baseline", "avx2", "avx512"), or, when it is "auto", empty or
