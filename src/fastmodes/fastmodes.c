@@ -10,7 +10,8 @@
  * PPSFDA_STOP_ROWS and the call raises it.  isa() names the instruction set the
  * library's next call runs (ppsfda_isa).  When the environment variable PPSFDA_ISA
  * asks for one that does not run here, every function raises one line naming it
- * (ppsfda_fast.errors.InputError) and nothing is solved.
+ * (ppsfda_fast.errors.InputError) and nothing is solved.  track_start and track_inputs
+ * run the certified steps of tracking (src/libppsfda/track.c), the latter without the GIL.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -417,6 +418,105 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* -- certified tracking (src/libppsfda/track.c): track_start, track_inputs ----------------- */
+
+/* the state's and the trajectory's arrays, then the outputs of ppsfda_track_batch's fields */
+static const Spec TRACK_SPECS[] = {
+    {"start", "d", "float64", sizeof(double), 1, {0, 0}, 0},
+    {"passive", "d", "float64", sizeof(double), 1, {0, 0}, 0},
+    {"inputs", "d", "float64", sizeof(double), 2, {3, 0}, 0},
+    {"status", "i", "intc", sizeof(int), 1, {0, 0}, 1},
+    {"substeps", "i", "intc", sizeof(int), 1, {0, 0}, 1},
+    {"s", "d", "float64", sizeof(double), 1, {0, 0}, 1},
+    {"passive_out", "d", "float64", sizeof(double), 2, {3, 0}, 1},
+    {"radius_out", "d", "float64", sizeof(double), 1, {0, 0}, 1},
+    {"t", "d", "float64", sizeof(double), 2, {3, 0}, 1},
+    {"l", "d", "float64", sizeof(double), 2, {3, 0}, 1},
+    {"B", "d", "float64", sizeof(double), 3, {3, 3}, 1},
+    {"residual", "d", "float64", sizeof(double), 1, {0, 0}, 1},
+};
+enum { N_TRACK = sizeof TRACK_SPECS / sizeof TRACK_SPECS[0], TRACK_FIRST_OUT = 3 };
+
+/* the design from its four arrays and the two flags (as solve_inputs reads them) */
+static int read_design(PyObject *A, PyObject *w, PyObject *z, PyObject *d, int actuated_t, int cga,
+                       ppsfda_design *design)
+{
+    design->actuated_t = actuated_t;
+    design->cga = cga;
+    return design_array(A, &DESIGN_SPECS[0], 3, &design->A[0][0]) && design_array(w, &DESIGN_SPECS[1], 3, &design->w[0][0])
+           && design_array(z, &DESIGN_SPECS[2], 3, &design->z[0][0]) && design_array(d, &DESIGN_SPECS[3], 3, design->d);
+}
+
+/* a negative return of the library as the exception it means; NULL */
+static PyObject *refuse_call(int code)
+{
+    if (code == PPSFDA_CALL_ISA) return refuse_isa();
+    PyErr_Format(PyExc_ValueError, code == PPSFDA_CALL_NOT_UNIT ? "w, z: an axis is not a unit vector (libppsfda %d)"
+                                                                 : "libppsfda refused the call (%d)", code);
+    return NULL;
+}
+
+static PyObject *track_start(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *A, *w, *z, *d, *start, *passive;
+    int actuated_t, cga;
+    if (!PyArg_ParseTuple(args, "OOOOppOO:track_start", &A, &w, &z, &d, &actuated_t, &cga, &start, &passive))
+        return NULL;
+    ppsfda_design design;
+    double x[3], t[3];
+    if (!read_design(A, w, z, d, actuated_t, cga, &design) || !design_array(start, &TRACK_SPECS[0], 3, x)
+        || !design_array(passive, &TRACK_SPECS[1], 3, t))
+        return NULL;
+    ppsfda_track_state state;
+    int status = ppsfda_track_start(&design, x, t, &state);
+    if (status < 0) return refuse_call(status);
+    if (status != PPSFDA_TRACK_CONTINUED) Py_RETURN_NONE;
+    return PyFloat_FromDouble(state.radius);
+}
+
+static PyObject *track_inputs(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *A, *w, *z, *d, *obj[N_TRACK];
+    int actuated_t, cga;
+    double radius;
+    if (!PyArg_ParseTuple(args, "OOOOppOOdOOOOOOOOOO:track_inputs", &A, &w, &z, &d, &actuated_t, &cga, &obj[0],
+                          &obj[1], &radius, &obj[2], &obj[3], &obj[4], &obj[5], &obj[6], &obj[7], &obj[8], &obj[9],
+                          &obj[10], &obj[11]))
+        return NULL;
+    ppsfda_design design;
+    ppsfda_track_state state;
+    state.radius = radius;
+    if (!read_design(A, w, z, d, actuated_t, cga, &design) || !design_array(obj[0], &TRACK_SPECS[0], 3, state.inputs)
+        || !design_array(obj[1], &TRACK_SPECS[1], 3, state.passive))
+        return NULL;
+    Py_buffer view[N_TRACK];
+    void *buf[N_TRACK] = {NULL};
+    int held[N_TRACK] = {0}, ok = 1, code = PPSFDA_CALL_DONE;
+    Py_ssize_t n = -1;
+    for (int k = 2; k < N_TRACK && ok; ++k) {
+        ok = get_buffer(obj[k], &TRACK_SPECS[k], &n, &view[k]);
+        held[k] = ok;
+        if (ok) buf[k] = view[k].buf;
+    }
+    if (ok && ppsfda_isa() < 0) {  /* a stalled step solves its ends */
+        refuse_isa();
+        ok = 0;
+    }
+    if (ok) {
+        ppsfda_track_batch out = {buf[3], buf[4], buf[5], buf[6], buf[7], buf[8], buf[9], buf[10], buf[11]};
+        Py_BEGIN_ALLOW_THREADS
+        code = ppsfda_track_inputs(&design, &state, buf[2], (size_t)n, &out, NULL, NULL);
+        Py_END_ALLOW_THREADS
+    }
+    for (int k = 0; k < N_TRACK; ++k)
+        if (held[k]) PyBuffer_Release(&view[k]);
+    if (!ok) return NULL;
+    if (code < 0) return refuse_call(code);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"isa", isa, METH_NOARGS,
      "isa()\n\n"
@@ -438,6 +538,16 @@ static PyMethodDef methods[] = {
      "libppsfda's ppsfda_solve_rows on n rows: P, u (n, 3, 3) and d (n, 3) float64 in; roots (n, 8)\n"
      "complex128, real (n, 8) int8, travels (n, 8, 3), residual and residual_raw (n, 8) float64,\n"
      "status (n,) intc and path (n,) int8 out (C-contiguous, writable)."},
+    {"track_start", track_start, METH_VARARGS,
+     "track_start(A, w, z, d, actuated_t, cga, start, passive)\n\n"
+     "libppsfda's ppsfda_track_start: the radius (float) of the proved enclosure of the zero near the\n"
+     "passive travels (3,) at the inputs start (3,) of one design, or None when Krawczyk's test fails."},
+    {"track_inputs", track_inputs, METH_VARARGS,
+     "track_inputs(A, w, z, d, actuated_t, cga, start, passive, radius, inputs, status, substeps, s,\n"
+     "             passive_out, radius_out, t, l, B, residual)\n\n"
+     "libppsfda's ppsfda_track_inputs, the GIL released: from the state (start, passive (3,), radius),\n"
+     "row r of inputs (n, 3) is the certified step from row r - 1 (the start for r = 0).  Out: status,\n"
+     "substeps (n,) intc, s, radius_out, residual (n,), passive_out, t, l (n, 3), B (n, 3, 3) float64."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -128,3 +128,83 @@ def find_modes_compiled(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool =
         sub = find_modes(P[rows], u[rows], d[rows], cga, exact_rows=np.arange(rows.size))
         modes = merge_rows(n, [(np.arange(n), modes), (rows, sub)])
     return modes
+
+
+#: what :func:`track_inputs` returns: name -> (shape after the row axis, dtype)
+TRACK_FIELDS: dict[str, tuple[tuple[int, ...], type]] = {
+    "status": ((), np.intc),
+    "substeps": ((), np.intc),
+    "s": ((), np.float64),
+    "passive": ((3,), np.float64),
+    "radius": ((), np.float64),
+    "t": ((3,), np.float64),
+    "l": ((3,), np.float64),
+    "B": ((3, 3), np.float64),
+    "residual": ((), np.float64),
+}
+
+
+def _design(A: np.ndarray, w: np.ndarray, z: np.ndarray, d: np.ndarray) -> list[np.ndarray]:
+    return [np.ascontiguousarray(a, dtype=np.float64) for a in (A, w, z, d)]
+
+
+def track_start(
+    A: np.ndarray,
+    w: np.ndarray,
+    z: np.ndarray,
+    d: np.ndarray,
+    actuated_t: bool,
+    cga: bool,
+    start: np.ndarray,
+    passive: np.ndarray,
+) -> float | None:
+    """``ppsfda_track_start`` in C: the radius of the proved enclosure of the zero near the
+    passive travels ``passive`` (3,) at the inputs ``start`` (3,) of one design, or None when
+    Krawczyk's test fails there (:func:`ppsfda_fast.engine.track_step.enclose`, the same bits)."""
+    if not AVAILABLE:
+        raise RuntimeError("the compiled extension is not built")
+    found = _fastmodes.track_start(
+        *_design(A, w, z, d),
+        bool(actuated_t),
+        bool(cga),
+        *(np.ascontiguousarray(a, np.float64) for a in (start, passive)),
+    )
+    return None if found is None else float(found)
+
+
+def track_inputs(
+    A: np.ndarray,
+    w: np.ndarray,
+    z: np.ndarray,
+    d: np.ndarray,
+    actuated_t: bool,
+    cga: bool,
+    start: np.ndarray,
+    passive: np.ndarray,
+    radius: float,
+    inputs: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """The certified steps of one design along a trajectory, in C with the GIL released
+    (``ppsfda_track_inputs``; each step is :func:`ppsfda_fast.engine.track_step.step`, the
+    same bits).  The mode starts within ``radius`` of the passive travels ``passive`` (3,) at
+    the inputs ``start`` (3,) (:func:`track_start`); row ``r`` of the result is the step from
+    row ``r - 1`` of ``inputs`` (N, 3) (from ``start`` for ``r = 0``) to row ``r``.  Returns
+    the arrays of :data:`TRACK_FIELDS`: ``status`` (``TRACK_*``; after the first row not
+    continued, ``TRACK_NOT_RUN`` and NaN), ``substeps``, ``s``, ``passive``, ``radius``, the
+    joints ``t``, ``l``, the vertices ``B`` and ``residual`` (NaN where not continued)."""
+    if not AVAILABLE:
+        raise RuntimeError("the compiled extension is not built")
+    inputs = np.ascontiguousarray(inputs, dtype=np.float64)
+    n = inputs.shape[0]
+    out = {name: np.empty((n, *shape), dtype) for name, (shape, dtype) in TRACK_FIELDS.items()}
+    _fastmodes.track_inputs(
+        *_design(A, w, z, d),
+        bool(actuated_t),
+        bool(cga),
+        np.ascontiguousarray(start, np.float64),
+        np.ascontiguousarray(passive, np.float64),
+        float(radius),
+        inputs,
+        *out.values(),
+    )
+    return out
