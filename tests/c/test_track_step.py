@@ -1,0 +1,262 @@
+"""The certified step in C (``src/libppsfda/track.c``: ``ppsfda_track_start``,
+``ppsfda_track_step``, ``ppsfda_track_inputs``) against its Python reference
+(:mod:`ppsfda_fast.engine.track_step`), bit for bit.
+
+On every step of each family (Example 1 along random smooth trajectories, coarse steps of
+scale 1 and 3, the turning paths past its fold, the fold path itself, Example 2 on the
+CGA base, Example 1 with the t joints actuated, Example 1 far from the origin) the C
+step and the Python step give the same outcome: continued or not, the number of
+sub-steps, the ``s`` reached, the travels and the radius, as the same doubles.  The
+first step not continued is the C batch's last one stepped (the rest ``TRACK_NOT_RUN``);
+across the fold it is ``TRACK_FOLD``, at the segment where the verified solves lose two
+real modes.  The C calls refuse NULL pointers (``PPSFDA_CALL_NULL``) and axes that are not
+unit (``PPSFDA_CALL_NOT_UNIT``).
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import pytest
+
+from ppsfda_fast import load_mechanism
+from ppsfda_fast.api.batch import solve_batch
+from ppsfda_fast.engine import cga_path, compiled
+from ppsfda_fast.engine import track_step as ts
+from ppsfda_fast.generated.contracts import (
+    CALL_NOT_UNIT,
+    CALL_NULL,
+    TRACK_CONTINUED,
+    TRACK_FOLD,
+    TRACK_NEEDS_EXACT,
+    TRACK_NOT_RUN,
+    TRACK_UNDECIDED,
+)
+from ppsfda_fast.model.mechanism import Mechanism, mechanism_from_dict
+from tests.helpers.mechanisms import T_ACTUATED
+
+pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="the C extension is not built")
+
+#: Example 1's fold path (l2 = l3 = 5): slots 0 and 1 meet between rows 19 and 20
+FOLD_PATH = np.column_stack([np.linspace(12.9, 13.2, 31), np.full(31, 5.0), np.full(31, 5.0)])
+FOLD_STEP = 20
+
+
+def design(mech: Mechanism) -> tuple:
+    """The arguments of the compiled calls before the state: ``A, w, z, d, actuated_t, cga``."""
+    w, z = mech.axes()
+    return mech.A, w, z, mech.d, mech.actuated == "t", cga_path.uses_cga(mech, "auto")
+
+
+def far_from_origin() -> Mechanism:
+    """Example 1 with its base moved 1000 away: large lines, sides of 10."""
+    m = load_mechanism("example1")
+    return Mechanism(A=m.A + [1000.0, -700.0, 400.0], Z=m.Z, gamma=m.gamma, d=m.d, inputs=m.inputs, X=m.X)
+
+
+def smooth(x0: np.ndarray, rng: np.random.Generator, steps: int, amplitude: float) -> np.ndarray:
+    """A smooth trajectory from ``x0``: a random sum of two sines per input, ``steps`` steps."""
+    s = np.linspace(0.0, 1.0, steps + 1)[:, None]
+    a, b = rng.uniform(-amplitude, amplitude, (2, 3))
+    f = rng.uniform(0.5, 2.0, 3)
+    return x0 + a * np.sin(2 * np.pi * f * s) + b * (1 - np.cos(np.pi * s))
+
+
+def coarse(x0: np.ndarray, scale: float, steps: int = 6) -> np.ndarray:
+    """Steps of ``scale`` along a fixed direction of the inputs (Example 1's tests' step)."""
+    return x0 + scale * np.arange(steps + 1)[:, None] * np.array([1.0, -0.5, 0.3]) / steps * 3
+
+
+def turning(steps: int, top: float) -> np.ndarray:
+    """l1 from 12.9 up to ``top`` and back (l2 = l3 = 5): two modes come close near the fold."""
+    up = np.linspace(12.9, top, steps + 1)
+    l1 = np.r_[up, up[-2::-1]]
+    return np.column_stack([l1, np.full_like(l1, 5.0), np.full_like(l1, 5.0)])
+
+
+def starts(mech: Mechanism, x0: np.ndarray) -> np.ndarray:
+    """The passive travels of every real mode at ``x0`` (verified solve)."""
+    row = solve_batch(mech, x0[None])
+    t, l = row.t[0], row.l[0]
+    passive = l if mech.actuated == "t" else t
+    return passive[np.all(np.isfinite(passive), axis=1)]
+
+
+def python_track(mech: Mechanism, path: np.ndarray, t0: np.ndarray, r0: float) -> list[ts.StepOutcome]:
+    """The Python steps row to row until the first not continued."""
+    P, u = mech.lines(path)
+    t, r, out = [float(x) for x in t0], float(r0), []
+    for k in range(1, len(path)):
+        got = ts.step(ts.segment(P[k - 1], P[k], u[k], mech.d), t, r)
+        out.append(got)
+        if not got.continued:
+            break
+        t, r = got.t, got.radius
+    return out
+
+
+def bits(x) -> bytes:
+    return np.asarray(x, dtype=np.float64).tobytes()
+
+
+def check_agree(mech: Mechanism, path: np.ndarray) -> list[int]:
+    """Every mode at ``path[0]`` tracked in Python and in C: the same bits on every step.
+    Returns the C statuses of each mode's last step stepped."""
+    args = design(mech)
+    P, u = mech.lines(path[0])
+    last = []
+    for t0 in starts(mech, path[0]):
+        r0 = ts.enclose(P, u, mech.d, t0)
+        assert r0 is not None
+        assert bits(compiled.track_start(*args, path[0], t0)) == bits(r0)
+        want = python_track(mech, path, t0, r0)
+        got = compiled.track_inputs(*args, path[0], t0, r0, path[1:])
+        for k, step in enumerate(want):
+            where = f"mode {t0}, step {k + 1}"
+            assert (got["status"][k] == TRACK_CONTINUED) == step.continued, where
+            assert got["substeps"][k] == step.substeps, where
+            assert bits(got["s"][k]) == bits(step.s), where
+            assert bits(got["passive"][k]) == bits(step.t), where
+            assert bits(got["radius"][k]) == bits(step.radius), where
+        stepped = len(want)
+        assert np.all(got["status"][stepped:] == TRACK_NOT_RUN)
+        assert np.all(np.isnan(got["s"][stepped:]))
+        ok = got["status"][:stepped] == TRACK_CONTINUED
+        passive = got["l"] if mech.actuated == "t" else got["t"]
+        assert bits(passive[:stepped][ok]) == bits(got["passive"][:stepped][ok])
+        assert np.all(got["residual"][:stepped][ok] < 1e-9)
+        assert np.all(np.isnan(got["B"][:stepped][~ok]))
+        last.append(int(got["status"][stepped - 1]))
+    return last
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_example1_smooth_trajectories_agree_bit_for_bit(seed):
+    mech = load_mechanism("example1")
+    path = smooth(mech.inputs, np.random.default_rng(seed), steps=12, amplitude=1.0)
+    assert check_agree(mech, path) == [TRACK_CONTINUED] * 4
+
+
+@pytest.mark.parametrize("scale", [1.0, 3.0])
+def test_example1_coarse_steps_agree_bit_for_bit(scale):
+    mech = load_mechanism("example1")
+    check_agree(mech, coarse(mech.inputs, scale))
+
+
+@pytest.mark.parametrize(("steps", "top"), [(3, 13.09), (12, 13.09), (2, 13.0925)])
+def test_turning_paths_past_the_fold_agree_bit_for_bit(steps, top):
+    check_agree(load_mechanism("example1"), turning(steps, top))
+
+
+def test_the_fold_path_agrees_and_ends_in_a_fold_at_its_segment():
+    mech = load_mechanism("example1")
+    last = check_agree(mech, FOLD_PATH)
+    assert sorted(last) == [TRACK_CONTINUED, TRACK_CONTINUED, TRACK_FOLD, TRACK_FOLD]
+    args = design(mech)
+    P, u = mech.lines(FOLD_PATH[0])
+    for t0 in starts(mech, FOLD_PATH[0])[:2]:  # slots 0 and 1 meet at the fold
+        got = compiled.track_inputs(*args, FOLD_PATH[0], t0, ts.enclose(P, u, mech.d, t0), FOLD_PATH[1:])
+        stepped = np.flatnonzero(got["status"] != TRACK_CONTINUED)
+        assert stepped[0] + 1 == FOLD_STEP and got["status"][stepped[0]] == TRACK_FOLD
+        assert 0.0 < got["s"][stepped[0]] < 1.0
+
+
+@pytest.mark.parametrize(
+    "mech",
+    [load_mechanism("example2"), mechanism_from_dict(T_ACTUATED), far_from_origin()],
+    ids=["example2", "t-actuated", "far-origin"],
+)
+def test_other_designs_agree_bit_for_bit(mech):
+    path = smooth(mech.inputs, np.random.default_rng(7), steps=8, amplitude=0.5)
+    last = check_agree(mech, path)
+    assert last and all(status in (TRACK_CONTINUED, TRACK_FOLD, TRACK_UNDECIDED, TRACK_NEEDS_EXACT) for status in last)
+
+
+# -- the C calls' refusals, through ctypes on the extension's own symbols --------------------
+
+
+class TrackState(ctypes.Structure):
+    """ppsfda_track_state of ppsfda.h"""
+
+    _fields_ = [("inputs", ctypes.c_double * 3), ("passive", ctypes.c_double * 3), ("radius", ctypes.c_double)]
+
+
+class TrackResult(ctypes.Structure):
+    """ppsfda_track_result of ppsfda.h"""
+
+    _fields_ = [
+        ("status", ctypes.c_int),
+        ("substeps", ctypes.c_int),
+        ("s", ctypes.c_double),
+        ("passive", ctypes.c_double * 3),
+        ("radius", ctypes.c_double),
+        ("t", ctypes.c_double * 3),
+        ("l", ctypes.c_double * 3),
+        ("B", ctypes.c_double * 9),
+        ("residual", ctypes.c_double),
+    ]
+
+
+class Design(ctypes.Structure):
+    """ppsfda_design of ppsfda.h"""
+
+    _fields_ = [
+        ("A", ctypes.c_double * 9),
+        ("w", ctypes.c_double * 9),
+        ("z", ctypes.c_double * 9),
+        ("d", ctypes.c_double * 3),
+        ("actuated_t", ctypes.c_int),
+        ("cga", ctypes.c_int),
+    ]
+
+
+@pytest.fixture(scope="module")
+def library() -> ctypes.CDLL:
+    from ppsfda_fast.engine import _fastmodes  # type: ignore[attr-defined]
+
+    return ctypes.CDLL(_fastmodes.__file__)
+
+
+def example1_design(axis_scale: float = 1.0) -> Design:
+    mech = load_mechanism("example1")
+    w, z = mech.axes()
+    flat = lambda a: (ctypes.c_double * a.size)(*np.ravel(a))  # noqa: E731
+    return Design(flat(mech.A), flat(w * axis_scale), flat(z), flat(mech.d), 0, 0)
+
+
+def test_a_tick_through_the_c_api_moves_the_state_only_when_continued(library):
+    mech = load_mechanism("example1")
+    t0 = starts(mech, mech.inputs)[0]
+    design_ = example1_design()
+    state = TrackState()
+    x0 = (ctypes.c_double * 3)(*mech.inputs)
+    assert library.ppsfda_track_start(ctypes.byref(design_), x0, (ctypes.c_double * 3)(*t0), ctypes.byref(state)) == 0
+    out = TrackResult()
+    x1 = (ctypes.c_double * 3)(*(mech.inputs + [0.01, -0.02, 0.005]))
+    assert library.ppsfda_track_step(ctypes.byref(design_), ctypes.byref(state), x1, ctypes.byref(out)) == 0
+    assert list(state.inputs) == list(x1) and list(state.passive) == list(out.passive)
+    assert out.s == 1.0 and out.substeps >= 1 and out.residual < 1e-9
+    f0 = starts(mech, FOLD_PATH[FOLD_STEP - 1])[0]  # the fold path's segment 19 -> 20, from slot 0
+    x = (ctypes.c_double * 3)(*FOLD_PATH[FOLD_STEP - 1])
+    assert library.ppsfda_track_start(ctypes.byref(design_), x, (ctypes.c_double * 3)(*f0), ctypes.byref(state)) == 0
+    before = bytes(state)
+    x2 = (ctypes.c_double * 3)(*FOLD_PATH[FOLD_STEP])
+    assert library.ppsfda_track_step(ctypes.byref(design_), ctypes.byref(state), x2, ctypes.byref(out)) == TRACK_FOLD
+    assert bytes(state) == before  # a controller holds its last pose
+    assert np.isnan(out.residual) and np.all(np.isnan(list(out.B)))
+
+
+def test_null_pointers_and_non_unit_axes_are_refused(library):
+    design_, state, out = example1_design(), TrackState(), TrackResult()
+    x = (ctypes.c_double * 3)(5.0, 5.0, 5.0)
+    null = None
+    assert library.ppsfda_track_start(null, x, x, ctypes.byref(state)) == CALL_NULL
+    assert library.ppsfda_track_start(ctypes.byref(design_), x, x, null) == CALL_NULL
+    assert library.ppsfda_track_step(ctypes.byref(design_), null, x, ctypes.byref(out)) == CALL_NULL
+    assert library.ppsfda_track_step(ctypes.byref(design_), ctypes.byref(state), null, ctypes.byref(out)) == CALL_NULL
+    assert library.ppsfda_track_step(ctypes.byref(design_), ctypes.byref(state), x, null) == CALL_NULL
+    assert library.ppsfda_track_inputs(null, ctypes.byref(state), x, ctypes.c_size_t(1), null, null, null) == CALL_NULL
+    bent = example1_design(axis_scale=1.01)
+    assert library.ppsfda_track_start(ctypes.byref(bent), x, x, ctypes.byref(state)) == CALL_NOT_UNIT
+    assert library.ppsfda_track_step(ctypes.byref(bent), ctypes.byref(state), x, ctypes.byref(out)) == CALL_NOT_UNIT
