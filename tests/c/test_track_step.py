@@ -260,3 +260,70 @@ def test_null_pointers_and_non_unit_axes_are_refused(library):
     bent = example1_design(axis_scale=1.01)
     assert library.ppsfda_track_start(ctypes.byref(bent), x, x, ctypes.byref(state)) == CALL_NOT_UNIT
     assert library.ppsfda_track_step(ctypes.byref(bent), ctypes.byref(state), x, ctypes.byref(out)) == CALL_NOT_UNIT
+
+
+# -- the C twin's balls and strict test, through a harness that includes track.c -------------
+
+HARNESS = r"""
+#include "track.c"
+
+/* a stand-in: the harness never stalls into a verified solve */
+int ppsfda_solve_row(const double P[3][3], const double u[3][3], const double d[3], int cga, ppsfda_row_result *out)
+{
+    (void)P; (void)u; (void)d; (void)cga; (void)out;
+    return PPSFDA_CALL_NULL;
+}
+
+int harness_inside(const double *k, const double *rho) { return inside(k, rho); }
+
+/* op 0 add, 1 sub, 2 mul, 3 mag (into out[0]) of the balls a, b (midpoint, radius) */
+void harness_ball(int op, const double *a, const double *b, double *out)
+{
+    Ball x = {a[0], a[1]}, y = {b[0], b[1]}, r = op == 0 ? add(x, y) : op == 1 ? sub(x, y) : mul(x, y);
+    if (op == 3) { out[0] = mag(x); out[1] = 0.0; return; }
+    out[0] = r.m;
+    out[1] = r.r;
+}
+"""
+
+
+@pytest.fixture(scope="module")
+def harness(tmp_path_factory) -> ctypes.CDLL:
+    from tests.helpers.c_harness import build_harness
+
+    lib = build_harness(HARNESS, tmp_path_factory.mktemp("track_harness"))
+    ptr = np.ctypeslib.ndpointer(np.float64, flags="C")
+    lib.harness_inside.argtypes = [ptr, ptr]
+    lib.harness_ball.argtypes = [ctypes.c_int, ptr, ptr, ptr]
+    lib.harness_ball.restype = None
+    return lib
+
+
+def test_the_c_interior_test_is_strict(harness):
+    """Krawczyk's conclusion needs the image in the box's interior: an image that reaches
+    the box's face (k = rho), or a NaN, proves nothing."""
+    rho = np.array([1e-9, 2e-9, 3e-9])
+    assert harness.harness_inside(rho * 0.5, rho) == 1
+    for a in range(3):
+        k = rho * 0.5
+        k[a] = rho[a]
+        assert harness.harness_inside(k, rho) == 0
+        k[a] = np.nan
+        assert harness.harness_inside(k, rho) == 0
+
+
+def test_the_c_balls_are_the_python_balls_bit_for_bit(harness, rng=np.random.default_rng(20)):
+    """add, sub, mul and mag of engine/balls.py and of track.c on random operands (every
+    rounding term of the radius: the midpoint's, BALL_UP's, BALL_ETA's)."""
+    from ppsfda_fast.engine import balls
+
+    ops = [balls.add, balls.sub, balls.mul, lambda a, b: (balls.mag(a), 0.0)]
+    out = np.empty(2)
+    for _ in range(200):
+        scale = 10.0 ** rng.integers(-300, 300, 2)
+        a = np.array([rng.standard_normal() * scale[0], abs(rng.standard_normal()) * scale[0] * 1e-12])
+        b = np.array([rng.standard_normal() * scale[1], abs(rng.standard_normal()) * scale[1] * 1e-12])
+        for op, python in enumerate(ops):
+            harness.harness_ball(op, a, b, out)
+            want = python((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+            assert bits(out) == bits(want), (op, a, b)
