@@ -1,19 +1,24 @@
-/* A real-time controller loop on libppsfda: one forward-kinematics solve per tick.
+/* A real-time controller loop on libppsfda: one certified tracking step per tick.
  *
  * Paper Example 1 (Sec. 5.1, Table 2; src/ppsfda_fast/examples/example1.toml): an
- * arbitrary base, the l_i actuated.  Each tick moves the inputs l_i along a smooth
- * closed trajectory from the example's l = (5, 5, 5), solves the row with ppsfda_solve_row,
- * and keeps the real assembly mode nearest the previous pose (the machine cannot
- * jump between modes).  It prints a line every 100 ticks, the last tick, and a
- * summary; the exit code is 0 when every tick was decided with a real mode and
- * small residuals.
+ * arbitrary base, the l_i actuated.  At the first tick a verified solve (ppsfda_solve_row)
+ * gives the real assembly modes and the loop takes the first (smallest t2); ppsfda_track_start
+ * proves an enclosure of it.  Every later tick moves the inputs l_i along a smooth closed
+ * trajectory from the example's l = (5, 5, 5) and ppsfda_track_step continues that one mode
+ * to the tick's inputs, proved (Krawczyk's test over the segment of inputs: the mode
+ * reported is the continuation, never another branch).  A status other than
+ * PPSFDA_TRACK_CONTINUED (a fold, or undecided) holds the last pose: the state is left as
+ * it was.  It prints a line every 100 ticks, the last tick, and a summary; the exit code
+ * is 0 when every tick was continued with a small residual.
  *
- * Build (from the repository root):
- *   cc -std=c99 -O2 -Igenerated -Isrc/libppsfda examples/c/controller.c src/libppsfda/ppsfda.c -lm
- * or against a built library, e.g. build/libppsfda.a instead of ppsfda.c.
+ * Build (from the repository root): see README.md, e.g.
+ *   cc -std=c99 -O2 -Igenerated -Isrc/libppsfda examples/c/controller.c src/libppsfda/dispatch.c \
+ *      src/libppsfda/isa_*.c src/libppsfda/track.c -lm
+ * or against a built library, build/libppsfda.a (make clib).
  */
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 #include <time.h>
 
 #include "ppsfda.h"
@@ -39,7 +44,7 @@ static const double D[3] = {10, 10, 10};
 
 #define TICKS 1000
 #define PRINT_EVERY 100
-#define RESIDUAL_LIMIT 1e-9  /* a real mode farther than this from |B_i B_j| = d_k is a fault */
+#define RESIDUAL_LIMIT 1e-9  /* a pose farther than this from |B_i B_j| = d_k is a fault */
 
 /* the inputs at a tick: one period of a smooth closed path from Example 1's l = (5, 5, 5) */
 static void inputs_at(int tick, double l[3])
@@ -50,65 +55,67 @@ static void inputs_at(int tick, double l[3])
     l[2] = 5 + 0.8 * (1 - cos(two_pi * s));
 }
 
-static double distance(const double *a, const double *b)
+
+/* the first real mode (smallest t2) of the verified solve at the inputs l, into t; 0 if none */
+static int first_mode(const ppsfda_design *design, const double l[3], double t[3])
 {
-    double worst = 0;
-    for (int c = 0; c < 3; ++c) worst = fmax(worst, fabs(a[c] - b[c]));
-    return worst;
+    double P[3][3];
+    for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c) P[i][c] = design->A[i][c] + l[i] * design->w[i][c];
+    ppsfda_row_result r;
+    /* (the cast: C before C23 does not add const to a pointer to arrays itself) */
+    if (ppsfda_solve_row((const double (*)[3])P, design->z, design->d, design->cga, &r) != PPSFDA_ROW_OK) return 0;
+    for (int k = 0; k < PPSFDA_DEGREE; ++k)
+        if (r.real[k]) {  /* the real modes come first, by t2 */
+            for (int c = 0; c < 3; ++c) t[c] = r.travels[k][c];
+            return 1;
+        }
+    return 0;
 }
 
 int main(void)
 {
-    double pose[3] = {0, 0, 0}, worst_residual = 0, largest_step = 0;
-    int tracking = 0, undecided = 0, faults = 0, roots_min = PPSFDA_DEGREE, roots_max = 0;
-    int real_min = PPSFDA_DEGREE, real_max = 0;
+    ppsfda_design design;
+    memcpy(design.A, A, sizeof A);
+    memcpy(design.w, W, sizeof W);
+    memcpy(design.z, Z, sizeof Z);
+    memcpy(design.d, D, sizeof D);
+    design.actuated_t = 0;  /* the l_i are the inputs */
+    design.cga = 0;         /* the universal octic: Example 1's base is not the paper's */
+
+    double l[3], t[3];
+    ppsfda_track_state state;
+    inputs_at(0, l);
+    if (!first_mode(&design, l, t) || ppsfda_track_start(&design, l, t, &state) != PPSFDA_TRACK_CONTINUED) {
+        printf("tick    0: no real assembly mode proved at the start\n");
+        return 1;
+    }
+    printf("tick %4d l %.17g %.17g %.17g status %d substeps %d t %.17g %.17g %.17g radius %.3g\n", 0, l[0], l[1], l[2],
+           PPSFDA_TRACK_CONTINUED, 0, state.passive[0], state.passive[1], state.passive[2], state.radius);
+    int held = 0, faults = 0, substeps_max = 0;
+    double worst_residual = 0, worst_radius = state.radius;
     clock_t start = clock();
-    for (int tick = 0; tick < TICKS; ++tick) {
-        double l[3], P[3][3];
+    for (int tick = 1; tick < TICKS; ++tick) {
+        ppsfda_track_result r;
         inputs_at(tick, l);
-        for (int i = 0; i < 3; ++i)
-            for (int c = 0; c < 3; ++c) P[i][c] = A[i][c] + l[i] * W[i][c];
-        ppsfda_row_result r;
-        /* (the cast: C before C23 does not add const to a pointer to arrays itself) */
-        int status = ppsfda_solve_row((const double (*)[3])P, Z, D, 0, &r);
-        if (status != PPSFDA_ROW_OK) {
-            /* PPSFDA_ROW_EXACT: floating point could not decide this row (near a
-             * singularity): hold the last pose.  Anything else: a degenerate input. */
-            if (status == PPSFDA_ROW_EXACT) ++undecided;
-            else ++faults;
-            printf("tick %4d status %d: %s, holding the pose\n", tick, status,
-                   status == PPSFDA_ROW_EXACT ? "undecided" : "degenerate");
+        int status = ppsfda_track_step(&design, &state, l, &r);
+        if (status != PPSFDA_TRACK_CONTINUED) {
+            /* PPSFDA_TRACK_FOLD: the mode ends inside the step (a singular pose); UNDECIDED or
+             * NEEDS_EXACT: not proved.  The state is unchanged: hold the last pose. */
+            ++held;
+            printf("tick %4d status %d: not continued (s %.3g), holding the pose\n", tick, status, r.s);
             continue;
         }
-        int roots = 0, real = 0, best = -1;
-        for (int k = 0; k < PPSFDA_DEGREE; ++k) {
-            roots += isfinite(r.roots[k][0]) && isfinite(r.roots[k][1]);
-            if (!r.real[k]) continue;
-            ++real;
-            worst_residual = fmax(worst_residual, r.residual[k]);
-            if (r.residual[k] > RESIDUAL_LIMIT) ++faults;
-            /* the first tick starts on the first real mode (smallest t2) */
-            if (best < 0 || (tracking && distance(r.travels[k], pose) < distance(r.travels[best], pose))) best = k;
-        }
-        roots_min = roots < roots_min ? roots : roots_min;
-        roots_max = roots > roots_max ? roots : roots_max;
-        real_min = real < real_min ? real : real_min;
-        real_max = real > real_max ? real : real_max;
-        if (best < 0) {
-            ++faults;
-            printf("tick %4d: no real assembly mode\n", tick);
-            continue;
-        }
-        if (tracking) largest_step = fmax(largest_step, distance(r.travels[best], pose));
-        for (int c = 0; c < 3; ++c) pose[c] = r.travels[best][c];
-        tracking = 1;
+        worst_residual = fmax(worst_residual, r.residual);
+        worst_radius = fmax(worst_radius, r.radius);
+        substeps_max = r.substeps > substeps_max ? r.substeps : substeps_max;
+        if (r.residual > RESIDUAL_LIMIT) ++faults;
         if (tick % PRINT_EVERY == 0 || tick == TICKS - 1)
-            printf("tick %4d l %.17g %.17g %.17g roots %d real %d path %d t %.17g %.17g %.17g residual %.3g\n", tick,
-                   l[0], l[1], l[2], roots, real, r.path, pose[0], pose[1], pose[2], r.residual[best]);
+            printf("tick %4d l %.17g %.17g %.17g status %d substeps %d t %.17g %.17g %.17g radius %.3g\n", tick, l[0],
+                   l[1], l[2], status, r.substeps, r.t[0], r.t[1], r.t[2], r.radius);
     }
     double seconds = (double)(clock() - start) / CLOCKS_PER_SEC;
-    printf("summary ticks %d undecided %d faults %d roots %d..%d real %d..%d max_residual %.3g max_step %.3g "
-           "us_per_tick %.1f\n", TICKS, undecided, faults, roots_min, roots_max, real_min, real_max, worst_residual,
-           largest_step, 1e6 * seconds / TICKS);
-    return undecided || faults ? 1 : 0;
+    printf("summary ticks %d held %d faults %d max_substeps %d max_residual %.3g max_radius %.3g us_per_tick %.2f\n",
+           TICKS, held, faults, substeps_max, worst_residual, worst_radius, 1e6 * seconds / (TICKS - 1));
+    return held || faults ? 1 : 0;
 }

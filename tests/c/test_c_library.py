@@ -15,6 +15,7 @@ from __future__ import annotations
 import ctypes
 import importlib
 import importlib.util
+import math
 import re
 import shutil
 import subprocess
@@ -83,10 +84,12 @@ def static_library(build) -> Path:
     """build/libppsfda.a: the library alone, strict C99, no Python include path."""
     if shutil.which("ar") is None:
         pytest.skip("ar is not installed")
-    obj = build / "ppsfda.o"
-    _run([GCC, *STRICT, "-O2", *INCLUDES, "-c", str(LIBRARY / "ppsfda.c"), "-o", str(obj)])
+    objects = []
+    for unit in ("ppsfda", "track"):  # the baseline solver and the certified step
+        objects.append(build / f"{unit}.o")
+        _run([GCC, *STRICT, "-O2", *INCLUDES, "-c", str(LIBRARY / f"{unit}.c"), "-o", str(objects[-1])])
     lib = build / "libppsfda.a"
-    _run(["ar", "rcs", str(lib), str(obj)])
+    _run(["ar", "rcs", str(lib), *map(str, objects)])
     return lib
 
 
@@ -217,7 +220,7 @@ def extension():
 def test_library_builds_strictly_without_python(static_library):
     assert static_library.stat().st_size > 0
     include = re.compile(r'^\s*#\s*include\s*[<"]Python\.h[>"]', re.M)
-    for name in ("ppsfda.c", "ppsfda.h"):
+    for name in ("ppsfda.c", "ppsfda.h", "track.c", "axes.h"):
         text = (LIBRARY / name).read_text()
         assert not include.search(text), f"{name} includes Python.h"
         assert "PyObject" not in text and "Py_" not in text, name
@@ -229,7 +232,7 @@ def test_library_builds_strictly_without_python(static_library):
 # --- (c): the controller example ----------------------------------------------------------------
 
 TICK = re.compile(
-    r"^tick +(\d+) l (\S+) (\S+) (\S+) roots (\d+) real (\d+) path (\d+) t (\S+) (\S+) (\S+) " r"residual (\S+)$"
+    r"^tick +(\d+) l (\S+) (\S+) (\S+) status (\d+) substeps (\d+) t (\S+) (\S+) (\S+) radius (\S+)$"
 )
 
 
@@ -237,34 +240,33 @@ def _ticks(output: str) -> list[tuple]:
     return [TICK.match(line).groups() for line in output.splitlines() if TICK.match(line)]
 
 
-def test_controller_runs_and_its_modes_are_sane(controller_output):
+def test_controller_runs_and_every_tick_is_continued(controller_output):
     ticks = _ticks(controller_output)
     assert len(ticks) == 11, controller_output  # ticks 0, 100, ..., 900 and the last, 999
     for tick in ticks:
-        assert int(tick[4]) == DEG  # 8 finite roots every tick
-        assert int(tick[5]) == 4  # Example 1 keeps its 4 real modes along this path
-        assert int(tick[6]) in (C.PATH_DIRECT, C.PATH_BRANCHES)
-        assert float(tick[10]) < RESIDUAL_LIMIT
+        assert int(tick[4]) == C.TRACK_CONTINUED
+        assert int(tick[5]) >= (1 if int(tick[0]) else 0)  # tick 0 is the start: no step
+        assert 0 < float(tick[9]) < 1e-9  # a proved enclosure, small
     summary = re.search(
-        r"^summary ticks (\d+) undecided (\d+) faults (\d+) roots (\d+)\.\.(\d+) real (\d+)\.\.(\d+) "
-        r"max_residual (\S+) max_step (\S+)",
+        r"^summary ticks (\d+) held (\d+) faults (\d+) max_substeps (\d+) max_residual (\S+) max_radius (\S+) "
+        r"us_per_tick (\S+)$",
         controller_output,
         re.M,
     )
     assert summary, controller_output
-    n, undecided, faults, rmin, rmax, _, _, worst, step = summary.groups()
-    assert (int(n), int(undecided), int(faults), int(rmin), int(rmax)) == (1000, 0, 0, DEG, DEG)
-    assert float(worst) < RESIDUAL_LIMIT
-    assert float(step) < 0.05  # the tracked mode moves smoothly: no jump to another mode
+    n, held, faults, substeps, worst, radius, _ = summary.groups()
+    assert (int(n), int(held), int(faults)) == (1000, 0, 0)
+    assert int(substeps) >= 1 and float(worst) < RESIDUAL_LIMIT and float(radius) < 1e-9
 
 
-def test_controller_tracks_a_mode_of_the_python_solver(controller_output):
+def test_controller_tracks_the_mode_of_the_python_track(controller_output):
     """At the first tick it takes the first real mode (smallest t2); at every printed tick
-    its pose is one of the Python solver's real modes at the same inputs."""
+    its pose is one of the Python solver's real modes, and the one the Python certified
+    step reaches along the same ticks (engine/track_step.py)."""
     ticks = _ticks(controller_output)
     for tick in (ticks[0], ticks[len(ticks) // 2], ticks[-1]):
         l = np.array([float(x) for x in tick[1:4]])
-        t = np.array([float(x) for x in tick[7:10]])
+        t = np.array([float(x) for x in tick[6:9]])
         modes = python_modes(l)
         if modes is None:
             pytest.skip("the Python package ppsfda_fast cannot be imported or solve right now")
@@ -273,6 +275,36 @@ def test_controller_tracks_a_mode_of_the_python_solver(controller_output):
         assert gap.min() <= 1e-9 * max(1.0, np.abs(t).max()), (tick, modes)
         if tick is ticks[0]:
             assert np.argmin(gap) == np.argmin(modes[:, 1])
+    python = python_track([float(x) for x in ticks[0][6:9]], 500)
+    if python is None:
+        pytest.skip("the Python package ppsfda_fast cannot be imported right now")
+    half = ticks[len(ticks) // 2]
+    assert int(half[0]) == 500
+    assert [float(x) for x in half[6:9]] == python  # the same bits (printed with %.17g)
+
+
+def python_track(t: list[float], ticks: int) -> list[float] | None:
+    """The travels after ``ticks`` certified Python steps along the controller's
+    trajectory (its inputs_at, TICKS = 1000) from its start ``t``; None when the package
+    cannot be used."""
+    try:
+        from ppsfda_fast.engine import track_step as ts
+    except Exception:  # noqa: BLE001 - the package may be mid-restructure
+        return None
+    two_pi = 6.283185307179586
+    path = np.array(  # math's sin and cos: the C library's (NumPy's may differ by an ulp)
+        [
+            [5 + 1.5 * math.sin(two_pi * s), 5 + 1.0 * math.sin(2 * two_pi * s), 5 + 0.8 * (1 - math.cos(two_pi * s))]
+            for s in (tick / 1000 for tick in range(ticks + 1))
+        ]
+    )
+    P = A + path[:, :, None] * W  # the controller's lines (Mechanism.lines' operations)
+    r = ts.enclose(P[0], Z, D, t)
+    for k in range(1, ticks + 1):
+        got = ts.step(ts.segment(P[k - 1], P[k], Z, D), t, r)
+        assert got.continued, k
+        t, r = got.t, got.radius
+    return t
 
 
 # --- (d): ppsfda_solve_rows through ctypes ------------------------------------------------------
