@@ -231,9 +231,7 @@ def test_library_builds_strictly_without_python(static_library):
 
 # --- (c): the controller example ----------------------------------------------------------------
 
-TICK = re.compile(
-    r"^tick +(\d+) l (\S+) (\S+) (\S+) status (\d+) substeps (\d+) t (\S+) (\S+) (\S+) radius (\S+)$"
-)
+TICK = re.compile(r"^tick +(\d+) l (\S+) (\S+) (\S+) status (\d+) substeps (\d+) t (\S+) (\S+) (\S+) radius (\S+)$")
 
 
 def _ticks(output: str) -> list[tuple]:

@@ -22,7 +22,7 @@ import pytest
 
 from ppsfda_fast import load_mechanism
 from ppsfda_fast.api.batch import solve_batch
-from ppsfda_fast.engine import cga_path, compiled
+from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine import track_step as ts
 from ppsfda_fast.generated.contracts import (
     CALL_NOT_UNIT,
@@ -41,12 +41,6 @@ pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="the C extension 
 #: Example 1's fold path (l2 = l3 = 5): slots 0 and 1 meet between rows 19 and 20
 FOLD_PATH = np.column_stack([np.linspace(12.9, 13.2, 31), np.full(31, 5.0), np.full(31, 5.0)])
 FOLD_STEP = 20
-
-
-def design(mech: Mechanism) -> tuple:
-    """The arguments of the compiled calls before the state: ``A, w, z, d, actuated_t, cga``."""
-    w, z = mech.axes()
-    return mech.A, w, z, mech.d, mech.actuated == "t", cga_path.uses_cga(mech, "auto")
 
 
 def far_from_origin() -> Mechanism:
@@ -103,15 +97,14 @@ def bits(x) -> bytes:
 def check_agree(mech: Mechanism, path: np.ndarray) -> list[int]:
     """Every mode at ``path[0]`` tracked in Python and in C: the same bits on every step.
     Returns the C statuses of each mode's last step stepped."""
-    args = design(mech)
     P, u = mech.lines(path[0])
     last = []
     for t0 in starts(mech, path[0]):
         r0 = ts.enclose(P, u, mech.d, t0)
         assert r0 is not None
-        assert bits(compiled.track_start(*args, path[0], t0)) == bits(r0)
+        assert bits(compiled.track_start(mech, path[0], t0)) == bits(r0)
         want = python_track(mech, path, t0, r0)
-        got = compiled.track_inputs(*args, path[0], t0, r0, path[1:])
+        got = compiled.track_steps(mech, path[0], t0, r0, path[1:])
         for k, step in enumerate(want):
             where = f"mode {t0}, step {k + 1}"
             assert (got["status"][k] == TRACK_CONTINUED) == step.continued, where
@@ -153,13 +146,14 @@ def test_the_fold_path_agrees_and_ends_in_a_fold_at_its_segment():
     mech = load_mechanism("example1")
     last = check_agree(mech, FOLD_PATH)
     assert sorted(last) == [TRACK_CONTINUED, TRACK_CONTINUED, TRACK_FOLD, TRACK_FOLD]
-    args = design(mech)
     P, u = mech.lines(FOLD_PATH[0])
     for t0 in starts(mech, FOLD_PATH[0])[:2]:  # slots 0 and 1 meet at the fold
-        got = compiled.track_inputs(*args, FOLD_PATH[0], t0, ts.enclose(P, u, mech.d, t0), FOLD_PATH[1:])
-        stepped = np.flatnonzero(got["status"] != TRACK_CONTINUED)
-        assert stepped[0] + 1 == FOLD_STEP and got["status"][stepped[0]] == TRACK_FOLD
-        assert 0.0 < got["s"][stepped[0]] < 1.0
+        status, substeps, s, passive, radius = compiled.track_inputs(mech, FOLD_PATH, t0, ts.enclose(P, u, mech.d, t0))
+        stop = np.flatnonzero(status != TRACK_CONTINUED)
+        assert stop[0] == FOLD_STEP and status[FOLD_STEP] == TRACK_FOLD and 0.0 < s[FOLD_STEP] < 1.0
+        assert np.all(status[FOLD_STEP + 1 :] == TRACK_NOT_RUN) and np.all(np.isnan(radius[FOLD_STEP + 1 :]))
+        assert (status[0], substeps[0], s[0], radius[0]) == (TRACK_CONTINUED, 0, 1.0, ts.enclose(P, u, mech.d, t0))
+        assert np.all(substeps[1:FOLD_STEP] >= 1) and np.array_equal(passive[0], t0)
 
 
 @pytest.mark.parametrize(

@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ppsfda_fast.engine import cga_path
 from ppsfda_fast.engine.modes import Modes, find_modes, merge_rows, unsolved
-from ppsfda_fast.generated.contracts import DEGREE, PATH_EXACT, ROW_DEGENERATE, ROW_EXACT, ROW_OK
+from ppsfda_fast.generated.contracts import DEGREE, PATH_EXACT, ROW_DEGENERATE, ROW_EXACT, ROW_OK, TRACK_CONTINUED
+from ppsfda_fast.model.mechanism import Mechanism
 
 try:
     from ppsfda_fast.engine import _fastmodes  # type: ignore[attr-defined]
@@ -130,7 +132,7 @@ def find_modes_compiled(P: np.ndarray, u: np.ndarray, d: np.ndarray, cga: bool =
     return modes
 
 
-#: what :func:`track_inputs` returns: name -> (shape after the row axis, dtype)
+#: what :func:`track_steps` returns: name -> (shape after the row axis, dtype)
 TRACK_FIELDS: dict[str, tuple[tuple[int, ...], type]] = {
     "status": ((), np.intc),
     "substeps": ((), np.intc),
@@ -144,67 +146,56 @@ TRACK_FIELDS: dict[str, tuple[tuple[int, ...], type]] = {
 }
 
 
-def _design(A: np.ndarray, w: np.ndarray, z: np.ndarray, d: np.ndarray) -> list[np.ndarray]:
-    return [np.ascontiguousarray(a, dtype=np.float64) for a in (A, w, z, d)]
+def _design(mech: Mechanism) -> tuple:
+    """The design's arguments of the compiled calls: ``A, w, z, d, actuated_t, cga``."""
+    w, z = mech.axes()
+    design = (np.ascontiguousarray(a, dtype=np.float64) for a in (mech.A, w, z, mech.d))
+    return (*design, mech.actuated == "t", cga_path.uses_cga(mech, "auto"))
 
 
-def track_start(
-    A: np.ndarray,
-    w: np.ndarray,
-    z: np.ndarray,
-    d: np.ndarray,
-    actuated_t: bool,
-    cga: bool,
-    start: np.ndarray,
-    passive: np.ndarray,
-) -> float | None:
+def track_start(mech: Mechanism, start: np.ndarray, passive: np.ndarray) -> float | None:
     """``ppsfda_track_start`` in C: the radius of the proved enclosure of the zero near the
-    passive travels ``passive`` (3,) at the inputs ``start`` (3,) of one design, or None when
-    Krawczyk's test fails there (:func:`ppsfda_fast.engine.track_step.enclose`, the same bits)."""
+    passive travels ``passive`` (3,) at the inputs ``start`` (3,), or None when Krawczyk's
+    test fails there (:func:`ppsfda_fast.engine.track_step.enclose`, the same bits)."""
     if not AVAILABLE:
         raise RuntimeError("the compiled extension is not built")
-    found = _fastmodes.track_start(
-        *_design(A, w, z, d),
-        bool(actuated_t),
-        bool(cga),
-        *(np.ascontiguousarray(a, np.float64) for a in (start, passive)),
-    )
+    found = _fastmodes.track_start(*_design(mech), *(np.ascontiguousarray(a, np.float64) for a in (start, passive)))
     return None if found is None else float(found)
 
 
-def track_inputs(
-    A: np.ndarray,
-    w: np.ndarray,
-    z: np.ndarray,
-    d: np.ndarray,
-    actuated_t: bool,
-    cga: bool,
-    start: np.ndarray,
-    passive: np.ndarray,
-    radius: float,
-    inputs: np.ndarray,
+def track_steps(
+    mech: Mechanism, start: np.ndarray, passive: np.ndarray, radius: float, inputs: np.ndarray
 ) -> dict[str, np.ndarray]:
-    """The certified steps of one design along a trajectory, in C with the GIL released
+    """The certified steps along a trajectory, in C with the GIL released
     (``ppsfda_track_inputs``; each step is :func:`ppsfda_fast.engine.track_step.step`, the
     same bits).  The mode starts within ``radius`` of the passive travels ``passive`` (3,) at
-    the inputs ``start`` (3,) (:func:`track_start`); row ``r`` of the result is the step from
-    row ``r - 1`` of ``inputs`` (N, 3) (from ``start`` for ``r = 0``) to row ``r``.  Returns
-    the arrays of :data:`TRACK_FIELDS`: ``status`` (``TRACK_*``; after the first row not
-    continued, ``TRACK_NOT_RUN`` and NaN), ``substeps``, ``s``, ``passive``, ``radius``, the
-    joints ``t``, ``l``, the vertices ``B`` and ``residual`` (NaN where not continued)."""
+    the inputs ``start`` (3,); row ``r`` of the result is the step from row ``r - 1`` of
+    ``inputs`` (N, 3) (from ``start`` for ``r = 0``) to row ``r``.  Returns the arrays of
+    :data:`TRACK_FIELDS`: ``status`` (``TRACK_*``; after the first row not continued,
+    ``TRACK_NOT_RUN`` and NaN), ``substeps``, ``s``, ``passive`` and ``radius`` (where not
+    continued: the last enclosure proved, at ``s`` of the segment), the joints ``t``, ``l``,
+    the vertices ``B`` and ``residual`` (NaN where not continued)."""
     if not AVAILABLE:
         raise RuntimeError("the compiled extension is not built")
     inputs = np.ascontiguousarray(inputs, dtype=np.float64)
-    n = inputs.shape[0]
-    out = {name: np.empty((n, *shape), dtype) for name, (shape, dtype) in TRACK_FIELDS.items()}
-    _fastmodes.track_inputs(
-        *_design(A, w, z, d),
-        bool(actuated_t),
-        bool(cga),
-        np.ascontiguousarray(start, np.float64),
-        np.ascontiguousarray(passive, np.float64),
-        float(radius),
-        inputs,
-        *out.values(),
-    )
+    out = {name: np.empty((len(inputs), *shape), dtype) for name, (shape, dtype) in TRACK_FIELDS.items()}
+    state = (np.ascontiguousarray(start, np.float64), np.ascontiguousarray(passive, np.float64), float(radius))
+    _fastmodes.track_inputs(*_design(mech), *state, inputs, *out.values())
     return out
+
+
+def track_inputs(
+    mech: Mechanism, inputs: np.ndarray, passive: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`track_steps` from row 0 of ``inputs`` (N, 3), where the mode is within
+    ``radius`` of ``passive`` (3,): row ``k`` is the step from row ``k - 1`` to ``k`` (row 0:
+    the start itself, continued, ``s`` 1, 0 sub-steps).  Returns ``status``, ``substeps``,
+    ``s``, ``passive`` (N, 3) and ``radius`` (N,)."""
+    steps = track_steps(mech, inputs[0], passive, radius, inputs[1:])
+    return (
+        np.r_[TRACK_CONTINUED, steps["status"]],
+        np.r_[0, steps["substeps"]],
+        np.r_[1.0, steps["s"]],
+        np.vstack([passive, steps["passive"]]),
+        np.r_[radius, steps["radius"]],
+    )
