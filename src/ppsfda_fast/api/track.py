@@ -1,23 +1,29 @@
-"""Follow one assembly mode along a trajectory of inputs.
+"""Follow one assembly mode along a trajectory of inputs, every step proved.
 
-Every row is solved at once (:func:`ppsfda_fast.api.batch.solve_batch`); then, step by
-step, the real modes of step ``k - 1`` are matched to those of step ``k`` by the
-distance of their poses ``B`` (nearest pairs first; the tracked mode is compared
-through a linear prediction from its last two steps).  The tracked mode continues
-to the mode it is matched with, whatever its slot in the sorted roots.
+The first row is solved whole (:func:`ppsfda_fast.api.batch.solve_batch`) and the mode to
+follow is picked there.  From each row to the next the mode is continued by one certified
+step (:mod:`ppsfda_fast.engine.track_step`, in C ``ppsfda_track_step``): along the segment
+of inputs between the rows, Krawczyk's test over sub-intervals of it proves that one
+zero of the distance equations moves continuously from the pose given to the pose
+reported, with no other mode in its boxes.  So the mode reported at step ``k`` is the
+continuation of the one at step ``k - 1``, whatever other modes pass close by; a step that
+cannot be proved is never reported as a continuation.
 
 Events (the step's ``event`` field):
 
-- ``fold``: the number of real modes drops and the tracked mode is one that is left
-  unmatched: it met another mode between steps ``k - 1`` and ``k`` and both left the
-  real modes (a double root of the octic).  Tracking stops; later steps have no pose.
+- ``fold``: the continuation stops inside the step where the Jacobian's enclosure holds
+  singular matrices, and the verified solves of the two rows (the exact path where floating
+  point cannot decide) prove that real modes are lost between them.  Tracking stops;
+  later steps have no pose.
+- ``undecided``: the continuation stops inside the step (its sub-interval of the segment
+  fell below ``2^-TRACK_MIN_LEVEL``) and no fold is proved; the event says where.  Tracking
+  stops there too.
 - ``approaching a fold``: the smallest singular value of the passive Jacobian
   (:func:`ppsfda_fast.model.kinematics.jacobians`), falling as it falls between the last two
   steps, would vanish within ``FOLD_WARN_STEPS`` steps: a fold is ahead.  Marked at the
   first step of each approach.
-- ``singular``: at step ``k`` the passive Jacobian (the three distance equations) is
-  close to losing rank, or another real mode is within ``CLOSE_TOL`` of the tracked one.  A double root ``t2`` alone is
-  not a meeting: two distinct poses may share ``t2`` (Example 2 at ``l1 = l2``).
+- ``singular``: at step ``k`` the passive Jacobian is close to losing rank (its condition
+  number is at least ``COND_TOL``).
 """
 
 from __future__ import annotations
@@ -28,31 +34,51 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ppsfda_fast.api.batch import BatchResult, solve_batch
+from ppsfda_fast.api.batch import solve_batch
+from ppsfda_fast.engine import compiled
+from ppsfda_fast.engine.choice import engine_in_use
+from ppsfda_fast.engine.track_step import enclose, segment, step
 from ppsfda_fast.errors import InputError
-from ppsfda_fast.generated.contracts import CLOSE_TOL, COND_TOL, DEGENERATE_TEXT, FOLD_WARN_STEPS, SCHEMA_VERSION
+from ppsfda_fast.generated.contracts import (
+    COND_TOL,
+    FOLD_WARN_STEPS,
+    SCHEMA_VERSION,
+    TRACK_CONTINUED,
+    TRACK_FOLD,
+    TRACK_MIN_LEVEL,
+    TRACK_NEEDS_EXACT,
+    TRACK_UNDECIDED,
+)
 from ppsfda_fast.model.kinematics import jacobians
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import as_inputs
 
-#: steps between two progress reports while matching
-_REPORT_EVERY = 4096
+#: steps between two progress reports of the NumPy engine's steps
+_REPORT_EVERY = 256
 
 
 @dataclass(frozen=True)
 class Track:
-    """One mode followed along ``N`` steps; NaN (slot -1) from the step where it is lost."""
+    """One mode followed along ``N`` steps; NaN from the step where it is lost."""
 
     inputs: np.ndarray  # (N, 3)
-    slot: np.ndarray  # (N,) int: the mode's slot in solve_batch's order, -1 once lost
+    start_slot: int  # the mode's slot among the first row's real modes (solve_batch's order)
+    certified: np.ndarray  # (N,) bool: step k's pose is proved the continuation of step k - 1's
+    substeps: np.ndarray  # (N,) int: Krawczyk sub-intervals of the step (0 at step 0 and once lost)
+    radius: np.ndarray  # (N,) proved bound of |passive - exact passive| (infinity norm); NaN once lost
     t: np.ndarray  # (N, 3)
     l: np.ndarray  # (N, 3)
     B: np.ndarray  # (N, 3, 3)
-    n_real: np.ndarray  # (N,) real modes at each step
     cond: np.ndarray  # (N,) condition number of the passive Jacobian at the tracked pose
     sigma_min: np.ndarray  # (N,) its smallest singular value: the distance to a singular pose
     events: dict[int, str]  # step -> what happened there
     lost_at: int | None  # first step without the tracked mode
+
+    @property
+    def kept(self) -> np.ndarray:
+        """(N,) bool: the steps that have the tracked mode (step 0's is the solve's, proved
+        simple when ``certified[0]``)."""
+        return np.isfinite(self.B[:, 0, 0])
 
 
 def start_slot(B: np.ndarray, n_real: int, index: int | None = None, pose: np.ndarray | None = None) -> int:
@@ -72,75 +98,13 @@ def start_slot(B: np.ndarray, n_real: int, index: int | None = None, pose: np.nd
     return 0
 
 
-def _match(dist: np.ndarray, row: int) -> int | None:
-    """The column matched with ``row`` when rows and columns of ``dist`` are paired
-    greedily, nearest pairs first; None when ``row`` is left over (more rows than columns)."""
-    used_rows, used_cols = set(), set()
-    for flat in np.argsort(dist, axis=None):
-        i, j = divmod(int(flat), dist.shape[1])
-        if i in used_rows or j in used_cols:
-            continue
-        if i == row:
-            return j
-        used_rows.add(i)
-        used_cols.add(j)
-        if len(used_cols) == dist.shape[1]:
-            return None
-    return None
-
-
-def _prediction(B: np.ndarray, inputs: np.ndarray, slots: list[int], k: int) -> np.ndarray:
-    """The tracked pose extrapolated to step ``k`` from steps ``k - 1`` and ``k - 2``,
-    scaled by the lengths of the input steps."""
-    last = B[k - 1, slots[k - 1]]
-    if k < 2:
-        return last
-    before = np.linalg.norm(inputs[k - 1] - inputs[k - 2])
-    ratio = np.linalg.norm(inputs[k] - inputs[k - 1]) / before if before > 0 else 0.0
-    return last + ratio * (last - B[k - 2, slots[k - 2]])
-
-
-def _follow(
-    result: BatchResult, inputs: np.ndarray, first: int, progress: Callable[[float], None] | None
-) -> tuple[list[int], dict[int, str]]:
-    """The tracked mode's slot at each step from ``first`` on, until it is lost, and
-    the event of the step where it is lost, if it is."""
-    n = len(inputs)
-    slots = [first]
-    for k in range(1, n):
-        previous, current = int(result.n_real[k - 1]), int(result.n_real[k])
-        rows = result.B[k - 1, :previous].copy()
-        rows[slots[k - 1]] = _prediction(result.B, inputs, slots, k)
-        dist = np.linalg.norm(rows[:, None] - result.B[k, None, :current], axis=(-2, -1))
-        slot = _match(dist, slots[k - 1]) if current else None
-        if slot is None:
-            if result.undecided[k]:
-                return slots, {k: "undecided: the exact path could not resolve this step; tracking stops"}
-            if result.degenerate[k]:
-                return slots, {k: f"degenerate octic ({DEGENERATE_TEXT[int(result.degenerate[k])]}); tracking stops"}
-            return slots, {
-                k: f"fold between steps {k - 1} and {k}: the tracked mode meets another and leaves "
-                f"the real modes ({previous} -> {current} real modes); tracking stops"
-            }
-        slots.append(slot)
-        if progress is not None and k % _REPORT_EVERY == 0:
-            progress(0.5 + k / (2 * n))
-    return slots, {}
-
-
-def _singular(mech: Mechanism, kept: np.ndarray, cond: np.ndarray, nearest: np.ndarray) -> dict[int, str]:
+def _singular(kept: np.ndarray, cond: np.ndarray) -> dict[int, str]:
     """Events of the steps with the tracked mode (``kept``) whose Jacobian is close to
-    rank loss (``cond``) or where another real mode is close (``nearest``, its distance)."""
-    close = CLOSE_TOL * mech.d.max()
-    events = {}
-    for k in np.flatnonzero(kept & ~((cond < COND_TOL) & (nearest >= close))):
-        reasons = []
-        if not cond[k] < COND_TOL:
-            reasons.append(f"the constraint Jacobian is close to losing rank (condition number {cond[k]:.3g})")
-        if nearest[k] < close:
-            reasons.append(f"another real mode is {nearest[k]:.3g} away")
-        events[int(k)] = "singular: " + "; ".join(reasons)
-    return events
+    rank loss (``cond``)."""
+    return {
+        int(k): f"singular: the constraint Jacobian is close to losing rank (condition number {cond[k]:.3g})"
+        for k in np.flatnonzero(kept & ~(cond < COND_TOL))
+    }
 
 
 def _approaching(kept: np.ndarray, sigma_min: np.ndarray) -> dict[int, str]:
@@ -161,52 +125,138 @@ def _approaching(kept: np.ndarray, sigma_min: np.ndarray) -> dict[int, str]:
     return events
 
 
+@dataclass(frozen=True)
+class _Steps:
+    """The certified steps from row 0 on: row ``k`` is the step from row ``k - 1`` to ``k``."""
+
+    status: np.ndarray  # (N,) TRACK_*: TRACK_CONTINUED up to the first step that is not, -1 after it
+    substeps: np.ndarray  # (N,) int
+    s: np.ndarray  # (N,) how far along its segment the step proved the mode (1 when continued)
+    passive: np.ndarray  # (N, 3) the passive travels, NaN from the first step not continued
+    radius: np.ndarray  # (N,)
+    singular: bool  # the step that stopped saw a Jacobian enclosure holding singular matrices
+
+
+def _steps_numpy(
+    mech: Mechanism, inputs: np.ndarray, passive: np.ndarray, radius: float, progress: Callable[[float], None] | None
+) -> _Steps:
+    """:func:`ppsfda_fast.engine.track_step.step` row to row (the NumPy engine's steps)."""
+    n = len(inputs)
+    status, substeps, along = np.full(n, -1), np.zeros(n, dtype=int), np.full(n, np.nan)
+    out, radii = np.full((n, 3), np.nan), np.full(n, np.nan)
+    status[0], along[0], out[0], radii[0] = TRACK_CONTINUED, 1.0, passive, radius
+    P, u = mech.lines(inputs)
+    z, r = [float(x) for x in passive], radius
+    for k in range(1, n):
+        found = step(segment(P[k - 1], P[k], u[k], mech.d), z, r)
+        substeps[k], along[k] = found.substeps, found.s
+        if not found.continued:
+            status[k] = TRACK_UNDECIDED
+            return _Steps(status, substeps, along, out, radii, found.singular)
+        status[k], out[k], radii[k] = TRACK_CONTINUED, found.t, found.radius
+        z, r = found.t, found.radius
+        if progress is not None and k % _REPORT_EVERY == 0:
+            progress(k / n)
+    return _Steps(status, substeps, along, out, radii, False)
+
+
+def _stop_event(mech: Mechanism, inputs: np.ndarray, steps: _Steps, k: int) -> str:
+    """The event of step ``k``, the first not continued: a fold when the step saw singular
+    Jacobians and the two rows' verified solves (the exact path where floats cannot decide)
+    prove that real modes are lost between them; else undecided, and where."""
+    where = f"s = {steps.s[k]:.6g} of the segment from step {k - 1} to step {k}"
+    if steps.singular:
+        ends = solve_batch(mech, inputs[k - 1 : k + 1])
+        counts = [int(c) for c in ends.n_real]
+        if not ends.undecided.any() and not ends.degenerate.any() and counts[1] < counts[0]:
+            return (
+                f"fold between steps {k - 1} and {k}: the tracked mode is continued to {where} and meets a singular "
+                f"Jacobian there; the real modes drop from {counts[0]} to {counts[1]}; tracking stops"
+            )
+        reason = "the verified solves of the two steps do not prove real modes lost"
+    else:
+        reason = "no singular Jacobian in reach"
+    return (
+        f"undecided: the certified continuation stops at {where} (sub-interval below 2^-{TRACK_MIN_LEVEL}; "
+        f"{reason}); tracking stops"
+    )
+
+
 def track(
     mech: Mechanism,
     inputs: np.ndarray,
     start_index: int | None = None,
     start_pose: np.ndarray | None = None,
     progress: Callable[[float], None] | None = None,
+    engine: str = "auto",
 ) -> Track:
     """Follow one mode along the rows of ``inputs`` (N, 3), starting from the mode
     ``start_index`` of the first row, or the one nearest ``start_pose`` (3, 3), or the
-    first.  ``progress`` is called with the fraction of the work done."""
+    first, by certified steps from row to row (the module's docstring).  ``engine``: where
+    the steps run (``"compiled"``, ``"numpy"`` or ``"auto"``; the same results).
+    ``progress`` is called with the fraction of the work done."""
     inputs = as_inputs(inputs)
+    in_use = engine_in_use(engine)
     n = len(inputs)
-    result = solve_batch(mech, inputs, progress=None if progress is None else lambda rows: progress(rows / (2 * n)))
-    if result.undecided[0]:
+    first = solve_batch(mech, inputs[:1], engine=in_use)
+    if first.undecided[0]:
         raise InputError(
             "inputs: the first step is undecided (its real modes are not known: `ppsfda solve` on it says why); "
             "start elsewhere"
         )
-    first = start_slot(result.B[0], int(result.n_real[0]), start_index, start_pose)
-    slots, lost = _follow(result, inputs, first, progress)
-    slot = np.full(n, -1)
-    slot[: len(slots)] = slots
-    kept, steps = slot >= 0, np.arange(n)
-    pick = np.where(kept, slot, 0)
-    t, l, B = (a[steps, pick] for a in (result.t, result.l, result.B))  # copies
+    slot = start_slot(first.B[0], int(first.n_real[0]), start_index, start_pose)
+    passive0 = (first.t if mech.actuated == "l" else first.l)[0, slot]
+    P0, u0 = mech.lines(inputs[0])
+    radius0 = enclose(P0, u0, mech.d, passive0)
+    events: dict[int, str] = {}
+    if radius0 is None:  # a multiple mode (a fold at the first step): no box holds it alone
+        status = np.r_[TRACK_CONTINUED, np.full(n - 1, -1)]
+        passive = np.r_[[passive0], np.full((n - 1, 3), np.nan)]
+        steps = _Steps(status, np.zeros(n, dtype=int), np.full(n, np.nan), passive, np.full(n, np.nan), False)
+        if n > 1:
+            events[1] = (
+                "undecided: the tracked mode of step 0 is not proved simple (no Krawczyk box holds it alone: a "
+                "multiple mode, at a fold); tracking stops"
+            )
+    elif in_use == "compiled":
+        status, substeps, along, passive, radius = compiled.track_inputs(mech, inputs, passive0, radius0)
+        stop = status[status != TRACK_CONTINUED]
+        singular = bool(len(stop)) and int(stop[0]) in (TRACK_FOLD, TRACK_NEEDS_EXACT)
+        steps = _Steps(status, substeps, along, passive, radius, singular)
+    else:
+        steps = _steps_numpy(mech, inputs, passive0, radius0, progress)
+    stopped = np.flatnonzero(steps.status != TRACK_CONTINUED)
+    lost_at = int(stopped[0]) if len(stopped) else None
+    if lost_at is not None and lost_at not in events:
+        events[lost_at] = _stop_event(mech, inputs, steps, lost_at)
+    kept = steps.status == TRACK_CONTINUED
+    t, l = (np.array(a, dtype=float) for a in mech.joints(steps.passive, inputs))
+    P, u = mech.lines(inputs)
+    B = P + steps.passive[:, :, None] * u
     for a in (t, l, B):
         a[~kept] = np.nan
-    kin = jacobians(mech, B, result.singular)  # sigma_min 0 at a proved singular step
+    singular = np.zeros(n, dtype=bool)
+    singular[0] = bool(first.singular[0])
+    kin = jacobians(mech, B, singular)  # sigma_min 0 at a proved singular first step
     cond, sigma_min = np.where(kept, kin.condition, np.nan), np.where(kept, kin.sigma_min, np.nan)
-    others = np.linalg.norm(result.B - B[:, None], axis=(-2, -1))  # NaN at slots without a real mode
-    others[steps, pick] = np.nan
-    nearest = np.where(np.isnan(others), np.inf, others).min(axis=1)
     if progress is not None:
         progress(1.0)
-    events = {**_approaching(kept, sigma_min), **_singular(mech, kept, cond, nearest), **lost}
+    events = {**_approaching(kept, sigma_min), **_singular(kept, cond), **events}
+    certified = kept.copy()
+    certified[0] = radius0 is not None
     return Track(
         inputs=inputs,
-        slot=slot,
+        start_slot=slot,
+        certified=certified,
+        substeps=steps.substeps,
+        radius=steps.radius,
         t=t,
         l=l,
         B=B,
-        n_real=result.n_real,
         cond=cond,
         sigma_min=sigma_min,
         events=dict(sorted(events.items())),
-        lost_at=next(iter(lost), None),
+        lost_at=lost_at,
     )
 
 
@@ -215,21 +265,24 @@ def _finite(value: float) -> float | None:
 
 
 def track_to_json(tr: Track, mech: Mechanism) -> dict:
-    """``steps`` (each with ``index``, ``inputs``, ``t``, ``l``, ``B``, ``event``, and the
-    mode's ``slot``, the step's ``n_real`` and the Jacobian's ``cond``) and a summary."""
+    """``steps`` (each with ``index``, ``inputs``, ``t``, ``l``, ``B``, ``event``, whether it is
+    ``certified`` the continuation of the step before, its ``substeps``, the proved
+    ``radius`` of its passive travels, and the Jacobian's ``cond`` and ``sigma_min``) and a
+    summary (schema :data:`SCHEMA_VERSION`)."""
     steps = []
+    kept = tr.kept
     for k in range(len(tr.inputs)):
-        kept = tr.slot[k] >= 0
         steps.append(
             {
                 "index": k,
                 "inputs": tr.inputs[k].tolist(),
-                "t": tr.t[k].tolist() if kept else None,
-                "l": tr.l[k].tolist() if kept else None,
-                "B": tr.B[k].tolist() if kept else None,
+                "t": tr.t[k].tolist() if kept[k] else None,
+                "l": tr.l[k].tolist() if kept[k] else None,
+                "B": tr.B[k].tolist() if kept[k] else None,
                 "event": tr.events.get(k),
-                "slot": int(tr.slot[k]) if kept else None,
-                "n_real": int(tr.n_real[k]),
+                "certified": bool(tr.certified[k]),
+                "substeps": int(tr.substeps[k]),
+                "radius": _finite(tr.radius[k]),
                 "cond": _finite(tr.cond[k]),
                 "sigma_min": _finite(tr.sigma_min[k]),
             }
@@ -238,7 +291,7 @@ def track_to_json(tr: Track, mech: Mechanism) -> dict:
         "schema_version": SCHEMA_VERSION,
         "mechanism": mech.name,
         "actuated": mech.actuated,
-        "start_slot": int(tr.slot[0]),
+        "start_slot": tr.start_slot,
         "n_steps": len(steps),
         "lost_at": tr.lost_at,
         "events": [{"index": k, "event": e} for k, e in tr.events.items()],

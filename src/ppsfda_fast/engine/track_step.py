@@ -295,12 +295,12 @@ def _offset(c: Vec, h: float, v: Vec, z: Vec) -> Vec:
 
 def _point_enclosure(seg: Segment, s: float, z: Vec) -> Vec | None:
     """Half-widths ``k`` of a box ``z + [-k, k]`` that holds a zero at ``s``, the only one
-    within ``rho = 2 |C F(z)|`` of ``z`` (Krawczyk's test with ``h = 0``: the zeros of the
-    box ``z +- rho`` lie in its image ``z +- k``); None when the test fails."""
+    within ``rho = 2 max |C F(z)|`` of ``z`` (Krawczyk's test with ``h = 0``: the zeros of
+    the cube ``z +- rho`` lie in its image ``z +- k``); None when the test fails."""
     terms = _interval_terms(seg, s, 0.0, z, [0.0, 0.0, 0.0])
     if terms is None:
         return None
-    rho = [2.0 * x for x in terms.a]
+    rho = [2.0 * max(terms.a)] * 3
     k = _k_bound(terms, rho)
     return k if _inside(k, rho) else None
 
@@ -362,7 +362,7 @@ def _sub_interval(
         return True
     back = _offset(guess, -h, v, z)
     need = [up(back[a] + r_a[a]) for a in range(3)]  # E_a inside X(s_a)
-    rho = [2.0 * max(terms.a[a], need[a]) for a in range(3)]
+    rho = [2.0 * max(max(terms.a), max(need))] * 3  # a cube: one tight component would fail by the others' coupling
     k = _k_bound(terms, rho)
     if not _inside(k, rho):
         jy = _jy_bound(terms, rho)
