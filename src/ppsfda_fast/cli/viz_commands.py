@@ -22,6 +22,7 @@ from ppsfda_fast.cli.support import (
     write_output,
     write_outputs,
 )
+from ppsfda_fast.engine.choice import ENGINES
 from ppsfda_fast.errors import InputError, cut, printable, shown
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import read_inputs
@@ -68,11 +69,24 @@ def plot_command(mechanism: str, out: Path, l: Sequence[float] | None, t: Sequen
     metavar="B1x B1y B1z B2x ... B3z",
     help="Start from the mode nearest this pose.",
 )
+@click.option(
+    "--engine",
+    type=click.Choice(ENGINES),
+    default="auto",
+    show_default=True,
+    help="Where the certified steps run: compiled (the C library) or numpy (Python); the same results.",
+)
 def track_command(
-    mechanism: str, inputs_path: Path, out: Path, start_index: int | None, start_pose: Sequence[float] | None
+    mechanism: str,
+    inputs_path: Path,
+    out: Path,
+    start_index: int | None,
+    start_pose: Sequence[float] | None,
+    engine: str,
 ) -> None:
-    """Follow one assembly mode of FILE along the inputs in --inputs, by continuity of
-    the pose; steps where it meets another mode are marked as singularities."""
+    """Follow one assembly mode of FILE along the inputs in --inputs, every step proved
+    the continuation of the step before (Krawczyk's test along the segment of inputs
+    between them); a fold, or a step that cannot be proved, ends the track."""
     with refusals():
         if start_index is not None and start_pose is not None:
             raise InputError("--start-index, --start-pose: give one of them, not both")
@@ -86,7 +100,7 @@ def track_command(
                 f"--start-pose: every value must be finite, got {', '.join(f'{v:g}' for v in pose.ravel())}"
             )
         with progress_bar(len(inputs), "tracking") as progress:
-            tr = track(mech, inputs, start_index=start_index, start_pose=pose, progress=progress)
+            tr = track(mech, inputs, start_index=start_index, start_pose=pose, progress=progress, engine=engine)
         text = json_text(track_to_json(tr, mech))
         write_output(
             out,
@@ -94,9 +108,11 @@ def track_command(
             lambda path: path.write_text(text, encoding="utf-8"),
             sources=sources,
         )
+    done = len(inputs) if tr.lost_at is None else tr.lost_at
     click.echo(
-        f"{cut(mech.name)}: followed the real mode of index {int(tr.slot[0])} at step 0 "
-        f"(mode {int(tr.slot[0]) + 1} of the solve table) over {len(inputs)} step(s)"
+        f"{cut(mech.name)}: followed the real mode of index {tr.start_slot} at step 0 "
+        f"(mode {tr.start_slot + 1} of the solve table) over {done} of {len(inputs)} step(s), "
+        f"{int(tr.certified.sum())} certified"
     )
     for k, event in tr.events.items():
         click.echo(f"  step {k}: {printable(event)}")
