@@ -1,0 +1,243 @@
+"""Certified tracking (engine/track_step.py, api.track): the proof's terms, and the
+trajectories where matching by the nearest pose jumps branch.
+
+- Ball arithmetic against exact rationals, with operands chosen so that each rounding
+  term (a midpoint's ``U |m|``, ``BALL_UP``, ``BALL_ETA``) is the one that holds the exact
+  result: each test fails without its term.
+- Krawczyk's bound over an interval of ``s`` against the exact Newton map
+  ``x - C F(x, s)`` (rationals) at many ``s`` and points of the boxes: it fails when the
+  interval is replaced by its midpoint or any term of the bound is dropped.
+- Turning trajectories past the fold of Example 1 (two modes come close and part again,
+  without meeting): the certified track ends on the right mode at every step size;
+  nearest-pose matching (``ppsfda_tools.nearest_track``) ends on the wrong one.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from ppsfda_fast.api.solve import solve
+from ppsfda_fast.api.track import track, track_to_json
+from ppsfda_fast.engine import balls
+from ppsfda_fast.engine import track_step as ts
+from ppsfda_fast.generated.contracts import SCHEMA_VERSION, SIDES
+from ppsfda_fast.model.mechanism import load_mechanism
+
+FOLD_PATH = np.column_stack([np.linspace(12.9, 13.2, 31), np.full(31, 5.0), np.full(31, 5.0)])
+#: Example 1's fold along FOLD_PATH (l2 = l3 = 5): two of its 4 real modes meet near l1 = 13.093
+FOLD_L1 = 13.093
+
+
+def turning_path(steps: int, top: float) -> np.ndarray:
+    """l1 from 12.9 up to ``top`` in ``steps`` equal steps and back (l2 = l3 = 5): past
+    ``top`` near the fold the modes of slots 0 and 1 come close, without meeting."""
+    up = np.linspace(12.9, top, steps + 1)
+    l1 = np.r_[up, up[-2::-1]]
+    return np.column_stack([l1, np.full_like(l1, 5.0), np.full_like(l1, 5.0)])
+
+
+# -- ball arithmetic ---------------------------------------------------------------------------
+
+
+def corners(a: balls.Ball) -> list[Fraction]:
+    return [Fraction(a[0]) - Fraction(a[1]), Fraction(a[0]) + Fraction(a[1])]
+
+
+def holds(ball: balls.Ball, value: Fraction) -> bool:
+    return abs(value - Fraction(ball[0])) <= Fraction(ball[1])
+
+
+OPERATIONS = {
+    "add": (balls.add, lambda x, y: x + y),
+    "sub": (balls.sub, lambda x, y: x - y),
+    "mul": (balls.mul, lambda x, y: x * y),
+}
+
+#: operands, each chosen for one term: an inexact midpoint (U |m|), a radius sum that rounds
+#: down (BALL_UP), a product that underflows (BALL_ETA)
+TERM_CASES = {
+    "midpoint rounding": [((1.0, 0.0), (2.0**-53 * 3, 0.0)), ((0.1, 0.0), (0.2, 0.0)), ((1.0 / 3, 0.0), (3.0, 0.0))],
+    "radius rounding": [((0.0, 1.0), (0.0, 2.0**-53)), ((0.0, 1.0 + 2.0**-52), (0.0, 2.0**-53))],
+    "underflow": [((1e-200, 0.0), (1e-200, 0.0)), ((3e-170, 0.0), (-7e-170, 0.0))],
+}
+
+
+@pytest.mark.parametrize("term", TERM_CASES)
+def test_every_ball_operation_holds_the_exact_results_of_its_operands(term):
+    """The exact result at every corner of the operands lies in the computed ball."""
+    for a, b in TERM_CASES[term]:
+        for name, (operation, exact) in OPERATIONS.items():
+            if term == "radius rounding" and name == "mul":
+                continue  # radii around 0 multiply to 2^-53: no sum to round
+            if term == "underflow" and name != "mul":
+                continue
+            out = operation(a, b)
+            for x in corners(a):
+                for y in corners(b):
+                    assert holds(out, exact(x, y)), (term, name, a, b, out)
+
+
+def test_the_magnitude_bound_is_an_upper_bound():
+    for a in ((1.0, 2.0**-53), (-3.0, 2.0**-52), (1e-310, 1e-310)):
+        assert max(abs(c) for c in corners(a)) <= Fraction(balls.mag(a))
+
+
+def test_ball_operations_on_random_operands(rng=np.random.default_rng(20)):
+    for _ in range(2000):
+        a = (float(rng.normal() * 10.0 ** rng.integers(-5, 5)), float(abs(rng.normal()) * 10.0 ** rng.integers(-20, 0)))
+        b = (float(rng.normal() * 10.0 ** rng.integers(-5, 5)), float(abs(rng.normal()) * 10.0 ** rng.integers(-20, 0)))
+        for operation, exact in OPERATIONS.values():
+            out = operation(a, b)
+            assert all(holds(out, exact(x, y)) for x in corners(a) for y in corners(b))
+
+
+# -- Krawczyk's bound over an interval of s ----------------------------------------------------
+
+
+def exact_newton_map(lines: tuple, cm: list[list[float]], s: Fraction, x: list[Fraction]) -> list[Fraction]:
+    """``x - C F(x, s)`` in rationals, on the exact lines ``P(s) = P0 + s (P1 - P0)`` of the
+    floats ``lines = (P0, P1, u, d)``."""
+    P0, P1, u, d = ([[Fraction(float(v)) for v in np.atleast_1d(row)] for row in a] for a in lines)
+    d = [row[0] for row in d]
+    f = []
+    for k, (i, j) in enumerate(SIDES):
+        side = [
+            (P0[i][c] - P0[j][c])
+            + s * ((P1[i][c] - P1[j][c]) - (P0[i][c] - P0[j][c]))
+            + x[i] * u[i][c]
+            - x[j] * u[j][c]
+            for c in range(3)
+        ]
+        f.append(sum(v * v for v in side) - d[k] ** 2)
+    return [x[a] - sum(Fraction(cm[a][k]) * f[k] for k in range(3)) for a in range(3)]
+
+
+def example_segment(scale: float) -> tuple[ts.Segment, tuple, list[float]]:
+    """Example 1 from its inputs along (1, -0.5, 0.3) * scale: the segment, its lines
+    ``(P0, P1, u, d)``, and mode 1's travels at the start."""
+    mech = load_mechanism("example1")
+    x0 = np.asarray(mech.inputs, dtype=float)
+    P0, u = mech.lines(x0)
+    P1, _ = mech.lines(x0 + scale * np.array([1.0, -0.5, 0.3]))
+    lines = (P0, P1, u, mech.d)
+    return ts.segment(*lines), lines, [float(v) for v in solve(mech).poses[1].t]
+
+
+def check_bound(seg, lines, s_m, h, c, v, rho, samples=9, rng=np.random.default_rng(3)) -> float:
+    """The largest ratio of ``|N(x) - x~(s)|`` to the bound ``k``, over ``s`` in the interval
+    (its ends included) and points ``x`` of the box ``X(s)`` (corners, centre, random)."""
+    terms = ts._interval_terms(seg, s_m, h, c, v)
+    k = ts._k_bound(terms, rho)
+    cm = ts._inverse([[x[0] for x in row] for row in ts._interval_terms(seg, s_m, 0.0, c, [0.0] * 3).jac])
+    worst = 0.0
+    for sigma in np.linspace(-h, h, samples):
+        s = Fraction(s_m) + Fraction(float(sigma))
+        centre = [Fraction(c[a]) + Fraction(float(sigma)) * Fraction(v[a]) for a in range(3)]
+        offsets = [np.array(p) for p in np.ndindex(2, 2, 2)] + [np.full(3, 0.5), rng.random(3), rng.random(3)]
+        for p in offsets:
+            x = [centre[a] + Fraction(float((2 * p[a] - 1) * rho[a])) for a in range(3)]
+            image = exact_newton_map(lines, cm, s, x)
+            worst = max(worst, max(float(abs(image[a] - centre[a]) / Fraction(k[a])) for a in range(3)))
+    return worst
+
+
+@pytest.mark.parametrize(
+    "scale, tangent, rho",
+    [(1.0, True, 1e-3), (3.0, True, 1e-2), (3.0, False, 1e-2), (1.0, False, 0.3), (0.01, True, 1e-9)],
+)
+def test_krawczyk_bound_holds_for_every_s_of_the_interval(scale, tangent, rho):
+    """For every s of [0, 1] and every x of X(s), the exact Newton map lies within the bound:
+    the interval in s is what the bound covers (with h replaced by 0, the midpoint's bound,
+    this fails), whatever the path (the tangent, or not) and the box."""
+    seg, lines, t0 = example_segment(scale)
+    c = ts._newton(seg, t0, 0.5, 6)
+    v = ts._tangent(seg, c, 0.5) if tangent else [0.3, -0.2, 0.1]
+    assert check_bound(seg, lines, 0.5, 0.5, c, v, [rho] * 3) <= 1.0
+
+
+def test_the_step_across_a_fold_is_never_a_continuation():
+    """One step from before Example 1's fold to after it: the mode followed does not exist at
+    the end, and no other is reported in its place."""
+    mech = load_mechanism("example1")
+    before, after = FOLD_PATH[19], FOLD_PATH[21]
+    P0, u = mech.lines(before)
+    P1, _ = mech.lines(after)
+    for slot in (0, 1):
+        t0 = solve(mech, before).poses[slot].t
+        out = ts.step(ts.segment(P0, P1, u, mech.d), [float(x) for x in t0], ts.enclose(P0, u, mech.d, t0))
+        assert not out.continued and out.singular
+        assert 0.0 < out.s < 1.0
+
+
+def test_overflowing_lines_are_never_certified():
+    """Where the bounds overflow (k and rho both infinite) the strict test fails: with an
+    inclusion test instead (k <= rho) this step would be certified."""
+    huge = 1e200
+    P = np.array([[0.0, 0.0, 0.0], [huge, 0.0, 0.0], [0.0, huge, 0.0]])
+    u = np.eye(3)
+    d = np.array([huge, huge * math.sqrt(2.0), huge])
+    seg = ts.segment(P, P * 1.5, u, d)
+    assert ts.enclose(P, u, d, [0.0, 0.0, 0.0]) is None
+    assert not ts.step(seg, [0.0, 0.0, 0.0], 1.0).continued
+
+
+# -- tracks ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("start", [0, 1])
+@pytest.mark.parametrize("steps, top", [(2, 13.08), (2, 13.092), (4, 13.09), (10, 13.092)])
+def test_turning_track_returns_on_its_own_mode(start, steps, top):
+    """Up towards the fold and back along the same inputs: the followed mode retraces its
+    poses, so the last step's pose is the first one's; every step is certified."""
+    mech = load_mechanism("example1")
+    path = turning_path(steps, top)
+    tr = track(mech, path, start_index=start, engine="numpy")
+    assert tr.lost_at is None and tr.certified.all()
+    assert np.abs(tr.B[-1] - tr.B[0]).max() < 1e-9
+    other = solve(mech, path[0]).poses[1 - start].B
+    assert np.abs(tr.B[-1] - other).max() > 1.0
+
+
+def test_nearest_pose_matching_jumps_branch_where_the_certified_track_does_not():
+    """The reference is the same trajectory at 1000 times finer steps (nearest-pose matching
+    is right there): with coarse steps, matching ends on the other mode."""
+    nearest = pytest.importorskip("ppsfda_tools.nearest_track", reason="ppsfda-derive (the tools) not installed")
+    mech = load_mechanism("example1")
+    wrong = 0
+    for steps, top in ((2, 13.092), (4, 13.09)):
+        fine_result, fine = nearest.nearest_track(mech, turning_path(steps * 1000, top), 0)
+        reference = fine_result.B[-1, fine[-1]]
+        coarse = turning_path(steps, top)
+        result, slots = nearest.nearest_track(mech, coarse, 0)
+        wrong += np.abs(result.B[-1, slots[-1]] - reference).max() > 1e-6
+        tr = track(mech, coarse, start_index=0, engine="numpy")
+        assert tr.certified.all() and np.abs(tr.B[-1] - reference).max() < 1e-9
+    assert wrong >= 1
+
+
+def test_fold_is_at_the_segment_where_the_exact_path_loses_the_modes():
+    """Along FOLD_PATH the certified continuation of slots 0 and 1 stops inside segment 19 -> 20,
+    and the exact path (python-flint, every row proved) counts 4 real modes at step 19, 2 at 20."""
+    mech = load_mechanism("example1")
+    counts = [len(solve(mech, row, certify=True).poses) for row in FOLD_PATH[18:22]]
+    assert counts == [4, 4, 2, 2]
+    for start in (0, 1):
+        tr = track(mech, FOLD_PATH, start_index=start, engine="numpy")
+        assert tr.lost_at == 20 and tr.events[20].startswith("fold between steps 19 and 20")
+        assert tr.certified[:20].all() and not tr.certified[20:].any()
+        s = float(tr.events[20].split("s = ")[1].split()[0])
+        assert abs(FOLD_PATH[19, 0] + s * (FOLD_PATH[20, 0] - FOLD_PATH[19, 0]) - FOLD_L1) < 1e-3
+
+
+def test_track_json_carries_the_certificate():
+    mech = load_mechanism("example1")
+    doc = track_to_json(track(mech, FOLD_PATH[:5], start_index=2, engine="numpy"), mech)
+    assert doc["schema_version"] == SCHEMA_VERSION == 3
+    assert [s["certified"] for s in doc["steps"]] == [True] * 5
+    assert [s["substeps"] for s in doc["steps"]][1:] == [1, 1, 1, 1]
+    assert all(0 < s["radius"] < 1e-12 for s in doc["steps"])
+    assert "slot" not in doc["steps"][0] and "n_real" not in doc["steps"][0]
