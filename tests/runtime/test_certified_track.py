@@ -159,6 +159,57 @@ def test_krawczyk_bound_holds_for_every_s_of_the_interval(scale, tangent, rho):
     assert check_bound(seg, lines, 0.5, 0.5, c, v, [rho] * 3) <= 1.0
 
 
+def test_the_bound_holds_for_any_preconditioner(monkeypatch):
+    """C ~ J0^-1 plays no part in the proof: with C 30 % off the inverse, |I - C J0| is the
+    bound's largest term, and it still holds for every s (without that term it does not)."""
+    inverse = ts._inverse
+    monkeypatch.setattr(ts, "_inverse", lambda m: [[1.3 * x for x in row] for row in inverse(m)])
+    seg, lines, t0 = example_segment(1.0)
+    c = ts._newton(seg, t0, 0.5, 6)
+    assert check_bound(seg, lines, 0.5, 0.5, c, ts._tangent(seg, c, 0.5), [1e-3] * 3) <= 1.0
+
+
+def test_a_box_touching_its_image_is_no_proof():
+    """Krawczyk's theorem needs the image in the box's interior: an image that reaches the
+    boundary (or an infinite one) proves nothing."""
+    assert ts._inside([0.5, 0.5, 0.5], [1.0, 1.0, 1.0])
+    assert not ts._inside([0.5, 1.0, 0.5], [1.0, 1.0, 1.0])
+    assert not ts._inside([math.inf] * 3, [math.inf] * 3)
+    assert not ts._inside([math.nan, 0.0, 0.0], [1.0, 1.0, 1.0])
+
+
+def test_a_start_enclosure_holding_two_modes_is_never_continued():
+    """The step proves the zero given at s = 0 the only one of its first box: an enclosure
+    that holds another mode too (a start that does not say which mode) is not continued,
+    however short the step."""
+    mech = load_mechanism("example1")
+    x0 = np.asarray(mech.inputs, dtype=float)
+    P0, u = mech.lines(x0)
+    P1, _ = mech.lines(x0 + 1e-6)
+    modes = [p.t for p in solve(mech).poses]
+    gap = min(np.abs(modes[0] - m).max() for m in modes[1:])
+    seg = ts.segment(P0, P1, u, mech.d)
+    assert ts.step(seg, [float(x) for x in modes[0]], 0.5 * gap).continued
+    assert not ts.step(seg, [float(x) for x in modes[0]], 1.01 * gap).continued
+
+
+def test_a_newton_point_on_another_mode_is_not_taken(monkeypatch):
+    """The box at each sub-interval's end must lie in X(s_b): when Newton's point there is
+    another mode's (here planted), the sub-interval is refused and the step is not continued."""
+    mech = load_mechanism("example1")
+    x0 = np.asarray(mech.inputs, dtype=float)
+    x1 = x0 + 0.01
+    P0, u = mech.lines(x0)
+    P1, _ = mech.lines(x1)
+    start, other = solve(mech).poses[0].t, solve(mech, x1).poses[1].t
+    newton = ts._newton
+    monkeypatch.setattr(
+        ts, "_newton", lambda seg, t, s, steps: [float(x) for x in other] if steps > 1 else newton(seg, t, s, steps)
+    )
+    out = ts.step(ts.segment(P0, P1, u, mech.d), [float(x) for x in start], ts.enclose(P0, u, mech.d, start))
+    assert not out.continued
+
+
 def test_the_step_across_a_fold_is_never_a_continuation():
     """One step from before Example 1's fold to after it: the mode followed does not exist at
     the end, and no other is reported in its place."""

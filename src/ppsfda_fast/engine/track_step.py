@@ -325,7 +325,7 @@ def enclose(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray) -> float
 def step(seg: Segment, t0: Vec, r0: float) -> StepOutcome:
     """Continue the zero within ``r0`` of ``t0`` at ``s = 0`` (proved by the caller, e.g. by
     :func:`enclose` or the previous step) to ``s = 1``."""
-    s_a, z, r_a = 0.0, list(t0), [r0, r0, r0]
+    s_a, z, r_a = 0.0, [float(x) for x in t0], [float(r0)] * 3
     span, substeps, singular = 1.0, 0, False
     while s_a < 1.0:
         span = min(span, 1.0 - s_a)
@@ -367,7 +367,7 @@ def _sub_interval(
     if not _inside(k, rho):
         jy = _jy_bound(terms, rho)
         box = [[(x[0], up(x[1] + jy[r][col])) for col, x in enumerate(row)] for r, row in enumerate(terms.jac)]
-        return _determinant_holds_zero(box)
+        return bool(_determinant_holds_zero(box))
     end = _newton(seg, [guess[a] + h * v[a] for a in range(3)], s_b, TRACK_NEWTON_STEPS)
     r_b = None if end is None else _point_enclosure(seg, s_b, end)
     if end is None or r_b is None:
