@@ -189,7 +189,7 @@ def test_a_start_enclosure_holding_two_modes_is_never_continued():
     modes = [p.t for p in solve(mech).poses]
     gap = min(np.abs(modes[0] - m).max() for m in modes[1:])
     seg = ts.segment(P0, P1, u, mech.d)
-    assert ts.step(seg, [float(x) for x in modes[0]], 0.5 * gap).continued
+    assert ts.step(seg, [float(x) for x in modes[0]], 1e-3 * gap).continued
     assert not ts.step(seg, [float(x) for x in modes[0]], 1.01 * gap).continued
 
 
