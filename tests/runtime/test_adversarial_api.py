@@ -296,12 +296,14 @@ def test_sigint_during_one_long_chunk_ends_quickly(tmp_path) -> None:
     assert list(out_dir.iterdir()) == []
 
 
-def test_a_track_through_the_proved_singular_mode_reports_sigma_min_zero() -> None:
-    """track passes each step's proof of singularity to the kinematics, as solve and batch do:
-    at the singular step sigma_min is 0 and the condition infinite, not their rounded values."""
+def test_a_track_from_the_proved_singular_mode_reports_sigma_min_zero_and_stops() -> None:
+    """track passes the first step's proof of singularity to the kinematics, as solve and batch
+    do (sigma_min 0 and the condition infinite, not their rounded values); a double mode is
+    in no Krawczyk box alone, so no step from it is certified: the track stops, undecided."""
     from ppsfda_fast.api.track import track
 
     mech = _singular_mechanism()
     tr = track(mech, [SINGULAR["l"], SINGULAR["l"]])
-    assert tr.sigma_min.tolist() == [0.0, 0.0]
-    assert tr.cond.tolist() == [np.inf, np.inf]
+    assert tr.sigma_min[0] == 0.0 and tr.cond[0] == np.inf
+    assert tr.certified.tolist() == [False, False] and tr.lost_at == 1
+    assert tr.events[1].startswith("undecided: the tracked mode of step 0 is not proved simple")

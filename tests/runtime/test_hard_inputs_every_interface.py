@@ -92,7 +92,7 @@ def test_track_through_symmetric_inputs_has_no_false_fold(tmp_path):
     run("track", "example2", "--inputs", str(rows), "--out", str(out))
     track = json.loads(out.read_text())
     assert track["lost_at"] is None and not track["events"]
-    assert [s["n_real"] for s in track["steps"]] == [8] * 41
+    assert [s["certified"] for s in track["steps"]] == [True] * 41
 
 
 def test_coplanar_axes_have_four_roots_at_infinity_and_no_spurious_root(tmp_path):

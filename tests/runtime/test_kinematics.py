@@ -83,7 +83,7 @@ def test_distance_to_singularity_vanishes_at_a_fold(root):
     mech = load_mechanism("example1")
     inputs = read_inputs(root / "src/ppsfda_fast/examples/example1-fold.csv", "l")
     tr = track(mech, inputs)
-    kept = tr.slot >= 0
+    kept = tr.kept
     sigma = tr.sigma_min[kept]
     assert sigma[0] > 1.0 and sigma[-1] < 0.3 * sigma[0]
     assert np.all(np.diff(sigma[-6:]) < 0)

@@ -68,12 +68,13 @@ def test_plot_is_a_png_with_one_panel_per_mode(tmp_path, name, modes):
 
 
 def test_far_from_singularities_one_mode_small_steps():
-    """The mode in slot 2 passes the fold of two other modes: it keeps its pose while
-    its slot in the sorted roots moves to 0 (continuity, not sorting order)."""
+    """The mode in slot 2 passes the fold of two other modes: every step is certified, one
+    Krawczyk sub-interval each, while its slot in the sorted roots moves from 2 to 0."""
     mech = load_mechanism("example1")
     tr = track(mech, FOLD_PATH, start_index=2)
     assert tr.events == {} and tr.lost_at is None
-    assert set(tr.slot[:20]) == {2} and set(tr.slot[20:]) == {0}
+    assert tr.certified.all() and tr.substeps[1:].tolist() == [1] * 30
+    assert tr.start_slot == 2 and np.abs(solve(mech, FOLD_PATH[30]).poses[0].B - tr.B[30]).max() < MATCH_TOL
     steps = np.linalg.norm(np.diff(tr.B, axis=0), axis=(1, 2))
     assert steps.max() < 0.05
     assert np.all(tr.cond < 10)
@@ -86,7 +87,7 @@ def test_start_pose_picks_the_nearest_mode():
     path = np.linspace([10.0, 8.0, 10.0], [10.3, 8.2, 9.9], 25)
     target = solve(mech).poses[5].B
     tr = track(mech, path, start_pose=target + 0.01)
-    assert tr.slot[0] == 5 and tr.events == {}
+    assert tr.start_slot == 5 and tr.events == {} and tr.certified.all()
     assert np.linalg.norm(np.diff(tr.B, axis=0), axis=(1, 2)).max() < 0.1
 
 
