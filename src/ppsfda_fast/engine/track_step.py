@@ -295,12 +295,12 @@ def _offset(c: Vec, h: float, v: Vec, z: Vec) -> Vec:
 
 def _point_enclosure(seg: Segment, s: float, z: Vec) -> Vec | None:
     """Half-widths ``k`` of a box ``z + [-k, k]`` that holds a zero at ``s``, the only one
-    within ``rho = 2 |C F(z)|`` of ``z`` (Krawczyk's test with ``h = 0``: the zeros of the
-    box ``z +- rho`` lie in its image ``z +- k``); None when the test fails."""
+    within ``rho = 2 max |C F(z)|`` of ``z`` (Krawczyk's test with ``h = 0``: the zeros of
+    the cube ``z +- rho`` lie in its image ``z +- k``); None when the test fails."""
     terms = _interval_terms(seg, s, 0.0, z, [0.0, 0.0, 0.0])
     if terms is None:
         return None
-    rho = [2.0 * x for x in terms.a]
+    rho = [2.0 * max(terms.a)] * 3
     k = _k_bound(terms, rho)
     return k if _inside(k, rho) else None
 
@@ -325,7 +325,7 @@ def enclose(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray) -> float
 def step(seg: Segment, t0: Vec, r0: float) -> StepOutcome:
     """Continue the zero within ``r0`` of ``t0`` at ``s = 0`` (proved by the caller, e.g. by
     :func:`enclose` or the previous step) to ``s = 1``."""
-    s_a, z, r_a = 0.0, list(t0), [r0, r0, r0]
+    s_a, z, r_a = 0.0, [float(x) for x in t0], [float(r0)] * 3
     span, substeps, singular = 1.0, 0, False
     while s_a < 1.0:
         span = min(span, 1.0 - s_a)
@@ -362,12 +362,12 @@ def _sub_interval(
         return True
     back = _offset(guess, -h, v, z)
     need = [up(back[a] + r_a[a]) for a in range(3)]  # E_a inside X(s_a)
-    rho = [2.0 * max(terms.a[a], need[a]) for a in range(3)]
+    rho = [2.0 * max(max(terms.a), max(need))] * 3  # a cube: one tight component would fail by the others' coupling
     k = _k_bound(terms, rho)
     if not _inside(k, rho):
         jy = _jy_bound(terms, rho)
         box = [[(x[0], up(x[1] + jy[r][col])) for col, x in enumerate(row)] for r, row in enumerate(terms.jac)]
-        return _determinant_holds_zero(box)
+        return bool(_determinant_holds_zero(box))
     end = _newton(seg, [guess[a] + h * v[a] for a in range(3)], s_b, TRACK_NEWTON_STEPS)
     r_b = None if end is None else _point_enclosure(seg, s_b, end)
     if end is None or r_b is None:
