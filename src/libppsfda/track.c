@@ -282,14 +282,14 @@ static void offset(const double c[3], double h, const double v[3], const double 
     for (int a = 0; a < 3; ++a) out[a] = mag(sub(add(exact(c[a]), mul(exact(h), exact(v[a]))), exact(z[a])));
 }
 
-/* half-widths k of a box z +- k holding the only zero at s within 2 |C F(z)| of z, by
- * Krawczyk's test with h = 0; 0 when it fails (_point_enclosure) */
+/* half-widths k of a box z +- k holding the only zero at s within 2 max |C F(z)| of z (a
+ * cube), by Krawczyk's test with h = 0; 0 when it fails (_point_enclosure) */
 static int point_enclosure(const Segment *seg, double s, const double z[3], double k[3])
 {
     Terms terms;
     const double still[3] = {0.0, 0.0, 0.0};
     if (!interval_terms(seg, s, 0.0, z, still, &terms)) return 0;
-    double rho[3] = {2.0 * terms.a[0], 2.0 * terms.a[1], 2.0 * terms.a[2]};
+    double cube = 2.0 * max3(terms.a), rho[3] = {cube, cube, cube};
     k_bound(&terms, rho, k);
     return inside(k, rho);
 }
@@ -316,10 +316,12 @@ static int sub_interval(const Segment *seg, double s_a, double s_m, double s_b, 
     if (!newton(seg, guess, s_m, 1) || !tangent(seg, guess, s_m, v)) return 0;
     Terms terms;
     if (!interval_terms(seg, s_m, h, guess, v, &terms)) return 0;
-    /* X(s) = guess + (s - s_m) v +- rho holds E_a at s_a: rho >= |guess - h v - z| + r_a */
-    double back[3], rho[3], k[3];
+    /* X(s) = guess + (s - s_m) v +- rho holds E_a at s_a: rho >= |guess - h v - z| + r_a; a
+     * cube (one tight component would fail by the others' coupling) */
+    double back[3], need[3], k[3];
     offset(guess, -h, v, z, back);
-    for (int a = 0; a < 3; ++a) rho[a] = 2.0 * maxp(terms.a[a], up(back[a] + r_a[a]));
+    for (int a = 0; a < 3; ++a) need[a] = up(back[a] + r_a[a]);
+    double cube = 2.0 * maxp(max3(terms.a), max3(need)), rho[3] = {cube, cube, cube};
     k_bound(&terms, rho, k);
     if (!inside(k, rho)) {  /* k < rho: for every s in [s_a, s_b] one zero in X(s) (Krawczyk) */
         double jy[3][3];
