@@ -83,10 +83,13 @@ class Sizes:
     process: int = 1_000_000  # rows of the whole-process `ppsfda batch` of the targets
     latency: int = 100  # designs of each exact-path family, one solve call each
     core: int = 100_000  # rows of each order of the C core against 7746e0a (tools/core_bench.py); 0: not run
+    track: int = 100_000  # rows of the certified tracking section (tools/track_bench.py); 0: not run
 
 
 FULL = Sizes()
-QUICK = Sizes(compiled=2000, numpy=1000, loop=50, dixon=1, resultant=1, repeats=1, process=20000, latency=5, core=2000)
+QUICK = Sizes(
+    compiled=2000, numpy=1000, loop=50, dixon=1, resultant=1, repeats=1, process=20000, latency=5, core=2000, track=2000
+)
 
 
 @dataclass(frozen=True)
@@ -581,7 +584,7 @@ def command_line(sizes: Sizes, seed: int) -> str:
     return (
         f"ppsfda bench --rows {sizes.compiled} {sizes.numpy} --loops {sizes.loop} --dixon {sizes.dixon} "
         f"--resultant {sizes.resultant} --repeats {sizes.repeats} --latency {sizes.latency} "
-        f"--core-rows {sizes.core} --seed {seed}"
+        f"--core-rows {sizes.core} --track-rows {sizes.track} --seed {seed}"
     )
 
 
@@ -593,9 +596,11 @@ def report(
     targets: Sequence[Target] = (),
     latencies: Sequence[Latency] = (),
     core: str = "",
+    tracking: str = "",
 ) -> str:
     """The whole report in Markdown: date, command, inputs, machine and the tables; ``core``,
-    the section of :mod:`ppsfda_tools.core_bench`, last."""
+    the section of :mod:`ppsfda_tools.core_bench`, and ``tracking``, that of
+    :mod:`ppsfda_tools.track_bench`, last."""
     mech = load_mechanism(MECHANISM)
     facts = machine()
     return "\n".join(
@@ -641,6 +646,7 @@ def report(
                 else []
             ),
             *([core, ""] if core else []),
+            *([tracking, ""] if tracking else []),
         ]
     )
 
@@ -675,6 +681,13 @@ def report(
     default=None,
     help=f"Rows of each order of the C core against 7746e0a, both built now; 0: not run [{FULL.core}].",
 )
+@click.option(
+    "--track-rows",
+    type=click.IntRange(0),
+    default=None,
+    help=f"Rows of the certified tracking section (a tick against a solve, track against matching); 0: not run "
+    f"[{FULL.track}].",
+)
 @click.option("--seed", type=click.IntRange(min=0), default=SEED, show_default=True, help="Seed of the random inputs.")
 @click.option("--quick", is_flag=True, help="A short run (seconds): small sizes, one repeat.")
 @click.option(
@@ -692,6 +705,7 @@ def bench_command(
     repeats: int | None,
     latency: int | None,
     core_rows: int | None,
+    track_rows: int | None,
     seed: int,
     quick: bool,
     markdown: Path | None,
@@ -708,6 +722,7 @@ def bench_command(
         "repeats": repeats,
         "latency": latency,
         "core": core_rows,
+        "track": track_rows,
     }
     sizes = replace(sizes, **{key: value for key, value in given.items() if value is not None})
     if markdown is not None:
@@ -726,7 +741,11 @@ def bench_command(
     from ppsfda_tools.core_bench import format_core, run_core_bench  # it imports this module
 
     core = format_core(run_core_bench(sizes.core, sizes.repeats, seed), targets)
-    text = report(measured, stages, sizes, seed, targets, latencies, core)
+    click.echo("measuring: certified tracking", err=True)
+    from ppsfda_tools.track_bench import format_track, run_track_bench  # it imports this module
+
+    tracking = format_track(run_track_bench(sizes.track, sizes.repeats, seed))
+    text = report(measured, stages, sizes, seed, targets, latencies, core, tracking)
     click.echo(text)
     if markdown is not None:
         with refusals():

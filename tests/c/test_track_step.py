@@ -306,11 +306,12 @@ def test_the_c_interior_test_is_strict(harness):
         assert harness.harness_inside(k, rho) == 0
 
 
-def test_the_c_balls_are_the_python_balls_bit_for_bit(harness, rng=np.random.default_rng(20)):
+def test_the_c_balls_are_the_python_balls_bit_for_bit(harness):
     """add, sub, mul and mag of engine/balls.py and of track.c on random operands (every
     rounding term of the radius: the midpoint's, BALL_UP's, BALL_ETA's)."""
     from ppsfda_fast.engine import balls
 
+    rng = np.random.default_rng(20)
     ops = [balls.add, balls.sub, balls.mul, lambda a, b: (balls.mag(a), 0.0)]
     out = np.empty(2)
     for _ in range(200):

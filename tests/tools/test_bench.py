@@ -63,6 +63,8 @@ def test_command_prints_and_writes_the_report(tmp_path):
         "1",
         "--core-rows",
         "0",
+        "--track-rows",
+        "0",
         "--markdown",
         str(out),
     ]
@@ -73,6 +75,7 @@ def test_command_prints_and_writes_the_report(tmp_path):
     assert "ppsfda bench --rows 200 200 --loops 5" in text and "--latency 1 " in text
     assert "The exact path's latency" in text and "| family | designs | took the exact path | min | median |" in text
     assert "--core-rows 0 " in text and "The core benchmark was not run (0 rows asked)." in text
+    assert "--track-rows 0 " in text and "Certified tracking (not run: fewer than 2 rows asked)." in text
     assert text.strip() in result.output
 
 

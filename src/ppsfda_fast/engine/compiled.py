@@ -178,7 +178,9 @@ def track_steps(
     if not AVAILABLE:
         raise RuntimeError("the compiled extension is not built")
     inputs = np.ascontiguousarray(inputs, dtype=np.float64)
-    out = {name: np.empty((len(inputs), *shape), dtype) for name, (shape, dtype) in TRACK_FIELDS.items()}
+    out: dict[str, np.ndarray] = {
+        name: np.empty((len(inputs), *shape), dtype) for name, (shape, dtype) in TRACK_FIELDS.items()
+    }
     state = (np.ascontiguousarray(start, np.float64), np.ascontiguousarray(passive, np.float64), float(radius))
     _fastmodes.track_inputs(*_design(mech), *state, inputs, *out.values())
     return out
