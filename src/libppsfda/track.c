@@ -58,7 +58,7 @@ static Ball mul(Ball a, Ball b)
 }
 static Ball twice(Ball a) { Ball out = {2.0 * a.m, 2.0 * a.r}; return out; }
 static Ball neg(Ball a) { Ball out = {-a.m, a.r}; return out; }
-static Ball dot3b(const Ball a[3], const Ball b[3]) { return add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2])); }
+static inline Ball dot3b(const Ball a[3], const Ball b[3]) { return add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2])); }
 static double mag(Ball a) { return up(fabs(a.m) + a.r); }
 static int contains_zero(Ball a) { return fabs(a.m) <= a.r; }
 
@@ -68,6 +68,7 @@ typedef struct {
     Ball q0[3][3], dq[3][3];  /* Q_k(0) = P0_i - P0_j and dQ_k = Q_k(1) - Q_k(0), balls */
     double q1[3][3];          /* Q_k(1), rounded */
     double u[3][3], d[3];
+    double uu[3][3];          /* |u_a . u_b|, upper bounds (the same in every _interval_terms of the step) */
 } Segment;
 
 static void make_segment(Segment *seg, const double P0[3][3], const double P1[3][3], const double u[3][3],
@@ -84,6 +85,11 @@ static void make_segment(Segment *seg, const double P0[3][3], const double P1[3]
     }
     memcpy(seg->u, u, sizeof seg->u);
     memcpy(seg->d, d, sizeof seg->d);
+    Ball ub[3][3];
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) ub[r][c] = exact(u[r][c]);
+    for (int p = 0; p < 3; ++p)
+        for (int q = 0; q < 3; ++q) seg->uu[p][q] = mag(dot3b(ub[p], ub[q]));
 }
 
 /* -- the predictions: plain doubles ------------------------------------------------------- */
@@ -232,8 +238,7 @@ static int interval_terms(const Segment *seg, double s_m, double h, const double
             Ball cw = dot3b(cb[r], jwc);
             out->m0[r][col] = up(mag(rc) + h * mag(cw));
         }
-    for (int p = 0; p < 3; ++p)
-        for (int q = 0; q < 3; ++q) out->uu[p][q] = mag(dot3b(ub[p], ub[q]));
+    memcpy(out->uu, seg->uu, sizeof out->uu);  /* _interval_terms computes them here: the same bits */
     for (int k = 0; k < 3; ++k)
         for (int col = 0; col < 3; ++col) {
             out->jac[k][col].m = j0[k][col].m;
