@@ -200,7 +200,9 @@ int ppsfda_track_start(const ppsfda_design *design, const double inputs[3], cons
 
 /* One tick: the mode of *state continued to `inputs` into *out; returns out->status.  On
  * PPSFDA_TRACK_CONTINUED *state moves to the new inputs, otherwise it is left as it was
- * (hold the last pose).  A negative return (PPSFDA_CALL_*) writes nothing. */
+ * (hold the last pose).  A state whose radius is NaN, negative or infinite, or whose
+ * passive travels are not finite, proves nothing: PPSFDA_TRACK_UNDECIDED at s = 0.  A
+ * negative return (PPSFDA_CALL_*) writes nothing. */
 int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, const double inputs[3],
                       ppsfda_track_result *out);
 

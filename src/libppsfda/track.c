@@ -13,6 +13,7 @@
  * less than a solve); -ffp-contract stays off under -std=c99, so no fused products.  No
  * allocation, no static mutable state: every call is reentrant.
  */
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -457,7 +458,18 @@ int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, co
     design_lines(design, state->inputs, P0, &fixed);
     design_lines(design, inputs, P1, &fixed);
     make_segment(&seg, (const double (*)[3])P0, (const double (*)[3])P1, fixed, design->d);
-    step(&seg, state->passive, state->radius, &got);
+    /* the proof's premise: a zero within state->radius of state->passive.  A NaN or negative
+     * radius would be dropped by the max of the first box (maxp, as Python's max): refused */
+    int premise = state->radius >= 0.0 && state->radius <= DBL_MAX;
+    for (int a = 0; a < 3; ++a) premise &= isfinite(state->passive[a]) != 0;
+    if (premise) {
+        step(&seg, state->passive, state->radius, &got);
+    } else {
+        memcpy(got.t, state->passive, sizeof got.t);
+        got.radius = state->radius;
+        got.continued = got.substeps = got.singular = 0;
+        got.s = 0.0;
+    }
     int status = PPSFDA_TRACK_CONTINUED;
     if (!got.continued) status = got.singular ? stall_event(design, state->inputs, inputs) : PPSFDA_TRACK_UNDECIDED;
     if (status < 0) return status;

@@ -322,3 +322,19 @@ def test_the_c_balls_are_the_python_balls_bit_for_bit(harness):
             harness.harness_ball(op, a, b, out)
             want = python((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
             assert bits(out) == bits(want), (op, a, b)
+
+
+@pytest.mark.parametrize("radius", [np.nan, -1e-12, np.inf])
+def test_a_state_that_proves_nothing_is_undecided(library, radius):
+    """A NaN radius would drop out of the first box's max (as in Python's max): the step
+    must not start from it, nor from a negative or infinite one."""
+    mech = load_mechanism("example1")
+    t0 = starts(mech, mech.inputs)[0]
+    state = TrackState((ctypes.c_double * 3)(*mech.inputs), (ctypes.c_double * 3)(*t0), radius)
+    before, out = bytes(state), TrackResult()
+    x1 = (ctypes.c_double * 3)(*(mech.inputs + [0.01, -0.02, 0.005]))
+    design_ = example1_design()
+    assert (
+        library.ppsfda_track_step(ctypes.byref(design_), ctypes.byref(state), x1, ctypes.byref(out)) == TRACK_UNDECIDED
+    )
+    assert bytes(state) == before and out.s == 0.0 and out.substeps == 0 and np.isnan(out.residual)
