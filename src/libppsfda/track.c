@@ -192,7 +192,11 @@ typedef struct {
 } Terms;
 
 /* Krawczyk's terms on [s_m - h, s_m + h] for the path c + (s - s_m) v; 0 when mid J0 has no
- * inverse in doubles */
+ * inverse in doubles.  On the path the side vectors are exactly v_k0 + sigma w_k (sigma =
+ * s - s_m), so F = g0 + sigma g1 + sigma^2 g2 and J = J0 + sigma Jw + Jy(y), all balls; with
+ * C ~ mid(J0)^-1 (any matrix: no part of the proof), k = |C g0| + h |C g1| + h^2 |C g2| +
+ * (|I - C J0| + h |C Jw| + |C| |Jy|(rho)) rho (k_bound) bounds Krawczyk's image for every
+ * s at once (track_step.py's docstring). */
 static int interval_terms(const Segment *seg, double s_m, double h, const double c[3], const double v[3], Terms *out)
 {
     Ball vk0[3][3], wk[3][3], ub[3][3], j0[3][3], jw[3][3], g0[3], g1[3], g2[3];
@@ -328,8 +332,10 @@ static int sub_interval(const Segment *seg, double s_a, double s_m, double s_b, 
     offset(guess, -h, v, z, back);
     for (int a = 0; a < 3; ++a) need[a] = up(back[a] + r_a[a]);
     double cube = 2.0 * maxp(max3(terms.a), max3(need)), rho[3] = {cube, cube, cube};
+    /* Krawczyk's image of X(s) lies in x~(s) +- k for every s of [s_a, s_b] at once: k < rho
+     * proves one zero in each X(s), J regular there, so one continuous path through them */
     k_bound(&terms, rho, k);
-    if (!inside(k, rho)) {  /* k < rho: for every s in [s_a, s_b] one zero in X(s) (Krawczyk) */
+    if (!inside(k, rho)) {  /* failed: does the Jacobian's enclosure of the box hold a singular matrix? */
         double jy[3][3];
         Ball box[3][3];
         jy_bound(&terms, rho, jy);
