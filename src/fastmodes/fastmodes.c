@@ -435,7 +435,7 @@ static const Spec TRACK_SPECS[] = {
     {"B", "d", "float64", sizeof(double), 3, {3, 3}, 1},
     {"residual", "d", "float64", sizeof(double), 1, {0, 0}, 1},
 };
-enum { N_TRACK = sizeof TRACK_SPECS / sizeof TRACK_SPECS[0], TRACK_FIRST_OUT = 3 };
+enum { N_TRACK = sizeof TRACK_SPECS / sizeof TRACK_SPECS[0] };
 
 /* the design from its four arrays and the two flags (as solve_inputs reads them) */
 static int read_design(PyObject *A, PyObject *w, PyObject *z, PyObject *d, int actuated_t, int cga,
@@ -451,8 +451,10 @@ static int read_design(PyObject *A, PyObject *w, PyObject *z, PyObject *d, int a
 static PyObject *refuse_call(int code)
 {
     if (code == PPSFDA_CALL_ISA) return refuse_isa();
-    PyErr_Format(PyExc_ValueError, code == PPSFDA_CALL_NOT_UNIT ? "w, z: an axis is not a unit vector (libppsfda %d)"
-                                                                 : "libppsfda refused the call (%d)", code);
+    if (code == PPSFDA_CALL_NOT_UNIT)
+        PyErr_SetString(PyExc_ValueError, "w, z: every axis must be a unit vector (|u.u - 1| <= PPSFDA_UNIT_TOL)");
+    else
+        PyErr_Format(PyExc_ValueError, "libppsfda refused the call (%d)", code);
     return NULL;
 }
 

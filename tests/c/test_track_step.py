@@ -207,9 +207,7 @@ class Design(ctypes.Structure):
 
 @pytest.fixture(scope="module")
 def library() -> ctypes.CDLL:
-    from ppsfda_fast.engine import _fastmodes  # type: ignore[attr-defined]
-
-    return ctypes.CDLL(_fastmodes.__file__)
+    return ctypes.CDLL(_fastmodes().__file__)
 
 
 def example1_design(axis_scale: float = 1.0) -> Design:
@@ -338,3 +336,17 @@ def test_a_state_that_proves_nothing_is_undecided(library, radius):
         library.ppsfda_track_step(ctypes.byref(design_), ctypes.byref(state), x1, ctypes.byref(out)) == TRACK_UNDECIDED
     )
     assert bytes(state) == before and out.s == 0.0 and out.substeps == 0 and np.isnan(out.residual)
+
+
+def test_the_binding_refuses_axes_that_are_not_unit():
+    mech = load_mechanism("example1")
+    w, z = mech.axes()
+    bent = (mech.A, 1.01 * w, z, mech.d, False, False)
+    with pytest.raises(ValueError, match="^w, z: every axis must be a unit vector"):
+        _fastmodes().track_start(*bent, mech.inputs, mech.inputs)
+
+
+def _fastmodes():
+    from ppsfda_fast.engine import _fastmodes  # type: ignore[attr-defined]
+
+    return _fastmodes
