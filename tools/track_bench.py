@@ -5,7 +5,8 @@
 (``ppsfda_track_inputs``, :func:`ppsfda_fast.engine.compiled.track_steps`), against one full
 C solve per row (``ppsfda_solve_inputs`` on one thread: every mode, verified) on the bench's
 random rows and on the same trajectory.  Target: a tick costs at most
-:data:`TICK_TARGET` of a full solve.
+:data:`TICK_TARGET` of a full C solve on random rows.  For scale, one call of
+:func:`ppsfda_fast.api.solve.solve` (the Python API, at most :data:`SOLVE_CALLS` rows).
 
 (b) ``track`` on many steps: :func:`ppsfda_fast.api.track.track` (row 0 solved whole, then
 the certified steps in C) against solving every row and matching the modes by the nearest
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ppsfda_fast.api.solve import solve
 from ppsfda_fast.api.track import track
 from ppsfda_fast.engine import cga_path, compiled
 from ppsfda_fast.engine.track_step import enclose
@@ -33,6 +35,8 @@ from ppsfda_tools.bench import _duration, best_of_each, random_inputs, trajector
 TICK_TARGET = 0.10
 #: ``track``'s certified steps, at least this many times faster than solving and matching
 SPEEDUP_TARGET = 10.0
+#: the most rows of (a) timed by one ``solve`` call each
+SOLVE_CALLS = 200
 #: the fields a full solve writes in (a): every mode's joints, vertices and residuals
 _SOLVE_FIELDS = ("roots", "n_real", "t", "l", "B", "residual")
 
@@ -45,6 +49,7 @@ class TrackBench:
     tick: float | None  # one certified step in C along the trajectory
     solve_random: float | None  # one full C solve, random rows
     solve_trajectory: float | None  # one full C solve, the trajectory's rows
+    solve_call: float | None  # one call of api.solve (random rows)
     track: float | None  # api.track, per step
     matched: float | None  # solve_batch and nearest-pose matching, per step
     substeps: float  # mean sub-steps of a tick
@@ -71,7 +76,7 @@ def run_track_bench(rows: int, repeats: int, seed: int) -> TrackBench:
     """Measure (a) and (b) of the module's docstring on ``rows`` rows (0: nothing run)."""
     if rows < 2 or not compiled.AVAILABLE:
         why = "fewer than 2 rows asked" if rows < 2 else "the compiled extension is not built"
-        return TrackBench(rows, None, None, None, None, None, float("nan"), f"not run: {why}")
+        return TrackBench(rows, None, None, None, None, None, None, float("nan"), f"not run: {why}")
     mech = load_mechanism("example1")
     path, noise = trajectory_inputs(mech, rows), random_inputs(mech, rows, seed)
     first = track(mech, path[:1], engine="compiled")
@@ -82,6 +87,7 @@ def run_track_bench(rows: int, repeats: int, seed: int) -> TrackBench:
         "tick": lambda: compiled.track_steps(mech, path[0], passive0, radius0, path[1:]),
         "solve_random": lambda: _solve_rows(mech, noise),
         "solve_trajectory": lambda: _solve_rows(mech, path),
+        "solve_call": lambda: [solve(mech, x) for x in noise[:SOLVE_CALLS]],
         "track": lambda: track(mech, path, engine="compiled"),
     }
     try:
@@ -97,11 +103,13 @@ def run_track_bench(rows: int, repeats: int, seed: int) -> TrackBench:
     if nearest_track is None:
         note += "; solve-and-match not run: ppsfda_tools.nearest_track is missing"
     per_row = {key: seconds / rows for key, (seconds, _) in timed.items()}
+    per_row["solve_call"] = timed["solve_call"][0] / min(rows, SOLVE_CALLS)
     return TrackBench(
         rows,
         timed["tick"][0] / (rows - 1),
         per_row["solve_random"],
         per_row["solve_trajectory"],
+        per_row["solve_call"],
         per_row["track"],
         per_row.get("matched"),
         float(np.mean(steps["substeps"])),
@@ -129,14 +137,17 @@ def format_track(result: TrackBench) -> str:
         "| run | time per row | ratio |",
         "|---|---:|---:|",
         f"| one certified tick in C (ppsfda_track_inputs), mean {result.substeps:.2f} sub-steps | "
-        f"{_time(result.tick)} | {_ratio(share)} of a full solve |",
+        f"{_time(result.tick)} | {_ratio(share)} of a full C solve, "
+        f"{_ratio(None if not result.solve_call else result.tick / result.solve_call)} of an api.solve call |",
         f"| one full C solve (ppsfda_solve_inputs, 1 thread), random rows | {_time(result.solve_random)} | 1 |",
         f"| one full C solve, the trajectory's rows | {_time(result.solve_trajectory)} | "
         f"{_ratio(None if not result.solve_random else result.solve_trajectory / result.solve_random)} |",
+        f"| one call of api.solve (Python), random rows | {_time(result.solve_call)} | "
+        f"{_ratio(None if not result.solve_random else result.solve_call / result.solve_random)} |",
         f"| api.track, certified steps in C | {_time(result.track)} | {_ratio(speedup)}x faster than matching |",
         f"| solve_batch + nearest-pose matching (the old track) | {_time(result.matched)} | 1 |",
         "",
-        f"Targets: a tick at most {TICK_TARGET:.0%} of a full solve: "
+        f"Targets: a tick at most {TICK_TARGET:.0%} of a full C solve: "
         f"{'-' if share is None else ('met' if share <= TICK_TARGET else 'NOT met')} ({_ratio(share)}); "
         f"track at least {SPEEDUP_TARGET:g}x faster than solve-and-match: "
         f"{'-' if speedup is None else ('met' if speedup >= SPEEDUP_TARGET else 'NOT met')} ({_ratio(speedup)}x).",

@@ -13,13 +13,15 @@ from ppsfda_tools.track_bench import SPEEDUP_TARGET, TICK_TARGET, format_track, 
 def test_the_section_measures_a_tick_against_a_solve_and_track_against_matching():
     result = run_track_bench(300, 1, 5)
     assert result.note.startswith("299 of 299 ticks continued"), result.note
-    for seconds in (result.tick, result.solve_random, result.solve_trajectory, result.track, result.matched):
+    for seconds in (result.tick, result.solve_random, result.solve_trajectory, result.solve_call, result.track):
         assert seconds is not None and seconds > 0
+    assert result.matched is not None and result.matched > 0  # ppsfda_tools.nearest_track is there
     assert result.tick_share == result.tick / result.solve_random
     assert result.speedup == result.matched / result.track and result.substeps >= 1
     text = format_track(result)
     assert "| one certified tick in C (ppsfda_track_inputs)" in text and "x faster than matching |" in text
-    assert f"a tick at most {TICK_TARGET:.0%} of a full solve: " in text
+    assert "| one call of api.solve (Python), random rows |" in text
+    assert f"a tick at most {TICK_TARGET:.0%} of a full C solve: " in text
     assert f"track at least {SPEEDUP_TARGET:g}x faster than solve-and-match: " in text
 
 
