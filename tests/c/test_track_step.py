@@ -366,3 +366,26 @@ def test_a_step_to_inputs_out_of_reach_is_never_continued(end):
     got = compiled.track_steps(mech, mech.inputs, t0, r0, path[1:])
     assert not want.continued and want.s == 0.0 and got["status"][0] == TRACK_NEEDS_EXACT
     assert bits(got["passive"][0]) == bits(want.t) and bits(got["radius"][0]) == bits(want.radius)
+
+
+@pytest.mark.parametrize(
+    ("position", "value", "message"),
+    [
+        (6, np.zeros(2), r"^start: expected shape \(3,\), got \(2,\)$"),
+        (9, np.zeros((4, 2)), r"^inputs: expected shape \(4, 3\), got \(4, 2\)$"),
+        (10, np.zeros(4), r"^status: expected intc"),
+        (14, np.zeros((5, 3)), r"^radius_out: expected shape \(4,\), got \(5, 3\)$"),
+    ],
+)
+def test_the_binding_checks_every_buffer(position, value, message):
+    """track_inputs' arguments (A, w, z, d, actuated_t, cga, start, passive, radius, inputs,
+    then the outputs) are checked, each refusal naming its argument."""
+    mech = load_mechanism("example1")
+    w, z = mech.axes()
+    n = 4
+    args = [mech.A, w, z, mech.d, False, False, mech.inputs, mech.inputs, 1e-9, np.zeros((n, 3))]
+    args += [np.zeros(n, np.intc), np.zeros(n, np.intc), np.zeros(n), np.zeros((n, 3)), np.zeros(n)]
+    args += [np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros(n)]
+    args[position] = value
+    with pytest.raises(ValueError, match=message):
+        _fastmodes().track_inputs(*args)
