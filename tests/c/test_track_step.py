@@ -151,7 +151,8 @@ def test_the_fold_path_agrees_and_ends_in_a_fold_at_its_segment():
         status, substeps, s, passive, radius = compiled.track_inputs(mech, FOLD_PATH, t0, ts.enclose(P, u, mech.d, t0))
         stop = np.flatnonzero(status != TRACK_CONTINUED)
         assert stop[0] == FOLD_STEP and status[FOLD_STEP] == TRACK_FOLD and 0.0 < s[FOLD_STEP] < 1.0
-        assert np.all(status[FOLD_STEP + 1 :] == TRACK_NOT_RUN) and np.all(np.isnan(radius[FOLD_STEP + 1 :]))
+        assert np.all(status[FOLD_STEP + 1 :] == TRACK_NOT_RUN) and np.all(np.isnan(radius[FOLD_STEP:]))
+        assert np.all(np.isnan(passive[FOLD_STEP:]))
         assert (status[0], substeps[0], s[0], radius[0]) == (TRACK_CONTINUED, 0, 1.0, ts.enclose(P, u, mech.d, t0))
         assert np.all(substeps[1:FOLD_STEP] >= 1) and np.array_equal(passive[0], t0)
 

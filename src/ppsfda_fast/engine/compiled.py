@@ -192,12 +192,11 @@ def track_inputs(
     """:func:`track_steps` from row 0 of ``inputs`` (N, 3), where the mode is within
     ``radius`` of ``passive`` (3,): row ``k`` is the step from row ``k - 1`` to ``k`` (row 0:
     the start itself, continued, ``s`` 1, 0 sub-steps).  Returns ``status``, ``substeps``,
-    ``s``, ``passive`` (N, 3) and ``radius`` (N,)."""
+    ``s``, ``passive`` (N, 3) and ``radius`` (N,), these two NaN from the first step not
+    continued on (as the NumPy engine's steps in :mod:`ppsfda_fast.api.track`)."""
     steps = track_steps(mech, inputs[0], passive, radius, inputs[1:])
-    return (
-        np.r_[TRACK_CONTINUED, steps["status"]],
-        np.r_[0, steps["substeps"]],
-        np.r_[1.0, steps["s"]],
-        np.vstack([passive, steps["passive"]]),
-        np.r_[radius, steps["radius"]],
-    )
+    status = np.r_[TRACK_CONTINUED, steps["status"]]
+    lost = status != TRACK_CONTINUED
+    passives, radii = np.vstack([passive, steps["passive"]]), np.r_[radius, steps["radius"]]
+    passives[lost], radii[lost] = np.nan, np.nan
+    return status, np.r_[0, steps["substeps"]], np.r_[1.0, steps["s"]], passives, radii
