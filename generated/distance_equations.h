@@ -4,9 +4,10 @@
  *
  * The distance equations f_k = |B_i - B_j|^2 - d_k^2 of the sides (i, j) = (1, 2), (2, 3), (3, 1), B_i = Q_i + t_i u_i (Eqs. 23, 29, 30), their Jacobian, and the bounds of their rounding, for Kantorovich's test; each function evaluates in the order of derive/model/distance_equations.py, whose roundings the bounds count.
  *
- * C99, static inline, needs only <math.h>, <float.h>, <complex.h> and contracts.h.  Each function writes its
+ * C99, static inline, needs only <math.h>, <float.h>, cplx.h and contracts.h.  Each function writes its
  * results to `out`, in the order of the NumPy module's outputs; a `_complex`
- * variant takes the unknowns, and returns its results, in `double complex`.
+ * variant takes the unknowns, and returns its results, in `ppsfda_complex`
+ * (cplx.h: C99 `double complex`, or a struct where there is none; the same bits).
  * Its design arguments are PPSFDA_DISTANCE_LINES_ARGS(v) of contracts.h.
  */
 #ifndef PPSFDA_DISTANCE_EQUATIONS_H
@@ -14,7 +15,7 @@
 
 #include <math.h>
 #include <float.h>
-#include <complex.h>
+#include "cplx.h"
 
 #include "contracts.h"
 
@@ -52,35 +53,35 @@ static inline void ppsfda_distance_equations_side_vectors(double t1, double t2, 
 }
 
 /* side_vectors with t1, t2, t3 complex. */
-static inline void ppsfda_distance_equations_side_vectors_complex(double complex t1, double complex t2, double complex t3, double q11, double q12, double q13, double q21, double q22, double q23, double q31, double q32, double q33, double u11, double u12, double u13, double u21, double u22, double u23, double u31, double u32, double u33, double d1, double d2, double d3, double complex *out)
+static inline void ppsfda_distance_equations_side_vectors_complex(ppsfda_complex t1, ppsfda_complex t2, ppsfda_complex t3, double q11, double q12, double q13, double q21, double q22, double q23, double q31, double q32, double q33, double u11, double u12, double u13, double u21, double u22, double u23, double u31, double u32, double u33, double d1, double d2, double d3, ppsfda_complex *out)
 {
-    const double complex x0 = t1*u11;
-    const double complex x1 = q11 + x0;
-    const double complex x2 = t1*u12;
-    const double complex x3 = q12 + x2;
-    const double complex x4 = t1*u13;
-    const double complex x5 = q13 + x4;
-    const double complex x6 = t2*u21;
-    const double complex x7 = q21 + x6;
-    const double complex x8 = t2*u22;
-    const double complex x9 = q22 + x8;
-    const double complex x10 = t2*u23;
-    const double complex x11 = q23 + x10;
-    const double complex x12 = t3*u31;
-    const double complex x13 = q31 + x12;
-    const double complex x14 = t3*u32;
-    const double complex x15 = q32 + x14;
-    const double complex x16 = t3*u33;
-    const double complex x17 = q33 + x16;
-    out[0] = x1 - x7;
-    out[1] = x3 - x9;
-    out[2] = -x11 + x5;
-    out[3] = -x13 + x7;
-    out[4] = -x15 + x9;
-    out[5] = x11 - x17;
-    out[6] = -x1 + x13;
-    out[7] = x15 - x3;
-    out[8] = x17 - x5;
+    const ppsfda_complex x0 = ppsfda_cscale(u11, t1);
+    const ppsfda_complex x1 = ppsfda_caddr(x0, q11);
+    const ppsfda_complex x2 = ppsfda_cscale(u12, t1);
+    const ppsfda_complex x3 = ppsfda_caddr(x2, q12);
+    const ppsfda_complex x4 = ppsfda_cscale(u13, t1);
+    const ppsfda_complex x5 = ppsfda_caddr(x4, q13);
+    const ppsfda_complex x6 = ppsfda_cscale(u21, t2);
+    const ppsfda_complex x7 = ppsfda_caddr(x6, q21);
+    const ppsfda_complex x8 = ppsfda_cscale(u22, t2);
+    const ppsfda_complex x9 = ppsfda_caddr(x8, q22);
+    const ppsfda_complex x10 = ppsfda_cscale(u23, t2);
+    const ppsfda_complex x11 = ppsfda_caddr(x10, q23);
+    const ppsfda_complex x12 = ppsfda_cscale(u31, t3);
+    const ppsfda_complex x13 = ppsfda_caddr(x12, q31);
+    const ppsfda_complex x14 = ppsfda_cscale(u32, t3);
+    const ppsfda_complex x15 = ppsfda_caddr(x14, q32);
+    const ppsfda_complex x16 = ppsfda_cscale(u33, t3);
+    const ppsfda_complex x17 = ppsfda_caddr(x16, q33);
+    out[0] = ppsfda_csub(x1, x7);
+    out[1] = ppsfda_csub(x3, x9);
+    out[2] = ppsfda_cadd(ppsfda_cneg(x11), x5);
+    out[3] = ppsfda_cadd(ppsfda_cneg(x13), x7);
+    out[4] = ppsfda_cadd(ppsfda_cneg(x15), x9);
+    out[5] = ppsfda_csub(x11, x17);
+    out[6] = ppsfda_cadd(ppsfda_cneg(x1), x13);
+    out[7] = ppsfda_csub(x15, x3);
+    out[8] = ppsfda_csub(x17, x5);
 }
 
 /* f_k = |s_k|^2 - d_k^2 (Eqs. 23, 29, 30) from the side vectors; Higham's k = 11 from the lines (through side_vectors).
@@ -111,29 +112,29 @@ static inline void ppsfda_distance_equations_values(double s11, double s12, doub
 }
 
 /* values with s11, s12, s13, s21, s22, s23, s31, s32, s33 complex. */
-static inline void ppsfda_distance_equations_values_complex(double complex s11, double complex s12, double complex s13, double complex s21, double complex s22, double complex s23, double complex s31, double complex s32, double complex s33, double q11, double q12, double q13, double q21, double q22, double q23, double q31, double q32, double q33, double u11, double u12, double u13, double u21, double u22, double u23, double u31, double u32, double u33, double d1, double d2, double d3, double complex *out)
+static inline void ppsfda_distance_equations_values_complex(ppsfda_complex s11, ppsfda_complex s12, ppsfda_complex s13, ppsfda_complex s21, ppsfda_complex s22, ppsfda_complex s23, ppsfda_complex s31, ppsfda_complex s32, ppsfda_complex s33, double q11, double q12, double q13, double q21, double q22, double q23, double q31, double q32, double q33, double u11, double u12, double u13, double u21, double u22, double u23, double u31, double u32, double u33, double d1, double d2, double d3, ppsfda_complex *out)
 {
-    const double complex x0 = s11*s11;
-    const double complex x1 = s12*s12;
-    const double complex x2 = s13*s13;
-    const double complex x3 = x0 + x1;
-    const double complex x4 = x2 + x3;
-    const double complex x5 = d1*d1;
-    const double complex x6 = s21*s21;
-    const double complex x7 = s22*s22;
-    const double complex x8 = s23*s23;
-    const double complex x9 = x6 + x7;
-    const double complex x10 = x8 + x9;
-    const double complex x11 = d2*d2;
-    const double complex x12 = s31*s31;
-    const double complex x13 = s32*s32;
-    const double complex x14 = s33*s33;
-    const double complex x15 = x12 + x13;
-    const double complex x16 = x14 + x15;
-    const double complex x17 = d3*d3;
-    out[0] = x4 - x5;
-    out[1] = x10 - x11;
-    out[2] = x16 - x17;
+    const ppsfda_complex x0 = ppsfda_cmul(s11, s11);
+    const ppsfda_complex x1 = ppsfda_cmul(s12, s12);
+    const ppsfda_complex x2 = ppsfda_cmul(s13, s13);
+    const ppsfda_complex x3 = ppsfda_cadd(x0, x1);
+    const ppsfda_complex x4 = ppsfda_cadd(x2, x3);
+    const double x5 = d1*d1;
+    const ppsfda_complex x6 = ppsfda_cmul(s21, s21);
+    const ppsfda_complex x7 = ppsfda_cmul(s22, s22);
+    const ppsfda_complex x8 = ppsfda_cmul(s23, s23);
+    const ppsfda_complex x9 = ppsfda_cadd(x6, x7);
+    const ppsfda_complex x10 = ppsfda_cadd(x8, x9);
+    const double x11 = d2*d2;
+    const ppsfda_complex x12 = ppsfda_cmul(s31, s31);
+    const ppsfda_complex x13 = ppsfda_cmul(s32, s32);
+    const ppsfda_complex x14 = ppsfda_cmul(s33, s33);
+    const ppsfda_complex x15 = ppsfda_cadd(x12, x13);
+    const ppsfda_complex x16 = ppsfda_cadd(x14, x15);
+    const double x17 = d3*d3;
+    out[0] = ppsfda_csubr(x4, x5);
+    out[1] = ppsfda_csubr(x10, x11);
+    out[2] = ppsfda_csubr(x16, x17);
 }
 
 /* J = df/dt (9: row by row): J_ki = 2 s_k . u_i, J_kj = -2 s_k . u_j, 0 elsewhere; Higham's k = 6 from the lines (through side_vectors).
@@ -182,47 +183,47 @@ static inline void ppsfda_distance_equations_jacobian(double s11, double s12, do
 }
 
 /* jacobian with s11, s12, s13, s21, s22, s23, s31, s32, s33 complex. */
-static inline void ppsfda_distance_equations_jacobian_complex(double complex s11, double complex s12, double complex s13, double complex s21, double complex s22, double complex s23, double complex s31, double complex s32, double complex s33, double q11, double q12, double q13, double q21, double q22, double q23, double q31, double q32, double q33, double u11, double u12, double u13, double u21, double u22, double u23, double u31, double u32, double u33, double d1, double d2, double d3, double complex *out)
+static inline void ppsfda_distance_equations_jacobian_complex(ppsfda_complex s11, ppsfda_complex s12, ppsfda_complex s13, ppsfda_complex s21, ppsfda_complex s22, ppsfda_complex s23, ppsfda_complex s31, ppsfda_complex s32, ppsfda_complex s33, double q11, double q12, double q13, double q21, double q22, double q23, double q31, double q32, double q33, double u11, double u12, double u13, double u21, double u22, double u23, double u31, double u32, double u33, double d1, double d2, double d3, ppsfda_complex *out)
 {
-    const double complex x0 = s11*u11;
-    const double complex x1 = s12*u12;
-    const double complex x2 = s13*u13;
-    const double complex x3 = x0 + x1;
-    const double complex x4 = x2 + x3;
-    const double complex x5 = s11*u21;
-    const double complex x6 = s12*u22;
-    const double complex x7 = s13*u23;
-    const double complex x8 = x5 + x6;
-    const double complex x9 = x7 + x8;
-    const double complex x10 = s21*u21;
-    const double complex x11 = s22*u22;
-    const double complex x12 = s23*u23;
-    const double complex x13 = x10 + x11;
-    const double complex x14 = x12 + x13;
-    const double complex x15 = s21*u31;
-    const double complex x16 = s22*u32;
-    const double complex x17 = s23*u33;
-    const double complex x18 = x15 + x16;
-    const double complex x19 = x17 + x18;
-    const double complex x20 = s31*u31;
-    const double complex x21 = s32*u32;
-    const double complex x22 = s33*u33;
-    const double complex x23 = x20 + x21;
-    const double complex x24 = x22 + x23;
-    const double complex x25 = s31*u11;
-    const double complex x26 = s32*u12;
-    const double complex x27 = s33*u13;
-    const double complex x28 = x25 + x26;
-    const double complex x29 = x27 + x28;
-    out[0] = 2*x4;
-    out[1] = -2*x9;
-    out[2] = 0;
-    out[3] = 0;
-    out[4] = 2*x14;
-    out[5] = -2*x19;
-    out[6] = -2*x29;
-    out[7] = 0;
-    out[8] = 2*x24;
+    const ppsfda_complex x0 = ppsfda_cscale(u11, s11);
+    const ppsfda_complex x1 = ppsfda_cscale(u12, s12);
+    const ppsfda_complex x2 = ppsfda_cscale(u13, s13);
+    const ppsfda_complex x3 = ppsfda_cadd(x0, x1);
+    const ppsfda_complex x4 = ppsfda_cadd(x2, x3);
+    const ppsfda_complex x5 = ppsfda_cscale(u21, s11);
+    const ppsfda_complex x6 = ppsfda_cscale(u22, s12);
+    const ppsfda_complex x7 = ppsfda_cscale(u23, s13);
+    const ppsfda_complex x8 = ppsfda_cadd(x5, x6);
+    const ppsfda_complex x9 = ppsfda_cadd(x7, x8);
+    const ppsfda_complex x10 = ppsfda_cscale(u21, s21);
+    const ppsfda_complex x11 = ppsfda_cscale(u22, s22);
+    const ppsfda_complex x12 = ppsfda_cscale(u23, s23);
+    const ppsfda_complex x13 = ppsfda_cadd(x10, x11);
+    const ppsfda_complex x14 = ppsfda_cadd(x12, x13);
+    const ppsfda_complex x15 = ppsfda_cscale(u31, s21);
+    const ppsfda_complex x16 = ppsfda_cscale(u32, s22);
+    const ppsfda_complex x17 = ppsfda_cscale(u33, s23);
+    const ppsfda_complex x18 = ppsfda_cadd(x15, x16);
+    const ppsfda_complex x19 = ppsfda_cadd(x17, x18);
+    const ppsfda_complex x20 = ppsfda_cscale(u31, s31);
+    const ppsfda_complex x21 = ppsfda_cscale(u32, s32);
+    const ppsfda_complex x22 = ppsfda_cscale(u33, s33);
+    const ppsfda_complex x23 = ppsfda_cadd(x20, x21);
+    const ppsfda_complex x24 = ppsfda_cadd(x22, x23);
+    const ppsfda_complex x25 = ppsfda_cscale(u11, s31);
+    const ppsfda_complex x26 = ppsfda_cscale(u12, s32);
+    const ppsfda_complex x27 = ppsfda_cscale(u13, s33);
+    const ppsfda_complex x28 = ppsfda_cadd(x25, x26);
+    const ppsfda_complex x29 = ppsfda_cadd(x27, x28);
+    out[0] = ppsfda_cscale(2, x4);
+    out[1] = ppsfda_cscale(-2, x9);
+    out[2] = ppsfda_cmake(0, 0.0);
+    out[3] = ppsfda_cmake(0, 0.0);
+    out[4] = ppsfda_cscale(2, x14);
+    out[5] = ppsfda_cscale(-2, x19);
+    out[6] = ppsfda_cscale(-2, x29);
+    out[7] = ppsfda_cmake(0, 0.0);
+    out[8] = ppsfda_cscale(2, x24);
 }
 
 /* bounds of |fl(f_k) - f_k(x)| (3), abs_s >= |s|, abs_t >= |t|, Q known to q_error a coordinate: EQUATION_ROUNDING EPS (span_k^2 + d_k^2) + 4 |s_k|_1 q_error.

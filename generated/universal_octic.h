@@ -4,16 +4,17 @@
  *
  * FDA of any 3-PPS, either actuated joint: the octic in t2 over the invariants c_k = u_i.u_j, p_k = u_i.(P_i - P_j), q_k = u_j.(P_i - P_j), e_k = |P_i - P_j|^2 - d_k^2 of the sides (i, j) = (1, 2), (2, 3), (3, 1), and n_i = u_i.u_i.
  *
- * C99, static inline, needs only <math.h> and <complex.h>.  Each function writes its
+ * C99, static inline, needs only <math.h> and cplx.h.  Each function writes its
  * results to `out`, in the order of the NumPy module's outputs; a `_complex`
- * variant takes the unknowns, and returns its results, in `double complex`.
+ * variant takes the unknowns, and returns its results, in `ppsfda_complex`
+ * (cplx.h: C99 `double complex`, or a struct where there is none; the same bits).
  * Its design arguments are PPSFDA_UNIVERSAL_INVARIANTS_ARGS(v) of contracts.h.
  */
 #ifndef PPSFDA_UNIVERSAL_OCTIC_H
 #define PPSFDA_UNIVERSAL_OCTIC_H
 
 #include <math.h>
-#include <complex.h>
+#include "cplx.h"
 
 /* a0..a8 of the octic in t2 (ascending); expanded it has 4960 terms.
  * Operations: 764; out[9]. */
@@ -148,12 +149,12 @@ static inline void ppsfda_universal_octic_conic2_in_t3(double t2, double c1, dou
 }
 
 /* conic2_in_t3 with t2 complex. */
-static inline void ppsfda_universal_octic_conic2_in_t3_complex(double complex t2, double c1, double c2, double c3, double p1, double p2, double p3, double q1, double q2, double q3, double e1, double e2, double e3, double n1, double n2, double n3, double complex *out)
+static inline void ppsfda_universal_octic_conic2_in_t3_complex(ppsfda_complex t2, double c1, double c2, double c3, double p1, double p2, double p3, double q1, double q2, double q3, double e1, double e2, double e3, double n1, double n2, double n3, ppsfda_complex *out)
 {
-    const double complex x0 = 2*t2;
-    out[0] = n3;
-    out[1] = -c2*x0 - 2*q2;
-    out[2] = e2 + n2*(t2*t2) + p2*x0;
+    const ppsfda_complex x0 = ppsfda_cscale(2, t2);
+    out[0] = ppsfda_cmake(n3, 0.0);
+    out[1] = ppsfda_csubr(ppsfda_cscale(-c2, x0), 2*q2);
+    out[2] = ppsfda_cadd(ppsfda_caddr(ppsfda_cscale(n2, ppsfda_cmul(t2, t2)), e2), ppsfda_cscale(p2, x0));
 }
 
 /* (n1, a, b) with f1(t1, t2) = n1 t1^2 + a t1 + b: the two branches of t1.
@@ -167,12 +168,12 @@ static inline void ppsfda_universal_octic_conic1_in_t1(double t2, double c1, dou
 }
 
 /* conic1_in_t1 with t2 complex. */
-static inline void ppsfda_universal_octic_conic1_in_t1_complex(double complex t2, double c1, double c2, double c3, double p1, double p2, double p3, double q1, double q2, double q3, double e1, double e2, double e3, double n1, double n2, double n3, double complex *out)
+static inline void ppsfda_universal_octic_conic1_in_t1_complex(ppsfda_complex t2, double c1, double c2, double c3, double p1, double p2, double p3, double q1, double q2, double q3, double e1, double e2, double e3, double n1, double n2, double n3, ppsfda_complex *out)
 {
-    const double complex x0 = 2*t2;
-    out[0] = n1;
-    out[1] = -c1*x0 + 2*p1;
-    out[2] = e1 + n2*(t2*t2) - q1*x0;
+    const ppsfda_complex x0 = ppsfda_cscale(2, t2);
+    out[0] = ppsfda_cmake(n1, 0.0);
+    out[1] = ppsfda_caddr(ppsfda_cscale(-c1, x0), 2*p1);
+    out[2] = ppsfda_csub(ppsfda_caddr(ppsfda_cscale(n2, ppsfda_cmul(t2, t2)), e1), ppsfda_cscale(q1, x0));
 }
 
 /* f3(t3, t1) = |B3 - B1|^2 - d3^2: zero on the branch of t1 that belongs to (t2, t3).
@@ -184,10 +185,10 @@ static inline void ppsfda_universal_octic_conic3(double t3, double t1, double c1
 }
 
 /* conic3 with t3, t1 complex. */
-static inline void ppsfda_universal_octic_conic3_complex(double complex t3, double complex t1, double c1, double c2, double c3, double p1, double p2, double p3, double q1, double q2, double q3, double e1, double e2, double e3, double n1, double n2, double n3, double complex *out)
+static inline void ppsfda_universal_octic_conic3_complex(ppsfda_complex t3, ppsfda_complex t1, double c1, double c2, double c3, double p1, double p2, double p3, double q1, double q2, double q3, double e1, double e2, double e3, double n1, double n2, double n3, ppsfda_complex *out)
 {
-    const double complex x0 = 2*t1;
-    out[0] = -c3*t3*x0 + e3 + n1*(t1*t1) + n3*(t3*t3) + 2*p3*t3 - q3*x0;
+    const ppsfda_complex x0 = ppsfda_cscale(2, t1);
+    out[0] = ppsfda_csub(ppsfda_cadd(ppsfda_cadd(ppsfda_cadd(ppsfda_caddr(ppsfda_cmul(ppsfda_cscale(-c3, t3), x0), e3), ppsfda_cscale(n1, ppsfda_cmul(t1, t1))), ppsfda_cscale(n3, ppsfda_cmul(t3, t3))), ppsfda_cscale(2*p3, t3)), ppsfda_cscale(q3, x0));
 }
 
 #endif /* PPSFDA_UNIVERSAL_OCTIC_H */

@@ -15,8 +15,8 @@ import jinja2
 import sympy as sp
 
 from ppsfda_derive.emit import contracts
-from ppsfda_derive.emit.printers import Backend
-from ppsfda_derive.emit.spec import Module, lower
+from ppsfda_derive.emit.printers import Backend, complex_program
+from ppsfda_derive.emit.spec import Lowered, Module, lower
 
 TEMPLATES = Path(__file__).parent / "templates"
 COMMAND = "make derive  (python -m ppsfda_derive --out generated)"
@@ -53,26 +53,37 @@ def render_module(module: Module, backend: Backend) -> str:
         needs=_needs(module, any(f.function.complex_args for f in lowered)),
         machine_epsilon="EPS" in module.constants,
         contracts=[c for c in module.constants if c != "EPS"],
-        functions=[
-            {
-                "name": f.function.name,
-                "doc": f.function.doc,
-                "args": [str(a) for a in f.function.args],
-                "complex_args": [str(a) for a in f.function.complex_args],
-                "operations": f.operations,
-                "temporaries": [(str(s), printer.doprint(e)) for s, e in f.temporaries],
-                "results": [printer.doprint(e) for e in f.results],
-            }
-            for f in lowered
-        ],
+        functions=[_printed(f, printer, backend.complex_variants) for f in lowered],
     )
+
+
+def _printed(f: Lowered, printer: object, complex_variants: bool) -> dict[str, object]:
+    """The template's view of one lowered function: its text, and with ``complex_variants``,
+    where it has complex arguments, its ``_complex`` variant's (:func:`complex_program`)."""
+    temporaries = [(str(s), printer.doprint(e)) for s, e in f.temporaries]  # type: ignore[attr-defined]
+    results = [printer.doprint(e) for e in f.results]  # type: ignore[attr-defined]
+    complex_args = [str(a) for a in f.function.complex_args]
+    complex_temporaries, complex_results = (
+        complex_program(temporaries, results, complex_args) if complex_variants and complex_args else ([], [])
+    )
+    return {
+        "name": f.function.name,
+        "doc": f.function.doc,
+        "args": [str(a) for a in f.function.args],
+        "complex_args": complex_args,
+        "operations": f.operations,
+        "temporaries": temporaries,
+        "results": results,
+        "complex_temporaries": complex_temporaries,
+        "complex_results": complex_results,
+    }
 
 
 def _needs(module: Module, has_complex: bool) -> str:
     """What a C header of ``module`` includes, in words."""
     needs = ["<math.h>", *(["<float.h>"] if "EPS" in module.constants else [])]
     needs += [
-        *(["<complex.h>"] if has_complex else []),
+        *(["cplx.h"] if has_complex else []),
         *(["contracts.h"] if any(c != "EPS" for c in module.constants) else []),
     ]
     return ", ".join(needs[:-1]) + " and " + needs[-1] if len(needs) > 1 else needs[0]
