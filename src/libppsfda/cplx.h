@@ -112,4 +112,7 @@ static inline ppsfda_complex ppsfda_cdiv(ppsfda_complex a, ppsfda_complex b)
 /* the real r divided by z: r / z with r as (r, 0), the naive quotient (C99's and GCC's) */
 static inline ppsfda_complex ppsfda_crdiv(double r, ppsfda_complex z) { return ppsfda_cdiv(ppsfda_cmake(r, 0.0), z); }
 
+/* z != 0: 1 when either part is not zero (or is NaN), else 0 */
+static inline int ppsfda_cnonzero(ppsfda_complex z) { return ppsfda_creal(z) != 0 || ppsfda_cimag(z) != 0; }
+
 #endif /* PPSFDA_CPLX_H */

@@ -11,15 +11,16 @@
  * zeros are polished by Newton on the user's lines.
  *
  * Every constant, status, side order and argument order shared with the Python
- * runtime comes from generated/contracts.h.  No global mutable state: rows may be
- * solved concurrently.  No Python.
+ * runtime comes from generated/contracts.h.  Complex numbers are cplx.h's type and
+ * functions (the same bits with C99 complex or without it, as on MSVC).  No global
+ * mutable state: rows may be solved concurrently.  No Python.
  */
-#include <complex.h>
 #include <float.h>
 #include <math.h>
 #include <string.h>
 
 #include "contracts.h"
+#include "cplx.h"
 #include "ppsfda.h"
 /* the public functions' names: with PPSFDA_ISA_SUFFIX (the wrappers isa_*.c, one per
  * instruction set) ppsfda_solve_row_avx2 and so on, which dispatch.c chooses from;
@@ -78,7 +79,7 @@ static void horner_lanes(const double *m, const double *zr, const double *zi, do
 /* Bini's starting points: for each edge of the upper convex hull of
  * (k, log |m_k|), as many points as the edge is long, on the circle whose radius
  * the edge's slope gives: the roots' moduli, to within a factor. */
-static void starting_points(const double *m, double complex *z)
+static void starting_points(const double *m, ppsfda_complex *z)
 {
     double lg[PPSFDA_DEGREE + 1];
     int hull[PPSFDA_DEGREE + 1], h = 0;
@@ -94,14 +95,14 @@ static void starting_points(const double *m, double complex *z)
     }
     int next = 0;
     if (hull[0] > 0) {  /* zero low-order coefficients: roots at the origin */
-        for (; next < hull[0]; ++next) z[next] = 0.0;
+        for (; next < hull[0]; ++next) z[next] = ppsfda_cmake(0.0, 0.0);
     }
     for (int e = 0; e + 1 < h; ++e) {
         int a = hull[e], b = hull[e + 1], n = b - a;
         double radius = exp((lg[a] - lg[b]) / n);
         for (int j = 0; j < n; ++j, ++next) {
             double angle = 2.0 * PPSFDA_PI * j / n + 2.0 * PPSFDA_PI * e / PPSFDA_DEGREE + 0.4;
-            z[next] = radius * (cos(angle) + I * sin(angle));
+            z[next] = ppsfda_cmake(radius * cos(angle), radius * sin(angle));
         }
     }
 }
@@ -113,13 +114,13 @@ static void starting_points(const double *m, double complex *z)
  * (Bini's rule); it still takes that iteration's correction, then stays.  The roots are
  * only Newton starts: they play no part in the proof (kantorovich_bound).  z holds the
  * starting points on entry (starting_points, or a warm start). */
-static int aberth(const double *m, double complex *z)
+static int aberth(const double *m, ppsfda_complex *z)
 {
     double zr[2 * W], zi[2 * W];
     int done[W];
     for (int l = 0; l < W; ++l) {
-        zr[l] = zr[l + W] = creal(z[l]);
-        zi[l] = zi[l + W] = cimag(z[l]);
+        zr[l] = zr[l + W] = ppsfda_creal(z[l]);
+        zi[l] = zi[l + W] = ppsfda_cimag(z[l]);
         done[l] = 0;
     }
     for (int iter = 0; iter < PPSFDA_ABERTH_MAX_ITER; ++iter) {
@@ -152,7 +153,7 @@ static int aberth(const double *m, double complex *z)
         if (failed) return 1;
         for (int l = 0; l < W; ++l) { zr[l + W] = zr[l]; zi[l + W] = zi[l]; }
         if (!remaining) {
-            for (int l = 0; l < W; ++l) z[l] = zr[l] + I * zi[l];
+            for (int l = 0; l < W; ++l) z[l] = ppsfda_cmake(zr[l], zi[l]);
             return 0;
         }
     }
@@ -169,8 +170,8 @@ static inline double floor_log2(double x) { return floor(log2(x)); }
 
 /* |z| <= |Re z| + |Im z| and |z| >= max(|Re z|, |Im z|): bounds without hypot
  * (ppsfda_fast.engine.kantorovich.upper, lower) */
-static inline double abs_hi(double complex z) { return fabs(creal(z)) + fabs(cimag(z)); }
-static inline double abs_lo(double complex z) { return maxp(fabs(creal(z)), fabs(cimag(z))); }
+static inline double abs_hi(ppsfda_complex z) { return fabs(ppsfda_creal(z)) + fabs(ppsfda_cimag(z)); }
+static inline double abs_lo(ppsfda_complex z) { return maxp(fabs(ppsfda_creal(z)), fabs(ppsfda_cimag(z))); }
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -303,8 +304,8 @@ static void paper_parameters(const Problem *pr, double *p)
 
 /* f_k = |B_i - B_j|^2 - d_k^2, its Jacobian and the side vectors over C^3, on the lines v
  * (lines_of) (generated: distance_equations.h) */
-static inline void distances_v(const double *v, const double complex *t, double complex *f, double complex jac[3][3],
-                               double complex diff[3][3])
+static inline void distances_v(const double *v, const ppsfda_complex *t, ppsfda_complex *f, ppsfda_complex jac[3][3],
+                               ppsfda_complex diff[3][3])
 {
     ppsfda_distance_equations_side_vectors_complex(t[0], t[1], t[2], PPSFDA_DISTANCE_LINES_ARGS(v), diff[0]);
     ppsfda_distance_equations_values_complex(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), f);
@@ -313,18 +314,19 @@ static inline void distances_v(const double *v, const double complex *t, double 
 
 /* inverse of a 3x3 complex matrix by the adjugate; 0 when singular (then out is not the
  * inverse).  No branch: it runs in lanes (refine_lanes). */
-static inline int inverse_c(double complex m[3][3], double complex out[3][3])
+static inline int inverse_c(ppsfda_complex m[3][3], ppsfda_complex out[3][3])
 {
     for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) {
             int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
-            out[c][r] = m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1];
+            out[c][r] = ppsfda_csub(ppsfda_cmul(m[r1][c1], m[r2][c2]), ppsfda_cmul(m[r1][c2], m[r2][c1]));
         }
-    double complex det = m[0][0] * out[0][0] + m[0][1] * out[1][0] + m[0][2] * out[2][0];
-    double complex scale = 1.0 / det;
+    ppsfda_complex det = ppsfda_cadd(ppsfda_cadd(ppsfda_cmul(m[0][0], out[0][0]), ppsfda_cmul(m[0][1], out[1][0])),
+                                     ppsfda_cmul(m[0][2], out[2][0]));
+    ppsfda_complex scale = ppsfda_crdiv(1.0, det);
     for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) out[r][c] *= scale;
-    return (det != 0) & isfinite(creal(det)) & isfinite(cimag(det)) & isfinite(abs_hi(scale));
+        for (int c = 0; c < 3; ++c) out[r][c] = ppsfda_cmul(out[r][c], scale);
+    return ppsfda_cnonzero(det) & isfinite(ppsfda_creal(det)) & isfinite(ppsfda_cimag(det)) & isfinite(abs_hi(scale));
 }
 
 
@@ -332,7 +334,7 @@ static inline int inverse_c(double complex m[3][3], double complex out[3][3])
  * when it passed with the Newton step at the level of rounding (not only at the last step);
  * newton, the Newton point from x, is what is reported of the zero (x is where it is proved:
  * classify, same and disjoint use x and the radii) */
-typedef struct { double complex x[3], start[3], newton[3]; double r_exist, r_unique; int ok, precise; } Zero;
+typedef struct { ppsfda_complex x[3], start[3], newton[3]; double r_exist, r_unique; int ok, precise; } Zero;
 
 /* 1 + PPSFDA_BOUND_ROUNDINGS EPS: a computed upper bound times UP (a lower bound times DOWN)
  * bounds its formula's exact value (engine/kantorovich.py, "Rounding", derives every term
@@ -347,8 +349,8 @@ typedef struct { double norm_y, delta, K, beta, h, noise; } Bound;
  * Lipschitz Jacobian, from its computed f and J there, known to within ferr (max_k) and jerr
  * (infinity norm), and Y ~ J^-1.  Fills the verdict *ok, the radii and *b; every bound rounded
  * up.  No branch: it runs in lanes (refine_lanes). */
-static inline void kantorovich_bound(const double complex *x, const double complex *f, double complex jac[3][3],
-                                     double complex Y[3][3], double ferr, double jerr, Bound *b, int *ok,
+static inline void kantorovich_bound(const ppsfda_complex *x, const ppsfda_complex *f, ppsfda_complex jac[3][3],
+                                     ppsfda_complex Y[3][3], double ferr, double jerr, Bound *b, int *ok,
                                      double *r_exist, double *r_unique)
 {
     double norm_y = 0.0, norm_j = 0.0, defect = 0.0, step = 0.0, fmaxv = 0.0, xmax = 0.0;
@@ -358,13 +360,14 @@ static inline void kantorovich_bound(const double complex *x, const double compl
     }
     for (int r = 0; r < 3; ++r) {
         double ry = 0.0, rj = 0.0, re = 0.0;
-        double complex yf = 0;
+        ppsfda_complex yf = ppsfda_cmake(0.0, 0.0);
         for (int c = 0; c < 3; ++c) {
             ry += abs_hi(Y[r][c]);
             rj += abs_hi(jac[r][c]);
-            double complex e = (r == c) - (Y[r][0] * jac[0][c] + Y[r][1] * jac[1][c] + Y[r][2] * jac[2][c]);
-            re += abs_hi(e);
-            yf += Y[r][c] * f[c];
+            ppsfda_complex yj = ppsfda_cadd(ppsfda_cadd(ppsfda_cmul(Y[r][0], jac[0][c]), ppsfda_cmul(Y[r][1], jac[1][c])),
+                                            ppsfda_cmul(Y[r][2], jac[2][c]));
+            re += abs_hi(ppsfda_crsub(r == c, yj));
+            yf = ppsfda_cadd(yf, ppsfda_cmul(Y[r][c], f[c]));
         }
         norm_y = maxp(norm_y, ry);
         norm_j = maxp(norm_j, rj);
@@ -393,7 +396,7 @@ static inline void kantorovich_bound(const double complex *x, const double compl
 /* engine.kantorovich.equations_at: bounds on max_k |f_k - f_k(x)| and ||J - J(x)|| of the
  * computed f and J at x (side vectors diff) against the exact ones of the lines v
  * (lines_of), their coordinates known to qerr */
-static inline void equation_errors_v(const double *v, double qerr, const double complex *x, double complex diff[3][3],
+static inline void equation_errors_v(const double *v, double qerr, const ppsfda_complex *x, ppsfda_complex diff[3][3],
                                      double *ferr, double *jerr)
 {
     double abs_s[3][3], fe[3], je[3];
@@ -406,6 +409,12 @@ static inline void equation_errors_v(const double *v, double qerr, const double 
                                         je);
     *ferr = maxp(fe[0], maxp(fe[1], fe[2]));
     *jerr = maxp(je[0], maxp(je[1], je[2]));
+}
+
+/* the row Y[0..2] times the column f[0..2]: (Y0 f0 + Y1 f1) + Y2 f2 */
+static inline ppsfda_complex times3(const ppsfda_complex *Y, const ppsfda_complex *f)
+{
+    return ppsfda_cadd(ppsfda_cadd(ppsfda_cmul(Y[0], f[0]), ppsfda_cmul(Y[1], f[1])), ppsfda_cmul(Y[2], f[2]));
 }
 
 /* engine.kantorovich.refine on the W zeros z[0 .. W-1] at once, lane l for z[l]: Newton steps
@@ -423,23 +432,23 @@ static int refine_lanes(const Problem *pr, Zero *z)
     const double qerr = pr->qerr;
     lines_of(v, pr->Q, pr->u, pr->dq);
     for (int l = 0; l < W; ++l) {
-        for (int c = 0; c < 3; ++c) { xr[c][l] = creal(z[l].x[c]); xi[c][l] = cimag(z[l].x[c]); }
+        for (int c = 0; c < 3; ++c) { xr[c][l] = ppsfda_creal(z[l].x[c]); xi[c][l] = ppsfda_cimag(z[l].x[c]); }
         active[l] = 1; ok[l] = precise[l] = 0; r_exist[l] = INFINITY; r_unique[l] = 0.0;
     }
     for (int l = 0; l < W; ++l) {  /* the plain step: Newton's alone, no test (vectorized) */
-        double complex x[3], f[3], jac[3][3], diff[3][3], Y[3][3], dx[3];
-        for (int c = 0; c < 3; ++c) x[c] = xr[c][l] + I * xi[c][l];
+        ppsfda_complex x[3], f[3], jac[3][3], diff[3][3], Y[3][3], dx[3];
+        for (int c = 0; c < 3; ++c) x[c] = ppsfda_cmake(xr[c][l], xi[c][l]);
         distances_v(v, x, f, jac, diff);
         int inverted = inverse_c(jac, Y);
         double top = 0.0;
         for (int r = 0; r < 3; ++r) {
-            dx[r] = Y[r][0] * f[0] + Y[r][1] * f[1] + Y[r][2] * f[2];
+            dx[r] = times3(Y[r], f);
             top = maxp(top, abs_hi(dx[r]));
         }
         int moves = inverted & isfinite(top);  /* a step that is not finite is not taken */
         for (int c = 0; c < 3; ++c) {
-            xr[c][l] -= moves ? creal(dx[c]) : 0.0;
-            xi[c][l] -= moves ? cimag(dx[c]) : 0.0;
+            xr[c][l] -= moves ? ppsfda_creal(dx[c]) : 0.0;
+            xi[c][l] -= moves ? ppsfda_cimag(dx[c]) : 0.0;
         }
         active[l] = inverted;
     }
@@ -449,15 +458,15 @@ static int refine_lanes(const Problem *pr, Zero *z)
         double dxr[3][W], dxi[3][W], size[W], noise[W], exist[W], unique[W];
         int inverted[W], passes[W], any = 0;
         for (int l = 0; l < W; ++l) {  /* the arithmetic, vectorized */
-            double complex x[3], f[3], jac[3][3], diff[3][3], Y[3][3];
-            for (int c = 0; c < 3; ++c) x[c] = xr[c][l] + I * xi[c][l];
+            ppsfda_complex x[3], f[3], jac[3][3], diff[3][3], Y[3][3];
+            for (int c = 0; c < 3; ++c) x[c] = ppsfda_cmake(xr[c][l], xi[c][l]);
             distances_v(v, x, f, jac, diff);
             inverted[l] = inverse_c(jac, Y);
             double top = 0.0, ferr, jerr;
             for (int r = 0; r < 3; ++r) {
-                double complex dx = Y[r][0] * f[0] + Y[r][1] * f[1] + Y[r][2] * f[2];
-                dxr[r][l] = creal(dx);
-                dxi[r][l] = cimag(dx);
+                ppsfda_complex dx = times3(Y[r], f);
+                dxr[r][l] = ppsfda_creal(dx);
+                dxi[r][l] = ppsfda_cimag(dx);
                 top = maxp(top, abs_hi(dx));
             }
             size[l] = top;
@@ -495,8 +504,8 @@ static int refine_lanes(const Problem *pr, Zero *z)
     int tests = step <= PPSFDA_NEWTON_STEPS ? step : PPSFDA_NEWTON_STEPS;
     for (int l = 0; l < W; ++l) {
         for (int c = 0; c < 3; ++c) {
-            z[l].x[c] = xr[c][l] + I * xi[c][l];
-            z[l].newton[c] = ok[l] ? nr[c][l] + I * ni[c][l] : z[l].x[c];
+            z[l].x[c] = ppsfda_cmake(xr[c][l], xi[c][l]);
+            z[l].newton[c] = ok[l] ? ppsfda_cmake(nr[c][l], ni[c][l]) : z[l].x[c];
         }
         z[l].ok = ok[l];
         z[l].precise = precise[l];
@@ -507,17 +516,20 @@ static int refine_lanes(const Problem *pr, Zero *z)
 }
 
 /* bounds of max_c |a_c - b_c| */
-static double gap_hi(const double complex *a, const double complex *b)
+static double gap_hi(const ppsfda_complex *a, const ppsfda_complex *b)
 {
-    return maxp(abs_hi(a[0] - b[0]), maxp(abs_hi(a[1] - b[1]), abs_hi(a[2] - b[2])));
+    return maxp(abs_hi(ppsfda_csub(a[0], b[0])), maxp(abs_hi(ppsfda_csub(a[1], b[1])), abs_hi(ppsfda_csub(a[2], b[2]))));
 }
 
-static double gap_lo(const double complex *a, const double complex *b)
+static double gap_lo(const ppsfda_complex *a, const ppsfda_complex *b)
 {
-    return maxp(abs_lo(a[0] - b[0]), maxp(abs_lo(a[1] - b[1]), abs_lo(a[2] - b[2])));
+    return maxp(abs_lo(ppsfda_csub(a[0], b[0])), maxp(abs_lo(ppsfda_csub(a[1], b[1])), abs_lo(ppsfda_csub(a[2], b[2]))));
 }
 
-static double imag_size(const double complex *x) { return maxp(fabs(cimag(x[0])), maxp(fabs(cimag(x[1])), fabs(cimag(x[2])))); }
+static double imag_size(const ppsfda_complex *x)
+{
+    return maxp(fabs(ppsfda_cimag(x[0])), maxp(fabs(ppsfda_cimag(x[1])), fabs(ppsfda_cimag(x[2]))));
+}
 
 /* engine.kantorovich.classify: 1 real, 0 not real, -1 undecided */
 static int classify(const Zero *z)
@@ -530,33 +542,35 @@ static int classify(const Zero *z)
 /* the principal square root of w in real arithmetic and without branches (it runs in
  * lanes): t = sqrt((|a| + |w|) / 2), then (t, b / 2t) or (|b| / 2t, +-t); w scaled by
  * s = max(|a|, |b|) and t = sqrt(s) sqrt((|a| + |w|) / 2s), so nothing overflows */
-static inline double complex sqrt_c(double complex w)
+static inline ppsfda_complex sqrt_c(ppsfda_complex w)
 {
-    double a = creal(w), b = cimag(w), top = maxp(fabs(a), fabs(b)), scale = top > 0 ? top : 1.0;
+    double a = ppsfda_creal(w), b = ppsfda_cimag(w), top = maxp(fabs(a), fabs(b)), scale = top > 0 ? top : 1.0;
     double as = a / scale, bs = b / scale, modulus = sqrt(as * as + bs * bs);  /* |w| / scale, in [1, sqrt 2] */
     double t = sqrt(scale) * sqrt((fabs(as) + modulus) / 2), half = t > 0 ? 0.5 / t : 0.0;
-    return (a >= 0 ? t : fabs(b) * half) + I * (a >= 0 ? b * half : copysign(t, b));
+    return ppsfda_cmake(a >= 0 ? t : fabs(b) * half, a >= 0 ? b * half : copysign(t, b));
 }
 
-/* both roots of n x^2 + b x + c (the stable pair q / n, c / q), without branches */
-static inline void pair_c(const double complex *nbc, double complex *out)
+/* both roots of n x^2 + b x + c (the stable pair q / n, c / q), without branches; n is
+ * real (the conics' leading coefficients n1, n3: nbc[0]'s imaginary part is 0) */
+static inline void pair_c(const ppsfda_complex *nbc, ppsfda_complex *out)
 {
-    double complex n = nbc[0], b = nbc[1], c = nbc[2], r = sqrt_c(b * b - 4 * n * c);
-    r = creal(conj(b) * r) < 0 ? -r : r;
-    double complex q = -(b + r) / 2;
-    out[0] = q / n;
-    out[1] = q != 0 ? c / q : q;
+    double n = ppsfda_creal(nbc[0]);
+    ppsfda_complex b = nbc[1], c = nbc[2], r = sqrt_c(ppsfda_csub(ppsfda_cmul(b, b), ppsfda_cscale(4 * n, c)));
+    r = ppsfda_creal(ppsfda_cmul(ppsfda_cconj(b), r)) < 0 ? ppsfda_cneg(r) : r;
+    ppsfda_complex q = ppsfda_cdivr(ppsfda_cneg(ppsfda_cadd(b, r)), 2);
+    out[0] = ppsfda_cdivr(q, n);
+    out[1] = ppsfda_cnonzero(q) ? ppsfda_cdiv(c, q) : q;
 }
 
 /* engine.modes.branch_starts at the W roots z of the octic, in lanes: for each, the four
  * (t1, t2, t3) (combination k = 2 a + b) into starts, and in best the k where the third
  * conic is smallest */
-static void branch_starts(const Problem *pr, const double complex *z, double complex starts[W][4][3], int *best)
+static void branch_starts(const Problem *pr, const ppsfda_complex *z, ppsfda_complex starts[W][4][3], int *best)
 {
     double inv[PPSFDA_UNIVERSAL_COUNT], t1r[2][W], t1i[2][W], t3r[2][W], t3i[2][W];
     memcpy(inv, pr->inv, sizeof inv);
     for (int l = 0; l < W; ++l) {  /* vectorized */
-        double complex q1[3], q3[3], t1[2], t3[2], f3;
+        ppsfda_complex q1[3], q3[3], t1[2], t3[2], f3;
         ppsfda_universal_octic_conic1_in_t1_complex(z[l], PPSFDA_UNIVERSAL_INVARIANTS_ARGS(inv), q1);
         ppsfda_universal_octic_conic2_in_t3_complex(z[l], PPSFDA_UNIVERSAL_INVARIANTS_ARGS(inv), q3);
         pair_c(q1, t1);
@@ -571,15 +585,15 @@ static void branch_starts(const Problem *pr, const double complex *z, double com
         }
         best[l] = pick;
         for (int a = 0; a < 2; ++a) {
-            t1r[a][l] = creal(t1[a]); t1i[a][l] = cimag(t1[a]);
-            t3r[a][l] = creal(t3[a]); t3i[a][l] = cimag(t3[a]);
+            t1r[a][l] = ppsfda_creal(t1[a]); t1i[a][l] = ppsfda_cimag(t1[a]);
+            t3r[a][l] = ppsfda_creal(t3[a]); t3i[a][l] = ppsfda_cimag(t3[a]);
         }
     }
     for (int l = 0; l < W; ++l)
         for (int k = 0; k < 4; ++k) {
-            starts[l][k][0] = t1r[k / 2][l] + I * t1i[k / 2][l];
+            starts[l][k][0] = ppsfda_cmake(t1r[k / 2][l], t1i[k / 2][l]);
             starts[l][k][1] = z[l];
-            starts[l][k][2] = t3r[k % 2][l] + I * t3i[k % 2][l];
+            starts[l][k][2] = ppsfda_cmake(t3r[k % 2][l], t3i[k % 2][l]);
         }
 }
 
@@ -600,8 +614,8 @@ static int distinct_all(const Zero *z, int n)
     double xr[3][2 * PPSFDA_BRANCH_STARTS], xi[3][2 * PPSFDA_BRANCH_STARTS], r[2 * PPSFDA_BRANCH_STARTS];
     for (int l = 0; l < n; ++l) {
         for (int c = 0; c < 3; ++c) {
-            xr[c][l] = xr[c][l + n] = creal(z[l].x[c]);
-            xi[c][l] = xi[c][l + n] = cimag(z[l].x[c]);
+            xr[c][l] = xr[c][l + n] = ppsfda_creal(z[l].x[c]);
+            xi[c][l] = xi[c][l + n] = ppsfda_cimag(z[l].x[c]);
         }
         r[l] = r[l + n] = z[l].r_exist;
     }
@@ -711,10 +725,10 @@ static void polish(const Problem *pr, double t[3][W], const int *real, double *r
 }
 
 typedef struct {
-    double complex roots[PPSFDA_DEGREE];
+    ppsfda_complex roots[PPSFDA_DEGREE];
     int real[PPSFDA_DEGREE];
     double travels[PPSFDA_DEGREE][3], residual[PPSFDA_DEGREE], residual_raw[PPSFDA_DEGREE];
-    double complex zeros[W][3];  /* the verified zeros in the user's travels, in the solve's lane order */
+    ppsfda_complex zeros[W][3];  /* the verified zeros in the user's travels, in the solve's lane order */
     int path, tests;             /* tests: refine_lanes' count on the extrapolated candidates (0 untried) */
 } RowResult;
 
@@ -727,12 +741,13 @@ static int finish_row(const Problem *pr, const Zero *zeros, RowResult *out)
     memcpy(dq, pr->dq, sizeof dq);
     for (int k = 0; k < PPSFDA_DEGREE; ++k) {
         const Zero *zk = &zeros[k];
-        for (int c = 0; c < 3; ++c) out->zeros[k][c] = zk->newton[c] * pr->factor + pr->shift[c];
+        for (int c = 0; c < 3; ++c) out->zeros[k][c] = ppsfda_caddr(ppsfda_cscale(pr->factor, zk->newton[c]), pr->shift[c]);
         out->real[k] = classify(zk) == 1;
-        out->roots[k] = creal(zk->newton[1]) * pr->factor + pr->shift[1] + I * (cimag(zk->newton[1]) * pr->factor);
+        out->roots[k] = ppsfda_cmake(ppsfda_creal(zk->newton[1]) * pr->factor + pr->shift[1],
+                                     ppsfda_cimag(zk->newton[1]) * pr->factor);
         for (int c = 0; c < 3; ++c) {
-            t[c][k] = creal(zk->newton[c]) * pr->factor + pr->shift[c];
-            start[c][k] = creal(zk->start[c]);
+            t[c][k] = ppsfda_creal(zk->newton[c]) * pr->factor + pr->shift[c];
+            start[c][k] = ppsfda_creal(zk->start[c]);
         }
     }
     for (int l = 0; l < W; ++l) {  /* at the Newton start, on the preconditioned lines (vectorized) */
@@ -745,7 +760,7 @@ static int finish_row(const Problem *pr, const Zero *zeros, RowResult *out)
         if (!out->real[k]) continue;
         for (int c = 0; c < 3; ++c) out->travels[k][c] = t[c][k];
         out->residual[k] = residual[k];
-        out->roots[k] = t[1][k];  /* a real mode's root is its polished t2 */
+        out->roots[k] = ppsfda_cmake(t[1][k], 0.0);  /* a real mode's root is its polished t2 */
     }
     return PPSFDA_ROW_OK;
 }
@@ -755,10 +770,11 @@ static int finish_row(const Problem *pr, const Zero *zeros, RowResult *out)
  * as they are and refined (refine_lanes); 1 when all 8 are verified zeros, each real or not,
  * with pairwise disjoint existence balls: then by Bezout they are all the zeros, whatever
  * the guess was (the guess plays no part in the proof).  *tests: refine_lanes' count. */
-static int extrapolated(const Problem *pr, const double complex guess[W][3], Zero *zeros, int *tests)
+static int extrapolated(const Problem *pr, const ppsfda_complex guess[W][3], Zero *zeros, int *tests)
 {
     for (int l = 0; l < W; ++l)
-        for (int c = 0; c < 3; ++c) zeros[l].x[c] = zeros[l].start[c] = (guess[l][c] - pr->shift[c]) / pr->factor;
+        for (int c = 0; c < 3; ++c)
+            zeros[l].x[c] = zeros[l].start[c] = ppsfda_cdivr(ppsfda_csubr(guess[l][c], pr->shift[c]), pr->factor);
     *tests = refine_lanes(pr, zeros);
     for (int l = 0; l < W; ++l)  /* a zero passed only at the last step is proved, not yet accurate: the octic */
         if (!zeros[l].ok || !zeros[l].precise || classify(&zeros[l]) < 0) return 0;
@@ -768,7 +784,7 @@ static int extrapolated(const Problem *pr, const double complex guess[W][3], Zer
 /* One row: PPSFDA_ROW_OK with out filled, or another status.  With guess (W zeros, or NULL)
  * the sweep's direct path is tried first (extrapolated), then the octic, whose roots Aberth's
  * iteration starts from warm (the t2 of W zeros in the user's travels, or NULL: cold). */
-static int solve_row(Problem *pr, int cga, const double complex (*guess)[3], const double complex *warm,
+static int solve_row(Problem *pr, int cga, const ppsfda_complex (*guess)[3], const ppsfda_complex *warm,
                      RowResult *out)
 {
     if (parallel_axes(pr)) return PPSFDA_ROW_PARALLEL;
@@ -780,7 +796,7 @@ static int solve_row(Problem *pr, int cga, const double complex (*guess)[3], con
         return finish_row(pr, zeros, out);
     }
     double a[PPSFDA_DEGREE + 1], m[PPSFDA_DEGREE];
-    double complex z[PPSFDA_DEGREE];
+    ppsfda_complex z[PPSFDA_DEGREE];
     if (cga) {
         double p[PPSFDA_CGA_COUNT];
         paper_parameters(pr, p);
@@ -795,8 +811,10 @@ static int solve_row(Problem *pr, int cga, const double complex (*guess)[3], con
     int cold = warm == NULL;
     if (!cold)  /* the block's previous roots, in this row's variable, moved apart (WARM_OFFSET) */
         for (int l = 0; l < W; ++l) {
-            double complex t = (warm[l] - pr->shift[1]) / pr->factor + (cga ? pr->Q[1][1] : 0.0);
-            z[l] = t + PPSFDA_WARM_OFFSET * (1 + abs_hi(t)) * (1 + I) * (l + 1);
+            ppsfda_complex t = ppsfda_caddr(ppsfda_cdivr(ppsfda_csubr(warm[l], pr->shift[1]), pr->factor),
+                                            cga ? pr->Q[1][1] : 0.0);
+            double offset = PPSFDA_WARM_OFFSET * (1 + abs_hi(t)) * (l + 1);  /* along 1 + i */
+            z[l] = ppsfda_cadd(t, ppsfda_cmake(offset, offset));
         }
     if (!cold && aberth(m, z)) cold = 1;  /* then from the cold start */
     if (cold) {
@@ -804,8 +822,8 @@ static int solve_row(Problem *pr, int cga, const double complex (*guess)[3], con
         if (aberth(m, z)) return PPSFDA_ROW_EXACT;
     }
     if (cga)  /* the CGA octic's t2 is B2's second coordinate */
-        for (int k = 0; k < PPSFDA_DEGREE; ++k) z[k] -= pr->Q[1][1];
-    double complex starts[PPSFDA_DEGREE][4][3];
+        for (int k = 0; k < PPSFDA_DEGREE; ++k) z[k] = ppsfda_csubr(z[k], pr->Q[1][1]);
+    ppsfda_complex starts[PPSFDA_DEGREE][4][3];
     int decided = 1, best[W];
     branch_starts(pr, z, starts, best);
     for (int k = 0; k < PPSFDA_DEGREE; ++k) {
@@ -836,9 +854,10 @@ static int solve_row(Problem *pr, int cga, const double complex (*guess)[3], con
 static int before(const RowResult *r, int a, int b)
 {
     if (r->real[a] != r->real[b]) return r->real[a] > r->real[b];
-    double ra = creal(r->roots[a]), rb = creal(r->roots[b]);
+    double ra = ppsfda_creal(r->roots[a]), rb = ppsfda_creal(r->roots[b]);
+    double ia = ppsfda_cimag(r->roots[a]), ib = ppsfda_cimag(r->roots[b]);
     if (ra != rb) return ra < rb;
-    if (cimag(r->roots[a]) != cimag(r->roots[b]) || !r->real[a]) return cimag(r->roots[a]) < cimag(r->roots[b]);
+    if (ia != ib || !r->real[a]) return ia < ib;
     /* real modes that share t2 (symmetric machines): by t1, then t3 (engine.modes.Table.modes) */
     if (r->travels[a][0] != r->travels[b][0]) return r->travels[a][0] < r->travels[b][0];
     return r->travels[a][2] < r->travels[b][2];
@@ -854,7 +873,7 @@ static int unit_axes(const double (*v)[3], size_t n)
 
 /* One row into *out, sorted (before), with its unsorted result in *r; guess, warm as in solve_row */
 static int solve_sorted(const double P[3][3], const double u[3][3], const double d[3], int cga,
-                        const double complex (*guess)[3], const double complex *warm, ppsfda_row_result *out,
+                        const ppsfda_complex (*guess)[3], const ppsfda_complex *warm, ppsfda_row_result *out,
                         RowResult *r)
 {
     Problem pr;
@@ -873,8 +892,8 @@ static int solve_sorted(const double P[3][3], const double u[3][3], const double
     out->path = done ? r->path : 0;
     for (int k = 0; k < PPSFDA_DEGREE; ++k) {
         int s = order[k], is_real = done && r->real[s];
-        out->roots[k][0] = done ? creal(r->roots[s]) : NAN;
-        out->roots[k][1] = done ? cimag(r->roots[s]) : NAN;
+        out->roots[k][0] = done ? ppsfda_creal(r->roots[s]) : NAN;
+        out->roots[k][1] = done ? ppsfda_cimag(r->roots[s]) : NAN;
         out->real[k] = (signed char)is_real;
         for (int c = 0; c < 3; ++c) out->travels[k][c] = is_real ? r->travels[s][c] : NAN;
         out->residual[k] = is_real ? r->residual[s] : NAN;
@@ -944,7 +963,7 @@ static void platform_frame(const double B[3][3], double R[3][3], double origin[3
  * on its block only, never on how the blocks are split over threads or calls. */
 #define SWEEP_ROWS 3
 typedef struct {
-    double complex zeros[SWEEP_ROWS][W][3];
+    ppsfda_complex zeros[SWEEP_ROWS][W][3];
     double inputs[SWEEP_ROWS][3];
     int rows;              /* how many rows the history holds (0 .. SWEEP_ROWS) */
     int used;              /* how many of them the last guess used */
@@ -962,7 +981,7 @@ static void sweep_reset(Sweep *sw)
  * extrapolated to x by Lagrange's polynomial in the parameter sigma of the inputs along the
  * last step (sigma = 0 at x, -1 at the newest row; quadratic when the inputs step evenly,
  * linear or constant with fewer rows, or where the older rows do not precede in sigma). */
-static int sweep_guess(Sweep *sw, const double *x, double complex guess[W][3])
+static int sweep_guess(Sweep *sw, const double *x, ppsfda_complex guess[W][3])
 {
     if (sw->rows == 0 || sw->wait > 0) return 0;
     double step[3], norm = 0.0, sigma[SWEEP_ROWS], weight[SWEEP_ROWS];
@@ -985,8 +1004,8 @@ static int sweep_guess(Sweep *sw, const double *x, double complex guess[W][3])
     }
     for (int l = 0; l < W; ++l)
         for (int c = 0; c < 3; ++c) {
-            guess[l][c] = 0;
-            for (int j = 0; j < n; ++j) guess[l][c] += weight[j] * sw->zeros[j][l][c];
+            guess[l][c] = ppsfda_cmake(0.0, 0.0);
+            for (int j = 0; j < n; ++j) guess[l][c] = ppsfda_cadd(guess[l][c], ppsfda_cscale(weight[j], sw->zeros[j][l][c]));
         }
     return 1;
 }
@@ -1041,11 +1060,11 @@ int PPSFDA_ENTRY(ppsfda_solve_inputs)(const ppsfda_design *design, const double 
             for (int c = 0; c < 3; ++c) P[i][c] = design->A[i][c] + x[i] * moving[i][c];
         ppsfda_row_result r;
         RowResult unsorted;
-        double complex guess[W][3], warm[W];
+        ppsfda_complex guess[W][3], warm[W];
         int tried = sweep_guess(&sweep, x, guess);
         for (int l = 0; l < W && sweep.rows > 0; ++l) warm[l] = sweep.zeros[0][l][1];  /* the previous row's t2 */
         int status = solve_sorted((const double (*)[3])P, fixed, design->d, design->cga,
-                                  tried ? (const double complex (*)[3])guess : NULL, sweep.rows > 0 ? warm : NULL, &r,
+                                  tried ? (const ppsfda_complex (*)[3])guess : NULL, sweep.rows > 0 ? warm : NULL, &r,
                                   &unsorted);
         sweep_record(&sweep, x, status, &unsorted, tried);
         if (row < first) continue;
