@@ -16,15 +16,19 @@
  * The operands of the complex operations are genuinely complex: a value known to be
  * real is a double and takes the mixed operations (ppsfda_cscale, ppsfda_caddr ...),
  * which round as C99's mixed real and complex arithmetic does.  A complex built with a
- * constant zero part (ppsfda_cmake(x, 0.0)) never enters a product or a quotient: GCC
- * would drop its zero products in (a) (its lattice of real-only values) and keep them in
- * (b), so a signed zero or a NaN could differ.
+ * constant zero part (ppsfda_cmake(x, 0.0), x not a constant 0) never enters the
+ * operations that are operators in (a): GCC would drop its zero products there (its
+ * lattice of real-only values) and keep them in (b), so a signed zero or a NaN could
+ * differ.  Where such a value must take part as a complex, the operations spelled out in
+ * both implementations take it (ppsfda_cdiv, ppsfda_cmul_full).
  *
  * No fused multiply-add: GCC's -std=c99 keeps -ffp-contract=off; clang's default (on,
  * within an expression) and MSVC's are turned off here, for every file that includes this.
  */
 #ifndef PPSFDA_CPLX_H
 #define PPSFDA_CPLX_H
+
+#include <math.h>
 
 #if defined(_MSC_VER) && !defined(__clang__) && !defined(PPSFDA_STRUCT_COMPLEX)
 #define PPSFDA_STRUCT_COMPLEX 1
@@ -112,7 +116,17 @@ static inline ppsfda_complex ppsfda_cdiv(ppsfda_complex a, ppsfda_complex b)
 /* the real r divided by z: r / z with r as (r, 0), the naive quotient (C99's and GCC's) */
 static inline ppsfda_complex ppsfda_crdiv(double r, ppsfda_complex z) { return ppsfda_cdiv(ppsfda_cmake(r, 0.0), z); }
 
-/* z != 0: 1 when either part is not zero (or is NaN), else 0 */
-static inline int ppsfda_cnonzero(ppsfda_complex z) { return ppsfda_creal(z) != 0 || ppsfda_cimag(z) != 0; }
+/* (r + 0 i) z, spelled out in both implementations: the full product, its zero products
+ * kept ((r zr - 0 zi, r zi + 0 zr): a NaN where z has an infinity, a signed zero as C99
+ * gives it when r is stored as a complex), where ppsfda_cscale(r, z) would drop them */
+static inline ppsfda_complex ppsfda_cmul_full(double r, ppsfda_complex z)
+{
+    double zr = ppsfda_creal(z), zi = ppsfda_cimag(z);
+    return ppsfda_cmake(r * zr - 0.0 * zi, r * zi + 0.0 * zr);
+}
+
+/* z != 0: 1 when either part is not zero (or is NaN), else 0; no branch (|re| + |im| is
+ * 0 only when both are: a sum of two non-negative doubles does not round to 0) */
+static inline int ppsfda_cnonzero(ppsfda_complex z) { return fabs(ppsfda_creal(z)) + fabs(ppsfda_cimag(z)) != 0; }
 
 #endif /* PPSFDA_CPLX_H */

@@ -60,4 +60,20 @@ static inline int ppsfda_cpu_runs(int isa) { return isa == PPSFDA_ISA_BASELINE; 
 
 #endif
 
+/* The lane loops of ppsfda.c vectorize only when the small loops inside them (over the 3
+ * coordinates) are unrolled and the functions they call inlined.  GCC's size estimates
+ * refuse both for the struct layer of cplx.h (each complex operation is then several
+ * statements), so they are forced here; elsewhere they are hints, or nothing. */
+#if defined(__GNUC__) || defined(__clang__)
+#define PPSFDA_UNROLL(n) _Pragma(PPSFDA_STRINGIFY(GCC unroll n))
+#define PPSFDA_STRINGIFY(text) #text
+#define PPSFDA_ALWAYS_INLINE static inline __attribute__((always_inline))
+#elif defined(_MSC_VER)
+#define PPSFDA_UNROLL(n)
+#define PPSFDA_ALWAYS_INLINE static __forceinline
+#else
+#define PPSFDA_UNROLL(n)
+#define PPSFDA_ALWAYS_INLINE static inline
+#endif
+
 #endif /* PPSFDA_PORTABLE_H */

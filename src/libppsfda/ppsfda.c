@@ -21,6 +21,7 @@
 
 #include "contracts.h"
 #include "cplx.h"
+#include "portable.h"
 #include "ppsfda.h"
 /* the public functions' names: with PPSFDA_ISA_SUFFIX (the wrappers isa_*.c, one per
  * instruction set) ppsfda_solve_row_avx2 and so on, which dispatch.c chooses from;
@@ -304,7 +305,7 @@ static void paper_parameters(const Problem *pr, double *p)
 
 /* f_k = |B_i - B_j|^2 - d_k^2, its Jacobian and the side vectors over C^3, on the lines v
  * (lines_of) (generated: distance_equations.h) */
-static inline void distances_v(const double *v, const ppsfda_complex *t, ppsfda_complex *f, ppsfda_complex jac[3][3],
+PPSFDA_ALWAYS_INLINE void distances_v(const double *v, const ppsfda_complex *t, ppsfda_complex *f, ppsfda_complex jac[3][3],
                                ppsfda_complex diff[3][3])
 {
     ppsfda_distance_equations_side_vectors_complex(t[0], t[1], t[2], PPSFDA_DISTANCE_LINES_ARGS(v), diff[0]);
@@ -354,13 +355,16 @@ static inline void kantorovich_bound(const ppsfda_complex *x, const ppsfda_compl
                                      double *r_exist, double *r_unique)
 {
     double norm_y = 0.0, norm_j = 0.0, defect = 0.0, step = 0.0, fmaxv = 0.0, xmax = 0.0;
+    PPSFDA_UNROLL(3)
     for (int k = 0; k < 3; ++k) {
         fmaxv = maxp(fmaxv, abs_hi(f[k]));
         xmax = maxp(xmax, abs_hi(x[k]));
     }
+    PPSFDA_UNROLL(3)
     for (int r = 0; r < 3; ++r) {
         double ry = 0.0, rj = 0.0, re = 0.0;
         ppsfda_complex yf = ppsfda_cmake(0.0, 0.0);
+        PPSFDA_UNROLL(3)
         for (int c = 0; c < 3; ++c) {
             ry += abs_hi(Y[r][c]);
             rj += abs_hi(jac[r][c]);
@@ -550,15 +554,16 @@ static inline ppsfda_complex sqrt_c(ppsfda_complex w)
     return ppsfda_cmake(a >= 0 ? t : fabs(b) * half, a >= 0 ? b * half : copysign(t, b));
 }
 
-/* both roots of n x^2 + b x + c (the stable pair q / n, c / q), without branches; n is
- * real (the conics' leading coefficients n1, n3: nbc[0]'s imaginary part is 0) */
+/* both roots of n x^2 + b x + c (the stable pair q / n, c / q), without branches.  n is
+ * real (the conics' leading coefficients n1, n3), but it takes part as the complex n + 0 i:
+ * its zero products are kept (ppsfda_cmul_full, the quotient), as they always were. */
 static inline void pair_c(const ppsfda_complex *nbc, ppsfda_complex *out)
 {
     double n = ppsfda_creal(nbc[0]);
-    ppsfda_complex b = nbc[1], c = nbc[2], r = sqrt_c(ppsfda_csub(ppsfda_cmul(b, b), ppsfda_cscale(4 * n, c)));
+    ppsfda_complex b = nbc[1], c = nbc[2], r = sqrt_c(ppsfda_csub(ppsfda_cmul(b, b), ppsfda_cmul_full(4 * n, c)));
     r = ppsfda_creal(ppsfda_cmul(ppsfda_cconj(b), r)) < 0 ? ppsfda_cneg(r) : r;
     ppsfda_complex q = ppsfda_cdivr(ppsfda_cneg(ppsfda_cadd(b, r)), 2);
-    out[0] = ppsfda_cdivr(q, n);
+    out[0] = ppsfda_cdiv(q, ppsfda_cmake(n, 0.0));
     out[1] = ppsfda_cnonzero(q) ? ppsfda_cdiv(c, q) : q;
 }
 
