@@ -41,8 +41,8 @@ ROOT_TOL = 1e-12
 
 #: (text of ppsfda.c, what the counted copy puts after it): one counter each
 COUNTERS = (
-    ("static void starting_points(const double *m, double complex *z)\n{\n", "    ++lanes_cold_starts;\n"),
-    ("static int aberth(const double *m, double complex *z)\n{\n", "    ++lanes_aberth_calls;\n"),
+    ("static void starting_points(const double *m, ppsfda_complex *z)\n{\n", "    ++lanes_cold_starts;\n"),
+    ("static int aberth(const double *m, ppsfda_complex *z)\n{\n", "    ++lanes_aberth_calls;\n"),
     ("for (int iter = 0; iter < PPSFDA_ABERTH_MAX_ITER; ++iter) {\n", "        ++lanes_aberth_iterations;\n"),
 )
 

@@ -61,6 +61,8 @@ def _compile(root, tmp_path, source: str) -> ctypes.CDLL:
             "-fPIC",
             "-I",
             str(root / "generated"),
+            "-I",
+            str(root / "src" / "libppsfda"),  # cplx.h, the complex layer of the _complex variants
             str(tmp_path / "wrap.c"),
             "-o",
             str(lib_path),
