@@ -5,11 +5,17 @@ solver library ``src/libppsfda`` (which includes the generated headers,
 ``generated/*.h``), with a variant of the solver per instruction set, chosen at run
 time (``src/libppsfda/dispatch.c``).
 
-It is optional in one sense only: when no C99 compiler is found (the configured
-compiler's program is not on the PATH, or it is MSVC, which has no C99 complex
-arithmetic), the package installs without it and uses NumPy; the runtime says so
-(``ppsfda --version``, a warning at import).  When a compiler is found, a failed
-build fails the install, with the compiler's message: never a quiet fallback.
+It is optional in one sense only: when no C compiler is found (the configured
+compiler's program is not on the PATH, or MSVC is not installed), the package installs
+without it and uses NumPy; the runtime says so (``ppsfda --version``, a warning at
+import).  When a compiler is found, a failed build fails the install, with the
+compiler's message: never a quiet fallback.
+
+GCC and clang build it with the flags of the extension below; MSVC with
+:data:`MSVC_FLAGS` (its complex numbers are the struct layer of ``src/libppsfda/cplx.h``,
+the same bits; its build has the baseline variant only, ``src/libppsfda/portable.h``).
+No MSVC build is tested here (the project's machines run Linux): the Windows wheels of
+cibuildwheel are the first.
 """
 
 from __future__ import annotations
@@ -20,18 +26,28 @@ from pathlib import Path
 
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
+from setuptools.errors import PlatformError
 
 #: GCC's: complex products and quotients without the overflow guards of Annex G; dropped
 #: where the compiler has no such flag (clang before 18: it then calls the Annex G routines,
 #: the same proofs, results that may differ by an ulp from GCC's)
 LIMITED_RANGE = "-fcx-limited-range"
 
+#: MSVC's flags in place of the extension's (GCC's spelling): optimized, no value-changing
+#: floating-point transformations (cplx.h also turns contraction off), C11 (inline, _Pragma)
+MSVC_FLAGS = ["/O2", "/fp:precise", "/std:c11"]
+
 
 def compiler_missing(compiler: object) -> str | None:
     """Why ``compiler`` (a setuptools compiler, customized) cannot build the C99 engine,
-    or None when it can try: its program is not on the PATH, or it is MSVC."""
+    or None when it can try: its program is not on the PATH, or MSVC is not installed."""
     if getattr(compiler, "compiler_type", "") == "msvc":
-        return "MSVC has no C99 complex arithmetic (build with GCC or clang)"
+        try:
+            if not getattr(compiler, "initialized", True):
+                compiler.initialize()  # type: ignore[attr-defined]
+        except PlatformError as missing:  # setuptools found no Visual C++ build tools
+            return f"no C compiler found ({missing})"
+        return None
     program = (getattr(compiler, "compiler_so", None) or [""])[0]
     if not shutil.which(program):
         return f"no C compiler found (CC={program or '(none)'} is not on the PATH)"
@@ -53,8 +69,8 @@ def accepts(compiler: object, flag: str) -> bool:
 class BuildEngine(build_ext):
     """``build_ext`` that skips the engine only when no compiler is found (the reason is
     printed), and otherwise builds it with the extension's flags (:data:`LIMITED_RANGE`
-    only where the compiler accepts it); a build error propagates (the extension is not
-    ``optional``)."""
+    only where the compiler accepts it; :data:`MSVC_FLAGS` for MSVC); a build error
+    propagates (the extension is not ``optional``)."""
 
     def build_extensions(self) -> None:
         reason = compiler_missing(self.compiler)
@@ -64,7 +80,10 @@ class BuildEngine(build_ext):
             )
             self.extensions = []
             return
-        if not accepts(self.compiler, LIMITED_RANGE):
+        if self.compiler.compiler_type == "msvc":
+            for extension in self.extensions:
+                extension.extra_compile_args, extension.extra_link_args = list(MSVC_FLAGS), []
+        elif not accepts(self.compiler, LIMITED_RANGE):
             for extension in self.extensions:
                 extension.extra_compile_args = [f for f in extension.extra_compile_args if f != LIMITED_RANGE]
         super().build_extensions()

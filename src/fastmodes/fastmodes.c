@@ -16,9 +16,12 @@
 #include <Python.h>
 #include <stdio.h>
 #include <string.h>
-#include <time.h>
-#ifndef _WIN32
+#ifdef _WIN32
+#define WIN32_LEAN_AND_MEAN
+#include <windows.h>
+#else
 #include <pthread.h>
+#include <time.h>
 #endif
 
 #include "ppsfda.h"
@@ -234,15 +237,60 @@ static PyObject *solve_rows(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
-/* one thread's share of a batch: rows [first, first + count) */
+/* Threads: the one layer over POSIX threads and, under _WIN32, Win32's (CreateThread,
+ * a CRITICAL_SECTION and a CONDITION_VARIABLE, Vista and later).  A thread runs
+ * run_share (below) on its Share; a Lock and a Cond guard the count of running shares.
+ * The Win32 branch is not compiled by this project's CI (no MSVC there). */
 typedef struct Share Share;
+static void run_share(Share *sh);
+#ifdef _WIN32
+typedef HANDLE Thread;
+typedef CRITICAL_SECTION Lock;
+typedef CONDITION_VARIABLE Cond;
+static DWORD WINAPI thread_main(LPVOID arg) { run_share(arg); return 0; }
+static int thread_start(Thread *t, Share *sh) { return (*t = CreateThread(NULL, 0, thread_main, sh, 0, NULL)) != NULL; }
+static void thread_join(Thread t) { WaitForSingleObject(t, INFINITE); CloseHandle(t); }
+static void lock_init(Lock *l) { InitializeCriticalSection(l); }
+static void lock_free(Lock *l) { DeleteCriticalSection(l); }
+static void lock_take(Lock *l) { EnterCriticalSection(l); }
+static void lock_give(Lock *l) { LeaveCriticalSection(l); }
+static void cond_init(Cond *c) { InitializeConditionVariable(c); }
+static void cond_free(Cond *c) { (void)c; }  /* a CONDITION_VARIABLE holds no resource */
+static void cond_signal(Cond *c) { WakeConditionVariable(c); }
+static void cond_wait(Cond *c, Lock *l) { SleepConditionVariableCS(c, l, INFINITE); }
+/* wait on c (l held) for at most ms milliseconds: woken, timed out or spuriously */
+static void cond_wait_ms(Cond *c, Lock *l, long ms) { SleepConditionVariableCS(c, l, (DWORD)ms); }
+#else
+typedef pthread_t Thread;
+typedef pthread_mutex_t Lock;
+typedef pthread_cond_t Cond;
+static void *thread_main(void *arg) { run_share(arg); return NULL; }
+static int thread_start(Thread *t, Share *sh) { return pthread_create(t, NULL, thread_main, sh) == 0; }
+static void thread_join(Thread t) { pthread_join(t, NULL); }
+static void lock_init(Lock *l) { pthread_mutex_init(l, NULL); }
+static void lock_free(Lock *l) { pthread_mutex_destroy(l); }
+static void lock_take(Lock *l) { pthread_mutex_lock(l); }
+static void lock_give(Lock *l) { pthread_mutex_unlock(l); }
+static void cond_init(Cond *c) { pthread_cond_init(c, NULL); }
+static void cond_free(Cond *c) { pthread_cond_destroy(c); }
+static void cond_signal(Cond *c) { pthread_cond_signal(c); }
+static void cond_wait(Cond *c, Lock *l) { pthread_cond_wait(c, l); }
+static void cond_wait_ms(Cond *c, Lock *l, long ms)
+{
+    struct timespec until;
+    clock_gettime(CLOCK_REALTIME, &until);
+    until.tv_nsec += ms * 1000000L;
+    if (until.tv_nsec >= 1000000000L) { until.tv_sec += until.tv_nsec / 1000000000L; until.tv_nsec %= 1000000000L; }
+    pthread_cond_timedwait(c, l, &until);
+}
+#endif
+
+/* a batch solved by shares, and one thread's share of it: rows [first, first + count) */
 typedef struct {
     volatile int stop;  /* raised by the caller's thread on a signal: the shares end at their next block */
-#ifndef _WIN32
-    pthread_mutex_t lock;
-    pthread_cond_t finished;
+    Lock lock;
+    Cond finished;
     int running;        /* shares not yet finished */
-#endif
 } Batch;
 struct Share {
     const ppsfda_design *design;
@@ -253,41 +301,32 @@ struct Share {
     int code;  /* what ppsfda_solve_inputs returned */
 };
 
-static void *solve_share(void *arg)
+static void run_share(Share *sh)
 {
-    Share *sh = arg;
     sh->code = ppsfda_solve_inputs(sh->design, sh->inputs, sh->first, sh->count, sh->out, &sh->batch->stop, NULL);
-#ifndef _WIN32
-    pthread_mutex_lock(&sh->batch->lock);
-    if (--sh->batch->running == 0) pthread_cond_signal(&sh->batch->finished);
-    pthread_mutex_unlock(&sh->batch->lock);
-#endif
-    return NULL;
+    lock_take(&sh->batch->lock);
+    if (--sh->batch->running == 0) cond_signal(&sh->batch->finished);
+    lock_give(&sh->batch->lock);
 }
 
-#ifndef _WIN32
-/* wait, the GIL released, until every share has finished; every SIGNAL_POLL_MS the GIL is
- * taken to run the Python signal handlers (PyErr_CheckSignals), and when one raises (a
- * KeyboardInterrupt, the CLI's stop) the shares are stopped at their next block of rows.
- * Returns 0 with the handler's exception set when stopped, else 1. */
+/* wait, the GIL released, until every share has finished; every SIGNAL_POLL_MS (or when a
+ * share finishes) the GIL is taken to run the Python signal handlers (PyErr_CheckSignals),
+ * and when one raises (a KeyboardInterrupt, the CLI's stop) the shares are stopped at
+ * their next block of rows.  Returns 0 with the handler's exception set when stopped, else 1. */
 enum { SIGNAL_POLL_MS = 50 };
 static int wait_for_shares(Batch *batch)
 {
     int interrupted = 0, left;
     do {
         Py_BEGIN_ALLOW_THREADS
-        pthread_mutex_lock(&batch->lock);
+        lock_take(&batch->lock);
         if (interrupted) {
-            while (batch->running > 0) pthread_cond_wait(&batch->finished, &batch->lock);
-        } else {
-            struct timespec until;
-            clock_gettime(CLOCK_REALTIME, &until);
-            until.tv_nsec += SIGNAL_POLL_MS * 1000000L;
-            if (until.tv_nsec >= 1000000000L) { until.tv_sec += 1; until.tv_nsec -= 1000000000L; }
-            while (batch->running > 0 && pthread_cond_timedwait(&batch->finished, &batch->lock, &until) == 0) {}
+            while (batch->running > 0) cond_wait(&batch->finished, &batch->lock);
+        } else if (batch->running > 0) {
+            cond_wait_ms(&batch->finished, &batch->lock, SIGNAL_POLL_MS);
         }
         left = batch->running;
-        pthread_mutex_unlock(&batch->lock);
+        lock_give(&batch->lock);
         Py_END_ALLOW_THREADS
         if (left > 0 && PyErr_CheckSignals() < 0) {  /* the handler's exception stays set */
             batch->stop = 1;
@@ -296,7 +335,6 @@ static int wait_for_shares(Batch *batch)
     } while (left > 0);
     return !interrupted;
 }
-#endif
 
 /* rows first .. n - 1 split into `threads` contiguous ranges of whole blocks of
  * PPSFDA_BLOCK_ROWS (but the first and last), one worker thread each, while this thread
@@ -320,30 +358,24 @@ static int solve_threaded(const ppsfda_design *design, const double *inputs, siz
         shares[k] = (Share){design, inputs, out, at, end - at, &batch, PPSFDA_CALL_DONE};
         at = end;
     }
-#ifndef _WIN32
-    pthread_mutex_init(&batch.lock, NULL);
-    pthread_cond_init(&batch.finished, NULL);
+    lock_init(&batch.lock);
+    cond_init(&batch.finished);
     batch.running = threads;
-    pthread_t ids[PPSFDA_MAX_THREADS];
+    Thread ids[PPSFDA_MAX_THREADS];
     int started[PPSFDA_MAX_THREADS] = {0};
-    for (int k = 0; k < threads; ++k) started[k] = pthread_create(&ids[k], NULL, solve_share, &shares[k]) == 0;
+    for (int k = 0; k < threads; ++k) started[k] = thread_start(&ids[k], &shares[k]);
     Py_BEGIN_ALLOW_THREADS
     for (int k = 0; k < threads; ++k)
-        if (!started[k]) solve_share(&shares[k]);  /* no thread to be had: this one does it */
+        if (!started[k]) run_share(&shares[k]);  /* no thread to be had: this one does it */
     Py_END_ALLOW_THREADS
     int ok = wait_for_shares(&batch);
     Py_BEGIN_ALLOW_THREADS
     for (int k = 0; k < threads; ++k)
-        if (started[k]) pthread_join(ids[k], NULL);
+        if (started[k]) thread_join(ids[k]);
     Py_END_ALLOW_THREADS
-    pthread_cond_destroy(&batch.finished);
-    pthread_mutex_destroy(&batch.lock);
+    cond_free(&batch.finished);
+    lock_free(&batch.lock);
     if (!ok) return 0;
-#else
-    Py_BEGIN_ALLOW_THREADS
-    for (int k = 0; k < threads; ++k) solve_share(&shares[k]);
-    Py_END_ALLOW_THREADS
-#endif
     for (int k = 0; k < threads; ++k) {
         if (shares[k].code == PPSFDA_CALL_ISA) {
             refuse_isa();
