@@ -58,7 +58,7 @@ Z = np.array(
     ]
 )
 D = np.array([10.0, 10.0, 10.0])
-INPUTS = np.array([9.0, 9.0, 9.0])
+INPUTS = np.array([5.0, 5.0, 5.0])  # Example 1's l
 RANDOM_ROWS = 300
 PATH_ROWS = 100
 
