@@ -79,7 +79,7 @@ CLIB_INC    := -Igenerated -Isrc/libppsfda
 CLIB_UNITS  := dispatch isa_baseline isa_avx2 isa_avx512
 CLIB_OBJS   := $(CLIB_UNITS:%=build/%.o)
 clib: build/libppsfda.a build/controller
-build/%.o: src/libppsfda/%.c src/libppsfda/ppsfda.c src/libppsfda/ppsfda.h src/libppsfda/portable.h $(wildcard generated/*.h)
+build/%.o: src/libppsfda/%.c src/libppsfda/ppsfda.c src/libppsfda/ppsfda.h src/libppsfda/portable.h src/libppsfda/cplx.h $(wildcard generated/*.h)
 	mkdir -p build
 	$(CC) $(CLIB_CFLAGS) $(CLIB_INC) -c $< -o $@
 build/libppsfda.a: $(CLIB_OBJS)

@@ -104,7 +104,12 @@ setup(
                 "src/libppsfda/isa_avx512.c",
             ],
             # included, not compiled alone: the solver and the headers (rebuilt when they change)
-            depends=["src/libppsfda/ppsfda.c", "src/libppsfda/ppsfda.h", "src/libppsfda/portable.h"],
+            depends=[
+                "src/libppsfda/ppsfda.c",
+                "src/libppsfda/ppsfda.h",
+                "src/libppsfda/portable.h",
+                "src/libppsfda/cplx.h",
+            ],
             include_dirs=["generated", "src/libppsfda"],
             # complex products and quotients without the overflow guards of Annex G:
             # the moduli here are far from the limits of double; no floating-point trap is

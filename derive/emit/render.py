@@ -13,6 +13,7 @@ from pathlib import Path
 
 import jinja2
 import sympy as sp
+from sympy.printing.codeprinter import CodePrinter
 
 from ppsfda_derive.emit import contracts
 from ppsfda_derive.emit.printers import Backend, complex_program
@@ -57,11 +58,11 @@ def render_module(module: Module, backend: Backend) -> str:
     )
 
 
-def _printed(f: Lowered, printer: object, complex_variants: bool) -> dict[str, object]:
+def _printed(f: Lowered, printer: CodePrinter, complex_variants: bool) -> dict[str, object]:
     """The template's view of one lowered function: its text, and with ``complex_variants``,
     where it has complex arguments, its ``_complex`` variant's (:func:`complex_program`)."""
-    temporaries = [(str(s), printer.doprint(e)) for s, e in f.temporaries]  # type: ignore[attr-defined]
-    results = [printer.doprint(e) for e in f.results]  # type: ignore[attr-defined]
+    temporaries = [(str(s), printer.doprint(e)) for s, e in f.temporaries]
+    results = [printer.doprint(e) for e in f.results]
     complex_args = [str(a) for a in f.function.complex_args]
     complex_temporaries, complex_results = (
         complex_program(temporaries, results, complex_args) if complex_variants and complex_args else ([], [])

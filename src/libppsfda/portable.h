@@ -7,7 +7,10 @@
  * target pragmas compile every function that follows, the static inline functions of
  * the included generated headers too, for the instruction set named, whatever the
  * command line's -march.  Elsewhere (another architecture, MSVC, another compiler) only
- * the baseline exists, compiled with the command line's flags.
+ * the baseline exists, compiled with the command line's flags.  MSVC stays baseline-only
+ * on purpose: it has no target pragmas (a variant would be a file of its own built with
+ * /arch:AVX2, and its CPU test __cpuid and _xgetbv from <intrin.h>), so no CPU test is
+ * compiled there.
  *
  * The CPU test is __builtin_cpu_supports (libgcc or compiler-rt), which reads cpuid and
  * also asks the operating system, by XGETBV, whether it saves the AVX (YMM) and
@@ -24,9 +27,12 @@
 #define PPSFDA_ISA_VARIANTS 0
 #endif
 
+#if defined(__GNUC__) || defined(__clang__)
+#define PPSFDA_PRAGMA(text) _Pragma(#text)
+#endif
+
 #if PPSFDA_ISA_VARIANTS
 
-#define PPSFDA_PRAGMA(text) _Pragma(#text)
 /* compile what follows, up to PPSFDA_TARGET_END, for the target `features` (a string
  * literal, GCC's spelling: "avx2") */
 #if defined(__clang__)
@@ -65,8 +71,7 @@ static inline int ppsfda_cpu_runs(int isa) { return isa == PPSFDA_ISA_BASELINE; 
  * refuse both for the struct layer of cplx.h (each complex operation is then several
  * statements), so they are forced here; elsewhere they are hints, or nothing. */
 #if defined(__GNUC__) || defined(__clang__)
-#define PPSFDA_UNROLL(n) _Pragma(PPSFDA_STRINGIFY(GCC unroll n))
-#define PPSFDA_STRINGIFY(text) #text
+#define PPSFDA_UNROLL(n) PPSFDA_PRAGMA(GCC unroll n)
 #define PPSFDA_ALWAYS_INLINE static inline __attribute__((always_inline))
 #elif defined(_MSC_VER)
 #define PPSFDA_UNROLL(n)

@@ -11,14 +11,15 @@
  *
  * Build: compile dispatch.c and the variants isa_baseline.c, isa_avx2.c and
  * isa_avx512.c (each includes ppsfda.c, the solver, for one instruction set: see
- * portable.h), with this header, ppsfda.c, portable.h and the generated headers
+ * portable.h), with this header, ppsfda.c, portable.h, cplx.h and the generated headers
  * (generated/contracts.h, universal_octic.h, cga_octic.h) on the include path; C99
- * and libm only, no Python.  ppsfda.c compiled alone is the baseline solver under
+ * and libm only, no Python (MSVC too: cplx.h's complex numbers are a struct there).  ppsfda.c compiled alone is the baseline solver under
  * the names below, without the dispatch.  The CPython extension
  * ppsfda_fast.engine._fastmodes is a thin binding of ppsfda_solve_rows.  Its results are reproduced bit for bit when
  * this library is compiled with the extension's flags (setup.py:
- * -std=c99 -O3 -fcx-limited-range -fno-math-errno): the complex quotients
- * round differently without -fcx-limited-range.
+ * -std=c99 -O3 -fcx-limited-range -fno-math-errno), and by clang or with the struct
+ * layer of cplx.h (tests/c/test_portable_builds.py); no fused multiply-add may be
+ * contracted (GCC's -std=c99 keeps -ffp-contract=off; cplx.h turns clang's off).
  *
  * Threads: the library has no global or static mutable state and every row is
  * independent.  Every function is reentrant: calls on distinct rows (e.g.
