@@ -3,15 +3,15 @@
  * Nothing else in the library spells a complex operator or includes <complex.h>.
  *
  * Two implementations, chosen at compile time, give the same bits:
- *  (a) C99 `double complex` (the default with GCC and clang): the operators, which GCC
- *      with -fcx-limited-range (setup.py's flags) computes by the naive formulas below;
+ *  (a) C99 `double complex` (the default with GCC and clang): the operators, whose
+ *      product is the naive formula below (GCC's -fcx-limited-range, setup.py's flags;
+ *      without it GCC, like clang, calls Annex G's __muldc3 only when both parts of the
+ *      naive product are NaN);
  *  (b) a plain struct of two doubles (MSVC, which has no C99 complex arithmetic, or any
  *      compiler given -DPPSFDA_STRUCT_COMPLEX): the naive formulas spelled out, operand
  *      for operand in GCC's order (tree-complex.cc), so each part rounds as in (a).
- * The quotient is spelled out in both: no compiler's Annex G routine (clang's __divdc3,
- * which scales, or MSVC's _Cdivcc) ever runs.  A product of two complex numbers under
- * clang in (a) is the naive one too: clang calls __muldc3 only when both parts of the
- * naive result are NaN (it has no -fcx-limited-range before clang 18).
+ * The quotient is spelled out in both: no compiler's Annex G routine (__divdc3, which
+ * scales, or MSVC's _Cdivcc) ever runs.
  *
  * The operands of the complex operations are genuinely complex: a value known to be
  * real is a double and takes the mixed operations (ppsfda_cscale, ppsfda_caddr ...),

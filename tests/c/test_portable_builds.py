@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.c.test_c_library import A, C, D, W, Z  # contracts; Example 1, l actuated: P_i = A_i + l_i w_i, u_i = z_i
 from tests.helpers.c_harness import EXTENSION_FLAGS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -39,25 +40,8 @@ pytestmark = pytest.mark.skipif(GCC is None, reason="gcc is not installed")
 #: the library's translation units (setup.py's sources but the binding)
 UNITS = ["dispatch.c", "isa_baseline.c", "isa_avx2.c", "isa_avx512.c"]
 STRICT = ["-std=c99", "-pedantic", "-Werror", "-Wall", "-Wextra"]
-DEGREE = 8
+DEGREE = C.DEGREE
 
-# Example 1 (as in tests/c/test_c_library.py): l actuated, P_i = A_i + l_i w_i, u_i = z_i
-A = np.array([[2, 2, 1], [11, 7, 1], [2, 12, 2]], dtype=float)
-W = np.array(
-    [
-        [0.65310080024337258, -0.10468722541930819, -0.74999995303698075],
-        [0.3123242681566375, -0.41841218618752524, -0.85286856781698595],
-        [0.56759428169726833, -0.33961270915101871, 0.74999995944511089],
-    ]
-)
-Z = np.array(
-    [
-        [0.66341412462368177, 0.55667010457160226, 0.50000009392602651],
-        [0.92541669518213476, 0.33682388905545002, 0.17364794280306861],
-        [0.15038002439457437, -0.8528691383520165, -0.50000008110976979],
-    ]
-)
-D = np.array([10.0, 10.0, 10.0])
 INPUTS = np.array([5.0, 5.0, 5.0])  # Example 1's l
 RANDOM_ROWS = 300
 PATH_ROWS = 100
@@ -291,8 +275,8 @@ def test_the_reference_rows_are_hard_enough(reference):
     sweep's extrapolation, and undecided rows (left to the exact path)."""
     paths = set(np.frombuffer(reference["inputs.path"], np.int8)) | set(np.frombuffer(reference["hard.path"], np.int8))
     statuses = set(np.frombuffer(reference["hard.status"], np.intc))
-    assert {0, 1, 3} <= paths, paths
-    assert {0, 1} <= statuses, statuses
+    assert {C.PATH_DIRECT, C.PATH_BRANCHES, C.PATH_EXTRAPOLATED} <= paths, paths
+    assert {C.ROW_OK, C.ROW_EXACT} <= statuses, statuses
 
 
 def test_struct_complex_gives_the_same_bytes(tmp_path, reference):
