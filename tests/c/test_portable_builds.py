@@ -15,18 +15,23 @@ and each solves the same rows: random Example 1 rows and a smooth path through t
 same rows as lines (``ppsfda_solve_rows``), and hard rows of the sweep's families (the
 branch starts, undecided rows), on the universal octic and, on the paper base, the CGA one.  Every output is compared byte for byte
 with the reference's, NaNs and signed zeros included.  ``make clib`` still builds with
-``-Werror -pedantic``.
+``-Werror -pedantic``, and setup.py builds with MSVC where it is installed (its flags).
 """
 
 from __future__ import annotations
 
 import ctypes
+import runpy
 import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
+import setuptools
+from setuptools import Distribution, Extension
+from setuptools.command.build_ext import build_ext
+from setuptools.errors import PlatformError
 
 from tests.c.test_c_library import A, C, D, W, Z  # contracts; Example 1, l actuated: P_i = A_i + l_i w_i, u_i = z_i
 from tests.helpers.c_harness import EXTENSION_FLAGS
@@ -319,3 +324,39 @@ def test_make_clib_builds_strictly(tmp_path):
     done = subprocess.run(["make", "-s", "clib"], cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "build" / "libppsfda.a").is_file() and (tmp_path / "build" / "controller").is_file()
+
+
+def _setup_module(monkeypatch) -> dict:
+    """setup.py's names, read by running it with setuptools.setup stubbed (nothing is built)."""
+    monkeypatch.setattr(setuptools, "setup", lambda **kw: None)
+    return runpy.run_path(str(ROOT / "setup.py"))
+
+
+class _Msvc:
+    """A setuptools MSVC compiler as setup.py sees it: initialize() finds Visual C++ or not."""
+
+    compiler_type = "msvc"
+
+    def __init__(self, installed: bool) -> None:
+        self.initialized, self.installed = False, installed
+
+    def initialize(self) -> None:
+        if not self.installed:
+            raise PlatformError("Microsoft Visual C++ 14.0 or greater is required")
+        self.initialized = True
+
+
+def test_setup_builds_with_msvc_where_it_is_installed(monkeypatch):
+    """MSVC is a compiler like the others: setup.py builds the engine with it, with
+    MSVC's flags (none of GCC's), and skips it only where Visual C++ is not installed."""
+    names = _setup_module(monkeypatch)
+    assert names["compiler_missing"](_Msvc(installed=True)) is None
+    assert names["compiler_missing"](_Msvc(installed=False)).startswith("no C compiler found")
+    built = []
+    monkeypatch.setattr(build_ext, "build_extensions", lambda self: built.extend(self.extensions))
+    command = names["BuildEngine"](Distribution())
+    command.compiler = _Msvc(installed=True)
+    command.extensions = [Extension("x", ["x.c"], extra_compile_args=["-O3", "-pthread"], extra_link_args=["-pthread"])]
+    command.build_extensions()
+    assert [(e.extra_compile_args, e.extra_link_args) for e in built] == [(names["MSVC_FLAGS"], [])]
+    assert not any(f.startswith("-") for f in names["MSVC_FLAGS"])
