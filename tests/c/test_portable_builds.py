@@ -21,6 +21,7 @@ with the reference's, NaNs and signed zeros included.  ``make clib`` still build
 from __future__ import annotations
 
 import ctypes
+import re
 import runpy
 import shutil
 import subprocess
@@ -313,6 +314,20 @@ def test_clang_builds_strictly_and_gives_the_same_bytes(tmp_path, reference, lay
     extra = ["-DPPSFDA_STRUCT_COMPLEX"] if layer == "struct" else []
     lib = build(tmp_path, CLANG, [*STRICT, *_clang_flags(), *extra])
     assert_same_bytes(solve_everything(lib), reference)
+
+
+def test_only_the_layer_spells_c99_complex():
+    """cplx.h is the one place of C99 complex: no other file of the library, of the binding
+    or of the generated headers includes <complex.h> or spells `complex`, `I`, creal, cimag."""
+    spelled = re.compile(r"<complex\.h>|\bcomplex\b(?!\.h)|\bI\b|\bc(?:real|imag)\s*\(")
+    files = [*LIBRARY.glob("*.[ch]"), *(ROOT / "src" / "fastmodes").glob("*.c"), *(ROOT / "generated").glob("*.h")]
+    found = []
+    for path in files:
+        if path.name == "cplx.h":
+            continue
+        code = re.sub(r"/\*.*?\*/|\"(?:\\.|[^\"\\])*\"", "", path.read_text(), flags=re.S)  # comments, strings
+        found += [f"{path.name}: {m.group()}" for m in spelled.finditer(code)]
+    assert not found, found
 
 
 def test_make_clib_builds_strictly(tmp_path):
