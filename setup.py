@@ -28,9 +28,10 @@ from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 from setuptools.errors import PlatformError
 
-#: GCC's: complex products and quotients without the overflow guards of Annex G; dropped
-#: where the compiler has no such flag (clang before 18: it then calls the Annex G routines,
-#: the same proofs, results that may differ by an ulp from GCC's)
+#: GCC's: complex products without the NaN recovery of Annex G (the quotients are spelled
+#: out in src/libppsfda/cplx.h); dropped where the compiler has no such flag (clang before
+#: 18, whose products then call __muldc3 only where both parts of the naive product are
+#: NaN: the same bits elsewhere, tests/c/test_portable_builds.py)
 LIMITED_RANGE = "-fcx-limited-range"
 
 #: MSVC's flags in place of the extension's (GCC's spelling): optimized, no value-changing
@@ -111,7 +112,7 @@ setup(
                 "src/libppsfda/cplx.h",
             ],
             include_dirs=["generated", "src/libppsfda"],
-            # complex products and quotients without the overflow guards of Annex G:
+            # complex products without the guards of Annex G (the quotients are cplx.h's):
             # the moduli here are far from the limits of double; no floating-point trap is
             # relied on, so the selects of the lane loops (ppsfda.c) may compute both sides
             # and vectorize (-ffp-contract stays off under -std=c99: no fused products)
