@@ -304,9 +304,10 @@ static void paper_parameters(const Problem *pr, double *p)
 }
 
 /* f_k = |B_i - B_j|^2 - d_k^2, its Jacobian and the side vectors over C^3, on the lines v
- * (lines_of) (generated: distance_equations.h) */
-PPSFDA_ALWAYS_INLINE void distances_v(const double *v, const ppsfda_complex *t, ppsfda_complex *f, ppsfda_complex jac[3][3],
-                               ppsfda_complex diff[3][3])
+ * (lines_of) (generated: distance_equations.h); always inlined, so that the lanes of
+ * refine_lanes vectorize with either complex layer (portable.h) */
+PPSFDA_ALWAYS_INLINE void distances_v(const double *v, const ppsfda_complex *t, ppsfda_complex *f,
+                                      ppsfda_complex jac[3][3], ppsfda_complex diff[3][3])
 {
     ppsfda_distance_equations_side_vectors_complex(t[0], t[1], t[2], PPSFDA_DISTANCE_LINES_ARGS(v), diff[0]);
     ppsfda_distance_equations_values_complex(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), f);
@@ -349,7 +350,7 @@ typedef struct { double norm_y, delta, K, beta, h, noise; } Bound;
 /* engine.kantorovich.bound: Kantorovich's test at x of a system with a PPSFDA_LIPSCHITZ-
  * Lipschitz Jacobian, from its computed f and J there, known to within ferr (max_k) and jerr
  * (infinity norm), and Y ~ J^-1.  Fills the verdict *ok, the radii and *b; every bound rounded
- * up.  No branch: it runs in lanes (refine_lanes). */
+ * up.  No branch: it runs in lanes (refine_lanes; its loops unrolled for that, portable.h). */
 static inline void kantorovich_bound(const ppsfda_complex *x, const ppsfda_complex *f, ppsfda_complex jac[3][3],
                                      ppsfda_complex Y[3][3], double ferr, double jerr, Bound *b, int *ok,
                                      double *r_exist, double *r_unique)
@@ -555,8 +556,9 @@ static inline ppsfda_complex sqrt_c(ppsfda_complex w)
 }
 
 /* both roots of n x^2 + b x + c (the stable pair q / n, c / q), without branches.  n is
- * real (the conics' leading coefficients n1, n3), but it takes part as the complex n + 0 i:
- * its zero products are kept (ppsfda_cmul_full, the quotient), as they always were. */
+ * real (the conics' leading coefficients n1, n3) and takes part as the complex n + 0 i,
+ * its zero products kept (ppsfda_cmul_full, ppsfda_cdiv): the roots of C99's arithmetic
+ * on n stored as a complex, bit for bit, whichever layer cplx.h is. */
 static inline void pair_c(const ppsfda_complex *nbc, ppsfda_complex *out)
 {
     double n = ppsfda_creal(nbc[0]);
