@@ -111,6 +111,7 @@ setup(
                 "src/libppsfda/ppsfda.h",
                 "src/libppsfda/portable.h",
                 "src/libppsfda/cplx.h",
+                "src/libppsfda/axes.h",
             ],
             include_dirs=["generated", "src/libppsfda"],
             # complex products without the guards of Annex G (the quotients are cplx.h's):

@@ -401,6 +401,16 @@ static int design_array(PyObject *obj, const Spec *s, Py_ssize_t len, double *ds
     return 1;
 }
 
+/* the design from its four arrays and the two flags (solve_inputs, track_start, track_inputs) */
+static int read_design(PyObject *A, PyObject *w, PyObject *z, PyObject *d, int actuated_t, int cga,
+                       ppsfda_design *design)
+{
+    design->actuated_t = actuated_t;
+    design->cga = cga;
+    return design_array(A, &DESIGN_SPECS[0], 3, &design->A[0][0]) && design_array(w, &DESIGN_SPECS[1], 3, &design->w[0][0])
+           && design_array(z, &DESIGN_SPECS[2], 3, &design->z[0][0]) && design_array(d, &DESIGN_SPECS[3], 3, design->d);
+}
+
 static PyObject *solve_inputs(PyObject *self, PyObject *args)
 {
     (void)self;
@@ -412,11 +422,7 @@ static PyObject *solve_inputs(PyObject *self, PyObject *args)
                           &obj[10], &obj[11], &obj[12]))
         return NULL;
     ppsfda_design design;
-    design.actuated_t = actuated_t;
-    design.cga = cga;
-    if (!design_array(A, &DESIGN_SPECS[0], 3, &design.A[0][0]) || !design_array(w, &DESIGN_SPECS[1], 3, &design.w[0][0])
-        || !design_array(z, &DESIGN_SPECS[2], 3, &design.z[0][0]) || !design_array(d, &DESIGN_SPECS[3], 3, design.d))
-        return NULL;
+    if (!read_design(A, w, z, d, actuated_t, cga, &design)) return NULL;
     Py_buffer view[N_BATCH];
     void *buf[N_BATCH] = {NULL};
     int held[N_BATCH] = {0}, ok = 1;
@@ -468,16 +474,6 @@ static const Spec TRACK_SPECS[] = {
     {"residual", "d", "float64", sizeof(double), 1, {0, 0}, 1},
 };
 enum { N_TRACK = sizeof TRACK_SPECS / sizeof TRACK_SPECS[0] };
-
-/* the design from its four arrays and the two flags (as solve_inputs reads them) */
-static int read_design(PyObject *A, PyObject *w, PyObject *z, PyObject *d, int actuated_t, int cga,
-                       ppsfda_design *design)
-{
-    design->actuated_t = actuated_t;
-    design->cga = cga;
-    return design_array(A, &DESIGN_SPECS[0], 3, &design->A[0][0]) && design_array(w, &DESIGN_SPECS[1], 3, &design->w[0][0])
-           && design_array(z, &DESIGN_SPECS[2], 3, &design->z[0][0]) && design_array(d, &DESIGN_SPECS[3], 3, design->d);
-}
 
 /* a negative return of the library as the exception it means; NULL */
 static PyObject *refuse_call(int code)

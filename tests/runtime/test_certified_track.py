@@ -86,7 +86,8 @@ def test_the_magnitude_bound_is_an_upper_bound():
         assert max(abs(c) for c in corners(a)) <= Fraction(balls.mag(a))
 
 
-def test_ball_operations_on_random_operands(rng=np.random.default_rng(20)):
+def test_ball_operations_on_random_operands():
+    rng = np.random.default_rng(20)
     for _ in range(2000):
         a = (float(rng.normal() * 10.0 ** rng.integers(-5, 5)), float(abs(rng.normal()) * 10.0 ** rng.integers(-20, 0)))
         b = (float(rng.normal() * 10.0 ** rng.integers(-5, 5)), float(abs(rng.normal()) * 10.0 ** rng.integers(-20, 0)))
@@ -127,9 +128,10 @@ def example_segment(scale: float) -> tuple[ts.Segment, tuple, list[float]]:
     return ts.segment(*lines), lines, [float(v) for v in solve(mech).poses[1].t]
 
 
-def check_bound(seg, lines, s_m, h, c, v, rho, samples=9, rng=np.random.default_rng(3)) -> float:
+def check_bound(seg, lines, s_m, h, c, v, rho, samples=9) -> float:
     """The largest ratio of ``|N(x) - x~(s)|`` to the bound ``k``, over ``s`` in the interval
     (its ends included) and points ``x`` of the box ``X(s)`` (corners, centre, random)."""
+    rng = np.random.default_rng(3)
     terms = ts._interval_terms(seg, s_m, h, c, v)
     k = ts._k_bound(terms, rho)
     cm = ts._inverse([[x[0] for x in row] for row in ts._interval_terms(seg, s_m, 0.0, c, [0.0] * 3).jac])
@@ -191,6 +193,14 @@ def test_a_start_enclosure_holding_two_modes_is_never_continued():
     seg = ts.segment(P0, P1, u, mech.d)
     assert ts.step(seg, [float(x) for x in modes[0]], 1e-3 * gap).continued
     assert not ts.step(seg, [float(x) for x in modes[0]], 1.01 * gap).continued
+
+
+@pytest.mark.parametrize("radius", [math.nan, -1e-9, math.inf])
+def test_a_start_that_proves_nothing_is_not_stepped(radius):
+    """A radius that bounds nothing (NaN would vanish in the box's max) is never continued."""
+    seg, _, t0 = example_segment(0.01)
+    out = ts.step(seg, t0, radius)
+    assert not out.continued and out.substeps == 0 and out.s == 0.0
 
 
 def test_a_newton_point_on_another_mode_is_not_taken(monkeypatch):

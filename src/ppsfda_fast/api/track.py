@@ -47,6 +47,7 @@ from ppsfda_fast.generated.contracts import (
     TRACK_FOLD,
     TRACK_MIN_LEVEL,
     TRACK_NEEDS_EXACT,
+    TRACK_NOT_RUN,
     TRACK_UNDECIDED,
 )
 from ppsfda_fast.model.kinematics import jacobians
@@ -129,7 +130,7 @@ def _approaching(kept: np.ndarray, sigma_min: np.ndarray) -> dict[int, str]:
 class _Steps:
     """The certified steps from row 0 on: row ``k`` is the step from row ``k - 1`` to ``k``."""
 
-    status: np.ndarray  # (N,) TRACK_*: TRACK_CONTINUED up to the first step that is not, -1 after it
+    status: np.ndarray  # (N,) TRACK_*: TRACK_CONTINUED up to the first step that is not, TRACK_NOT_RUN after it
     substeps: np.ndarray  # (N,) int
     s: np.ndarray  # (N,) how far along its segment the step proved the mode (1 when continued)
     passive: np.ndarray  # (N, 3) the passive travels, NaN from the first step not continued
@@ -142,7 +143,7 @@ def _steps_numpy(
 ) -> _Steps:
     """:func:`ppsfda_fast.engine.track_step.step` row to row (the NumPy engine's steps)."""
     n = len(inputs)
-    status, substeps, along = np.full(n, -1), np.zeros(n, dtype=int), np.full(n, np.nan)
+    status, substeps, along = np.full(n, TRACK_NOT_RUN), np.zeros(n, dtype=int), np.full(n, np.nan)
     out, radii = np.full((n, 3), np.nan), np.full(n, np.nan)
     status[0], along[0], out[0], radii[0] = TRACK_CONTINUED, 1.0, passive, radius
     P, u = mech.lines(inputs)
@@ -210,7 +211,7 @@ def track(
     radius0 = enclose(P0, u0, mech.d, passive0)
     events: dict[int, str] = {}
     if radius0 is None:  # a multiple mode (a fold at the first step): no box holds it alone
-        status = np.r_[TRACK_CONTINUED, np.full(n - 1, -1)]
+        status = np.r_[TRACK_CONTINUED, np.full(n - 1, TRACK_NOT_RUN)]
         passive = np.r_[[passive0], np.full((n - 1, 3), np.nan)]
         steps = _Steps(status, np.zeros(n, dtype=int), np.full(n, np.nan), passive, np.full(n, np.nan), False)
         if n > 1:
@@ -235,9 +236,9 @@ def track(
     B = P + steps.passive[:, :, None] * u
     for a in (t, l, B):
         a[~kept] = np.nan
-    singular = np.zeros(n, dtype=bool)
-    singular[0] = bool(first.singular[0])
-    kin = jacobians(mech, B, singular)  # sigma_min 0 at a proved singular first step
+    proved_singular = np.zeros(n, dtype=bool)
+    proved_singular[0] = bool(first.singular[0])
+    kin = jacobians(mech, B, proved_singular)  # sigma_min 0 at a proved singular first step
     cond, sigma_min = np.where(kept, kin.condition, np.nan), np.where(kept, kin.sigma_min, np.nan)
     if progress is not None:
         progress(1.0)

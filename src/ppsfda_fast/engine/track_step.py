@@ -47,6 +47,7 @@ step stops and says where.  The same step runs in ``src/libppsfda/track.c``
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -324,8 +325,11 @@ def enclose(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray) -> float
 
 def step(seg: Segment, t0: Vec, r0: float) -> StepOutcome:
     """Continue the zero within ``r0`` of ``t0`` at ``s = 0`` (proved by the caller, e.g. by
-    :func:`enclose` or the previous step) to ``s = 1``."""
+    :func:`enclose` or the previous step) to ``s = 1``.  A start that proves nothing (``r0``
+    negative, infinite or NaN, ``t0`` not finite) is not stepped: not continued, at ``s = 0``."""
     s_a, z, r_a = 0.0, [float(x) for x in t0], [float(r0)] * 3
+    if not (0.0 <= r_a[0] < math.inf and all(math.isfinite(x) for x in z)):
+        return StepOutcome(False, z, r_a[0], 0.0, 0, False)
     span, substeps, singular = 1.0, 0, False
     while s_a < 1.0:
         span = min(span, 1.0 - s_a)
