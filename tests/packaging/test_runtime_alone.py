@@ -4,7 +4,7 @@
   nothing else at the top level, and registers only the runtime's own commands.
 - The wheel of ``ppsfda-derive`` (``packaging/ppsfda-derive``) installs ``ppsfda_derive``
   and ``ppsfda_tools`` (never ``derive`` nor ``tools``), their data files, and the
-  commands ``appendix-diff``, ``bench``, ``sweep``.
+  commands ``appendix-diff``, ``bench``, ``sweep``; its sdist builds the same wheel alone.
 - In a fresh venv with the runtime wheel alone, ``ppsfda --help`` lists no command that
   cannot run, and those commands say in one line how to install ppsfda-derive; with the
   ppsfda-derive wheel added but not its dependencies, ``python -m ppsfda_derive`` and
@@ -61,9 +61,13 @@ def wheels(tmp_path_factory) -> dict[str, Path]:
     tmp = tmp_path_factory.mktemp("split")
     tree = tmp / "tree"
     shutil.copytree(ROOT, tree, ignore=NOT_COPIED, symlinks=True)
+    done = run(sys.executable, "-m", "build", "--sdist", "--outdir", tmp / "derive-sdist", tree / DERIVE_DIST)
+    assert done.returncode == 0, done.stderr
+    (derive_sdist,) = (tmp / "derive-sdist").glob("*.tar.gz")
     return {
         "ppsfda": build_wheel(tree, tmp / "runtime"),
         "ppsfda-derive": build_wheel(tree / DERIVE_DIST, tmp / "derive"),
+        "ppsfda-derive from its sdist": build_wheel(derive_sdist, tmp / "derive-from-sdist"),
     }
 
 
@@ -110,6 +114,20 @@ def test_the_derive_wheel_installs_the_derivation_and_the_tools_under_the_projec
     assert commands(wheel) == set(DERIVE_COMMANDS)
     requires = email.message_from_string(dist_info(wheel, "METADATA")).get_all("Requires-Dist")
     assert {"ppsfda==0.1.0", "sympy==1.14.0"} <= set(requires)
+
+
+def test_the_derive_sdist_builds_alone(wheels):
+    """The ppsfda-derive sdist carries the derivation and the tools, which sit outside its
+    folder (``packaging/ppsfda-derive/setup.py`` copies them in; setuptools alone would
+    leave them out and still say "Successfully built"): the wheel built from the sdist
+    alone ships the same files, commands and requirements as the one built from the
+    repository."""
+    direct, from_sdist = wheels["ppsfda-derive"], wheels["ppsfda-derive from its sdist"]
+    assert top_level(from_sdist) == {"ppsfda_derive", "ppsfda_tools"}
+    package_files = [sorted(f for f in wheel_files(w) if ".dist-info/" not in f) for w in (direct, from_sdist)]
+    assert package_files[0] == package_files[1]
+    assert commands(from_sdist) == commands(direct)
+    assert dist_info(from_sdist, "METADATA") == dist_info(direct, "METADATA")
 
 
 @pytest.fixture(scope="module")
