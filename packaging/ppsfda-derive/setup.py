@@ -40,8 +40,12 @@ class SdistWithSources(sdist):
         for package, folder in FOLDERS.items():
             source = Path(folder_of(package))
             shipped = [Path(f) for f in build_py.get_source_files() if Path(f).is_relative_to(source)]
-            shipped += [Path(src) for pkg, src_dir, _, names in build_py.data_files
-                        if pkg.split(".")[0] == package for src in (os.path.join(src_dir, n) for n in names)]
+            shipped += [
+                Path(src)
+                for pkg, src_dir, _, names in build_py.data_files
+                if pkg.split(".")[0] == package
+                for src in (os.path.join(src_dir, n) for n in names)
+            ]
             for path in sorted(set(shipped)):
                 target = Path(base_dir) / folder / path.relative_to(source)
                 self.mkpath(str(target.parent))
