@@ -148,7 +148,9 @@ def test_the_fold_path_agrees_and_ends_in_a_fold_at_its_segment():
     assert sorted(last) == [TRACK_CONTINUED, TRACK_CONTINUED, TRACK_FOLD, TRACK_FOLD]
     P, u = mech.lines(FOLD_PATH[0])
     for t0 in starts(mech, FOLD_PATH[0])[:2]:  # slots 0 and 1 meet at the fold
-        status, substeps, s, passive, radius = compiled.track_inputs(mech, FOLD_PATH, t0, ts.enclose(P, u, mech.d, t0))
+        found = compiled.track_inputs(mech, FOLD_PATH, t0, ts.enclose(P, u, mech.d, t0))
+        status, substeps, s, passive, radius = (found[k] for k in ("status", "substeps", "s", "passive", "radius"))
+        assert np.all(np.isnan(found["B"][FOLD_STEP:])) and np.array_equal(found["t"][:FOLD_STEP], passive[:FOLD_STEP])
         stop = np.flatnonzero(status != TRACK_CONTINUED)
         assert stop[0] == FOLD_STEP and status[FOLD_STEP] == TRACK_FOLD and 0.0 < s[FOLD_STEP] < 1.0
         assert np.all(status[FOLD_STEP + 1 :] == TRACK_NOT_RUN) and np.all(np.isnan(radius[FOLD_STEP:]))

@@ -302,3 +302,50 @@ def test_track_json_carries_the_certificate():
     assert [s["substeps"] for s in doc["steps"]][1:] == [1, 1, 1, 1]
     assert all(0 < s["radius"] < 1e-12 for s in doc["steps"])
     assert "slot" not in doc["steps"][0] and "n_real" not in doc["steps"][0]
+
+
+# -- the track's conditioning without the SVD --------------------------------------------------
+
+
+def test_the_closed_form_singular_values_are_the_svds_within_1e_9():
+    """``kinematics.singular_extremes`` (the closed form where Newton settled, the SVD
+    elsewhere) against the SVD on matrices of every condition number up to 1e9, the middle
+    singular value anywhere between (a quarter of them in close pairs with the smallest):
+    sigma_max, sigma_min and so the condition number within 1e-9 relative for cond < 1e8 (and
+    the closed form takes most of the well conditioned ones: it is not the SVD throughout)."""
+    from ppsfda_fast.model import kinematics
+
+    rng = np.random.default_rng(8)
+    n = 4000
+    top = 10.0 ** rng.uniform(-3, 3, n)
+    low = top * 10.0 ** -rng.uniform(0, 9, n)
+    middle = np.exp(rng.uniform(np.log(low), np.log(top)))
+    middle[: n // 4] = low[: n // 4] * (1 + 10.0 ** rng.uniform(-12, 0, n // 4))
+    left, right = (np.linalg.qr(rng.normal(size=(n, 3, 3)))[0] for _ in range(2))
+    m = left @ (np.stack([top, middle, low], -1)[..., None] * right)
+    svd = np.linalg.svd(m, compute_uv=False)
+    fine = svd[:, 0] < 1e8 * svd[:, 2]
+    got_top, got_low = kinematics.singular_extremes(m)
+    assert np.all(np.abs(got_top / svd[:, 0] - 1)[fine] <= 1e-9)
+    assert np.all(np.abs(got_low / svd[:, 2] - 1)[fine] <= 1e-9)
+    with np.errstate(all="ignore"):
+        _, _, closed = kinematics._squared_extremes(m)
+    assert closed[svd[:, 0] < 10 * svd[:, 2]].mean() > 0.5
+
+
+def test_the_tracks_conditioning_is_the_jacobians():
+    """api.track's cond and sigma_min (``kinematics.conditioning``) are those of
+    ``kinematics.jacobians`` (the SVD) along a smooth trajectory and the fold path, within
+    1e-9 relative (rows flagged singular or not: the rule of a proved singular mode is the
+    one ``_extremes`` of both)."""
+    from ppsfda_fast.model import kinematics
+
+    mech = load_mechanism("example1")
+    tr = track(mech, np.r_[FOLD_PATH[:20], turning_path(8, 13.09)], start_index=1, engine="numpy")
+    kin = kinematics.jacobians(mech, tr.B)
+    assert np.allclose(tr.sigma_min, kin.sigma_min, rtol=1e-9, atol=0, equal_nan=True)
+    assert np.allclose(tr.cond, kin.condition, rtol=1e-9, atol=0, equal_nan=True)
+    B = np.stack([tr.B[0], tr.B[0]])
+    sigma_min, cond = kinematics.conditioning(mech, B, np.array([True, False]))
+    want = kinematics.jacobians(mech, B, np.array([True, False]))
+    assert np.allclose(sigma_min, want.sigma_min, rtol=1e-9, atol=0) and np.allclose(cond, want.condition, rtol=1e-9)

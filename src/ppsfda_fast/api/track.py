@@ -19,7 +19,7 @@ Events (the step's ``event`` field):
   fell below ``2^-TRACK_MIN_LEVEL``) and no fold is proved; the event says where.  Tracking
   stops there too.
 - ``approaching a fold``: the smallest singular value of the passive Jacobian
-  (:func:`ppsfda_fast.model.kinematics.jacobians`), falling as it falls between the last two
+  (:func:`ppsfda_fast.model.kinematics.conditioning`), falling as it falls between the last two
   steps, would vanish within ``FOLD_WARN_STEPS`` steps: a fold is ahead.  Marked at the
   first step of each approach.
 - ``singular``: at step ``k`` the passive Jacobian is close to losing rank (its condition
@@ -50,7 +50,7 @@ from ppsfda_fast.generated.contracts import (
     TRACK_NOT_RUN,
     TRACK_UNDECIDED,
 )
-from ppsfda_fast.model.kinematics import jacobians
+from ppsfda_fast.model.kinematics import conditioning
 from ppsfda_fast.model.mechanism import Mechanism
 from ppsfda_fast.model.readers import as_inputs
 
@@ -111,19 +111,19 @@ def _singular(kept: np.ndarray, cond: np.ndarray) -> dict[int, str]:
 def _approaching(kept: np.ndarray, sigma_min: np.ndarray) -> dict[int, str]:
     """The first step of each run of steps where ``sigma_min``, falling as it fell from the
     previous step, would reach 0 within ``FOLD_WARN_STEPS`` steps."""
-    events: dict[int, str] = {}
-    warned = False
-    for k in range(1, len(kept)):
-        drop = sigma_min[k - 1] - sigma_min[k] if kept[k] and kept[k - 1] else 0.0
-        ahead = drop > 0 and sigma_min[k] <= FOLD_WARN_STEPS * drop
-        if ahead and not warned:
-            events[k] = (
-                f"approaching a fold: the passive Jacobian's smallest singular value fell from "
-                f"{sigma_min[k - 1]:.3g} to {sigma_min[k]:.3g}, at this rate 0 in about "
-                f"{sigma_min[k] / drop:.1f} step(s)"
-            )
-        warned = bool(ahead)
-    return events
+    drop = np.zeros(len(kept))
+    both = kept[1:] & kept[:-1]
+    drop[1:][both] = sigma_min[:-1][both] - sigma_min[1:][both]
+    ahead = (drop > 0) & (sigma_min <= FOLD_WARN_STEPS * drop)
+    first = np.flatnonzero(ahead[1:] & ~ahead[:-1]) + 1
+    return {
+        int(k): (
+            f"approaching a fold: the passive Jacobian's smallest singular value fell from "
+            f"{sigma_min[k - 1]:.3g} to {sigma_min[k]:.3g}, at this rate 0 in about "
+            f"{sigma_min[k] / drop[k]:.1f} step(s)"
+        )
+        for k in first
+    }
 
 
 @dataclass(frozen=True)
@@ -183,6 +183,20 @@ def _stop_event(mech: Mechanism, inputs: np.ndarray, steps: _Steps, k: int) -> s
     )
 
 
+def _poses(
+    mech: Mechanism, inputs: np.ndarray, passive: np.ndarray, kept: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The joints ``t``, ``l`` and vertices ``B`` of the mode at the passive travels
+    ``passive`` (N, 3), NaN where not ``kept`` (as C's ``ppsfda_track_step``: the same
+    operations)."""
+    t, l = (np.array(a, dtype=float) for a in mech.joints(passive, inputs))
+    P, u = mech.lines(inputs)
+    B = P + passive[:, :, None] * u
+    for a in (t, l, B):
+        a[~kept] = np.nan
+    return t, l, B
+
+
 def track(
     mech: Mechanism,
     inputs: np.ndarray,
@@ -210,6 +224,7 @@ def track(
     P0, u0 = mech.lines(inputs[0])
     radius0 = enclose(P0, u0, mech.d, passive0)
     events: dict[int, str] = {}
+    poses = None  # (t, l, B) of the mode, when the steps gave them
     if radius0 is None:  # a multiple mode (a fold at the first step): no box holds it alone
         status = np.r_[TRACK_CONTINUED, np.full(n - 1, TRACK_NOT_RUN)]
         passive = np.r_[[passive0], np.full((n - 1, 3), np.nan)]
@@ -220,26 +235,22 @@ def track(
                 "multiple mode, at a fold); tracking stops"
             )
     elif in_use == "compiled":
-        status, substeps, along, passive, radius = compiled.track_inputs(mech, inputs, passive0, radius0)
-        stop = status[status != TRACK_CONTINUED]
+        found = compiled.track_inputs(mech, inputs, passive0, radius0)
+        stop = found["status"][found["status"] != TRACK_CONTINUED]
         singular = bool(len(stop)) and int(stop[0]) in (TRACK_FOLD, TRACK_NEEDS_EXACT)
-        steps = _Steps(status, substeps, along, passive, radius, singular)
+        steps = _Steps(found["status"], found["substeps"], found["s"], found["passive"], found["radius"], singular)
+        poses = found["t"], found["l"], found["B"]
     else:
         steps = _steps_numpy(mech, inputs, passive0, radius0, progress)
-    stopped = np.flatnonzero(steps.status != TRACK_CONTINUED)
+    kept = steps.status == TRACK_CONTINUED
+    t, l, B = _poses(mech, inputs, steps.passive, kept) if poses is None else poses
+    stopped = np.flatnonzero(~kept)
     lost_at = int(stopped[0]) if len(stopped) else None
     if lost_at is not None and lost_at not in events:
         events[lost_at] = _stop_event(mech, inputs, steps, lost_at)
-    kept = steps.status == TRACK_CONTINUED
-    t, l = (np.array(a, dtype=float) for a in mech.joints(steps.passive, inputs))
-    P, u = mech.lines(inputs)
-    B = P + steps.passive[:, :, None] * u
-    for a in (t, l, B):
-        a[~kept] = np.nan
     proved_singular = np.zeros(n, dtype=bool)
     proved_singular[0] = bool(first.singular[0])
-    kin = jacobians(mech, B, proved_singular)  # sigma_min 0 at a proved singular first step
-    cond, sigma_min = np.where(kept, kin.condition, np.nan), np.where(kept, kin.sigma_min, np.nan)
+    sigma_min, cond = conditioning(mech, B, proved_singular)  # sigma_min 0 at a proved singular first step
     if progress is not None:
         progress(1.0)
     events = {**_approaching(kept, sigma_min), **_singular(kept, cond), **events}

@@ -186,17 +186,22 @@ def track_steps(
     return out
 
 
-def track_inputs(
-    mech: Mechanism, inputs: np.ndarray, passive: np.ndarray, radius: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def track_inputs(mech: Mechanism, inputs: np.ndarray, passive: np.ndarray, radius: float) -> dict[str, np.ndarray]:
     """:func:`track_steps` from row 0 of ``inputs`` (N, 3), where the mode is within
     ``radius`` of ``passive`` (3,): row ``k`` is the step from row ``k - 1`` to ``k`` (row 0:
     the start itself, continued, ``s`` 1, 0 sub-steps).  Returns ``status``, ``substeps``,
-    ``s``, ``passive`` (N, 3) and ``radius`` (N,), these two NaN from the first step not
-    continued on (as the NumPy engine's steps in :mod:`ppsfda_fast.api.track`)."""
+    ``s``, ``passive`` (N, 3), ``radius`` (N,) and the joints ``t``, ``l`` (N, 3) and
+    vertices ``B`` (N, 3, 3) of the mode, all but the first three NaN from the first step not
+    continued on (as the NumPy engine's steps in :mod:`ppsfda_fast.api.track`; row 0's joints
+    and vertices are NumPy's, by the same operations as C's)."""
     steps = track_steps(mech, inputs[0], passive, radius, inputs[1:])
-    status = np.r_[TRACK_CONTINUED, steps["status"]]
-    lost = status != TRACK_CONTINUED
-    passives, radii = np.vstack([passive, steps["passive"]]), np.r_[radius, steps["radius"]]
-    passives[lost], radii[lost] = np.nan, np.nan
-    return status, np.r_[0, steps["substeps"]], np.r_[1.0, steps["s"]], passives, radii
+    P0, u0 = mech.lines(inputs[0])
+    t0, l0 = mech.joints(np.asarray(passive, dtype=float), inputs[0])
+    first = {"passive": passive, "radius": radius, "t": t0, "l": l0, "B": P0 + np.asarray(passive)[:, None] * u0}
+    out = {"status": np.r_[TRACK_CONTINUED, steps["status"]], "substeps": np.r_[0, steps["substeps"]]}
+    out["s"] = np.r_[1.0, steps["s"]]
+    lost = out["status"] != TRACK_CONTINUED
+    for name, value in first.items():
+        out[name] = np.concatenate([np.asarray(value, dtype=float)[None], steps[name]])
+        out[name][lost] = np.nan
+    return out
