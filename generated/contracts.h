@@ -82,6 +82,9 @@
 /* a certified step's Newton steps stop after a step of at most this times the largest |t_i| (four ulps: the next step could only move t by rounding) */
 #define PPSFDA_NEWTON_SETTLED 8.881784197001252e-16
 
+/* an upper bound of Higham's gamma_8 = 8u / (1 - 8u), u = 2^-53: an expression evaluated in round-to-nearest with at most 8 roundings on any path from a leaf lies within TRACK_GAMMA times its absolute-value twin of the exact value (no underflow; BALL_ETA covers that) */
+#define PPSFDA_TRACK_GAMMA 8.881784197001268e-16
+
 /* the environment variable that forces the C library's variant: ISA_AUTO (or unset, or empty) for the best this CPU runs, else one of ISA_NAMES */
 #define PPSFDA_ISA_ENV "PPSFDA_ISA"
 

@@ -275,6 +275,14 @@ CONSTANTS: tuple[Constant, ...] = (
         "the next step could only move t by rounding)",
         c=True,
     ),
+    Constant(
+        "TRACK_GAMMA",
+        2.0**-50 * (1.0 + 2.0**-49),
+        "an upper bound of Higham's gamma_8 = 8u / (1 - 8u), u = 2^-53: an expression evaluated in round-to-nearest "
+        "with at most 8 roundings on any path from a leaf lies within TRACK_GAMMA times its absolute-value twin "
+        "of the exact value (no underflow; BALL_ETA covers that)",
+        c=True,
+    ),
     # checks of answers (the sweep and the tests): relative to the problem's scale
     Constant("MISS_TOL", 1e-7, "a known mode is missed when no reported mode lies within this (relative)"),
     Constant("RESIDUAL_TOL", 1e-9, "a reported mode is false when its residual exceeds this (relative)"),

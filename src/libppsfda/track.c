@@ -5,9 +5,12 @@
  * engine/balls.py (the rounding model), operation for operation and in the same order, so
  * both give the same bits: the same statuses, sub-steps, s, travels and radii.  Python's
  * max(x, y) is x unless y > x and min(x, y) is x unless y < x (NaN included): maxp and minp
- * below.  Every ball is (midpoint, radius) in round-to-nearest; up() covers the rounding of
- * a radius (BALL_UP, BALL_ETA); the predictions (tangents, Newton, the preconditioner C) are
- * plain doubles and play no part in the proof.
+ * below.  Every quantity of the proof is a midpoint in round-to-nearest doubles with a radius
+ * by an a-priori bound (G = TRACK_GAMMA >= Higham's gamma_8 times the absolute-value twin,
+ * plus the operands' radii; track_step.py's "Rounding", R1-R6, with each function's count of
+ * roundings); up() covers the rounding of a radius (BALL_UP, BALL_ETA).  The Segment's sides
+ * and _offset's are balls (balls.py).  The predictions (tangents, Newton, the
+ * preconditioner C) are plain doubles and play no part in the proof.
  *
  * Compiled once, with the baseline flags (no instruction-set variants: a step costs far
  * less than a solve); -ffp-contract stays off under -std=c99, so no fused products.  No
@@ -57,20 +60,29 @@ static Ball mul(Ball a, Ball b)
     Ball out = {m, up(((fabs(a.m) * b.r + a.r * fabs(b.m)) + a.r * b.r) + U_ROUND * fabs(m))};
     return out;
 }
-static Ball twice(Ball a) { Ball out = {2.0 * a.m, 2.0 * a.r}; return out; }
-static Ball neg(Ball a) { Ball out = {-a.m, a.r}; return out; }
 static inline Ball dot3b(const Ball a[3], const Ball b[3]) { return add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2])); }
 static double mag(Ball a) { return up(fabs(a.m) + a.r); }
 static int contains_zero(Ball a) { return fabs(a.m) <= a.r; }
 
 /* -- the segment (track_step.segment) ---------------------------------------------------- */
 
+/* Higham's gamma_8 or more (track_step.G; the docstring's "Rounding", R3) */
+#define G_ROUND PPSFDA_TRACK_GAMMA
+
 typedef struct {
-    Ball q0[3][3], dq[3][3];  /* Q_k(0) = P0_i - P0_j and dQ_k = Q_k(1) - Q_k(0), balls */
-    double q1[3][3];          /* Q_k(1), rounded */
+    double q0m[3][3], q0r[3][3];  /* Q_k(0) = P0_i - P0_j, rounded, and its rounding (a ball) */
+    double dqm[3][3], dqr[3][3];  /* dQ_k = Q_k(1) - Q_k(0), and its bound (a ball) */
+    double q1[3][3];              /* Q_k(1), rounded: the predictions at s = 1 */
     double u[3][3], d[3];
-    double uu[3][3];          /* |u_a . u_b|, upper bounds (the same in every _interval_terms of the step) */
+    double uu[3][3];              /* |u_a . u_b|, upper bounds */
 } Segment;
+
+/* an upper bound of |a . b|: |fl(a . b)| + G sum |fl(a_c b_c)| (track_step._dot_bound) */
+static double dot_bound(const double a[3], const double b[3])
+{
+    double p0 = a[0] * b[0], p1 = a[1] * b[1], p2 = a[2] * b[2];
+    return up(fabs((p0 + p1) + p2) + G_ROUND * ((fabs(p0) + fabs(p1)) + fabs(p2)));
+}
 
 static void make_segment(Segment *seg, const double P0[3][3], const double P1[3][3], const double u[3][3],
                          const double d[3])
@@ -79,18 +91,18 @@ static void make_segment(Segment *seg, const double P0[3][3], const double P1[3]
         int i = SIDE_I[k], j = SIDE_J[k];
         for (int c = 0; c < 3; ++c) {
             Ball a = sub(exact(P0[i][c]), exact(P0[j][c])), b = sub(exact(P1[i][c]), exact(P1[j][c]));
-            seg->q0[k][c] = a;
-            seg->dq[k][c] = sub(b, a);
+            Ball dq = sub(b, a);
+            seg->q0m[k][c] = a.m;
+            seg->q0r[k][c] = a.r;
+            seg->dqm[k][c] = dq.m;
+            seg->dqr[k][c] = dq.r;
             seg->q1[k][c] = b.m;
         }
     }
     memcpy(seg->u, u, sizeof seg->u);
     memcpy(seg->d, d, sizeof seg->d);
-    Ball ub[3][3];
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) ub[r][c] = exact(u[r][c]);
     for (int p = 0; p < 3; ++p)
-        for (int q = 0; q < 3; ++q) seg->uu[p][q] = mag(dot3b(ub[p], ub[q]));
+        for (int q = 0; q < 3; ++q) seg->uu[p][q] = dot_bound(u[p], u[q]);
 }
 
 /* -- the predictions: plain doubles ------------------------------------------------------- */
@@ -100,7 +112,7 @@ static double dot(const double a[3], const double b[3]) { return a[0] * b[0] + a
 static void lines_at(const Segment *seg, double s, double q[3][3])
 {
     for (int k = 0; k < 3; ++k)
-        for (int c = 0; c < 3; ++c) q[k][c] = s == 1.0 ? seg->q1[k][c] : seg->q0[k][c].m + s * seg->dq[k][c].m;
+        for (int c = 0; c < 3; ++c) q[k][c] = s == 1.0 ? seg->q1[k][c] : seg->q0m[k][c] + s * seg->dqm[k][c];
 }
 
 static void sides(const Segment *seg, const double q[3][3], const double t[3], double v[3][3])
@@ -164,114 +176,201 @@ static int newton(const Segment *seg, double t[3], double s, int steps)
     return 1;
 }
 
-/* dt/ds = -J^-1 dF/ds at (t, s) into dt; 0 on a singular Jacobian (_tangent) */
-static int tangent(const Segment *seg, const double t[3], double s, double dt[3])
+/* dt/ds = -J^-1 dF/ds at (t, s) into dt, dF_k/ds = 2 v_k . dQ_k, and that J^-1 into inv
+ * (NULL: not wanted); 0 on a singular Jacobian (_tangent, _slope) */
+static int tangent(const Segment *seg, const double t[3], double s, double dt[3], double inv[3][3])
 {
-    double q[3][3], v[3][3], jac[3][3], inv[3][3], fs[3], out[3];
+    double q[3][3], v[3][3], jac[3][3], own[3][3], fs[3], out[3];
+    double (*c)[3] = inv != NULL ? inv : own;
     lines_at(seg, s, q);
     sides(seg, (const double (*)[3])q, t, v);
     jacobian(seg, (const double (*)[3])v, jac);
-    if (!inverse((const double (*)[3])jac, inv)) return 0;
-    for (int k = 0; k < 3; ++k) {
-        double dq[3] = {seg->dq[k][0].m, seg->dq[k][1].m, seg->dq[k][2].m};
-        fs[k] = 2.0 * dot(v[k], dq);
-    }
-    times((const double (*)[3])inv, fs, out);
+    if (!inverse((const double (*)[3])jac, c)) return 0;
+    for (int k = 0; k < 3; ++k) fs[k] = 2.0 * dot(v[k], seg->dqm[k]);
+    times((const double (*)[3])c, fs, out);
     for (int a = 0; a < 3; ++a) dt[a] = -out[a];
     return 1;
 }
 
-/* -- the proof: balls (track_step._interval_terms and after) ------------------------------ */
+/* -- the proof: midpoints in doubles, radii by a-priori bounds (track_step's "Rounding") --- */
+
+/* v_k0 = Q_k(0) + s_m dQ_k + c_i u_i - c_j u_j: midpoints ((q + a) + b) - e and radii
+ * (q0r + s_m dqr) + G (((|q| + |a|) + |b|) + |e|) (_side_vectors: k + j <= 5) */
+static void side_vectors(const Segment *seg, double s_m, const double c[3], double vm[3][3], double vr[3][3])
+{
+    for (int k = 0; k < 3; ++k) {
+        int i = SIDE_I[k], j = SIDE_J[k];
+        for (int col = 0; col < 3; ++col) {
+            double a = s_m * seg->dqm[k][col], b = c[i] * seg->u[i][col], e = c[j] * seg->u[j][col];
+            double q = seg->q0m[k][col];
+            vm[k][col] = ((q + a) + b) - e;
+            vr[k][col] = up((seg->q0r[k][col] + s_m * seg->dqr[k][col])
+                            + G_ROUND * (((fabs(q) + fabs(a)) + fabs(b)) + fabs(e)));
+        }
+    }
+}
+
+/* w_k = dQ_k + v_i u_i - v_j u_j: midpoints (q + b) - e and radii dqr + G ((|q| + |b|) + |e|)
+ * (_side_slopes: k + j <= 4) */
+static void side_slopes(const Segment *seg, const double v[3], double wm[3][3], double wr[3][3])
+{
+    for (int k = 0; k < 3; ++k) {
+        int i = SIDE_I[k], j = SIDE_J[k];
+        for (int col = 0; col < 3; ++col) {
+            double b = v[i] * seg->u[i][col], e = v[j] * seg->u[j][col];
+            double q = seg->dqm[k][col];
+            wm[k][col] = (q + b) - e;
+            wr[k][col] = up(seg->dqr[k][col] + G_ROUND * ((fabs(q) + fabs(b)) + fabs(e)));
+        }
+    }
+}
+
+/* |x|^2 - d^2 over x in m +- r: midpoint sq - dd and radius spread + G (sq + dd), the spread
+ * sum (2 |m_c| + r_c) r_c (_square: k + j <= 7) */
+static void square(const double m[3], const double r[3], double d, double *mid, double *rad)
+{
+    double dd = d * d;
+    double sq = (m[0] * m[0] + m[1] * m[1]) + m[2] * m[2];
+    double spread = ((2.0 * fabs(m[0]) + r[0]) * r[0] + (2.0 * fabs(m[1]) + r[1]) * r[1])
+                    + (2.0 * fabs(m[2]) + r[2]) * r[2];
+    *mid = sq - dd;
+    *rad = up(spread + G_ROUND * (sq + dd));
+}
+
+/* J_ki = 2 x_k . u_i, J_kj = -2 x_k . u_j over x_k in m_k +- r_k, exact zeros elsewhere:
+ * midpoints and radii 2 sum_c |u_c| (r_c + G |m_c|) (_jacobian_rows: k <= 3) */
+static void jacobian_rows(const Segment *seg, const double m[3][3], const double r[3][3], double jm[3][3],
+                          double jr[3][3])
+{
+    memset(jm, 0, 9 * sizeof(double));
+    memset(jr, 0, 9 * sizeof(double));
+    for (int k = 0; k < 3; ++k) {
+        int cols[2] = {SIDE_I[k], SIDE_J[k]};
+        const double sign[2] = {2.0, -2.0};
+        double t[3];
+        for (int c = 0; c < 3; ++c) t[c] = r[k][c] + G_ROUND * fabs(m[k][c]);
+        for (int n = 0; n < 2; ++n) {
+            const double *u = seg->u[cols[n]];
+            jm[k][cols[n]] = sign[n] * dot(m[k], u);
+            jr[k][cols[n]] = 2.0 * up((fabs(u[0]) * t[0] + fabs(u[1]) * t[1]) + fabs(u[2]) * t[2]);
+        }
+    }
+}
+
+/* 2 x . y over x in m +- r, y in n +- q: midpoint and radius (_product: k + j <= 4) */
+static void product(const double m[3], const double r[3], const double n[3], const double q[3], double *mid,
+                    double *rad)
+{
+    double p[3] = {m[0] * n[0], m[1] * n[1], m[2] * n[2]}, spread[3];
+    for (int c = 0; c < 3; ++c) spread[c] = fabs(m[c]) * q[c] + r[c] * (fabs(n[c]) + q[c]);
+    double rounding = G_ROUND * ((fabs(p[0]) + fabs(p[1])) + fabs(p[2]));
+    *mid = 2.0 * ((p[0] + p[1]) + p[2]);
+    *rad = 2.0 * up(((spread[0] + spread[1]) + spread[2]) + rounding);
+}
+
+/* an upper bound of |diagonal - c . x| over x in m +- r, diagonal 0 or 1:
+ * |mid| + G diagonal + sum |c_a| (r_a + G |m_a|) (_row_magnitude: k <= 4) */
+static double row_magnitude(const double c[3], const double m[3], const double r[3], double diagonal)
+{
+    double mid = diagonal - ((c[0] * m[0] + c[1] * m[1]) + c[2] * m[2]);
+    double spread = (fabs(c[0]) * (r[0] + G_ROUND * fabs(m[0])) + fabs(c[1]) * (r[1] + G_ROUND * fabs(m[1])))
+                    + fabs(c[2]) * (r[2] + G_ROUND * fabs(m[2]));
+    return up((fabs(mid) + G_ROUND * diagonal) + spread);
+}
+
+/* row_magnitude of column col of a Jacobian m +- r of the distance equations: its entries of
+ * the sides col (as i) and col - 1 (as j); the third, an exact zero, left out
+ * (_column_magnitude: k <= 3) */
+static double column_magnitude(const double c[3], const double m[3][3], const double r[3][3], int col,
+                               double diagonal)
+{
+    int k = col, n = (col + 2) % 3;
+    double mid = diagonal - (c[k] * m[k][col] + c[n] * m[n][col]);
+    double spread = fabs(c[k]) * (r[k][col] + G_ROUND * fabs(m[k][col]))
+                    + fabs(c[n]) * (r[n][col] + G_ROUND * fabs(m[n][col]));
+    return up((fabs(mid) + G_ROUND * diagonal) + spread);
+}
 
 typedef struct {
     double a[3];       /* |C g0| + h |C g1| + h^2 |C g2| */
     double m0[3][3];   /* |I - C J0| + h |C Jw| */
     double c_abs[3][3];
-    double uu[3][3];   /* |u_a . u_b|, upper bounds */
-    Ball jac[3][3];    /* J0 widened by h |Jw| */
+    double j0m[3][3], j0r[3][3];  /* J0's midpoint and radius */
+    double jwm[3][3], jwr[3][3];  /* Jw's (zeros for a point test) */
+    double h;
 } Terms;
 
-/* Krawczyk's terms on [s_m - h, s_m + h] for the path c + (s - s_m) v; 0 when mid J0 has no
- * inverse in doubles.  On the path the side vectors are exactly v_k0 + sigma w_k (sigma =
- * s - s_m), so F = g0 + sigma g1 + sigma^2 g2 and J = J0 + sigma Jw + Jy(y), all balls; with
- * C ~ mid(J0)^-1 (any matrix: no part of the proof), k = |C g0| + h |C g1| + h^2 |C g2| +
- * (|I - C J0| + h |C Jw| + |C| |Jy|(rho)) rho (k_bound) bounds Krawczyk's image for every
- * s at once (track_step.py's docstring). */
-static int interval_terms(const Segment *seg, double s_m, double h, const double c[3], const double v[3], Terms *out)
+/* Krawczyk's terms on [s_m - h, s_m + h] for the path c + (s - s_m) v (v NULL: the point test
+ * at s_m, h 0), with the preconditioner cm (NULL: mid J0^-1); 0 when that has no inverse in
+ * doubles.  On the path the side vectors are exactly v_k0 + sigma w_k (sigma = s - s_m), so
+ * F = g0 + sigma g1 + sigma^2 g2 and J = J0 + sigma Jw + Jy(y), each a midpoint and a radius;
+ * with C any matrix (no part of the proof), k = |C g0| + h |C g1| + h^2 |C g2| + (|I - C J0| +
+ * h |C Jw| + |C| |Jy|(rho)) rho (k_bound) bounds Krawczyk's image for every s at once
+ * (track_step.py's docstring; _interval_terms). */
+static int interval_terms(const Segment *seg, double s_m, double h, const double c[3], const double v[3],
+                          const double cm_given[3][3], Terms *out)
 {
-    Ball vk0[3][3], wk[3][3], ub[3][3], j0[3][3], jw[3][3], g0[3], g1[3], g2[3];
-    for (int k = 0; k < 3; ++k) {
-        int i = SIDE_I[k], j = SIDE_J[k];
-        for (int col = 0; col < 3; ++col) {
-            Ball qm = add(seg->q0[k][col], mul(exact(s_m), seg->dq[k][col]));
-            vk0[k][col] = sub(add(qm, mul(exact(c[i]), exact(seg->u[i][col]))), mul(exact(c[j]), exact(seg->u[j][col])));
-            wk[k][col] = sub(add(seg->dq[k][col], mul(exact(v[i]), exact(seg->u[i][col]))),
-                             mul(exact(v[j]), exact(seg->u[j][col])));
-        }
+    double vm[3][3], vr[3][3], own[3][3], g0m[3], g0r[3];
+    const double (*cm)[3] = cm_given;
+    side_vectors(seg, s_m, c, vm, vr);
+    jacobian_rows(seg, (const double (*)[3])vm, (const double (*)[3])vr, out->j0m, out->j0r);
+    if (cm == NULL) {
+        if (!inverse((const double (*)[3])out->j0m, own)) return 0;
+        cm = (const double (*)[3])own;
     }
-    for (int r = 0; r < 3; ++r)
-        for (int col = 0; col < 3; ++col) {
-            ub[r][col] = exact(seg->u[r][col]);
-            j0[r][col] = jw[r][col] = exact(0.0);
+    for (int k = 0; k < 3; ++k) square(vm[k], vr[k], seg->d[k], &g0m[k], &g0r[k]);
+    out->h = h;
+    if (v == NULL) {
+        memset(out->jwm, 0, sizeof out->jwm);
+        memset(out->jwr, 0, sizeof out->jwr);
+        for (int r = 0; r < 3; ++r) out->a[r] = row_magnitude(cm[r], g0m, g0r, 0.0);
+        for (int r = 0; r < 3; ++r)
+            for (int col = 0; col < 3; ++col)
+                out->m0[r][col] = column_magnitude(cm[r], (const double (*)[3])out->j0m,
+                                                   (const double (*)[3])out->j0r, col, r == col ? 1.0 : 0.0);
+    } else {
+        double wm[3][3], wr[3][3], g1m[3], g1r[3], g2m[3], g2r[3];
+        side_slopes(seg, v, wm, wr);
+        jacobian_rows(seg, (const double (*)[3])wm, (const double (*)[3])wr, out->jwm, out->jwr);
+        for (int k = 0; k < 3; ++k) {
+            product(vm[k], vr[k], wm[k], wr[k], &g1m[k], &g1r[k]);
+            square(wm[k], wr[k], 0.0, &g2m[k], &g2r[k]);
         }
-    for (int k = 0; k < 3; ++k) {
-        int i = SIDE_I[k], j = SIDE_J[k];
-        Ball dk = exact(seg->d[k]);
-        g0[k] = sub(dot3b(vk0[k], vk0[k]), mul(dk, dk));
-        g1[k] = twice(dot3b(vk0[k], wk[k]));
-        g2[k] = dot3b(wk[k], wk[k]);
-        j0[k][i] = twice(dot3b(vk0[k], ub[i]));
-        j0[k][j] = neg(twice(dot3b(vk0[k], ub[j])));
-        jw[k][i] = twice(dot3b(wk[k], ub[i]));
-        jw[k][j] = neg(twice(dot3b(wk[k], ub[j])));
+        for (int r = 0; r < 3; ++r) {
+            double m_g0 = row_magnitude(cm[r], g0m, g0r, 0.0), m_g1 = row_magnitude(cm[r], g1m, g1r, 0.0);
+            double m_g2 = row_magnitude(cm[r], g2m, g2r, 0.0);
+            out->a[r] = up((m_g0 + h * m_g1) + (h * h) * m_g2);
+        }
+        for (int r = 0; r < 3; ++r)
+            for (int col = 0; col < 3; ++col)
+                out->m0[r][col] = up(column_magnitude(cm[r], (const double (*)[3])out->j0m,
+                                                      (const double (*)[3])out->j0r, col, r == col ? 1.0 : 0.0)
+                                     + h * column_magnitude(cm[r], (const double (*)[3])out->jwm,
+                                                            (const double (*)[3])out->jwr, col, 0.0));
     }
-    double mid[3][3], cm[3][3];
-    for (int r = 0; r < 3; ++r)
-        for (int col = 0; col < 3; ++col) mid[r][col] = j0[r][col].m;
-    if (!inverse((const double (*)[3])mid, cm)) return 0;
-    Ball cb[3][3];
-    for (int r = 0; r < 3; ++r)
-        for (int col = 0; col < 3; ++col) cb[r][col] = exact(cm[r][col]);
-    for (int r = 0; r < 3; ++r) {
-        double m_g0 = mag(dot3b(cb[r], g0)), m_g1 = mag(dot3b(cb[r], g1)), m_g2 = mag(dot3b(cb[r], g2));
-        out->a[r] = up((m_g0 + h * m_g1) + (h * h) * m_g2);
-    }
-    for (int r = 0; r < 3; ++r)
-        for (int col = 0; col < 3; ++col) {
-            Ball j0c[3] = {j0[0][col], j0[1][col], j0[2][col]}, jwc[3] = {jw[0][col], jw[1][col], jw[2][col]};
-            Ball rc = sub(exact(r == col ? 1.0 : 0.0), dot3b(cb[r], j0c));
-            Ball cw = dot3b(cb[r], jwc);
-            out->m0[r][col] = up(mag(rc) + h * mag(cw));
-        }
-    memcpy(out->uu, seg->uu, sizeof out->uu);  /* _interval_terms computes them here: the same bits */
-    for (int k = 0; k < 3; ++k)
-        for (int col = 0; col < 3; ++col) {
-            out->jac[k][col].m = j0[k][col].m;
-            out->jac[k][col].r = up(j0[k][col].r + h * mag(jw[k][col]));
-        }
     for (int r = 0; r < 3; ++r)
         for (int col = 0; col < 3; ++col) out->c_abs[r][col] = fabs(cm[r][col]);
     return 1;
 }
 
 /* |Jy|(rho) (_jy_bound) */
-static void jy_bound(const Terms *terms, const double rho[3], double out[3][3])
+static void jy_bound(const Segment *seg, const double rho[3], double out[3][3])
 {
     memset(out, 0, 9 * sizeof(double));
     for (int k = 0; k < 3; ++k) {
         int i = SIDE_I[k], j = SIDE_J[k], cols[2] = {i, j};
         for (int n = 0; n < 2; ++n) {
             int col = cols[n];
-            out[k][col] = 2.0 * up(rho[i] * terms->uu[i][col] + rho[j] * terms->uu[j][col]);
+            out[k][col] = 2.0 * up(rho[i] * seg->uu[i][col] + rho[j] * seg->uu[j][col]);
         }
     }
 }
 
 /* k_a, the half-widths of Krawczyk's image around the path (_k_bound) */
-static void k_bound(const Terms *terms, const double rho[3], double k[3])
+static void k_bound(const Segment *seg, const Terms *terms, const double rho[3], double k[3])
 {
     double jy[3][3];
-    jy_bound(terms, rho, jy);
+    jy_bound(seg, rho, jy);
     for (int r = 0; r < 3; ++r) {
         double total = terms->a[r];
         for (int col = 0; col < 3; ++col) {
@@ -297,10 +396,9 @@ static void offset(const double c[3], double h, const double v[3], const double 
 static int point_enclosure(const Segment *seg, double s, const double z[3], double k[3])
 {
     Terms terms;
-    const double still[3] = {0.0, 0.0, 0.0};
-    if (!interval_terms(seg, s, 0.0, z, still, &terms)) return 0;
+    if (!interval_terms(seg, s, 0.0, z, NULL, NULL, &terms)) return 0;
     double cube = 2.0 * max3(terms.a), rho[3] = {cube, cube, cube};
-    k_bound(&terms, rho, k);
+    k_bound(seg, &terms, rho, k);
     return inside(k, rho);
 }
 
@@ -313,19 +411,36 @@ static int determinant_holds_zero(const Ball jac[3][3])
     return contains_zero(dot3b(jac[0], minors));
 }
 
-/* One Krawczyk test on [s_a, s_b] (_sub_interval): 1 with the enclosure z_b +- r_b at s_b of
- * the zero enclosed by z +- r_a at s_a; else 0, with *singular set when the Jacobian's
- * enclosure of the box tried holds a singular matrix. */
-static int sub_interval(const Segment *seg, double s_a, double s_m, double s_b, double h, const double z[3],
-                        const double r_a[3], double z_b[3], double r_b[3], int *singular)
+/* whether the Jacobian's enclosure over the boxes X(s), j0m +- (j0r + h (|jwm| + jwr) +
+ * |Jy|(rho)), holds a singular matrix (_enclosure_singular) */
+static int enclosure_singular(const Segment *seg, const Terms *terms, const double rho[3])
 {
-    double slope[3], guess[3], v[3];
+    double jy[3][3];
+    Ball box[3][3];
+    jy_bound(seg, rho, jy);
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+            box[r][c].m = terms->j0m[r][c];
+            box[r][c].r = up(up(terms->j0r[r][c] + terms->h * up(fabs(terms->jwm[r][c]) + terms->jwr[r][c]))
+                             + jy[r][c]);
+        }
+    return determinant_holds_zero((const Ball (*)[3])box);
+}
+
+/* One Krawczyk test on [s_m - h, s_b] (_sub_interval), from the enclosure z +- r_a at
+ * s_a = s_m - h where the path's tangent is slope: 1 with the enclosure z_b +- r_b at s_b;
+ * else 0, with *singular set when the Jacobian's enclosure of the box tried holds a singular
+ * matrix. */
+static int sub_interval(const Segment *seg, double s_m, double s_b, double h, const double z[3], const double r_a[3],
+                        const double slope[3], double z_b[3], double r_b[3], int *singular)
+{
+    double guess[3], v[3], cm[3][3];
     *singular = 1;
-    if (!tangent(seg, z, s_a, slope)) return 0;
     for (int a = 0; a < 3; ++a) guess[a] = z[a] + h * slope[a];
-    if (!newton(seg, guess, s_m, 1) || !tangent(seg, guess, s_m, v)) return 0;
+    /* cm: the inverse of mid J at (guess, s_m), the preconditioner (the same bits as Python's) */
+    if (!newton(seg, guess, s_m, 1) || !tangent(seg, guess, s_m, v, cm)) return 0;
     Terms terms;
-    if (!interval_terms(seg, s_m, h, guess, v, &terms)) return 0;
+    if (!interval_terms(seg, s_m, h, guess, v, (const double (*)[3])cm, &terms)) return 0;
     /* X(s) = guess + (s - s_m) v +- rho holds E_a at s_a: rho >= |guess - h v - z| + r_a; a
      * cube (one tight component would fail by the others' coupling) */
     double back[3], need[3], k[3];
@@ -334,17 +449,9 @@ static int sub_interval(const Segment *seg, double s_a, double s_m, double s_b, 
     double cube = 2.0 * maxp(max3(terms.a), max3(need)), rho[3] = {cube, cube, cube};
     /* Krawczyk's image of X(s) lies in x~(s) +- k for every s of [s_a, s_b] at once: k < rho
      * proves one zero in each X(s), J regular there, so one continuous path through them */
-    k_bound(&terms, rho, k);
+    k_bound(seg, &terms, rho, k);
     if (!inside(k, rho)) {  /* failed: does the Jacobian's enclosure of the box hold a singular matrix? */
-        double jy[3][3];
-        Ball box[3][3];
-        jy_bound(&terms, rho, jy);
-        for (int r = 0; r < 3; ++r)
-            for (int col = 0; col < 3; ++col) {
-                box[r][col].m = terms.jac[r][col].m;
-                box[r][col].r = up(terms.jac[r][col].r + jy[r][col]);
-            }
-        *singular = determinant_holds_zero((const Ball (*)[3])box);
+        *singular = enclosure_singular(seg, &terms, rho);
         return 0;
     }
     *singular = 0;
@@ -363,24 +470,34 @@ typedef struct {
 } Outcome;
 
 /* Continue the zero within r0 of t0 at s = 0 to s = 1 (track_step.step): sub-intervals with
- * dyadic ends, doubled on success, halved on failure, down to 2^-TRACK_MIN_LEVEL. */
+ * dyadic ends, doubled on success, halved on failure, down to 2^-TRACK_MIN_LEVEL; the tangent
+ * at (z, s_a) is computed once for the tries from there. */
 static void step(const Segment *seg, const double t0[3], double r0, Outcome *out)
 {
-    double s_a = 0.0, z[3] = {t0[0], t0[1], t0[2]}, r_a[3] = {r0, r0, r0}, span = 1.0;
+    double s_a = 0.0, z[3] = {t0[0], t0[1], t0[2]}, r_a[3] = {r0, r0, r0}, span = 1.0, slope[3];
     const double min_step = ldexp(1.0, -PPSFDA_TRACK_MIN_LEVEL);
-    int substeps = 0, singular = 0;
+    int substeps = 0, singular = 0, have_slope = 0;
     while (s_a < 1.0) {
         span = minp(span, 1.0 - s_a);
         if (span < min_step) break;
+        if (!have_slope) {
+            if (!tangent(seg, z, s_a, slope, NULL)) {
+                singular = 1;
+                span *= 0.5;
+                continue;
+            }
+            have_slope = 1;
+        }
         double h = 0.5 * span, s_m = s_a + h, s_b = s_a + span, z_b[3], r_b[3];
         int hit;
-        if (!sub_interval(seg, s_a, s_m, s_b, h, z, r_a, z_b, r_b, &hit)) {
+        if (!sub_interval(seg, s_m, s_b, h, z, r_a, slope, z_b, r_b, &hit)) {
             singular = singular || hit;
             span *= 0.5;
             continue;
         }
         memcpy(z, z_b, sizeof z);
         memcpy(r_a, r_b, sizeof r_a);
+        have_slope = 0;
         s_a = s_b;
         substeps += 1;
         singular = 0;

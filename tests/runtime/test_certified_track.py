@@ -132,9 +132,9 @@ def check_bound(seg, lines, s_m, h, c, v, rho, samples=9) -> float:
     """The largest ratio of ``|N(x) - x~(s)|`` to the bound ``k``, over ``s`` in the interval
     (its ends included) and points ``x`` of the box ``X(s)`` (corners, centre, random)."""
     rng = np.random.default_rng(3)
-    terms = ts._interval_terms(seg, s_m, h, c, v)
-    k = ts._k_bound(terms, rho)
-    cm = ts._inverse([[x[0] for x in row] for row in ts._interval_terms(seg, s_m, 0.0, c, [0.0] * 3).jac])
+    cm = ts._inverse(ts._jacobian_rows(seg, *ts._side_vectors(seg, s_m, c))[0])
+    terms = ts._interval_terms(seg, s_m, h, c, v, cm)
+    k = ts._k_bound(seg, terms, rho)
     worst = 0.0
     for sigma in np.linspace(-h, h, samples):
         s = Fraction(s_m) + Fraction(float(sigma))
@@ -157,7 +157,7 @@ def test_krawczyk_bound_holds_for_every_s_of_the_interval(scale, tangent, rho):
     this fails), whatever the path (the tangent, or not) and the box."""
     seg, lines, t0 = example_segment(scale)
     c = ts._newton(seg, t0, 0.5, 6)
-    v = ts._tangent(seg, c, 0.5) if tangent else [0.3, -0.2, 0.1]
+    v = ts._tangent(seg, c, 0.5)[0] if tangent else [0.3, -0.2, 0.1]
     assert check_bound(seg, lines, 0.5, 0.5, c, v, [rho] * 3) <= 1.0
 
 
@@ -168,7 +168,7 @@ def test_the_bound_holds_for_any_preconditioner(monkeypatch):
     monkeypatch.setattr(ts, "_inverse", lambda m: [[1.3 * x for x in row] for row in inverse(m)])
     seg, lines, t0 = example_segment(1.0)
     c = ts._newton(seg, t0, 0.5, 6)
-    assert check_bound(seg, lines, 0.5, 0.5, c, ts._tangent(seg, c, 0.5), [1e-3] * 3) <= 1.0
+    assert check_bound(seg, lines, 0.5, 0.5, c, ts._tangent(seg, c, 0.5)[0], [1e-3] * 3) <= 1.0
 
 
 def test_a_box_touching_its_image_is_no_proof():

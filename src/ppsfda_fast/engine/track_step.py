@@ -37,12 +37,45 @@ and, at its end ``s_b``, the box of a point test at ``s_b`` around the Newton po
 (:func:`_point_enclosure`) lies in ``X(s_b)``: that gives ``E_b``.  So the zero reported at
 ``s = 1`` is the continuation of the zero given at ``s = 0``.
 
-Every quantity of the proof is a ball (:mod:`ppsfda_fast.engine.balls`), so rounding is
-accounted for; the predictions (tangents, Newton steps, ``C``) are plain doubles and play no
-part in it.  Sub-intervals grow on success (``H`` doubles) and halve on failure, with
-dyadic ends, so every ``s``, ``s_m`` and ``h`` is exact; below ``2^-TRACK_MIN_LEVEL`` the
+Rounding.  The predictions (tangents, Newton steps, ``C``) are plain doubles and play no
+part in the proof.  Every quantity of the proof is a midpoint computed in doubles with a
+radius that bounds its distance from the exact value, by an a-priori bound (Higham,
+*Accuracy and Stability of Numerical Algorithms*, 2nd ed., Lemma 3.1 and Sec. 3.1; the form
+of Rump's interval products), not by a ball per operation:
+
+- (R1) In round-to-nearest, ``fl(x op y) = (x op y)(1 + delta)``, ``|delta| <= u = 2^-53``,
+  for a normal result; ``2 x``, ``-x``, ``|x|``, ``0 x`` and ``1 x`` are exact.
+- (R2) A midpoint ``m`` is an expression of sums and products of doubles; expanded, the
+  exact value is ``e = sum_t p_t`` (``p_t`` a product of leaves) and ``fl(e) = sum_t p_t
+  prod (1 + delta)`` over the roundings on ``p_t``'s path to the result, ``k_t`` of them,
+  so ``|m - e| <= sum_t gamma_{k_t} |p_t|``, ``gamma_k = k u / (1 - k u)`` (Lemma 3.1).
+- (R3) The twin ``sum_t |p_t|`` is bounded from the doubles at hand: where ``|p_t|`` is
+  taken from a value computed with ``j_t`` roundings of nonnegative terms (a product
+  ``fl(a b)``: 1; ``fl(a^2 + b^2)``: 2 or 3), ``|p_t| <= value / (1 - u)^{j_t}``, and
+  ``gamma_k / (1 - u)^j <= gamma_{k + j}`` (as ``(1 - k u)(1 - u)^j >= 1 - (k + j) u``).
+  So ``|m - e| <= G T`` with ``T`` the twin of those values, whenever ``k_t + j_t <= 8``
+  on every term: ``G = TRACK_GAMMA = 2^-50 (1 + 2^-49) >= gamma_8``.  The counts are in
+  each function's docstring; the largest is 7 (:func:`_square`).
+- (R4) A radius is an expression of nonnegative numbers (input radii, ``G``, the
+  twin's values) by sums and products, with at most 6 roundings on any path; ``up()``
+  makes its computed value an upper bound of its exact value (:mod:`ppsfda_fast.engine.balls`,
+  "Rounding": ``BALL_UP``).  Products of radii (``r^2``, ``r (|n| + q)``) are terms of it.
+- (R5) Underflow adds at most ``2^-1075`` to a product (a sum that underflows is exact),
+  in the midpoints and in the twins; at most 12 products lie behind any ``up()``, whose
+  ``BALL_ETA`` covers them (balls, "Rounding").  Overflow gives an infinite or NaN radius
+  or midpoint, which reaches ``k`` (every bound includes ``|m|``), and the strict test
+  ``k < rho`` fails on it.
+- (R6) The exact zeros: ``J``'s entry of row ``k`` in the column of the limb not on side
+  ``k`` is 0 for every ``x`` and ``s``; it is carried as ``0 +- 0`` and left out of the sums
+  (:func:`_column_magnitude`), which changes neither the exact value nor the rounded one.
+  The Segment's ``Q_k(0)`` and ``dQ_k`` are balls of :mod:`ppsfda_fast.engine.balls` (``q0r``,
+  ``dqr``), of the exact sides of the lines ``P0``, ``P1`` given as doubles; ``s_m``,
+  ``h``, ``c``, ``v``, ``u``, ``d`` and ``C`` are doubles taken as exact.
+
+Sub-intervals grow on success (``H`` doubles) and halve on failure, with dyadic ends, so
+every ``s``, ``s_m`` and ``h`` is exact (``s >= 0``); below ``2^-TRACK_MIN_LEVEL`` the
 step stops and says where.  The same step runs in ``src/libppsfda/track.c``
-(``ppsfda_track_step``), operation for operation.
+(``ppsfda_track_step``), operation for operation, so both give the same bits.
 """
 
 from __future__ import annotations
@@ -52,24 +85,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ppsfda_fast.engine.balls import (
-    Ball,
-    add,
-    contains_zero,
-    dot3,
-    exact,
-    mag,
-    mul,
-    neg,
-    sub,
-    twice,
-    up,
+from ppsfda_fast.engine.balls import Ball, add, contains_zero, dot3, exact, mag, mul, sub, up
+from ppsfda_fast.generated.contracts import (
+    NEWTON_SETTLED,
+    SIDES,
+    TRACK_GAMMA,
+    TRACK_MIN_LEVEL,
+    TRACK_NEWTON_STEPS,
 )
-from ppsfda_fast.generated.contracts import NEWTON_SETTLED, SIDES, TRACK_MIN_LEVEL, TRACK_NEWTON_STEPS
 
 Vec = list[float]
 Mat = list[list[float]]
 
+#: Higham's gamma_8 or more (the module's "Rounding", R3)
+G = TRACK_GAMMA
 #: the smallest sub-interval of s a step tries
 MIN_STEP = 2.0**-TRACK_MIN_LEVEL
 
@@ -78,24 +107,41 @@ MIN_STEP = 2.0**-TRACK_MIN_LEVEL
 class Segment:
     """The lines of one step: ``P(s) = P0 + s (P1 - P0)`` along the fixed directions ``u``."""
 
-    q0: list[list[Ball]]  # Q_k(0) = P0_i - P0_j, as balls (exact sides of the floats P0)
-    dq: list[list[Ball]]  # dQ_k = Q_k(1) - Q_k(0)
+    q0m: Mat  # Q_k(0) = P0_i - P0_j, rounded
+    q0r: Mat  # its rounding: |Q_k(0) - q0m| <= q0r
+    dqm: Mat  # dQ_k = Q_k(1) - Q_k(0), rounded from q0m and the rounded Q_k(1)
+    dqr: Mat  # |dQ_k - dqm| <= dqr
     q1: Mat  # Q_k(1), rounded: the predictions at s = 1 use the end's own lines
     u: Mat
     d: Vec
+    uu: Mat  # upper bounds of |u_a . u_b|
 
 
 def segment(P0: np.ndarray, P1: np.ndarray, u: np.ndarray, d: np.ndarray) -> Segment:
     """The step from the lines ``P0`` to ``P1`` (3, 3) along ``u`` (3, 3), sides ``d`` (3,)."""
     p0, p1 = np.asarray(P0, float).tolist(), np.asarray(P1, float).tolist()
-    q0, dq, q1 = [], [], []
+    uf = np.asarray(u, float).tolist()
+    q0m, q0r, dqm, dqr, q1 = [], [], [], [], []
     for i, j in SIDES:
         a = [sub(exact(p0[i][c]), exact(p0[j][c])) for c in range(3)]
         b = [sub(exact(p1[i][c]), exact(p1[j][c])) for c in range(3)]
-        q0.append(a)
-        dq.append([sub(b[c], a[c]) for c in range(3)])
-        q1.append([b[c][0] for c in range(3)])
-    return Segment(q0, dq, q1, np.asarray(u, float).tolist(), np.asarray(d, float).tolist())
+        dq = [sub(b[c], a[c]) for c in range(3)]
+        q0m.append([x[0] for x in a])
+        q0r.append([x[1] for x in a])
+        dqm.append([x[0] for x in dq])
+        dqr.append([x[1] for x in dq])
+        q1.append([x[0] for x in b])
+    uu = [[_dot_bound(uf[p], uf[q]) for q in range(3)] for p in range(3)]
+    return Segment(q0m, q0r, dqm, dqr, q1, uf, np.asarray(d, float).tolist(), uu)
+
+
+def _dot_bound(a: Vec, b: Vec) -> float:
+    """An upper bound of ``|a . b|`` (doubles ``a``, ``b``): ``|fl(a . b)| + G sum |p_c|``
+    with ``p_c = fl(a_c b_c)``.  The sum ``(p_0 + p_1) + p_2`` has ``k <= 3`` roundings a
+    term (R2) and the twin's values ``|p_c|`` one each (``j = 1``, R3): ``k + j <= 4``.  The
+    radius has at most 4 roundings a path (R4)."""
+    p = [a[0] * b[0], a[1] * b[1], a[2] * b[2]]
+    return up(abs((p[0] + p[1]) + p[2]) + G * ((abs(p[0]) + abs(p[1])) + abs(p[2])))
 
 
 @dataclass(frozen=True)
@@ -122,7 +168,7 @@ class StepOutcome:
 def _lines_at(seg: Segment, s: float) -> Mat:
     if s == 1.0:
         return seg.q1
-    return [[seg.q0[k][c][0] + s * seg.dq[k][c][0] for c in range(3)] for k in range(3)]
+    return [[seg.q0m[k][c] + s * seg.dqm[k][c] for c in range(3)] for k in range(3)]
 
 
 def _sides(seg: Segment, q: Mat, t: Vec) -> Mat:
@@ -180,100 +226,208 @@ def _newton(seg: Segment, t: Vec, s: float, steps: int) -> Vec | None:
     return t
 
 
-def _tangent(seg: Segment, t: Vec, s: float) -> Vec | None:
-    """``dt/ds = -J^-1 dF/ds`` at ``(t, s)``, ``dF_k/ds = 2 v_k . dQ_k``."""
+def _tangent(seg: Segment, t: Vec, s: float) -> tuple[Vec, Mat] | None:
+    """``dt/ds = -J^-1 dF/ds`` at ``(t, s)``, ``dF_k/ds = 2 v_k . dQ_k``, and that ``J^-1``."""
     v = _sides(seg, _lines_at(seg, s), t)
     inv = _inverse(_jacobian(seg, v))
-    if inv is None:
-        return None
-    fs = [2.0 * _dot(v[k], [seg.dq[k][c][0] for c in range(3)]) for k in range(3)]
-    dt = _times(inv, fs)
-    return [-dt[a] for a in range(3)]
+    return None if inv is None else (_slope(seg, v, inv), inv)
 
 
-# -- the proof: balls -------------------------------------------------------------------------
+def _slope(seg: Segment, v: Mat, inv: Mat) -> Vec:
+    """``-inv dF/ds`` for the side vectors ``v`` (:func:`_tangent`)."""
+    dt = _times(inv, [2.0 * _dot(v[k], seg.dqm[k]) for k in range(3)])
+    return [-dt[0], -dt[1], -dt[2]]
+
+
+# -- the proof: midpoints in doubles, radii by a-priori bounds (the module's "Rounding") --------
 
 
 @dataclass(frozen=True)
 class _Terms:
-    """The parts of Krawczyk's bound that do not depend on ``rho``."""
+    """The parts of Krawczyk's bound that do not depend on ``rho``, and what the fold test
+    needs of the Jacobian's enclosure."""
 
     a: Vec  # |C g0| + h |C g1| + h^2 |C g2|
     m0: Mat  # |I - C J0| + h |C Jw|
     c_abs: Mat  # |C|
-    uu: Mat  # |u_a . u_b|, upper bounds
-    jac: list[list[Ball]]  # J0, its balls widened by h |Jw|: the Jacobian's enclosure without Jy
+    j0: tuple[Mat, Mat]  # J0's midpoint and radius
+    jw: tuple[Mat, Mat]  # Jw's (zeros for a point test)
+    h: float
 
 
-def _interval_terms(seg: Segment, s_m: float, h: float, c: Vec, v: Vec) -> _Terms | None:
-    """Krawczyk's terms on ``[s_m - h, s_m + h]`` for the path ``c + (s - s_m) v`` (the
-    module's docstring); None when ``mid J0`` has no inverse in doubles."""
+def _side_vectors(seg: Segment, s_m: float, c: Vec) -> tuple[Mat, Mat]:
+    """``v_k0 = Q_k(0) + s_m dQ_k + c_i u_i - c_j u_j`` (the side vectors at ``(c, s_m)``),
+    midpoints ``((q + a) + b) - e`` with ``q = q0m``, ``a = fl(s_m dqm)``, ``b = fl(c_i u_i)``,
+    ``e = fl(c_j u_j)``, and radii.  ``Q_k(0)`` lies in ``q0m +- q0r`` and ``dQ_k`` in
+    ``dqm +- dqr`` (``s_m >= 0``: ``s_m dqr``); the rounding of the midpoint from ``q0m``,
+    ``dqm``: roundings a term ``k`` = 3 (``q``), 4 (``a``), 3 (``b``), 2 (``e``), and
+    ``j = 1`` for the twin's products ``|a|, |b|, |e|``: ``k + j <= 5``.  The radius
+    ``(q0r + s_m dqr) + G (((|q| + |a|) + |b|) + |e|)`` has at most 5 roundings a path."""
     u = seg.u
-    vk0, wk = [], []
+    vm, vr = [], []
     for k, (i, j) in enumerate(SIDES):
-        qm = [add(seg.q0[k][col], mul(exact(s_m), seg.dq[k][col])) for col in range(3)]
-        vk0.append(
-            [
-                sub(add(qm[col], mul(exact(c[i]), exact(u[i][col]))), mul(exact(c[j]), exact(u[j][col])))
-                for col in range(3)
-            ]
-        )
-        wk.append(
-            [
-                sub(add(seg.dq[k][col], mul(exact(v[i]), exact(u[i][col]))), mul(exact(v[j]), exact(u[j][col])))
-                for col in range(3)
-            ]
-        )
-    ub = [[exact(x) for x in row] for row in u]
-    zero = exact(0.0)
-    j0 = [[zero, zero, zero] for _ in range(3)]
-    jw = [[zero, zero, zero] for _ in range(3)]
-    g0, g1, g2 = [], [], []
-    for k, (i, j) in enumerate(SIDES):
-        dk = exact(seg.d[k])
-        g0.append(sub(dot3(vk0[k], vk0[k]), mul(dk, dk)))
-        g1.append(twice(dot3(vk0[k], wk[k])))
-        g2.append(dot3(wk[k], wk[k]))
-        j0[k][i], j0[k][j] = twice(dot3(vk0[k], ub[i])), neg(twice(dot3(vk0[k], ub[j])))
-        jw[k][i], jw[k][j] = twice(dot3(wk[k], ub[i])), neg(twice(dot3(wk[k], ub[j])))
-    cm = _inverse([[x[0] for x in row] for row in j0])
-    if cm is None:
-        return None
-    cb = [[exact(x) for x in row] for row in cm]
-
-    def times(row: list[Ball], col: list[Ball]) -> Ball:
-        return dot3(row, col)
-
-    a = []
-    for r in range(3):
-        m_g0, m_g1, m_g2 = (mag(times(cb[r], g)) for g in (g0, g1, g2))
-        a.append(up((m_g0 + h * m_g1) + (h * h) * m_g2))
-    m0 = []
-    for r in range(3):
-        row = []
+        rm, rr = [], []
         for col in range(3):
-            rc = sub(exact(1.0 if r == col else 0.0), times(cb[r], [j0[0][col], j0[1][col], j0[2][col]]))
-            cw = times(cb[r], [jw[0][col], jw[1][col], jw[2][col]])
-            row.append(up(mag(rc) + h * mag(cw)))
-        m0.append(row)
-    uu = [[mag(dot3(ub[p], ub[q])) for q in range(3)] for p in range(3)]
-    jac = [[(j0[k][col][0], up(j0[k][col][1] + h * mag(jw[k][col]))) for col in range(3)] for k in range(3)]
-    return _Terms(a, m0, [[abs(x) for x in row] for row in cm], uu, jac)
+            a, b, e = s_m * seg.dqm[k][col], c[i] * u[i][col], c[j] * u[j][col]
+            q = seg.q0m[k][col]
+            rm.append(((q + a) + b) - e)
+            rr.append(up((seg.q0r[k][col] + s_m * seg.dqr[k][col]) + G * (((abs(q) + abs(a)) + abs(b)) + abs(e))))
+        vm.append(rm)
+        vr.append(rr)
+    return vm, vr
 
 
-def _jy_bound(terms: _Terms, rho: Vec) -> Mat:
+def _side_slopes(seg: Segment, v: Vec) -> tuple[Mat, Mat]:
+    """``w_k = dQ_k + v_i u_i - v_j u_j`` (the side vectors' slope along the path),
+    midpoints ``(q + b) - e`` with ``q = dqm``, ``b = fl(v_i u_i)``, ``e = fl(v_j u_j)``, and
+    radii: ``dqr`` for ``dQ_k``, and the rounding with ``k`` = 2 (``q``), 3 (``b``), 2
+    (``e``) and ``j = 1`` for ``|b|, |e|``: ``k + j <= 4``.  The radius
+    ``dqr + G ((|q| + |b|) + |e|)`` has at most 4 roundings a path."""
+    u = seg.u
+    wm, wr = [], []
+    for k, (i, j) in enumerate(SIDES):
+        rm, rr = [], []
+        for col in range(3):
+            b, e = v[i] * u[i][col], v[j] * u[j][col]
+            q = seg.dqm[k][col]
+            rm.append((q + b) - e)
+            rr.append(up(seg.dqr[k][col] + G * ((abs(q) + abs(b)) + abs(e))))
+        wm.append(rm)
+        wr.append(rr)
+    return wm, wr
+
+
+def _square(m: Vec, r: Vec, d: float) -> tuple[float, float]:
+    """``|x|^2 - d^2`` over ``x`` in ``m +- r`` (``d`` a double; 0 for ``g2``): midpoint
+    ``sq - dd`` with ``sq = fl((m_0^2 + m_1^2) + m_2^2)``, ``dd = fl(d d)``, and radius.
+    ``|x_c^2 - m_c^2| = |2 m_c e_c + e_c^2| <= (2 |m_c| + r_c) r_c`` for ``|e_c| <= r_c``
+    (the spread, products of radii included).  The rounding of the midpoint (``d d`` is
+    rounded too): ``k`` = 4 (``m_0^2``, ``m_1^2``), 3 (``m_2^2``), 2 (``d^2``); the twin is
+    taken from ``sq`` (``j`` = 3, 3, 2) and ``dd`` (``j = 1``): ``k + j <= 7``, the largest
+    of the step.  The radius ``spread + G (sq + dd)`` has at most 5 roundings a path."""
+    dd = d * d
+    sq = (m[0] * m[0] + m[1] * m[1]) + m[2] * m[2]
+    spread = ((2.0 * abs(m[0]) + r[0]) * r[0] + (2.0 * abs(m[1]) + r[1]) * r[1]) + (2.0 * abs(m[2]) + r[2]) * r[2]
+    return sq - dd, up(spread + G * (sq + dd))
+
+
+def _jacobian_rows(seg: Segment, m: Mat, r: Mat) -> tuple[Mat, Mat]:
+    """``J_ki = 2 x_k . u_i``, ``J_kj = -2 x_k . u_j`` over ``x_k`` in ``m_k +- r_k`` (exact
+    zeros elsewhere, R6): midpoints ``+-2 fl(m_k . u_col)`` (the factor exact) and radii
+    ``2 sum_c |u_c| (r_c + G |m_c|)``: ``|2 (x - m) . u| <= 2 sum |u_c| r_c``, and the dot
+    product's rounding with ``k <= 3`` a term on the exact leaves ``m_c u_c`` (``j = 0``).
+    The radius has at most 5 roundings a path."""
+    u = seg.u
+    jm = [[0.0, 0.0, 0.0] for _ in range(3)]
+    jr = [[0.0, 0.0, 0.0] for _ in range(3)]
+    for k, (i, j) in enumerate(SIDES):
+        t = [r[k][c] + G * abs(m[k][c]) for c in range(3)]
+        for col, sign in ((i, 2.0), (j, -2.0)):
+            jm[k][col] = sign * _dot(m[k], u[col])
+            jr[k][col] = 2.0 * up((abs(u[col][0]) * t[0] + abs(u[col][1]) * t[1]) + abs(u[col][2]) * t[2])
+    return jm, jr
+
+
+def _product(m: Vec, r: Vec, n: Vec, q: Vec) -> tuple[float, float]:
+    """``2 x . y`` over ``x`` in ``m +- r``, ``y`` in ``n +- q``: midpoint ``2 fl((p_0 +
+    p_1) + p_2)``, ``p_c = fl(m_c n_c)``, and radius.  ``|x_c y_c - m_c n_c| = |m_c (y_c -
+    n_c) + (x_c - m_c) y_c| <= |m_c| q_c + r_c (|n_c| + q_c)`` (the spread, a product of
+    radii in it); the rounding: ``k <= 3`` a term, ``j = 1`` for ``|p_c|``: ``k + j <= 4``.
+    The radius has at most 6 roundings a path (``q_c``'s: ``+``, ``*``, ``+``, two sums,
+    ``+``); the factor 2 is exact."""
+    p = [m[0] * n[0], m[1] * n[1], m[2] * n[2]]
+    spread = [abs(m[c]) * q[c] + r[c] * (abs(n[c]) + q[c]) for c in range(3)]
+    rounding = G * ((abs(p[0]) + abs(p[1])) + abs(p[2]))
+    return 2.0 * ((p[0] + p[1]) + p[2]), 2.0 * up(((spread[0] + spread[1]) + spread[2]) + rounding)
+
+
+def _row_magnitude(c: Vec, m: Vec, r: Vec, diagonal: float = 0.0) -> float:
+    """An upper bound of ``|diagonal - c . x|`` over ``x`` in ``m +- r`` (``c`` a row of
+    ``C``, doubles; ``diagonal`` 0 or 1), in the form of Rump's product: ``|mid| + G
+    diagonal + sum_a |c_a| (r_a + G |m_a|)`` with ``mid = fl(diagonal - ((c_0 m_0 + c_1
+    m_1) + c_2 m_2))``.  ``|c . (x - m)| <= sum |c_a| r_a``; the rounding of ``mid``: ``k``
+    = 4, 4, 3 for the terms ``c_a m_a`` and 1 for ``diagonal`` (the subtraction's), on exact
+    leaves (``j = 0``), so ``G diagonal`` is the twin of the rounding of ``diagonal``
+    (``G 1`` and ``G 0`` exact).  The radius has at most 6 roundings a path."""
+    mid = diagonal - ((c[0] * m[0] + c[1] * m[1]) + c[2] * m[2])
+    spread = (abs(c[0]) * (r[0] + G * abs(m[0])) + abs(c[1]) * (r[1] + G * abs(m[1]))) + abs(c[2]) * (
+        r[2] + G * abs(m[2])
+    )
+    return up((abs(mid) + G * diagonal) + spread)
+
+
+def _column_magnitude(c: Vec, m: Mat, r: Mat, col: int, diagonal: float) -> float:
+    """:func:`_row_magnitude` of column ``col`` of ``m +- r``, a Jacobian of the distance
+    equations: its only entries are those of the sides ``col`` (as ``i``) and ``col - 1``
+    (as ``j``); the third is an exact zero, left out (R6).  The rounding of ``mid =
+    fl(diagonal - (c_k m_k + c_n m_n))``: ``k`` = 3 for both terms, 1 for ``diagonal``
+    (``j = 0``).  The radius has at most 5 roundings a path."""
+    k, n = col, (col + 2) % 3
+    mid = diagonal - (c[k] * m[k][col] + c[n] * m[n][col])
+    spread = abs(c[k]) * (r[k][col] + G * abs(m[k][col])) + abs(c[n]) * (r[n][col] + G * abs(m[n][col]))
+    return up((abs(mid) + G * diagonal) + spread)
+
+
+def _interval_terms(seg: Segment, s_m: float, h: float, c: Vec, v: Vec | None, cm: Mat | None = None) -> _Terms | None:
+    """Krawczyk's terms on ``[s_m - h, s_m + h]`` for the path ``c + (s - s_m) v`` (the
+    module's docstring; ``v`` None: the point test at ``s_m``, ``h`` 0).  ``cm`` is the
+    preconditioner (``mid J0^-1`` when not given); None when it has no inverse in doubles.
+
+    ``g0``, ``g1``, ``g2``, ``J0``, ``Jw`` are balls (midpoint, radius) from the side
+    vectors' (:func:`_side_vectors`, :func:`_side_slopes`), each holding its exact value;
+    then ``a_r >= |C g0|_r + h |C g1|_r + h^2 |C g2|_r`` and ``m0_rc >= |I - C J0|_rc + h
+    |C Jw|_rc`` over those balls (:func:`_row_magnitude`, :func:`_column_magnitude`), the
+    sums of bounds by ``up()`` (R4: at most 3 roundings a path)."""
+    vm, vr = _side_vectors(seg, s_m, c)
+    j0 = _jacobian_rows(seg, vm, vr)
+    if cm is None:
+        cm = _inverse(j0[0])
+        if cm is None:
+            return None
+    g0 = [_square(vm[k], vr[k], seg.d[k]) for k in range(3)]
+    g0m, g0r = [x[0] for x in g0], [x[1] for x in g0]
+    zeros = [[0.0, 0.0, 0.0] for _ in range(3)]
+    if v is None:
+        a = [_row_magnitude(cm[r], g0m, g0r) for r in range(3)]
+        m0 = [[_column_magnitude(cm[r], *j0, col, 1.0 if r == col else 0.0) for col in range(3)] for r in range(3)]
+        jw = (zeros, zeros)
+    else:
+        wm, wr = _side_slopes(seg, v)
+        jw = _jacobian_rows(seg, wm, wr)
+        g1 = [_product(vm[k], vr[k], wm[k], wr[k]) for k in range(3)]
+        g2 = [_square(wm[k], wr[k], 0.0) for k in range(3)]
+        a = []
+        for r in range(3):
+            m_g0 = _row_magnitude(cm[r], g0m, g0r)
+            m_g1 = _row_magnitude(cm[r], [x[0] for x in g1], [x[1] for x in g1])
+            m_g2 = _row_magnitude(cm[r], [x[0] for x in g2], [x[1] for x in g2])
+            a.append(up((m_g0 + h * m_g1) + (h * h) * m_g2))
+        m0 = [
+            [
+                up(
+                    _column_magnitude(cm[r], *j0, col, 1.0 if r == col else 0.0)
+                    + h * _column_magnitude(cm[r], *jw, col, 0.0)
+                )
+                for col in range(3)
+            ]
+            for r in range(3)
+        ]
+    return _Terms(a, m0, [[abs(x) for x in row] for row in cm], j0, jw, h)
+
+
+def _jy_bound(seg: Segment, rho: Vec) -> Mat:
     """``|Jy|(rho)``: row ``k = (i, j)`` has ``2 (rho_i |u_i . u_col| + rho_j |u_j . u_col|)``
     in the columns ``col = i, j``, 0 elsewhere."""
     out = [[0.0, 0.0, 0.0] for _ in range(3)]
     for k, (i, j) in enumerate(SIDES):
         for col in (i, j):
-            out[k][col] = 2.0 * up(rho[i] * terms.uu[i][col] + rho[j] * terms.uu[j][col])
+            out[k][col] = 2.0 * up(rho[i] * seg.uu[i][col] + rho[j] * seg.uu[j][col])
     return out
 
 
-def _k_bound(terms: _Terms, rho: Vec) -> Vec:
+def _k_bound(seg: Segment, terms: _Terms, rho: Vec) -> Vec:
     """``k_a``, the half-widths of Krawczyk's image around the path (the docstring)."""
-    jy = _jy_bound(terms, rho)
+    jy = _jy_bound(seg, rho)
     out = []
     for r in range(3):
         total = terms.a[r]
@@ -298,11 +452,11 @@ def _point_enclosure(seg: Segment, s: float, z: Vec) -> Vec | None:
     """Half-widths ``k`` of a box ``z + [-k, k]`` that holds a zero at ``s``, the only one
     within ``rho = 2 max |C F(z)|`` of ``z`` (Krawczyk's test with ``h = 0``: the zeros of
     the cube ``z +- rho`` lie in its image ``z +- k``); None when the test fails."""
-    terms = _interval_terms(seg, s, 0.0, z, [0.0, 0.0, 0.0])
+    terms = _interval_terms(seg, s, 0.0, z, None)
     if terms is None:
         return None
     rho = [2.0 * max(terms.a)] * 3
-    k = _k_bound(terms, rho)
+    k = _k_bound(seg, terms, rho)
     return k if _inside(k, rho) else None
 
 
@@ -313,6 +467,21 @@ def _determinant_holds_zero(jac: list[list[Ball]]) -> bool:
         for c in range(3)
     ]
     return contains_zero(dot3(jac[0], minors))
+
+
+def _enclosure_singular(seg: Segment, terms: _Terms, rho: Vec) -> bool:
+    """Whether the Jacobian's enclosure over the boxes ``X(s)`` (``J0 + sigma Jw + Jy``,
+    ``|sigma| <= h``) holds a singular matrix (its determinant's ball contains 0).  The
+    enclosure is ``j0m +- (j0r + h (|jwm| + jwr) + |Jy|(rho))``, each sum of bounds by
+    ``up()`` (R4); the structural zeros get a radius of a few ``BALL_ETA``, which only
+    widens it."""
+    jy = _jy_bound(seg, rho)
+    (j0m, j0r), (jwm, jwr) = terms.j0, terms.jw
+    box = [
+        [(j0m[r][c], up(up(j0r[r][c] + terms.h * up(abs(jwm[r][c]) + jwr[r][c])) + jy[r][c])) for c in range(3)]
+        for r in range(3)
+    ]
+    return _determinant_holds_zero(box)
 
 
 def enclose(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray) -> float | None:
@@ -331,47 +500,52 @@ def step(seg: Segment, t0: Vec, r0: float) -> StepOutcome:
     if not (0.0 <= r_a[0] < math.inf and all(math.isfinite(x) for x in z)):
         return StepOutcome(False, z, r_a[0], 0.0, 0, False)
     span, substeps, singular = 1.0, 0, False
+    slope = None  # the tangent at (z, s_a), once computed
     while s_a < 1.0:
         span = min(span, 1.0 - s_a)
         if span < MIN_STEP:
             return StepOutcome(False, z, max(r_a), s_a, substeps, singular)
+        if slope is None:
+            found_slope = _tangent(seg, z, s_a)
+            if found_slope is None:
+                singular = True
+                span *= 0.5
+                continue
+            slope = found_slope[0]
         h = 0.5 * span
         s_m, s_b = s_a + h, s_a + span
-        found = _sub_interval(seg, s_a, s_m, s_b, h, z, r_a)
+        found = _sub_interval(seg, s_m, s_b, h, z, r_a, slope)
         if isinstance(found, bool):
             singular = singular or found
             span *= 0.5
             continue
-        z, r_a = found
+        (z, r_a), slope = found, None
         s_a, substeps, singular = s_b, substeps + 1, False
         span *= 2.0
     return StepOutcome(True, z, max(r_a), 1.0, substeps, False)
 
 
 def _sub_interval(
-    seg: Segment, s_a: float, s_m: float, s_b: float, h: float, z: Vec, r_a: Vec
+    seg: Segment, s_m: float, s_b: float, h: float, z: Vec, r_a: Vec, slope: Vec
 ) -> tuple[Vec, Vec] | bool:
-    """The enclosure at ``s_b`` of the zero enclosed by ``z +- r_a`` at ``s_a``, through one
-    Krawczyk test on ``[s_a, s_b]``; when it fails, whether the Jacobian's enclosure of the
-    box tried holds a singular matrix (its determinant's ball contains 0)."""
-    slope = _tangent(seg, z, s_a)
-    if slope is None:
-        return True
+    """The enclosure at ``s_b`` of the zero enclosed by ``z +- r_a`` at ``s_a = s_m - h``
+    (where the path's tangent is ``slope``), through one Krawczyk test on ``[s_a, s_b]``;
+    when it fails, whether the Jacobian's
+    enclosure of the box tried holds a singular matrix (its determinant's ball contains 0)."""
     guess = _newton(seg, [z[a] + h * slope[a] for a in range(3)], s_m, 1)
-    v = None if guess is None else _tangent(seg, guess, s_m)
-    if guess is None or v is None:
+    found = None if guess is None else _tangent(seg, guess, s_m)
+    if guess is None or found is None:
         return True
-    terms = _interval_terms(seg, s_m, h, guess, v)
+    v, cm = found  # cm: the inverse of mid J0 at (guess, s_m), the same bits
+    terms = _interval_terms(seg, s_m, h, guess, v, cm)
     if terms is None:
         return True
     back = _offset(guess, -h, v, z)
     need = [up(back[a] + r_a[a]) for a in range(3)]  # E_a inside X(s_a)
     rho = [2.0 * max(max(terms.a), max(need))] * 3  # a cube: one tight component would fail by the others' coupling
-    k = _k_bound(terms, rho)
+    k = _k_bound(seg, terms, rho)
     if not _inside(k, rho):
-        jy = _jy_bound(terms, rho)
-        box = [[(x[0], up(x[1] + jy[r][col])) for col, x in enumerate(row)] for r, row in enumerate(terms.jac)]
-        return bool(_determinant_holds_zero(box))
+        return _enclosure_singular(seg, terms, rho)
     end = _newton(seg, [guess[a] + h * v[a] for a in range(3)], s_b, TRACK_NEWTON_STEPS)
     r_b = None if end is None else _point_enclosure(seg, s_b, end)
     if end is None or r_b is None:
