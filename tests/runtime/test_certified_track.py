@@ -96,6 +96,252 @@ def test_ball_operations_on_random_operands():
             assert all(holds(out, exact(x, y)) for x in corners(a) for y in corners(b))
 
 
+# -- the a-priori bounds of the proof against exact rationals ----------------------------------
+#
+# Each bound function of track_step (the module's "Rounding") against the exact supremum of
+# the distance it bounds, in rationals: the inputs are doubles taken as exact and balls
+# (midpoint, radius), and each function is linear, bilinear or separable in them, so the
+# supremum over the balls is a closed form.  Random operands of mixed scales (1e-150 to
+# 1e150, some products underflowing), and adversarial ones: large cancellation (the
+# midpoint is rounding noise, only the G term holds the exact value) and radii that
+# dominate (only q0r, dqr hold it).
+
+
+def fr(x: float) -> Fraction:
+    return Fraction(x)
+
+
+def scaled(rng: np.random.Generator, n: int, low: int = -150, high: int = 150) -> list[float]:
+    """``n`` doubles of random sign and mantissa, each at a random scale in 10^[low, high]."""
+    return [float(rng.normal() * 10.0 ** rng.integers(low, high)) for _ in range(n)]
+
+
+def unit(rng: np.random.Generator) -> list[float]:
+    x = rng.normal(size=3)
+    return [float(c) for c in x / np.linalg.norm(x)]
+
+
+def near_orthogonal(rng: np.random.Generator, a: list[float], scale: float) -> list[float]:
+    """A vector of size ``scale`` whose dot product with ``a`` cancels to rounding noise."""
+    b = [float(c) for c in rng.normal(size=3) * scale]
+    k = int(np.argmax(np.abs(a)))
+    rest = sum(a[c] * b[c] for c in range(3) if c != k)
+    b[k] = -rest / a[k]
+    return b
+
+
+def a_segment(rng: np.random.Generator, cancel: bool, radii: float) -> tuple[ts.Segment, float, list[float]]:
+    """A Segment of random sides (radii ``radii`` relative), a dyadic ``s_m`` and a path
+    centre ``c``; ``cancel``: ``Q_k(0)`` chosen so that each side vector cancels."""
+    u = [unit(rng) for _ in range(3)]
+    dqm = [scaled(rng, 3, -3, 3) for _ in range(3)]
+    c = scaled(rng, 3, -3, 3)
+    s_m = float(rng.integers(0, 2**12)) / 2**12
+    q0m = [scaled(rng, 3, -3, 3) for _ in range(3)]
+    if cancel:
+        for k, (i, j) in enumerate(SIDES):
+            q0m[k] = [-((s_m * dqm[k][col] + c[i] * u[i][col]) - c[j] * u[j][col]) for col in range(3)]
+    q0r = [[abs(x) * radii * float(rng.random()) for x in row] for row in q0m]
+    dqr = [[abs(x) * radii * float(rng.random()) for x in row] for row in dqm]
+    zeros = [[0.0] * 3 for _ in range(3)]
+    return ts.Segment(q0m, q0r, dqm, dqr, zeros, u, [1.0, 1.0, 1.0], zeros), s_m, c
+
+
+def worst_side_vectors(seg: ts.Segment, s_m: float, c: list[float]) -> float:
+    """The largest ratio of ``sup |V - vm|`` (V over the balls of Q_k(0), dQ_k) to ``vr``."""
+    vm, vr = ts._side_vectors(seg, s_m, c)
+    worst = 0.0
+    for k, (i, j) in enumerate(SIDES):
+        for col in range(3):
+            centre = fr(seg.q0m[k][col]) + fr(s_m) * fr(seg.dqm[k][col])
+            centre += fr(c[i]) * fr(seg.u[i][col]) - fr(c[j]) * fr(seg.u[j][col])
+            sup = abs(centre - fr(vm[k][col])) + fr(seg.q0r[k][col]) + fr(s_m) * fr(seg.dqr[k][col])
+            worst = max(worst, float(sup / fr(vr[k][col])))
+    return worst
+
+
+def worst_side_slopes(seg: ts.Segment, v: list[float]) -> float:
+    wm, wr = ts._side_slopes(seg, v)
+    worst = 0.0
+    for k, (i, j) in enumerate(SIDES):
+        for col in range(3):
+            centre = fr(seg.dqm[k][col]) + fr(v[i]) * fr(seg.u[i][col]) - fr(v[j]) * fr(seg.u[j][col])
+            sup = abs(centre - fr(wm[k][col])) + fr(seg.dqr[k][col])
+            worst = max(worst, float(sup / fr(wr[k][col])))
+    return worst
+
+
+@pytest.mark.parametrize("cancel, radii", [(False, 0.0), (False, 1e-9), (True, 0.0), (True, 1e-12)])
+def test_the_side_vectors_bound_hold_their_exact_values(cancel, radii):
+    """``_side_vectors`` and ``_side_slopes``: the exact side vectors (slopes) over the balls
+    of the sides lie within the radii; with cancellation only ``G ...`` holds them, with
+    radii only ``q0r`` and ``s_m dqr`` (``dqr``)."""
+    rng = np.random.default_rng(40 + 2 * cancel + (radii > 0))
+    for _ in range(300):
+        seg, s_m, c = a_segment(rng, cancel, radii)
+        assert worst_side_vectors(seg, s_m, c) <= 1.0
+        v = c
+        if cancel:  # v chosen so that w_k = dQ_k + v_i u_i - v_j u_j cancels in its first column
+            seg = ts.Segment(
+                seg.q0m,
+                seg.q0r,
+                [[-((v[i] * seg.u[i][col]) - v[j] * seg.u[j][col]) for col in range(3)] for i, j in SIDES],
+                seg.dqr,
+                seg.q1,
+                seg.u,
+                seg.d,
+                seg.uu,
+            )
+        assert worst_side_slopes(seg, v) <= 1.0
+
+
+def square_sup(m: list[float], r: list[float], d: float, mid: float) -> Fraction:
+    """``sup |(|x|^2 - d^2) - mid|`` over ``x`` in ``m +- r``: each ``x_c^2`` ranges over
+    ``[low_c, high_c]``, the sum over the sum of the ranges."""
+    high = sum((abs(fr(m[c])) + fr(r[c])) ** 2 for c in range(3))
+    low = sum(max(abs(fr(m[c])) - fr(r[c]), Fraction(0)) ** 2 for c in range(3))
+    dd = fr(d) ** 2
+    return max(abs(high - dd - fr(mid)), abs(low - dd - fr(mid)))
+
+
+def test_the_square_bound_holds_its_exact_values():
+    """``_square``: ``|x|^2 - d^2`` over the ball, mixed scales, radii or none, and ``d``
+    with ``d^2`` close to ``|m|^2`` (the midpoint cancels; ``d d`` itself rounds)."""
+    rng = np.random.default_rng(41)
+    for n in range(2000):
+        m = scaled(rng, 3, -150, 150) if n % 4 == 0 else scaled(rng, 3, -2, 2)
+        r = [abs(x) * float(rng.random()) * 10.0 ** float(rng.integers(-16, 0)) for x in m] if n % 3 else [0.0] * 3
+        if n % 2:
+            d = math.sqrt((m[0] * m[0] + m[1] * m[1]) + m[2] * m[2]) * (1.0 + float(rng.integers(-4, 5)) * 2.0**-52)
+        else:
+            d = scaled(rng, 1, -2, 2)[0] if n % 4 else 0.0
+        mid, rad = ts._square(m, r, d)
+        assert square_sup(m, r, d, mid) <= fr(rad), (m, r, d)
+
+
+def test_the_jacobian_rows_bound_hold_their_exact_values():
+    """``_jacobian_rows``: ``+-2 x_k . u_col`` over the balls of ``x_k``, with ``x_k``
+    nearly orthogonal to ``u_col`` (the dot product cancels) or not; the structural zeros
+    are exact."""
+    rng = np.random.default_rng(42)
+    for n in range(500):
+        u = [unit(rng) for _ in range(3)]
+        seg = ts.Segment([], [], [], [], [], u, [], [])
+        m = [near_orthogonal(rng, u[i], 10.0 ** float(rng.integers(-3, 4))) for i, _ in SIDES]
+        if n % 2:
+            m = [scaled(rng, 3, -100, 100) for _ in range(3)]
+        r = [[abs(x) * 1e-10 * float(rng.random()) for x in row] for row in m] if n % 3 == 0 else [[0.0] * 3] * 3
+        jm, jr = ts._jacobian_rows(seg, m, r)
+        for k, (i, j) in enumerate(SIDES):
+            for col in range(3):
+                if col not in (i, j):
+                    assert jm[k][col] == 0.0 and jr[k][col] == 0.0
+                    continue
+                sign = 2 if col == i else -2
+                exact_mid = sign * sum(fr(m[k][c]) * fr(u[col][c]) for c in range(3))
+                sup = abs(exact_mid - fr(jm[k][col])) + 2 * sum(abs(fr(u[col][c])) * fr(r[k][c]) for c in range(3))
+                assert sup <= fr(jr[k][col]), (m[k], u[col])
+
+
+def product_sup(m, r, n, q, mid) -> Fraction:
+    """``sup |2 x . y - mid|`` over the balls: each ``x_c y_c`` ranges between the products of
+    the corners."""
+    high, low = Fraction(0), Fraction(0)
+    for c in range(3):
+        corners_c = [(fr(m[c]) + a * fr(r[c])) * (fr(n[c]) + b * fr(q[c])) for a in (-1, 1) for b in (-1, 1)]
+        high, low = high + max(corners_c), low + min(corners_c)
+    return max(abs(2 * high - fr(mid)), abs(2 * low - fr(mid)))
+
+
+def test_the_product_bound_holds_its_exact_values():
+    """``_product``: ``2 x . y`` over two balls, with ``y`` nearly orthogonal to ``x`` (the
+    midpoint cancels), mixed scales, radii larger than the midpoints or none."""
+    rng = np.random.default_rng(43)
+    for k in range(1500):
+        m = scaled(rng, 3, -3, 3) if k % 4 else scaled(rng, 3, -150, 150)
+        n = near_orthogonal(rng, m, 10.0 ** float(rng.integers(-3, 4))) if k % 2 else scaled(rng, 3, -150, 150)
+        size = 10.0 ** float(rng.integers(-16, 1))
+        r = [abs(x) * size * float(rng.random()) for x in m] if k % 3 else [0.0] * 3
+        q = [abs(x) * size * float(rng.random()) for x in n] if k % 5 else [0.0] * 3
+        mid, rad = ts._product(m, r, n, q)
+        assert product_sup(m, r, n, q, mid) <= fr(rad), (m, r, n, q)
+
+
+def row_case(rng: np.random.Generator, k: int, diagonal: float) -> tuple[list[float], list[float], list[float]]:
+    """A row ``c`` and a ball ``m +- r`` with ``c . m`` near ``diagonal`` (odd ``k``: large
+    terms that cancel) or of mixed scales."""
+    c = scaled(rng, 3, -3, 3)
+    if k % 2:
+        m = [float(x) for x in rng.normal(size=3) * 10.0 ** float(rng.integers(0, 8))]
+        m[2] = (diagonal - (c[0] * m[0] + c[1] * m[1])) / c[2]
+    else:
+        m = scaled(rng, 3, -150, 150)
+    r = [abs(x) * 1e-12 * float(rng.random()) for x in m] if k % 3 == 0 else [0.0] * 3
+    return c, m, r
+
+
+def test_the_row_magnitude_bounds_its_exact_values():
+    """``_row_magnitude``: ``|diagonal - c . x|`` over the ball, with ``c . m`` cancelling
+    against ``diagonal`` (0 or 1) or not."""
+    rng = np.random.default_rng(44)
+    for k in range(2000):
+        diagonal = float(k % 4 >= 2)
+        c, m, r = row_case(rng, k, diagonal)
+        sup = abs(fr(diagonal) - sum(fr(c[a]) * fr(m[a]) for a in range(3)))
+        sup += sum(abs(fr(c[a])) * fr(r[a]) for a in range(3))
+        assert sup <= fr(ts._row_magnitude(c, m, r, diagonal)), (c, m, r, diagonal)
+
+
+def test_the_column_magnitude_bounds_its_exact_values():
+    """``_column_magnitude`` on a Jacobian's pattern (column ``col`` has entries in the rows
+    ``col`` and ``col - 1`` only): ``c . m`` cancelling against ``diagonal`` or not, the
+    exact zero left out whatever the ``c`` it meets."""
+    rng = np.random.default_rng(45)
+    for k in range(2000):
+        diagonal, col = float(k % 4 >= 2), k % 3
+        first, second = col, (col + 2) % 3
+        c = scaled(rng, 3, -3, 3)
+        m = [[0.0] * 3 for _ in range(3)]
+        r = [[0.0] * 3 for _ in range(3)]
+        if k % 2:
+            m[first][col] = float(rng.normal() * 10.0 ** float(rng.integers(0, 8)))
+            m[second][col] = (diagonal - c[first] * m[first][col]) / c[second]
+        else:
+            m[first][col], m[second][col] = scaled(rng, 2, -150, 150)
+        if k % 3 == 0:
+            for row in (first, second):
+                r[row][col] = abs(m[row][col]) * 1e-12 * float(rng.random())
+        exact_mid = fr(diagonal) - sum(fr(c[row]) * fr(m[row][col]) for row in range(3))
+        sup = abs(exact_mid) + sum(abs(fr(c[row])) * fr(r[row][col]) for row in range(3))
+        assert sup <= fr(ts._column_magnitude(c, m, r, col, diagonal)), (c, m, r, col, diagonal)
+
+
+def test_the_dot_bound_bounds_its_exact_values():
+    """``_dot_bound``: ``|a . b|`` for nearly orthogonal (it cancels) and mixed-scale
+    vectors, some products underflowing."""
+    rng = np.random.default_rng(46)
+    for k in range(2000):
+        a = scaled(rng, 3, -3, 3) if k % 2 else scaled(rng, 3, -170, 150)
+        b = near_orthogonal(rng, a, 10.0 ** float(rng.integers(-3, 4))) if k % 2 else scaled(rng, 3, -170, 150)
+        exact_dot = abs(sum(fr(a[c]) * fr(b[c]) for c in range(3)))
+        assert exact_dot <= fr(ts._dot_bound(a, b)), (a, b)
+
+
+def test_the_rounding_of_the_diagonal_is_counted(monkeypatch):
+    """``G diagonal`` covers the rounding of ``diagonal - c . m`` (``R2``): where ``c . m`` is
+    tiny and negative, ``1 - c . m`` rounds to 1.  ``up()``'s margin (about 7u relative)
+    also covers that rounding, so the term shows with ``up`` replaced by the identity: the
+    radius expression as rounded must still hold the exact value."""
+    monkeypatch.setattr(ts, "up", lambda x: x)
+    rng = np.random.default_rng(47)
+    for _ in range(200):
+        tiny = -float(rng.uniform(1.0, 1.9)) * 2.0**-54 * 10.0 ** -float(rng.integers(0, 5))
+        c, m, r = [1.0, 0.5, 0.25], [tiny, 0.0, 0.0], [0.0, 0.0, 0.0]
+        assert 1 - fr(tiny) <= fr(ts._row_magnitude(c, m, r, 1.0))
+        jac = [[tiny, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+        assert 1 - fr(tiny) <= fr(ts._column_magnitude(c, jac, [[0.0] * 3] * 3, 0, 1.0))
+
+
 # -- Krawczyk's bound over an interval of s ----------------------------------------------------
 
 
