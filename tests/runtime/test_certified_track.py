@@ -4,6 +4,10 @@ trajectories where matching by the nearest pose jumps branch.
 - Ball arithmetic against exact rationals, with operands chosen so that each rounding
   term (a midpoint's ``U |m|``, ``BALL_UP``, ``BALL_ETA``) is the one that holds the exact
   result: each test fails without its term.
+- The proof's a-priori bounds (track_step's "Rounding"), each function against the exact
+  supremum of the distance it bounds, in rationals, on random, mixed-scale and cancelling
+  operands: each fails without its ``G`` term, ``q0r`` or ``dqr`` (``G diagonal``: with
+  ``up()``'s margin removed, which covers it too).
 - Krawczyk's bound over an interval of ``s`` against the exact Newton map
   ``x - C F(x, s)`` (rationals) at many ``s`` and points of the boxes: it fails when the
   interval is replaced by its midpoint or any term of the bound is dropped.
@@ -172,7 +176,7 @@ def worst_side_slopes(seg: ts.Segment, v: list[float]) -> float:
 
 
 @pytest.mark.parametrize("cancel, radii", [(False, 0.0), (False, 1e-9), (True, 0.0), (True, 1e-12)])
-def test_the_side_vectors_bound_hold_their_exact_values(cancel, radii):
+def test_the_side_vector_bounds_hold_their_exact_values(cancel, radii):
     """``_side_vectors`` and ``_side_slopes``: the exact side vectors (slopes) over the balls
     of the sides lie within the radii; with cancellation only ``G ...`` holds them, with
     radii only ``q0r`` and ``s_m dqr`` (``dqr``)."""
@@ -219,7 +223,7 @@ def test_the_square_bound_holds_its_exact_values():
         assert square_sup(m, r, d, mid) <= fr(rad), (m, r, d)
 
 
-def test_the_jacobian_rows_bound_hold_their_exact_values():
+def test_the_jacobian_row_bounds_hold_their_exact_values():
     """``_jacobian_rows``: ``+-2 x_k . u_col`` over the balls of ``x_k``, with ``x_k``
     nearly orthogonal to ``u_col`` (the dot product cancels) or not; the structural zeros
     are exact."""
