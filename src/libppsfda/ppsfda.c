@@ -315,23 +315,54 @@ PPSFDA_ALWAYS_INLINE void distances_v(const double *v, const ppsfda_complex *t, 
     ppsfda_distance_equations_jacobian_complex(PPSFDA_NINE(diff), PPSFDA_DISTANCE_LINES_ARGS(v), jac[0]);
 }
 
-/* inverse of a 3x3 complex matrix by the adjugate; 0 when singular (then out is not the
- * inverse).  No branch: it runs in lanes (refine_lanes). */
+/* The Jacobian's cyclic sparsity: f_k (side k, joining limbs SIDE_I[k] = k and SIDE_J[k] =
+ * k + 1 mod 3) depends on t_k and t_(k+1) only, so row k of J holds a_k = J[k][k] and
+ * b_k = J[k][k + 1] and an exact 0 at J[k][k + 2] (the generated Jacobian writes it as a
+ * constant; tests/c/test_core_speed_sparsity.py checks the pattern):
+ *     J = [a0 b0 0; 0 a1 b1; b2 0 a2].
+ * With it each cofactor of J is one product: adj(J)[i][i] = a_(i+1) a_(i+2),
+ * adj(J)[i+1][i] = b_(i+1) b_(i+2), adj(J)[i+2][i] = -a_(i+1) b_(i+2) (indices mod 3), and
+ * det J = a0 a1 a2 + b0 b1 b2 (its expansion along row 0, the third term 0 times a cofactor).
+ * Where the six entries are finite, the dense adjugate's other products are exact zeros and
+ * adding or subtracting one changes nothing, so these are its bits, a zero's sign aside
+ * (0 - p is +0 where -p is -0 when p = +0).  Where one of them has an infinite or NaN part the
+ * dense adjugate has NaNs (inf 0) where these may be finite, but det J is not finite in both
+ * (the naive complex product with such an operand has a real part inf or NaN), so both refuse
+ * J.  The proof never relies on Y being J's inverse: kantorovich_bound bounds ||I - Y J||
+ * from the computed Y and J, whatever Y is. */
+
+/* inverse of a complex J of the cyclic sparsity (above) by its adjugate, 9 products and det J;
+ * 0 when det J is 0 or not finite (then out is not the inverse).  No branch: it runs in lanes
+ * (refine_lanes). */
 static inline int inverse_c(ppsfda_complex m[3][3], ppsfda_complex out[3][3])
 {
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) {
-            int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
-            out[c][r] = ppsfda_csub(ppsfda_cmul(m[r1][c1], m[r2][c2]), ppsfda_cmul(m[r1][c2], m[r2][c1]));
-        }
-    ppsfda_complex det = ppsfda_cadd(ppsfda_cadd(ppsfda_cmul(m[0][0], out[0][0]), ppsfda_cmul(m[0][1], out[1][0])),
-                                     ppsfda_cmul(m[0][2], out[2][0]));
+    PPSFDA_UNROLL(3)
+    for (int i = 0; i < 3; ++i) {
+        int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+        out[i][i] = ppsfda_cmul(m[i1][i1], m[i2][i2]);
+        out[i1][i] = ppsfda_cmul(m[i1][i2], m[i2][i]);
+        out[i2][i] = ppsfda_cneg(ppsfda_cmul(m[i1][i1], m[i2][i]));
+    }
+    ppsfda_complex det = ppsfda_cadd(ppsfda_cmul(m[0][0], out[0][0]), ppsfda_cmul(m[0][1], out[1][0]));
     ppsfda_complex scale = ppsfda_crdiv(1.0, det);
     for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) out[r][c] = ppsfda_cmul(out[r][c], scale);
     return ppsfda_cnonzero(det) & isfinite(ppsfda_creal(det)) & isfinite(ppsfda_cimag(det)) & isfinite(abs_hi(scale));
 }
 
+/* adj(J) (adj[c][r] the cofactor of J[r][c]) and det J, returned, of a real J of the cyclic
+ * sparsity: inverse_c's products in real arithmetic (polish) */
+static inline double adjugate_r(double m[3][3], double adj[3][3])
+{
+    PPSFDA_UNROLL(3)
+    for (int i = 0; i < 3; ++i) {
+        int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+        adj[i][i] = m[i1][i1] * m[i2][i2];
+        adj[i1][i] = m[i1][i2] * m[i2][i];
+        adj[i2][i] = -(m[i1][i1] * m[i2][i]);
+    }
+    return m[0][0] * adj[0][0] + m[0][1] * adj[1][0];
+}
 
 /* a candidate zero: ok when Kantorovich's test passed (radii r_exist, r_unique about x), precise
  * when it passed with the Newton step at the level of rounding (not only at the last step);
@@ -707,13 +738,11 @@ static void polish(const Problem *pr, double t[3][W], const int *real, double *r
     for (int step = 0; step < PPSFDA_POLISH_STEPS; ++step) {
         int any = 0;
         for (int l = 0; l < W; ++l) {  /* vectorized */
-            double r0[3] = {jac[0][l], jac[1][l], jac[2][l]}, r1[3] = {jac[3][l], jac[4][l], jac[5][l]};
-            double r2[3] = {jac[6][l], jac[7][l], jac[8][l]}, c12[3], c20[3], c01[3];
-            c12[0] = r1[1] * r2[2] - r1[2] * r2[1]; c12[1] = r1[2] * r2[0] - r1[0] * r2[2]; c12[2] = r1[0] * r2[1] - r1[1] * r2[0];
-            c20[0] = r2[1] * r0[2] - r2[2] * r0[1]; c20[1] = r2[2] * r0[0] - r2[0] * r0[2]; c20[2] = r2[0] * r0[1] - r2[1] * r0[0];
-            c01[0] = r0[1] * r1[2] - r0[2] * r1[1]; c01[1] = r0[2] * r1[0] - r0[0] * r1[2]; c01[2] = r0[0] * r1[1] - r0[1] * r1[0];
-            double det = dot3(r0, c12), trial[3], ft[3], jt[3][3];
-            for (int c = 0; c < 3; ++c) trial[c] = t[c][l] - (f[0][l] * c12[c] + f[1][l] * c20[c] + f[2][l] * c01[c]) / det;
+            double jl[3][3], adj[3][3], trial[3], ft[3], jt[3][3];
+            for (int k = 0; k < 9; ++k) jl[k / 3][k % 3] = jac[k][l];
+            double det = adjugate_r(jl, adj);  /* the cyclic sparsity (inverse_c) */
+            for (int c = 0; c < 3; ++c)
+                trial[c] = t[c][l] - (f[0][l] * adj[c][0] + f[1][l] * adj[c][1] + f[2][l] * adj[c][2]) / det;
             distances(v, trial, ft, jt);
             double size_trial = max_abs3(ft);
             int better = active[l] & (det != 0.0) & isfinite(det) & (size_trial < size[l]);

@@ -12,10 +12,11 @@ from __future__ import annotations
 import ctypes
 import shutil
 
+import flint
 import numpy as np
 import pytest
 
-from tests.helpers.c_harness import PRELUDE, build_harness
+from tests.helpers.c_harness import DENSE_INVERSES, PRELUDE, build_harness
 from tests.runtime import test_proof_audit as audit
 
 GCC = shutil.which("gcc")
@@ -24,6 +25,7 @@ DEGREE = audit.DEGREE
 
 HARNESS = (
     PRELUDE
+    + DENSE_INVERSES
     + r"""
 
 /* out: ok, r_exist, r_unique, norm_y, delta, K, beta, h */
@@ -40,11 +42,26 @@ int proof_bound(const double complex *x, const double complex *f, const double c
     double complex J[3][3], Y[3][3];
     memcpy(z.x, x, sizeof z.x);
     memcpy(J, jac, sizeof J);
-    if (!inverse_c(J, Y)) return 0;
+    if (!dense_inverse(J, Y)) return 0;  /* the audit's J are dense: kantorovich_bound takes any Y */
     Bound b;
     kantorovich_bound(z.x, f, J, Y, ferr, jerr, &b, &z.ok, &z.r_exist, &z.r_unique);
     fill(&z, &b, out);
     memcpy(y, Y, sizeof Y);
+    return 1;
+}
+
+/* kantorovich_bound with the given Y, any: the bound takes no inverse for granted */
+int proof_bound_y(const double complex *x, const double complex *f, const double complex *jac,
+                  const double complex *y, double *out)
+{
+    Zero z;
+    double complex J[3][3], Y[3][3];
+    memcpy(z.x, x, sizeof z.x);
+    memcpy(J, jac, sizeof J);
+    memcpy(Y, y, sizeof Y);
+    Bound b;
+    kantorovich_bound(z.x, f, J, Y, 0.0, 0.0, &b, &z.ok, &z.r_exist, &z.r_unique);
+    fill(&z, &b, out);
     return 1;
 }
 
@@ -130,6 +147,7 @@ def library(tmp_path_factory) -> ctypes.CDLL:
     p, dbl, i = ctypes.c_void_p, ctypes.c_double, ctypes.c_int
     signatures = {
         "proof_bound": [p, p, p, dbl, dbl, p, p],
+        "proof_bound_y": [p, p, p, p, p],
         "proof_verify": [p, p, p, dbl, p, p, p, p],
         "proof_classify": [p, dbl, dbl],
         "proof_same": [p, dbl, p, dbl],
@@ -255,3 +273,26 @@ def test_the_harness_is_the_python_proof(engine):
     Q, u, d, x = audit.far_problem(0)
     a, b = python.verify(Q, u, d, x), engine.verify(Q, u, d, x)
     assert np.allclose(a["jac"], b["jac"], rtol=1e-12) and a["delta"] == pytest.approx(b["delta"], rel=1e-6)
+
+
+def test_the_bound_holds_for_a_y_that_is_not_the_inverse(library):
+    """The proof does not rely on Y being J's inverse (inverse_c's comment): with Y a computed
+    inverse times I + E, E of 1e-6 to 1e-3, every bound still dominates the exact value of
+    what it bounds (delta >= ||I - Y J|| among them), and on these well-conditioned J the
+    test still passes."""
+    rng = np.random.default_rng(29)
+    engine, passed = CProof(library), 0
+    with flint.ctx.workprec(256):
+        for case in range(40):
+            jac = np.eye(3) + 0.2 * (rng.standard_normal((3, 3)) + 1j * rng.standard_normal((3, 3)))
+            noise = rng.standard_normal((3, 3)) + 1j * rng.standard_normal((3, 3))
+            y = _buf(np.linalg.inv(jac) @ (np.eye(3) + 10.0 ** (-6 + case % 4) * noise))
+            f = (rng.standard_normal(3) + 1j * rng.standard_normal(3)) * 0.0005
+            x = rng.standard_normal(3) + 1j * rng.standard_normal(3)
+            out = np.zeros(8)
+            library.proof_bound_y(*map(_ptr, (_buf(x), _buf(f), _buf(jac), y, out)))
+            b = CProof._result(out, y)
+            f_exact = flint.acb_mat(3, 1, [flint.acb(float(z.real), float(z.imag)) for z in f])
+            audit.check_against_exact(engine, b, audit._acb_matrix(jac), f_exact)
+            passed += b["verified"]
+    assert passed == 40

@@ -43,6 +43,39 @@ static Problem problem_of(const double *Q, const double *u, const double *d, dou
 """
 
 
+#: after PRELUDE: the library's inverses before they took the Jacobian's cyclic sparsity, operation
+#: for operation (``inverse_c`` and ``polish``'s real one at 7746e0a), for any 3 x 3 matrix:
+#: ``dense_inverse`` (the dense adjugate over det, the verdict ``inverse_c``'s) and
+#: ``dense_adjugate_r`` (the cofactors as cross products of the rows; det returned)
+DENSE_INVERSES = r"""
+static int dense_inverse(ppsfda_complex m[3][3], ppsfda_complex out[3][3])
+{
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+            int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
+            out[c][r] = ppsfda_csub(ppsfda_cmul(m[r1][c1], m[r2][c2]), ppsfda_cmul(m[r1][c2], m[r2][c1]));
+        }
+    ppsfda_complex det = ppsfda_cadd(ppsfda_cadd(ppsfda_cmul(m[0][0], out[0][0]), ppsfda_cmul(m[0][1], out[1][0])),
+                                     ppsfda_cmul(m[0][2], out[2][0]));
+    ppsfda_complex scale = ppsfda_crdiv(1.0, det);
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) out[r][c] = ppsfda_cmul(out[r][c], scale);
+    return ppsfda_cnonzero(det) & isfinite(ppsfda_creal(det)) & isfinite(ppsfda_cimag(det)) & isfinite(abs_hi(scale));
+}
+
+static double dense_adjugate_r(double m[3][3], double adj[3][3])
+{
+    for (int r = 0; r < 3; ++r) {  /* column r of adj(m): the cross product of the other two rows */
+        const double *p = m[(r + 1) % 3], *q = m[(r + 2) % 3];
+        adj[0][r] = p[1] * q[2] - p[2] * q[1];
+        adj[1][r] = p[2] * q[0] - p[0] * q[2];
+        adj[2][r] = p[0] * q[1] - p[1] * q[0];
+    }
+    return dot3(m[0], (double[3]){adj[0][0], adj[1][0], adj[2][0]});
+}
+"""
+
+
 def build_harness(source: str, folder: Path) -> ctypes.CDLL:
     """``source`` (a harness, usually PRELUDE + its functions) compiled with setup.py's flags
     into a shared library in ``folder``, loaded (a ``ppsfda.c`` in ``folder`` is the one
