@@ -7,6 +7,9 @@ of ``J = df/dt`` is zero at column ``k + 2 (mod 3)``, exactly, so each cofactor 
 - on such matrices with finite entries, ``inverse_c`` (9 products) and ``adjugate_r`` give the
   bits of the dense inverses they replace (``DENSE_INVERSES``: the library's at 7746e0a; a
   zero's sign aside), and they are inverses (a swapped index fails both checks);
+- ``polish``'s Newton steps through ``adjugate_r`` converge: from travels 1e-7 off a real
+  pose they reach it to rounding (a wrong cofactor or a transposed J makes its steps fail and
+  polish keep them off: it takes a step only where it helps);
 - with an infinite or NaN part in an entry, or a zero determinant, both refuse the matrix
   (the claim of ``inverse_c``'s comment: the verdict is the same, not the bits).
 """
@@ -57,6 +60,20 @@ void speed_adjugates(const double *jac, double *fast, double *dense, double *det
     memcpy(dense, D, sizeof D);
 }
 
+/* polish on the user's lines P, u, sides d from the W real travels t (3 x W, by coordinate):
+ * t polished in place, each lane's side error after it in residual */
+void speed_polish(const double *P, const double *u, const double *d, double *t, double *residual)
+{
+    Problem pr;
+    int real[W];
+    memset(&pr, 0, sizeof pr);
+    memcpy(pr.P, P, sizeof pr.P);
+    memcpy(pr.u, u, sizeof pr.u);
+    memcpy(pr.d, d, sizeof pr.d);
+    for (int l = 0; l < W; ++l) real[l] = 1;
+    polish(&pr, (double (*)[W])t, real, residual);
+}
+
 /* the computed Jacobian at complex travels t on the lines Q, u, sides d (distances_v) */
 void speed_jacobian(const double *Q, const double *u, const double *d, const double complex *t, double complex *jac)
 {
@@ -75,7 +92,12 @@ void speed_jacobian(const double *Q, const double *u, const double *d, const dou
 def lib(tmp_path_factory):
     lib = build_harness(HARNESS, tmp_path_factory.mktemp("speed_sparsity"))
     p = ctypes.c_void_p
-    for name, args in {"speed_inverses": [p] * 4, "speed_adjugates": [p] * 4, "speed_jacobian": [p] * 5}.items():
+    for name, args in {
+        "speed_inverses": [p] * 4,
+        "speed_adjugates": [p] * 4,
+        "speed_jacobian": [p] * 5,
+        "speed_polish": [p] * 5,
+    }.items():
         getattr(lib, name).argtypes = args
         getattr(lib, name).restype = None
     return lib
@@ -172,3 +194,19 @@ def test_the_real_adjugate_is_the_dense_one_bit_for_bit(lib):
         assert np.array_equal(fast, dense) and det[0] == det[1]
         scale = np.abs(jac).max() ** 3
         assert np.allclose(fast @ jac, det[0] * np.eye(3), rtol=0, atol=1e-13 * scale)
+
+
+def test_polish_reaches_a_real_pose_from_near_it(lib):
+    """Sides made from a real pose t* on random lines (d_k = |B_i - B_j| at t*), polish started
+    1e-7 off it in each lane: the side error after it is at rounding and t is t* to 1e-12."""
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        P, u, _ = _lines(rng)
+        pose = rng.uniform(-1.0, 1.0, 3)
+        B = P + pose[:, None] * u
+        d = np.array([np.linalg.norm(B[i] - B[j]) for i, j in contracts.SIDES])
+        t = np.ascontiguousarray(pose[:, None] + 1e-7 * rng.standard_normal((3, contracts.DEGREE)))
+        residual = np.zeros(contracts.DEGREE)
+        lib.speed_polish(*map(_ptr, (P, np.ascontiguousarray(u), d, t, residual)))
+        assert np.all(residual <= 1e-14), residual
+        assert np.allclose(t, pose[:, None], rtol=0, atol=1e-12)
