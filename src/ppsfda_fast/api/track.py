@@ -1,23 +1,28 @@
 """Follow one assembly mode along a trajectory of inputs, every step proved.
 
-The first row is solved whole (:func:`ppsfda_fast.api.batch.solve_batch`) and the mode to
+The first row is solved whole by the NumPy engine, the reference
+(:func:`ppsfda_fast.api.batch.solve_batch`), whichever engine runs the steps, and the mode to
 follow is picked there.  From each row to the next the mode is continued by one certified
-step (:mod:`ppsfda_fast.engine.track_step`, in C ``ppsfda_track_step``): along the segment
-of inputs between the rows, Krawczyk's test over sub-intervals of it proves that one
-zero of the distance equations moves continuously from the pose given to the pose
-reported, with no other mode in its boxes.  So the mode reported at step ``k`` is the
-continuation of the one at step ``k - 1``, whatever other modes pass close by; a step that
-cannot be proved is never reported as a continuation.
+step (:mod:`ppsfda_fast.engine.track_step`, in C ``ppsfda_track_step``, the same operations):
+along the segment of inputs between the rows, Krawczyk's test over sub-intervals of it
+proves that one zero of the distance equations moves continuously from the pose given to
+the pose reported, with no other mode in its boxes.  So the mode reported at step ``k`` is
+the continuation of the one at step ``k - 1``, whatever other modes pass close by; a step
+that cannot be proved is never reported as a continuation.  Both engines give the same
+track, bit for bit (the same start, the same steps, the same events).
 
 Events (the step's ``event`` field):
 
-- ``fold``: the continuation stops inside the step where the Jacobian's enclosure holds
-  singular matrices, and the verified solves of the two rows (the exact path where floating
-  point cannot decide) prove that real modes are lost between them.  Tracking stops;
+- ``fold``: the continuation stops inside the step (at ``s``, its sub-interval fell below
+  ``2^-TRACK_MIN_LEVEL``), and the verified solves (NumPy engine, the exact path where
+  floating point cannot decide) count fewer real modes at a point of the segment after the
+  stop than at the stop (:func:`_loss`): the real solutions of the distance equations
+  change in number only at a singular pose (a simple real zero persists, by the implicit
+  function theorem; none goes to infinity while the axes are not coplanar), so real modes
+  meet within that interval, which the event names after narrowing it.  Tracking stops;
   later steps have no pose.
-- ``undecided``: the continuation stops inside the step (its sub-interval of the segment
-  fell below ``2^-TRACK_MIN_LEVEL``) and no fold is proved; the event says where.  Tracking
-  stops there too.
+- ``undecided``: the continuation stops inside the step and no loss of real modes is
+  proved; the event says where, and what the verified solves counted.  Tracking stops too.
 - ``approaching a fold``: the smallest singular value of the passive Jacobian
   (:func:`ppsfda_fast.model.kinematics.conditioning`), falling as it falls between the last two
   steps, would vanish within ``FOLD_WARN_STEPS`` steps: a fold is ahead.  Marked at the
@@ -31,6 +36,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 
@@ -38,15 +44,14 @@ from ppsfda_fast.api.batch import solve_batch
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine.choice import engine_in_use
 from ppsfda_fast.engine.track_step import enclose, segment, step
-from ppsfda_fast.errors import InputError
+from ppsfda_fast.errors import InputError, shown
 from ppsfda_fast.generated.contracts import (
     COND_TOL,
+    DEGENERATE_NONE,
     FOLD_WARN_STEPS,
     SCHEMA_VERSION,
     TRACK_CONTINUED,
-    TRACK_FOLD,
     TRACK_MIN_LEVEL,
-    TRACK_NEEDS_EXACT,
     TRACK_NOT_RUN,
     TRACK_UNDECIDED,
 )
@@ -65,7 +70,7 @@ class Track:
     inputs: np.ndarray  # (N, 3)
     start_slot: int  # the mode's slot among the first row's real modes (solve_batch's order)
     certified: np.ndarray  # (N,) bool: step k's pose is proved the continuation of step k - 1's
-    substeps: np.ndarray  # (N,) int: Krawczyk sub-intervals of the step (0 at step 0 and once lost)
+    substeps: np.ndarray  # (N,) int64: Krawczyk sub-intervals of the step (0 at step 0 and once lost)
     radius: np.ndarray  # (N,) proved bound of |passive - exact passive| (infinity norm); NaN once lost
     t: np.ndarray  # (N, 3)
     l: np.ndarray  # (N, 3)
@@ -85,7 +90,9 @@ class Track:
 def start_slot(B: np.ndarray, n_real: int, index: int | None = None, pose: np.ndarray | None = None) -> int:
     """The starting mode among the first step's ``n_real`` real modes ``B`` (8, 3, 3):
     ``index`` (counted from 0, as ``Solution.poses``), else the one nearest ``pose``
-    (3, 3), else the first."""
+    (3, 3) in the Frobenius norm, else the first.  The squared distances are compared
+    exactly, in rationals (every double is one), so a huge coordinate neither overflows nor
+    ties the modes by rounding; of equally near modes, the first."""
     if n_real == 0:
         raise InputError("inputs: the first step has no real assembly mode")
     if index is not None:
@@ -95,7 +102,15 @@ def start_slot(B: np.ndarray, n_real: int, index: int | None = None, pose: np.nd
             )
         return index
     if pose is not None:
-        return int(np.argmin(np.linalg.norm(B[:n_real] - np.asarray(pose, dtype=float), axis=(-2, -1))))
+        target = np.asarray(pose, dtype=float)
+        if target.shape != (3, 3) or not np.isfinite(target).all():
+            raise InputError("start pose: expected 9 finite numbers (B1, B2, B3), got " + shown(pose))
+        given = [Fraction(x) for x in target.ravel().tolist()]
+
+        def distance2(mode: np.ndarray) -> Fraction:
+            return sum(((Fraction(b) - g) ** 2 for b, g in zip(mode.ravel().tolist(), given, strict=True)), Fraction(0))
+
+        return min(range(n_real), key=lambda k: distance2(B[k]))
     return 0
 
 
@@ -135,7 +150,6 @@ class _Steps:
     s: np.ndarray  # (N,) how far along its segment the step proved the mode (1 when continued)
     passive: np.ndarray  # (N, 3) the passive travels, NaN from the first step not continued
     radius: np.ndarray  # (N,)
-    singular: bool  # the step that stopped saw a Jacobian enclosure holding singular matrices
 
 
 def _steps_numpy(
@@ -153,34 +167,118 @@ def _steps_numpy(
         substeps[k], along[k] = found.substeps, found.s
         if not found.continued:
             status[k] = TRACK_UNDECIDED
-            return _Steps(status, substeps, along, out, radii, found.singular)
+            return _Steps(status, substeps, along, out, radii)
         status[k], out[k], radii[k] = TRACK_CONTINUED, found.t, found.radius
         z, r = found.t, found.radius
         if progress is not None and k % _REPORT_EVERY == 0:
             progress(k / n)
-    return _Steps(status, substeps, along, out, radii, False)
+    return _Steps(status, substeps, along, out, radii)
 
 
-def _stop_event(mech: Mechanism, inputs: np.ndarray, steps: _Steps, k: int) -> str:
-    """The event of step ``k``, the first not continued: a fold when the step saw singular
-    Jacobians and the two rows' verified solves (the exact path where floats cannot decide)
-    prove that real modes are lost between them; else undecided, and where."""
-    where = f"s = {steps.s[k]:.6g} of the segment from step {k - 1} to step {k}"
-    if steps.singular:
-        ends = solve_batch(mech, inputs[k - 1 : k + 1])
-        counts = [int(c) for c in ends.n_real]
-        if not ends.undecided.any() and not ends.degenerate.any() and counts[1] < counts[0]:
-            return (
-                f"fold between steps {k - 1} and {k}: the tracked mode is continued to {where} and meets a singular "
-                f"Jacobian there; the real modes drop from {counts[0]} to {counts[1]}; tracking stops"
-            )
-        reason = "the verified solves of the two steps do not prove real modes lost"
-    else:
-        reason = "no singular Jacobian in reach"
-    return (
-        f"undecided: the certified continuation stops at {where} (sub-interval below 2^-{TRACK_MIN_LEVEL}; "
-        f"{reason}); tracking stops"
+#: the verified solves' points of the segment beyond the stop: s_stop + 2^(j - TRACK_MIN_LEVEL)
+_BEYOND = [2.0 ** (j - TRACK_MIN_LEVEL) for j in range(TRACK_MIN_LEVEL + 1)]
+#: at most this many rounds of narrowing a loss of real modes, each over this many inner
+#: points (16^14 = 2^56: down to the doubles' resolution from any interval of s)
+_NARROW_ROUNDS, _NARROW_POINTS = 14, 15
+
+
+def _shown_inputs(x: np.ndarray) -> str:
+    return "(" + ", ".join(repr(float(v)) for v in x) + ")"
+
+
+def _along(x0: np.ndarray, x1: np.ndarray, s: float) -> np.ndarray:
+    """The inputs at ``s`` of the segment from ``x0`` to ``x1``, in doubles (``x1`` at ``s = 1``)."""
+    return x1 if s == 1.0 else x0 + s * (x1 - x0)
+
+
+def _counts(mech: Mechanism, rows: np.ndarray) -> list[int | None]:
+    """The real modes of each row by the verified solve of the NumPy engine (the exact path
+    where floating point cannot decide); None where that solve does not decide the count
+    (undecided, a proved multiple mode, or degenerate)."""
+    found = solve_batch(mech, rows, engine="numpy")
+    bad = found.undecided | found.singular | (found.degenerate != DEGENERATE_NONE)
+    return [None if b else int(c) for b, c in zip(bad.tolist(), found.n_real.tolist(), strict=True)]
+
+
+#: a point of a segment: its ``s``, its inputs (in doubles), the verified solve's count of real modes
+_Point = tuple[float, np.ndarray, int]
+
+
+def _first_drop(lo: _Point, ahead: list[_Point]) -> tuple[_Point, _Point | None]:
+    """Scanning ``ahead`` in order from ``lo``: the first point with fewer real modes than
+    the point before it, and that point before (None and the last point when there is none)."""
+    for point in ahead:
+        if point[2] < lo[2]:
+            return lo, point
+        lo = point
+    return lo, None
+
+
+def _loss(mech: Mechanism, x0: np.ndarray, x1: np.ndarray, s_stop: float) -> tuple[_Point, _Point | None, int]:
+    """Where the verified solves prove real modes lost after the stop ``s_stop`` of the
+    segment ``x0 + s (x1 - x0)``.  Returns ``lo``, ``hi`` and how many points after the stop
+    had a decided count.  The anchor is the stop, or ``s = 0`` when the stop's count is not
+    decided (count -1 when neither is).  The points after it are ``s_stop + 2^(j -
+    TRACK_MIN_LEVEL)`` up to ``s = 1`` (``x1`` itself); the first of them with fewer real
+    modes than the decided point before it is ``hi`` and that point ``lo`` (from the anchor
+    on, :func:`_first_drop`), narrowed by up to ``_NARROW_ROUNDS`` rounds of
+    ``_NARROW_POINTS`` inner points with ``lo``'s count above ``hi``'s; ``hi`` is None when
+    no point has fewer (``lo``: the anchor).  What is proved is about the rows solved, ``x_lo``
+    and ``x_hi`` (the inputs at ``s`` in doubles)."""
+
+    def at(s: float) -> np.ndarray:
+        return _along(x0, x1, s)
+
+    def solved(ss: list[float]) -> list[_Point]:
+        rows = np.array([at(s) for s in ss])
+        return [(s, r, c) for s, r, c in zip(ss, rows, _counts(mech, rows), strict=True) if c is not None]
+
+    points = solved(sorted({0.0, s_stop} | {min(1.0, s_stop + e) for e in _BEYOND}))
+    back, ahead = [p for p in points if p[0] <= s_stop], [p for p in points if p[0] > s_stop]
+    if not back:
+        return (s_stop, at(s_stop), -1), None, len(ahead)
+    lo, hi = _first_drop(back[-1], ahead)
+    if hi is None:
+        return back[-1], None, len(ahead)
+    for _ in range(_NARROW_ROUNDS):
+        inner = [lo[0] + (hi[0] - lo[0]) * (i / (_NARROW_POINTS + 1)) for i in range(1, _NARROW_POINTS + 1)]
+        inner = [s for s in inner if lo[0] < s < hi[0]]
+        if not inner:
+            break
+        lo, found = _first_drop(lo, solved(inner))  # no drop among them: lo's count is still above hi's
+        hi = hi if found is None else found
+    return lo, hi, len(ahead)
+
+
+def _stop_event(mech: Mechanism, inputs: np.ndarray, s_stop: float, k: int) -> str:
+    """The event of step ``k``, the first not continued, stopped at ``s_stop`` of its
+    segment: a fold when the verified solves prove real modes lost after the stop
+    (:func:`_loss`), else undecided; each says what was proved.  It depends on ``s_stop``
+    alone, which both engines give in the same bits, so both write the same event."""
+    x0, x1 = inputs[k - 1], inputs[k]
+    segment = f"of the segment from step {k - 1} to step {k}"
+    stop_at = _along(x0, x1, s_stop)
+    stop = (
+        f"the certified continuation of the tracked mode stops at s = {s_stop!r} {segment}, inputs "
+        f"{_shown_inputs(stop_at)} (its sub-interval fell below 2^-{TRACK_MIN_LEVEL})"
     )
+    (a, x_a, c_a), lost, decided = _loss(mech, x0, x1, s_stop)
+    if lost is not None:
+        b, x_b, c_b = lost
+        return (
+            f"fold between steps {k - 1} and {k}: real modes are lost between s = {a!r} and s = {b!r} {segment}: "
+            f"the verified solves count {c_a} real modes at inputs {_shown_inputs(x_a)} and {c_b} at "
+            f"{_shown_inputs(x_b)}, and real modes vanish only where two meet (a singular pose); {stop}; "
+            f"tracking stops"
+        )
+    if c_a < 0:
+        counted = "the verified solves do not decide the count of real modes at the stop nor at the segment's start"
+    else:
+        counted = (
+            f"the verified solves count {c_a} real modes at s = {a!r} and no fewer at the {decided} points "
+            f"after the stop, up to s = 1, where they decide"
+        )
+    return f"undecided: {stop}; no loss of real modes proved ({counted}); tracking stops"
 
 
 def _poses(
@@ -208,12 +306,13 @@ def track(
     """Follow one mode along the rows of ``inputs`` (N, 3), starting from the mode
     ``start_index`` of the first row, or the one nearest ``start_pose`` (3, 3), or the
     first, by certified steps from row to row (the module's docstring).  ``engine``: where
-    the steps run (``"compiled"``, ``"numpy"`` or ``"auto"``; the same results).
-    ``progress`` is called with the fraction of the work done."""
+    the steps run (``"compiled"``, ``"numpy"`` or ``"auto"``); the first row is solved by
+    the NumPy engine for both, so that both start from the same bits and give the same
+    track, bit for bit.  ``progress`` is called with the fraction of the work done."""
     inputs = as_inputs(inputs)
     in_use = engine_in_use(engine)
     n = len(inputs)
-    first = solve_batch(mech, inputs[:1], engine=in_use)
+    first = solve_batch(mech, inputs[:1], engine="numpy")
     if first.undecided[0]:
         raise InputError(
             "inputs: the first step is undecided (its real modes are not known: `ppsfda solve` on it says why); "
@@ -228,17 +327,20 @@ def track(
     if radius0 is None:  # a multiple mode (a fold at the first step): no box holds it alone
         status = np.r_[TRACK_CONTINUED, np.full(n - 1, TRACK_NOT_RUN)]
         passive = np.r_[[passive0], np.full((n - 1, 3), np.nan)]
-        steps = _Steps(status, np.zeros(n, dtype=int), np.full(n, np.nan), passive, np.full(n, np.nan), False)
+        steps = _Steps(status, np.zeros(n, dtype=int), np.full(n, np.nan), passive, np.full(n, np.nan))
         if n > 1:
+            why = (
+                "the solve proves it a multiple mode (a singular pose)"
+                if first.singular[0]
+                else "the solve does not prove it multiple"
+            )
             events[1] = (
-                "undecided: the tracked mode of step 0 is not proved simple (no Krawczyk box holds it alone: a "
-                "multiple mode, at a fold); tracking stops"
+                "undecided: the tracked mode of step 0 is not proved simple (Krawczyk's test at its pose fails in "
+                f"doubles; {why}); tracking stops"
             )
     elif in_use == "compiled":
         found = compiled.track_inputs(mech, inputs, passive0, radius0)
-        stop = found["status"][found["status"] != TRACK_CONTINUED]
-        singular = bool(len(stop)) and int(stop[0]) in (TRACK_FOLD, TRACK_NEEDS_EXACT)
-        steps = _Steps(found["status"], found["substeps"], found["s"], found["passive"], found["radius"], singular)
+        steps = _Steps(found["status"], found["substeps"], found["s"], found["passive"], found["radius"])
         poses = found["t"], found["l"], found["B"]
     else:
         steps = _steps_numpy(mech, inputs, passive0, radius0, progress)
@@ -247,7 +349,7 @@ def track(
     stopped = np.flatnonzero(~kept)
     lost_at = int(stopped[0]) if len(stopped) else None
     if lost_at is not None and lost_at not in events:
-        events[lost_at] = _stop_event(mech, inputs, steps, lost_at)
+        events[lost_at] = _stop_event(mech, inputs, float(steps.s[lost_at]), lost_at)
     proved_singular = np.zeros(n, dtype=bool)
     proved_singular[0] = bool(first.singular[0])
     sigma_min, cond = conditioning(mech, B, proved_singular)  # sigma_min 0 at a proved singular first step
@@ -260,7 +362,7 @@ def track(
         inputs=inputs,
         start_slot=slot,
         certified=certified,
-        substeps=steps.substeps,
+        substeps=steps.substeps.astype(np.int64),  # the same dtype from both engines
         radius=steps.radius,
         t=t,
         l=l,
