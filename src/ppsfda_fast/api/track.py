@@ -16,10 +16,12 @@ Events (the step's ``event`` field):
 - ``fold``: the continuation stops inside the step (at ``s``, its sub-interval fell below
   ``2^-TRACK_MIN_LEVEL``), and the verified solves (NumPy engine, the exact path where
   floating point cannot decide) count fewer real modes at a point of the segment after the
-  stop than at the stop (:func:`_loss`): the real solutions of the distance equations
-  change in number only at a singular pose (a simple real zero persists, by the implicit
-  function theorem; none goes to infinity while the axes are not coplanar), so real modes
-  meet within that interval, which the event names after narrowing it.  Tracking stops;
+  stop than at an earlier one, from the stop on (:func:`_loss`).  The real solutions of
+  the distance equations change in number only at a singular pose: a simple real zero
+  persists (the implicit function theorem), and none goes to infinity while the octic's
+  leading coefficient ``a8`` does not vanish (rows with coplanar axes, where it does, are
+  not counted).  So two real modes meet between those two rows; the event names them (the
+  interval narrowed), their counts, and where the continuation stopped.  Tracking stops;
   later steps have no pose.
 - ``undecided``: the continuation stops inside the step and no loss of real modes is
   proved; the event says where, and what the verified solves counted.  Tracking stops too.
