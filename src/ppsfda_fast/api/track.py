@@ -177,11 +177,12 @@ def _steps_numpy(
     return _Steps(status, substeps, along, out, radii)
 
 
-#: the verified solves' points of the segment beyond the stop: s_stop + 2^(j - TRACK_MIN_LEVEL)
+#: the verified solves' points of the segment beyond the stop: s_stop + 2^(j - TRACK_MIN_LEVEL),
+#: solved this many at a time until one has fewer real modes
 _BEYOND = [2.0 ** (j - TRACK_MIN_LEVEL) for j in range(TRACK_MIN_LEVEL + 1)]
-#: at most this many rounds of narrowing a loss of real modes, each over this many inner
-#: points (16^14 = 2^56: down to the doubles' resolution from any interval of s)
-_NARROW_ROUNDS, _NARROW_POINTS = 14, 15
+_BEYOND_BATCH = 4
+#: at most this many halvings of an interval where real modes are lost (the doubles' resolution)
+_NARROW_ROUNDS = 64
 
 
 def _shown_inputs(x: np.ndarray) -> str:
@@ -221,35 +222,42 @@ def _loss(mech: Mechanism, x0: np.ndarray, x1: np.ndarray, s_stop: float) -> tup
     segment ``x0 + s (x1 - x0)``.  Returns ``lo``, ``hi`` and how many points after the stop
     had a decided count.  The anchor is the stop, or ``s = 0`` when the stop's count is not
     decided (count -1 when neither is).  The points after it are ``s_stop + 2^(j -
-    TRACK_MIN_LEVEL)`` up to ``s = 1`` (``x1`` itself); the first of them with fewer real
-    modes than the decided point before it is ``hi`` and that point ``lo`` (from the anchor
-    on, :func:`_first_drop`), narrowed by up to ``_NARROW_ROUNDS`` rounds of
-    ``_NARROW_POINTS`` inner points with ``lo``'s count above ``hi``'s; ``hi`` is None when
-    no point has fewer (``lo``: the anchor).  What is proved is about the rows solved, ``x_lo``
-    and ``x_hi`` (the inputs at ``s`` in doubles)."""
-
-    def at(s: float) -> np.ndarray:
-        return _along(x0, x1, s)
+    TRACK_MIN_LEVEL)`` up to ``s = 1`` (``x1`` itself), ``_BEYOND_BATCH`` at a time; the
+    first of them with fewer real modes than the decided point before it is ``hi`` and that
+    point ``lo`` (from the anchor on, :func:`_first_drop`).  The interval is then halved
+    (``lo``'s count kept above ``hi``'s) until its inputs differ by at most ``2^-TRACK_MIN_LEVEL``
+    times their magnitude (at least 1), the step's own floor relative to the inputs rather
+    than to the segment.  ``hi`` is None when no point has fewer (``lo``: the anchor).  What
+    is proved is about the rows solved, ``x_lo`` and ``x_hi`` (the inputs at ``s`` in doubles)."""
 
     def solved(ss: list[float]) -> list[_Point]:
-        rows = np.array([at(s) for s in ss])
+        rows = np.array([_along(x0, x1, s) for s in ss])
         return [(s, r, c) for s, r, c in zip(ss, rows, _counts(mech, rows), strict=True) if c is not None]
 
-    points = solved(sorted({0.0, s_stop} | {min(1.0, s_stop + e) for e in _BEYOND}))
-    back, ahead = [p for p in points if p[0] <= s_stop], [p for p in points if p[0] > s_stop]
+    back = solved(sorted({0.0, s_stop}))
     if not back:
-        return (s_stop, at(s_stop), -1), None, len(ahead)
-    lo, hi = _first_drop(back[-1], ahead)
-    if hi is None:
-        return back[-1], None, len(ahead)
-    for _ in range(_NARROW_ROUNDS):
-        inner = [lo[0] + (hi[0] - lo[0]) * (i / (_NARROW_POINTS + 1)) for i in range(1, _NARROW_POINTS + 1)]
-        inner = [s for s in inner if lo[0] < s < hi[0]]
-        if not inner:
+        return (s_stop, _along(x0, x1, s_stop), -1), None, 0
+    beyond = sorted({min(1.0, s_stop + e) for e in _BEYOND})
+    lo, hi, decided = back[-1], None, 0
+    for first in range(0, len(beyond), _BEYOND_BATCH):
+        ahead = solved(beyond[first : first + _BEYOND_BATCH])
+        decided += len(ahead)
+        lo, hi = _first_drop(lo, ahead)
+        if hi is not None:
             break
-        lo, found = _first_drop(lo, solved(inner))  # no drop among them: lo's count is still above hi's
+    if hi is None:
+        return back[-1], None, decided
+    for _ in range(_NARROW_ROUNDS):
+        floor = 2.0**-TRACK_MIN_LEVEL * max(1.0, float(np.abs(lo[1]).max()))
+        mid = 0.5 * (lo[0] + hi[0])
+        if float(np.abs(hi[1] - lo[1]).max()) <= floor or not lo[0] < mid < hi[0]:
+            break
+        got = solved([mid])
+        if not got:  # the count at mid is not decided: the interval stays as it is
+            break
+        lo, found = _first_drop(lo, got)  # no fewer at mid: lo (now mid)'s count is still above hi's
         hi = hi if found is None else found
-    return lo, hi, len(ahead)
+    return lo, hi, decided
 
 
 def _stop_event(mech: Mechanism, inputs: np.ndarray, s_stop: float, k: int) -> str:
