@@ -67,6 +67,9 @@
 /* the computed distance equations are within EQUATION_ROUNDING * EPS * (span_k^2 + d_k^2) of the exact ones (span_k as for JACOBIAN_ROUNDING): at most 11 roundings a term, gamma_11 < 5.6 EPS, derived in engine/kantorovich.py */
 #define PPSFDA_EQUATION_ROUNDING 16.0
 
+/* largest magnitude of any input number: its squares and products stay finite in double */
+#define PPSFDA_MAX_MAGNITUDE 1e+150
+
 /* a radius of ball arithmetic computed in round-to-nearest by at most 6 operations on nonnegative numbers, times BALL_UP (then plus BALL_ETA), bounds its exact value: (1 + 8u)(1 - u) >= (1 - u)^-6, u = 2^-53 */
 #define PPSFDA_BALL_UP 1.0000000000000009
 
@@ -129,7 +132,8 @@ enum ppsfda_track {
     PPSFDA_TRACK_FOLD = 1, /* the continuation stops inside the step where the Jacobian's enclosure contains singular matrices, and the verified solves at both ends prove that real modes are lost within the step (a fold) */
     PPSFDA_TRACK_UNDECIDED = 2, /* the continuation stops inside the step (its sub-interval fell below 2^-TRACK_MIN_LEVEL) and no fold is proved: the mode is not reported */
     PPSFDA_TRACK_NEEDS_EXACT = 3, /* the continuation stops where the Jacobian's enclosure contains singular matrices, and the verified float solve of an end of the step needs the exact path to count the real modes (the C library stops there; the Python API decides it) */
-    PPSFDA_TRACK_NOT_RUN = 4 /* a row of a batch of steps (ppsfda_track_inputs) that was not stepped: an earlier row was not continued, or the stop flag was raised; nothing of it is written but its status (NaN) */
+    PPSFDA_TRACK_NOT_RUN = 4, /* a row of a batch of steps (ppsfda_track_inputs) that was not stepped: an earlier row was not continued, or the stop flag was raised; nothing of it is written but its status (NaN) */
+    PPSFDA_TRACK_OUT_OF_RANGE = 5 /* the step's inputs are not finite or beyond MAX_MAGNITUDE in magnitude (as the Python API refuses them), or the lines they give (P_i = A_i + x_i along the moving axis) are not finite: refused before any solve, the state is left as it was (s = 0, the state's enclosure) */
 };
 
 /* the octic that served a row (the batch outputs' method field) */

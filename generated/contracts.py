@@ -187,6 +187,7 @@ TRACK_FOLD = 1  # the continuation stops inside the step where the Jacobian's en
 TRACK_UNDECIDED = 2  # the continuation stops inside the step (its sub-interval fell below 2^-TRACK_MIN_LEVEL) and no fold is proved: the mode is not reported
 TRACK_NEEDS_EXACT = 3  # the continuation stops where the Jacobian's enclosure contains singular matrices, and the verified float solve of an end of the step needs the exact path to count the real modes (the C library stops there; the Python API decides it)
 TRACK_NOT_RUN = 4  # a row of a batch of steps (ppsfda_track_inputs) that was not stepped: an earlier row was not continued, or the stop flag was raised; nothing of it is written but its status (NaN)
+TRACK_OUT_OF_RANGE = 5  # the step's inputs are not finite or beyond MAX_MAGNITUDE in magnitude (as the Python API refuses them), or the lines they give (P_i = A_i + x_i along the moving axis) are not finite: refused before any solve, the state is left as it was (s = 0, the state's enclosure)
 
 # the octic that served a row (the batch outputs' method field)
 METHOD_UNIVERSAL = 0  # the universal octic over the side invariants (any base)

@@ -184,7 +184,10 @@ CONSTANTS: tuple[Constant, ...] = (
     ),
     # input validation and tracking
     Constant(
-        "MAX_MAGNITUDE", 1e150, "largest magnitude of any input number: its squares and products stay finite in double"
+        "MAX_MAGNITUDE",
+        1e150,
+        "largest magnitude of any input number: its squares and products stay finite in double",
+        c=True,
     ),
     Constant(
         "VERTICAL_AXIS_TOL",
@@ -389,6 +392,13 @@ CODES: tuple[Codes, ...] = (
                 4,
                 "a row of a batch of steps (ppsfda_track_inputs) that was not stepped: an earlier row was not "
                 "continued, or the stop flag was raised; nothing of it is written but its status (NaN)",
+            ),
+            Code(
+                "TRACK_OUT_OF_RANGE",
+                5,
+                "the step's inputs are not finite or beyond MAX_MAGNITUDE in magnitude (as the Python API refuses "
+                "them), or the lines they give (P_i = A_i + x_i along the moving axis) are not finite: refused "
+                "before any solve, the state is left as it was (s = 0, the state's enclosure)",
             ),
         ),
     ),

@@ -7,8 +7,8 @@
  * trajectory from the example's l = (5, 5, 5) and ppsfda_track_step continues that one mode
  * to the tick's inputs, proved (Krawczyk's test over the segment of inputs: the mode
  * reported is the continuation, never another branch).  A status other than
- * PPSFDA_TRACK_CONTINUED (a fold, or undecided) holds the last pose: the state is left as
- * it was.  It prints a line every 100 ticks, the last tick, and a summary; the exit code
+ * PPSFDA_TRACK_CONTINUED (a fold, undecided, or inputs out of range) holds the last
+ * pose: the state is left as it was.  It prints a line every 100 ticks, the last tick, and a summary; the exit code
  * is 0 when every tick was continued with a small residual.
  *
  * Build (from the repository root): see README.md, e.g.
@@ -101,7 +101,8 @@ int main(void)
         int status = ppsfda_track_step(&design, &state, l, &r);
         if (status != PPSFDA_TRACK_CONTINUED) {
             /* PPSFDA_TRACK_FOLD: the mode ends inside the step (a singular pose); UNDECIDED or
-             * NEEDS_EXACT: not proved.  The state is unchanged: hold the last pose. */
+             * NEEDS_EXACT: not proved; OUT_OF_RANGE: the tick's inputs are not finite or beyond
+             * PPSFDA_MAX_MAGNITUDE (a sensor fault?), nothing solved.  The state is unchanged: hold the last pose. */
             ++held;
             printf("tick %4d status %d: not continued (s %.3g), holding the pose\n", tick, status, r.s);
             continue;

@@ -294,17 +294,32 @@ typedef struct {
     int running;        /* shares not yet finished */
 } Batch;
 struct Share {
+    int (*work)(Share *sh);  /* the library's call on the share: solve_share or track_share */
     const ppsfda_design *design;
     const double *inputs;
-    const ppsfda_batch *out;
+    const ppsfda_batch *out;               /* solve_share's outputs */
+    ppsfda_track_state *state;             /* track_share's state and outputs */
+    const ppsfda_track_batch *track_out;
     size_t first, count;
     Batch *batch;
-    int code;  /* what ppsfda_solve_inputs returned */
+    int code;  /* what the call returned */
 };
+
+/* ppsfda_solve_inputs on the share's rows, stopped by the batch's flag */
+static int solve_share(Share *sh)
+{
+    return ppsfda_solve_inputs(sh->design, sh->inputs, sh->first, sh->count, sh->out, &sh->batch->stop, NULL);
+}
+
+/* ppsfda_track_inputs on the share's rows (a whole trajectory), stopped by the batch's flag */
+static int track_share(Share *sh)
+{
+    return ppsfda_track_inputs(sh->design, sh->state, sh->inputs, sh->count, sh->track_out, &sh->batch->stop, NULL);
+}
 
 static void run_share(Share *sh)
 {
-    sh->code = ppsfda_solve_inputs(sh->design, sh->inputs, sh->first, sh->count, sh->out, &sh->batch->stop, NULL);
+    sh->code = sh->work(sh);
     lock_take(&sh->batch->lock);
     if (--sh->batch->running == 0) cond_signal(&sh->batch->finished);
     lock_give(&sh->batch->lock);
@@ -337,6 +352,32 @@ static int wait_for_shares(Batch *batch)
     return !interrupted;
 }
 
+/* Run the shares, one worker thread each (this thread when none can be had), while this
+ * thread (holding the GIL) watches for signals (wait_for_shares).  Returns 0 with the
+ * handler's exception set when a signal handler raised (the shares stopped within their
+ * next PPSFDA_STOP_ROWS rows), else 1, each share's code set. */
+static int run_watched(Share *shares, int threads, Batch *batch)
+{
+    lock_init(&batch->lock);
+    cond_init(&batch->finished);
+    batch->running = threads;
+    Thread ids[PPSFDA_MAX_THREADS];
+    int started[PPSFDA_MAX_THREADS] = {0};
+    for (int k = 0; k < threads; ++k) started[k] = thread_start(&ids[k], &shares[k]);
+    Py_BEGIN_ALLOW_THREADS
+    for (int k = 0; k < threads; ++k)
+        if (!started[k]) run_share(&shares[k]);  /* no thread to be had: this one does it */
+    Py_END_ALLOW_THREADS
+    int ok = wait_for_shares(batch);
+    Py_BEGIN_ALLOW_THREADS
+    for (int k = 0; k < threads; ++k)
+        if (started[k]) thread_join(ids[k]);
+    Py_END_ALLOW_THREADS
+    cond_free(&batch->finished);
+    lock_free(&batch->lock);
+    return ok;
+}
+
 /* rows first .. n - 1 split into `threads` contiguous ranges of whole blocks of
  * PPSFDA_BLOCK_ROWS (but the first and last), one worker thread each, while this thread
  * (holding the GIL) watches for signals; a row's result does not depend on the split (a
@@ -356,27 +397,10 @@ static int solve_threaded(const ppsfda_design *design, const double *inputs, siz
     for (int k = 0; k < threads; ++k) {
         block += blocks / (size_t)threads + ((size_t)k < blocks % (size_t)threads);
         size_t end = k == threads - 1 || block * PPSFDA_BLOCK_ROWS > n ? n : block * PPSFDA_BLOCK_ROWS;
-        shares[k] = (Share){design, inputs, out, at, end - at, &batch, PPSFDA_CALL_DONE};
+        shares[k] = (Share){solve_share, design, inputs, out, NULL, NULL, at, end - at, &batch, PPSFDA_CALL_DONE};
         at = end;
     }
-    lock_init(&batch.lock);
-    cond_init(&batch.finished);
-    batch.running = threads;
-    Thread ids[PPSFDA_MAX_THREADS];
-    int started[PPSFDA_MAX_THREADS] = {0};
-    for (int k = 0; k < threads; ++k) started[k] = thread_start(&ids[k], &shares[k]);
-    Py_BEGIN_ALLOW_THREADS
-    for (int k = 0; k < threads; ++k)
-        if (!started[k]) run_share(&shares[k]);  /* no thread to be had: this one does it */
-    Py_END_ALLOW_THREADS
-    int ok = wait_for_shares(&batch);
-    Py_BEGIN_ALLOW_THREADS
-    for (int k = 0; k < threads; ++k)
-        if (started[k]) thread_join(ids[k]);
-    Py_END_ALLOW_THREADS
-    cond_free(&batch.finished);
-    lock_free(&batch.lock);
-    if (!ok) return 0;
+    if (!run_watched(shares, threads, &batch)) return 0;
     for (int k = 0; k < threads; ++k) {
         if (shares[k].code == PPSFDA_CALL_ISA) {
             refuse_isa();
@@ -536,9 +560,10 @@ static PyObject *track_inputs(PyObject *self, PyObject *args)
     }
     if (ok) {
         ppsfda_track_batch out = {buf[3], buf[4], buf[5], buf[6], buf[7], buf[8], buf[9], buf[10], buf[11]};
-        Py_BEGIN_ALLOW_THREADS
-        code = ppsfda_track_inputs(&design, &state, buf[2], (size_t)n, &out, NULL, NULL);
-        Py_END_ALLOW_THREADS
+        Batch batch = {.stop = 0};
+        Share share = {track_share, &design, buf[2], NULL, &state, &out, 0, (size_t)n, &batch, PPSFDA_CALL_DONE};
+        ok = run_watched(&share, 1, &batch);  /* in a worker thread: a signal handler that raises stops it */
+        code = share.code;
     }
     for (int k = 0; k < N_TRACK; ++k)
         if (held[k]) PyBuffer_Release(&view[k]);

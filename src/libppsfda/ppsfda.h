@@ -176,8 +176,12 @@ typedef struct {
  *                are the pose.
  *   FOLD         the proof stalled where the Jacobian's enclosure holds a singular matrix,
  *                and the verified solves of both ends (ppsfda_solve_row) lose real modes.
- *   NEEDS_EXACT  as FOLD, but an end's solve is not PPSFDA_ROW_OK (the exact path decides).
- *   UNDECIDED    the sub-interval fell below 2^-PPSFDA_TRACK_MIN_LEVEL, no fold proved.
+ *   NEEDS_EXACT  as FOLD, but an end's solve is PPSFDA_ROW_EXACT (the exact path decides).
+ *   UNDECIDED    the sub-interval fell below 2^-PPSFDA_TRACK_MIN_LEVEL, no fold proved (an
+ *                end's solve PPSFDA_ROW_NOT_FINITE or PPSFDA_ROW_PARALLEL proves none).
+ *   OUT_OF_RANGE the inputs are not finite or beyond PPSFDA_MAX_MAGNITUDE, or the lines
+ *                P_i they give are not finite: nothing solved, s = 0 with the state's
+ *                enclosure.
  * Other than CONTINUED, s (< 1), passive and radius are the last enclosure proved, at the
  * inputs state.inputs + s (inputs - state.inputs), and t, l, B and residual are NaN.
  * substeps: the sub-intervals of s proved. */
@@ -202,8 +206,9 @@ int ppsfda_track_start(const ppsfda_design *design, const double inputs[3], cons
 /* One tick: the mode of *state continued to `inputs` into *out; returns out->status.  On
  * PPSFDA_TRACK_CONTINUED *state moves to the new inputs, otherwise it is left as it was
  * (hold the last pose).  A state whose radius is NaN, negative or infinite, or whose
- * passive travels are not finite, proves nothing: PPSFDA_TRACK_UNDECIDED at s = 0.  A
- * negative return (PPSFDA_CALL_*) writes nothing. */
+ * passive travels are not finite, proves nothing: PPSFDA_TRACK_UNDECIDED at s = 0.  Inputs
+ * not finite or beyond PPSFDA_MAX_MAGNITUDE (or whose lines are not finite):
+ * PPSFDA_TRACK_OUT_OF_RANGE at s = 0, before any solve.  A negative return (PPSFDA_CALL_*) writes nothing. */
 int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, const double inputs[3],
                       ppsfda_track_result *out);
 

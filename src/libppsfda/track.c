@@ -557,14 +557,19 @@ static int real_modes(const ppsfda_design *design, const double x[3], int *count
 }
 
 /* The event of a step that stalled with a singular Jacobian's enclosure: FOLD when both ends
- * are decided in floating point and real modes are lost, NEEDS_EXACT when an end is not
- * decided, else UNDECIDED (or the library's refusal, negative) */
+ * are decided in floating point and real modes are lost; UNDECIDED when an end's modes are
+ * not computable in doubles (PPSFDA_ROW_NOT_FINITE, PPSFDA_ROW_PARALLEL: the exact path
+ * cannot count them either) or no real mode is lost; else NEEDS_EXACT (an end is
+ * PPSFDA_ROW_EXACT); or the library's refusal (negative) */
 static int stall_event(const ppsfda_design *design, const double x0[3], const double x1[3])
 {
     int before, after, s0 = real_modes(design, x0, &before), s1;
     if (s0 < 0) return s0;
     s1 = real_modes(design, x1, &after);
     if (s1 < 0) return s1;
+    if (s0 == PPSFDA_ROW_NOT_FINITE || s0 == PPSFDA_ROW_PARALLEL || s1 == PPSFDA_ROW_NOT_FINITE
+        || s1 == PPSFDA_ROW_PARALLEL)
+        return PPSFDA_TRACK_UNDECIDED;
     if (s0 != PPSFDA_ROW_OK || s1 != PPSFDA_ROW_OK) return PPSFDA_TRACK_NEEDS_EXACT;
     return after < before ? PPSFDA_TRACK_FOLD : PPSFDA_TRACK_UNDECIDED;
 }
@@ -581,11 +586,18 @@ int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, co
     design_lines(design, state->inputs, P0, &fixed);
     design_lines(design, inputs, P1, &fixed);
     make_segment(&seg, (const double (*)[3])P0, (const double (*)[3])P1, fixed, design->d);
+    /* inputs not finite or beyond PPSFDA_MAX_MAGNITUDE (as api's as_inputs), or lines not
+     * finite: refused before any solve (PPSFDA_TRACK_OUT_OF_RANGE) */
+    int in_range = 1;
+    for (int i = 0; i < 3; ++i) {
+        in_range &= fabs(inputs[i]) <= PPSFDA_MAX_MAGNITUDE;
+        for (int c = 0; c < 3; ++c) in_range &= isfinite(P1[i][c]) != 0;
+    }
     /* the proof's premise: a zero within state->radius of state->passive.  A NaN or negative
      * radius would be dropped by the max of the first box (maxp, as Python's max): refused */
     int premise = state->radius >= 0.0 && state->radius <= DBL_MAX;
     for (int a = 0; a < 3; ++a) premise &= isfinite(state->passive[a]) != 0;
-    if (premise) {
+    if (in_range && premise) {
         step(&seg, state->passive, state->radius, &got);
     } else {
         memcpy(got.t, state->passive, sizeof got.t);
@@ -594,7 +606,8 @@ int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, co
         got.s = 0.0;
     }
     int status = PPSFDA_TRACK_CONTINUED;
-    if (!got.continued) status = got.singular ? stall_event(design, state->inputs, inputs) : PPSFDA_TRACK_UNDECIDED;
+    if (!in_range) status = PPSFDA_TRACK_OUT_OF_RANGE;
+    else if (!got.continued) status = got.singular ? stall_event(design, state->inputs, inputs) : PPSFDA_TRACK_UNDECIDED;
     if (status < 0) return status;
     out->status = status;
     out->substeps = got.substeps;

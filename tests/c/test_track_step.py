@@ -31,6 +31,7 @@ from ppsfda_fast.generated.contracts import (
     TRACK_FOLD,
     TRACK_NEEDS_EXACT,
     TRACK_NOT_RUN,
+    TRACK_OUT_OF_RANGE,
     TRACK_UNDECIDED,
 )
 from ppsfda_fast.model.mechanism import Mechanism, mechanism_from_dict
@@ -358,7 +359,7 @@ def _fastmodes():
 @pytest.mark.parametrize("end", [[np.nan, 5.0, 5.0], [np.inf, 5.0, 5.0], [1e300, 5.0, 5.0]], ids=str)
 def test_a_step_to_inputs_out_of_reach_is_never_continued(end):
     """Lines that overflow or are NaN: neither step continues, both stop at s = 0 with the
-    same enclosure, and C says why (an end's verified solve is not decided)."""
+    same enclosure, and C refuses the inputs (TRACK_OUT_OF_RANGE, before any solve)."""
     mech = load_mechanism("example1")
     t0 = starts(mech, mech.inputs)[0]
     P, u = mech.lines(mech.inputs)
@@ -367,7 +368,7 @@ def test_a_step_to_inputs_out_of_reach_is_never_continued(end):
     with np.errstate(all="ignore"):
         (want,) = python_track(mech, path, t0, r0)
     got = compiled.track_steps(mech, mech.inputs, t0, r0, path[1:])
-    assert not want.continued and want.s == 0.0 and got["status"][0] == TRACK_NEEDS_EXACT
+    assert not want.continued and want.s == 0.0 and got["status"][0] == TRACK_OUT_OF_RANGE
     assert bits(got["passive"][0]) == bits(want.t) and bits(got["radius"][0]) == bits(want.radius)
 
 
