@@ -85,6 +85,9 @@
 /* a certified step's Newton steps stop after a step of at most this times the largest |t_i| (four ulps: the next step could only move t by rounding) */
 #define PPSFDA_NEWTON_SETTLED 8.881784197001252e-16
 
+/* a certified step runs in the units given while the largest magnitude of its lines and sides is 2^e with |e| <= TRACK_SCALE_FREE; beyond, in units scaled by 2^-e (exact: the distance equations are homogeneous), so the adjugate's M^3 cannot overflow nor BALL_ETA swamp the residuals */
+#define PPSFDA_TRACK_SCALE_FREE 200
+
 /* an upper bound of Higham's gamma_8 = 8u / (1 - 8u), u = 2^-53: an expression evaluated in round-to-nearest with at most 8 roundings on any path from a leaf lies within TRACK_GAMMA times its absolute-value twin of the exact value (no underflow; BALL_ETA covers that) */
 #define PPSFDA_TRACK_GAMMA 8.881784197001268e-16
 

@@ -279,6 +279,14 @@ CONSTANTS: tuple[Constant, ...] = (
         c=True,
     ),
     Constant(
+        "TRACK_SCALE_FREE",
+        200,
+        "a certified step runs in the units given while the largest magnitude of its lines and sides is "
+        "2^e with |e| <= TRACK_SCALE_FREE; beyond, in units scaled by 2^-e (exact: the distance equations are "
+        "homogeneous), so the adjugate's M^3 cannot overflow nor BALL_ETA swamp the residuals",
+        c=True,
+    ),
+    Constant(
         "TRACK_GAMMA",
         2.0**-50 * (1.0 + 2.0**-49),
         "an upper bound of Higham's gamma_8 = 8u / (1 - 8u), u = 2^-53: an expression evaluated in round-to-nearest "

@@ -11,7 +11,9 @@
  * library's next call runs (ppsfda_isa).  When the environment variable PPSFDA_ISA
  * asks for one that does not run here, every function raises one line naming it
  * (ppsfda_fast.errors.InputError) and nothing is solved.  track_start and track_inputs
- * run the certified steps of tracking (src/libppsfda/track.c), the latter without the GIL.
+ * run the certified steps of tracking (src/libppsfda/track.c), the latter in a worker
+ * thread watched as solve_inputs' (run_watched): Ctrl-C stops it within PPSFDA_STOP_ROWS
+ * rows and the call raises it.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>

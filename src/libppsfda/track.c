@@ -18,6 +18,7 @@
  */
 #include <float.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "axes.h"
@@ -75,6 +76,7 @@ typedef struct {
     double q1[3][3];              /* Q_k(1), rounded: the predictions at s = 1 */
     double u[3][3], d[3];
     double uu[3][3];              /* |u_a . u_b|, upper bounds */
+    int scale;                    /* e: the fields above are of the lines 2^-e P and sides 2^-e d */
 } Segment;
 
 /* an upper bound of |a . b|: |fl(a . b)| + G sum |fl(a_c b_c)| (track_step._dot_bound) */
@@ -84,9 +86,54 @@ static double dot_bound(const double a[3], const double b[3])
     return up(fabs((p0 + p1) + p2) + G_ROUND * ((fabs(p0) + fabs(p1)) + fabs(p2)));
 }
 
-static void make_segment(Segment *seg, const double P0[3][3], const double P1[3][3], const double u[3][3],
-                         const double d[3])
+/* The e of track_step.py's "Units" for the lines and sides values[0 .. n): 0 while their
+ * largest magnitude 2^e (frexp) has |e| <= PPSFDA_TRACK_SCALE_FREE, or is not finite and
+ * positive, or when a value scaled by 2^-e would not be exact; else e (_scale_exponent) */
+static int scale_exponent(const double *values, int n)
 {
+    double top = 0.0;
+    for (int a = 0; a < n; ++a) top = maxp(top, fabs(values[a]));
+    if (!(0.0 < top && top <= DBL_MAX)) return 0;
+    int e;
+    frexp(top, &e);
+    if (abs(e) <= PPSFDA_TRACK_SCALE_FREE) return 0;
+    for (int a = 0; a < n; ++a)
+        if (ldexp(ldexp(values[a], -e), e) != values[a]) return 0;
+    return e;
+}
+
+/* t and r times 2^e into out and *radius: a zero within r of t is, times 2^e, within
+ * *radius of out; exact, or the radius is the next double up (_rescale) */
+static void rescale(const double t[3], double r, int e, double out[3], double *radius)
+{
+    int exact_all = 1;
+    for (int a = 0; a < 3; ++a) {
+        out[a] = e == 0 ? t[a] : ldexp(t[a], e);
+        exact_all &= ldexp(out[a], -e) == t[a];
+    }
+    *radius = e == 0 ? r : ldexp(r, e);
+    exact_all &= ldexp(*radius, -e) == r;
+    if (e != 0 && !exact_all) *radius = nextafter(*radius, INFINITY);
+}
+
+static void make_segment(Segment *seg, const double P0_given[3][3], const double P1_given[3][3], const double u[3][3],
+                         const double d_given[3])
+{
+    double values[21], P0[3][3], P1[3][3], d[3];
+    for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c) {
+            values[3 * i + c] = P0_given[i][c];
+            values[9 + 3 * i + c] = P1_given[i][c];
+        }
+    for (int k = 0; k < 3; ++k) values[18 + k] = d_given[k];
+    int e = scale_exponent(values, 21);
+    for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c) {
+            P0[i][c] = e == 0 ? P0_given[i][c] : ldexp(P0_given[i][c], -e);
+            P1[i][c] = e == 0 ? P1_given[i][c] : ldexp(P1_given[i][c], -e);
+        }
+    for (int k = 0; k < 3; ++k) d[k] = e == 0 ? d_given[k] : ldexp(d_given[k], -e);
+    seg->scale = e;
     for (int k = 0; k < 3; ++k) {
         int i = SIDE_I[k], j = SIDE_J[k];
         for (int c = 0; c < 3; ++c) {
@@ -471,10 +518,13 @@ typedef struct {
 
 /* Continue the zero within r0 of t0 at s = 0 to s = 1 (track_step.step): sub-intervals with
  * dyadic ends, doubled on success, halved on failure, down to 2^-TRACK_MIN_LEVEL; the tangent
- * at (z, s_a) is computed once for the tries from there. */
+ * at (z, s_a) is computed once for the tries from there.  Runs in the segment's units, t0,
+ * r0 and out->t, out->radius in the units given (rescale). */
 static void step(const Segment *seg, const double t0[3], double r0, Outcome *out)
 {
-    double s_a = 0.0, z[3] = {t0[0], t0[1], t0[2]}, r_a[3] = {r0, r0, r0}, span = 1.0, slope[3];
+    double s_a = 0.0, z[3], r, span = 1.0, slope[3];
+    rescale(t0, r0, -seg->scale, z, &r);
+    double r_a[3] = {r, r, r};
     const double min_step = ldexp(1.0, -PPSFDA_TRACK_MIN_LEVEL);
     int substeps = 0, singular = 0, have_slope = 0;
     while (s_a < 1.0) {
@@ -504,8 +554,12 @@ static void step(const Segment *seg, const double t0[3], double r0, Outcome *out
         span *= 2.0;
     }
     out->continued = !(s_a < 1.0);
-    memcpy(out->t, z, sizeof z);
-    out->radius = max3(r_a);
+    if (substeps > 0) {
+        rescale(z, max3(r_a), seg->scale, out->t, &out->radius);
+    } else {  /* nothing proved: the enclosure given */
+        memcpy(out->t, t0, sizeof out->t);
+        out->radius = r0;
+    }
     out->s = out->continued ? 1.0 : s_a;
     out->substeps = substeps;
     out->singular = out->continued ? 0 : singular;
@@ -535,10 +589,16 @@ int ppsfda_track_start(const ppsfda_design *design, const double inputs[3], cons
     Segment seg;
     design_lines(design, inputs, P, &fixed);
     make_segment(&seg, (const double (*)[3])P, (const double (*)[3])P, fixed, design->d);
-    if (!point_enclosure(&seg, 0.0, passive, k)) return PPSFDA_TRACK_UNDECIDED;
+    /* the point test in the segment's units, there and back (track_step.enclose) */
+    double z[3], back[3], unused, radius;
+    rescale(passive, 0.0, -seg.scale, z, &unused);
+    if (!point_enclosure(&seg, 0.0, z, k)) return PPSFDA_TRACK_UNDECIDED;
+    rescale(z, max3(k), seg.scale, back, &radius);
+    for (int a = 0; a < 3; ++a)
+        if (back[a] != passive[a]) return PPSFDA_TRACK_UNDECIDED;  /* not back exactly */
     memcpy(state->inputs, inputs, sizeof state->inputs);
     memcpy(state->passive, passive, sizeof state->passive);
-    state->radius = max3(k);
+    state->radius = radius;
     return PPSFDA_TRACK_CONTINUED;
 }
 

@@ -17,12 +17,15 @@
 from __future__ import annotations
 
 import ctypes
+import math
 import signal
+from fractions import Fraction
 
 import numpy as np
 import pytest
 
 from ppsfda_fast import load_mechanism
+from ppsfda_fast.api.track import track
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine import track_step as ts
 from ppsfda_fast.generated.contracts import (
@@ -32,6 +35,7 @@ from ppsfda_fast.generated.contracts import (
     TRACK_OUT_OF_RANGE,
     TRACK_UNDECIDED,
 )
+from ppsfda_fast.model.mechanism import Mechanism
 from tests.c.test_track_step import Design, TrackResult, TrackState, _fastmodes, starts
 
 pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="the C extension is not built")
@@ -178,17 +182,60 @@ def test_a_stalled_step_whose_end_has_parallel_axes_is_undecided_not_needs_exact
     )
 
 
-def test_a_stalled_step_whose_end_overflows_the_octic_is_undecided_not_needs_exact(library) -> None:
-    """Example 1 scaled by 1e140 in C (no preconditioning there): the octic's coefficients
-    overflow (ROW_NOT_FINITE) and the step does not continue: UNDECIDED."""
-    mech = load_mechanism("example1")
-    w, z = mech.axes()
-    f = 1e140
-    design = _design(mech.A * f, w, z, mech.d * f)
-    t0 = starts(mech, mech.inputs)[0]
-    state = TrackState(_vector(mech.inputs * f), _vector(t0 * f), 1e-9 * f)
-    out = TrackResult()
-    x1 = _vector((mech.inputs + [0.01, -0.02, 0.005]) * f)
-    assert (
-        library.ppsfda_track_step(ctypes.byref(design), ctypes.byref(state), x1, ctypes.byref(out)) == TRACK_UNDECIDED
-    )
+# -- 03: the step in scaled units ------------------------------------------------------------
+
+
+def _example1_scaled(f: float) -> Mechanism:
+    base = load_mechanism("example1")
+    return Mechanism(A=base.A * f, Z=base.Z, gamma=base.gamma, d=base.d * f, inputs=base.inputs * f, X=base.X)
+
+
+@pytest.mark.parametrize("f", [2.0**400, 2.0**-400, 1e120, 1e-120], ids=lambda f: f"{f:.3g}")
+def test_example1_scaled_far_tracks_certified_as_unscaled(f: float) -> None:
+    """Example 1 scaled by ``f``: every step certified, the C steps and the Python steps
+    from the same start the same bits, and the poses those of the unscaled track times
+    ``f`` (for a power of two the two proved enclosures, ``t +- radius``, must meet: both
+    hold the same zero).  Unscaled units failed at step 0 (the adjugate's overflow,
+    BALL_ETA at tiny scales)."""
+    path = _smooth_rows(24)
+    want = track(load_mechanism("example1"), path, start_index=0, engine="compiled")
+    mech, scaled = _example1_scaled(f), path * f
+    got = track(mech, scaled, start_index=0, engine="compiled")
+    assert want.lost_at is None and got.lost_at is None and bool(np.all(got.certified))
+    P, u = mech.lines(scaled)
+    t0 = got.t[0]
+    r0 = ts.enclose(P[0], u[0], mech.d, t0)
+    assert r0 is not None and compiled.track_start(mech, scaled[0], t0) == r0
+    steps = compiled.track_steps(mech, scaled[0], t0, r0, scaled[1:])
+    t, r = [float(x) for x in t0], r0
+    for k in range(1, len(scaled)):
+        step = ts.step(ts.segment(P[k - 1], P[k], u[k], mech.d), t, r)
+        assert (
+            step.continued and steps["status"][k - 1] == TRACK_CONTINUED and steps["substeps"][k - 1] == step.substeps
+        )
+        assert (
+            steps["passive"][k - 1].tobytes() == np.asarray(step.t).tobytes() and steps["radius"][k - 1] == step.radius
+        )
+        t, r = step.t, step.radius
+    assert steps["passive"].tobytes() == got.t[1:].tobytes() and steps["radius"].tobytes() == got.radius[1:].tobytes()
+    assert np.allclose(got.t / f, want.t, rtol=1e-9, atol=0.0) and np.allclose(got.B / f, want.B, rtol=1e-9)
+    if math.frexp(f)[0] == 0.5:  # a power of two: the mechanism is scaled exactly
+        gap = np.abs(got.t - f * want.t).max(axis=1)
+        assert np.all(gap <= (got.radius + f * want.radius) * (1 + 1e-9))
+
+
+def test_rescale_covers_the_rounding_of_subnormal_results() -> None:
+    """``_rescale``'s claim, against exact rationals: the radius returned is at least
+    ``2^e r`` plus the largest rounding of ``2^e t``, where results fall subnormal."""
+    rng = np.random.default_rng(20)
+    widened = 0
+    for _ in range(3000):
+        e = int(rng.integers(-80, 81))
+        t = [float(x) for x in rng.standard_normal(3) * 2.0 ** rng.integers(-1060, -960, 3).astype(float)]
+        r = float(abs(rng.standard_normal()) * 2.0 ** float(rng.integers(-1060, -960)))
+        out, radius = ts._rescale(t, r, e)
+        exact = [Fraction(x) * Fraction(2) ** e for x in t]
+        need = Fraction(r) * Fraction(2) ** e + max(abs(Fraction(o) - x) for o, x in zip(out, exact))
+        assert Fraction(radius) >= need, (t, r, e)
+        widened += radius != math.ldexp(r, e)
+    assert widened > 100  # the inexact case was met

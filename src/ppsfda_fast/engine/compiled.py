@@ -174,7 +174,9 @@ def track_steps(
     :data:`TRACK_FIELDS`: ``status`` (``TRACK_*``; after the first row not continued,
     ``TRACK_NOT_RUN`` and NaN), ``substeps``, ``s``, ``passive`` and ``radius`` (where not
     continued: the last enclosure proved, at ``s`` of the segment), the joints ``t``, ``l``,
-    the vertices ``B`` and ``residual`` (NaN where not continued)."""
+    the vertices ``B`` and ``residual`` (NaN where not continued).  A signal handler that
+    raises meanwhile (Ctrl-C) stops the steps within ``STOP_ROWS`` rows and its exception
+    propagates from here (as :func:`solve_inputs`)."""
     if not AVAILABLE:
         raise RuntimeError("the compiled extension is not built")
     inputs = np.ascontiguousarray(inputs, dtype=np.float64)

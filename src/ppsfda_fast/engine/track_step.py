@@ -72,6 +72,16 @@ of Rump's interval products), not by a ball per operation:
   ``dqr``), of the exact sides of the lines ``P0``, ``P1`` given as doubles; ``s_m``,
   ``h``, ``c``, ``v``, ``u``, ``d`` and ``C`` are doubles taken as exact.
 
+Units.  The distance equations are homogeneous: ``F(t, s)`` of the lines ``2^-e P`` and
+sides ``2^-e d`` is ``2^-2e F(2^e t, s)``, so a zero ``t'`` of the scaled problem is the zero
+``2^e t'`` of the given one, and a proof for the one is a proof for the other.  Where the
+largest magnitude of the lines and sides is ``2^e`` with ``|e| > TRACK_SCALE_FREE``, the
+step runs in those scaled units (:func:`segment`; exact, or the step runs unscaled), so the
+adjugate's ``M^3`` does not overflow at 1e120 and ``BALL_ETA`` does not swamp the residuals
+at 1e-120; the start and the result cross the units by :func:`_rescale` (exact, or the
+radius is widened to cover the rounding).  Within the band nothing is scaled: the same bits
+as unscaled.
+
 Sub-intervals grow on success (``H`` doubles) and halve on failure, with dyadic ends, so
 every ``s``, ``s_m`` and ``h`` is exact (``s >= 0``); below ``2^-TRACK_MIN_LEVEL`` the
 step stops and says where.  The same step runs in ``src/libppsfda/track.c``
@@ -81,6 +91,7 @@ step stops and says where.  The same step runs in ``src/libppsfda/track.c``
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -92,6 +103,7 @@ from ppsfda_fast.generated.contracts import (
     TRACK_GAMMA,
     TRACK_MIN_LEVEL,
     TRACK_NEWTON_STEPS,
+    TRACK_SCALE_FREE,
 )
 
 Vec = list[float]
@@ -115,12 +127,54 @@ class Segment:
     u: Mat
     d: Vec
     uu: Mat  # upper bounds of |u_a . u_b|
+    scale: int = 0  # e: the fields above are of the lines 2^-e P and sides 2^-e d (the module's "Units")
+
+
+def _ldexp(x: float, e: int) -> float:
+    """``x 2^e`` rounded, infinite where it overflows (C's ``ldexp``)."""
+    try:
+        return math.ldexp(x, e)
+    except OverflowError:
+        return math.copysign(math.inf, x)
+
+
+def _scale_exponent(values: Vec) -> int:
+    """The ``e`` of the module's "Units" for the lines and sides ``values``: 0 while their
+    largest magnitude ``2^e`` (``frexp``) has ``|e| <= TRACK_SCALE_FREE``, or is not finite
+    and positive, or when a value scaled by ``2^-e`` would not be exact (it would fall
+    subnormal); else ``e``."""
+    top = 0.0
+    for x in values:
+        top = max(top, abs(x))
+    if not 0.0 < top <= sys.float_info.max:
+        return 0
+    e = math.frexp(top)[1]
+    if abs(e) <= TRACK_SCALE_FREE or any(math.ldexp(math.ldexp(x, -e), e) != x for x in values):
+        return 0
+    return e
+
+
+def _rescale(t: Vec, r: float, e: int) -> tuple[Vec, float]:
+    """``t`` and ``r`` times ``2^e``: a zero within ``r`` of ``t`` (infinity norm) is, times
+    ``2^e``, within the radius returned of the point returned.  Exact, unless a result is
+    subnormal or overflows: then each rounding of ``t`` is at most ``2^-1075`` (or infinite),
+    ``r``'s too, and the radius is the next double up, at least ``2^-1074`` more."""
+    if e == 0:
+        return t, r
+    out, radius = [_ldexp(x, e) for x in t], _ldexp(r, e)
+    exact = all(_ldexp(y, -e) == x for x, y in zip(t, out)) and _ldexp(radius, -e) == r
+    return out, radius if exact else math.nextafter(radius, math.inf)
 
 
 def segment(P0: np.ndarray, P1: np.ndarray, u: np.ndarray, d: np.ndarray) -> Segment:
-    """The step from the lines ``P0`` to ``P1`` (3, 3) along ``u`` (3, 3), sides ``d`` (3,)."""
+    """The step from the lines ``P0`` to ``P1`` (3, 3) along ``u`` (3, 3), sides ``d`` (3,),
+    in the units of the module's "Units" (``scale``)."""
     p0, p1 = np.asarray(P0, float).tolist(), np.asarray(P1, float).tolist()
-    uf = np.asarray(u, float).tolist()
+    uf, df = np.asarray(u, float).tolist(), np.asarray(d, float).tolist()
+    e = _scale_exponent([x for row in p0 for x in row] + [x for row in p1 for x in row] + df)
+    if e != 0:
+        p0, p1 = ([[math.ldexp(x, -e) for x in row] for row in p] for p in (p0, p1))
+        df = [math.ldexp(x, -e) for x in df]
     q0m, q0r, dqm, dqr, q1 = [], [], [], [], []
     for i, j in SIDES:
         a = [sub(exact(p0[i][c]), exact(p0[j][c])) for c in range(3)]
@@ -132,7 +186,7 @@ def segment(P0: np.ndarray, P1: np.ndarray, u: np.ndarray, d: np.ndarray) -> Seg
         dqr.append([x[1] for x in dq])
         q1.append([x[0] for x in b])
     uu = [[_dot_bound(uf[p], uf[q]) for q in range(3)] for p in range(3)]
-    return Segment(q0m, q0r, dqm, dqr, q1, uf, np.asarray(d, float).tolist(), uu)
+    return Segment(q0m, q0r, dqm, dqr, q1, uf, df, uu, e)
 
 
 def _dot_bound(a: Vec, b: Vec) -> float:
@@ -486,25 +540,38 @@ def _enclosure_singular(seg: Segment, terms: _Terms, rho: Vec) -> bool:
 
 def enclose(P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray) -> float | None:
     """A radius ``r`` with exactly one zero of the distance equations within ``r`` of
-    ``t`` (infinity norm), proved by Krawczyk's test; None when it fails (``t`` is not near a
-    simple zero).  This starts a track from a pose of ``solve``."""
-    found = _point_enclosure(segment(P, P, u, d), 0.0, np.asarray(t, float).tolist())
-    return None if found is None else max(found)
+    ``t`` (infinity norm), proved by Krawczyk's test (in the segment's units: :func:`_rescale`
+    there and back); None when it fails (``t`` is not near a simple zero), or when ``t``
+    does not cross the units exactly.  This starts a track from a pose of ``solve``."""
+    seg = segment(P, P, u, d)
+    given = np.asarray(t, float).tolist()
+    z, _ = _rescale(given, 0.0, -seg.scale)
+    found = _point_enclosure(seg, 0.0, z)
+    if found is None:
+        return None
+    back, radius = _rescale(z, max(found), seg.scale)
+    return radius if back == given else None
 
 
 def step(seg: Segment, t0: Vec, r0: float) -> StepOutcome:
     """Continue the zero within ``r0`` of ``t0`` at ``s = 0`` (proved by the caller, e.g. by
     :func:`enclose` or the previous step) to ``s = 1``.  A start that proves nothing (``r0``
-    negative, infinite or NaN, ``t0`` not finite) is not stepped: not continued, at ``s = 0``."""
+    negative, infinite or NaN, ``t0`` not finite) is not stepped: not continued, at ``s = 0``.
+    The step runs in the segment's units; ``t`` and ``radius`` are in the units given
+    (:func:`_rescale`; with no sub-interval proved, ``t0`` and ``r0`` themselves)."""
     s_a, z, r_a = 0.0, [float(x) for x in t0], [float(r0)] * 3
     if not (0.0 <= r_a[0] < math.inf and all(math.isfinite(x) for x in z)):
         return StepOutcome(False, z, r_a[0], 0.0, 0, False)
+    given = z, r_a[0]
+    z, r = _rescale(z, r_a[0], -seg.scale)
+    r_a = [r] * 3
     span, substeps, singular = 1.0, 0, False
     slope = None  # the tangent at (z, s_a), once computed
     while s_a < 1.0:
         span = min(span, 1.0 - s_a)
         if span < MIN_STEP:
-            return StepOutcome(False, z, max(r_a), s_a, substeps, singular)
+            last = _rescale(z, max(r_a), seg.scale) if substeps else given
+            return StepOutcome(False, *last, s_a, substeps, singular)
         if slope is None:
             found_slope = _tangent(seg, z, s_a)
             if found_slope is None:
@@ -522,7 +589,7 @@ def step(seg: Segment, t0: Vec, r0: float) -> StepOutcome:
         (z, r_a), slope = found, None
         s_a, substeps, singular = s_b, substeps + 1, False
         span *= 2.0
-    return StepOutcome(True, z, max(r_a), 1.0, substeps, False)
+    return StepOutcome(True, *_rescale(z, max(r_a), seg.scale), 1.0, substeps, False)
 
 
 def _sub_interval(
