@@ -10,7 +10,9 @@
  * plus the operands' radii; track_step.py's "Rounding", R1-R6, with each function's count of
  * roundings); up() covers the rounding of a radius (BALL_UP, BALL_ETA).  The Segment's sides
  * and _offset's are balls (balls.py).  The predictions (tangents, Newton, the
- * preconditioner C) are plain doubles and play no part in the proof.
+ * preconditioner C) are plain doubles and play no part in the proof.  Beyond
+ * 2^+-PPSFDA_TRACK_SCALE_FREE the step runs in units scaled by a power of two
+ * (track_step.py's "Units": scale_exponent, rescale).
  *
  * Compiled once, with the baseline flags (no instruction-set variants: a step costs far
  * less than a solve); -ffp-contract stays off under -std=c99, so no fused products.  No
