@@ -88,19 +88,27 @@ static double dot_bound(const double a[3], const double b[3])
     return up(fabs((p0 + p1) + p2) + G_ROUND * ((fabs(p0) + fabs(p1)) + fabs(p2)));
 }
 
-/* The e of track_step.py's "Units" for the lines and sides values[0 .. n): 0 while their
- * largest magnitude 2^e (frexp) has |e| <= PPSFDA_TRACK_SCALE_FREE, or is not finite and
- * positive, or when a value scaled by 2^-e would not be exact; else e (_scale_exponent) */
-static int scale_exponent(const double *values, int n)
+/* The e of track_step.py's "Units" for the lines P0, P1 and sides d: 0 while their largest
+ * magnitude 2^e (frexp) has |e| <= PPSFDA_TRACK_SCALE_FREE, or is not finite and positive,
+ * or when a value scaled by 2^-e would not be exact; else e (_scale_exponent; the order of
+ * the values changes neither the max, NaN skipped, nor the test) */
+static int scale_exponent(const double P0[3][3], const double P1[3][3], const double d[3])
 {
-    double top = 0.0;
-    for (int a = 0; a < n; ++a) top = maxp(top, fabs(values[a]));
+    double lane[3] = {0.0, 0.0, 0.0};  /* three independent maxima (the latency of one chain) */
+    for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c) lane[c] = maxp(maxp(lane[c], fabs(P0[i][c])), fabs(P1[i][c]));
+    double top = maxp(maxp(lane[0], fabs(d[0])), maxp(maxp(lane[1], fabs(d[1])), maxp(lane[2], fabs(d[2]))));
+    /* |e| <= FREE, with 2^(e-1) <= top < 2^e: the common case, without frexp */
+    if (top >= ldexp(1.0, -PPSFDA_TRACK_SCALE_FREE - 1) && top < ldexp(1.0, PPSFDA_TRACK_SCALE_FREE)) return 0;
     if (!(0.0 < top && top <= DBL_MAX)) return 0;
     int e;
     frexp(top, &e);
     if (abs(e) <= PPSFDA_TRACK_SCALE_FREE) return 0;
-    for (int a = 0; a < n; ++a)
-        if (ldexp(ldexp(values[a], -e), e) != values[a]) return 0;
+    for (int i = 0; i < 3; ++i) {
+        for (int c = 0; c < 3; ++c)
+            if (ldexp(ldexp(P0[i][c], -e), e) != P0[i][c] || ldexp(ldexp(P1[i][c], -e), e) != P1[i][c]) return 0;
+        if (ldexp(ldexp(d[i], -e), e) != d[i]) return 0;
+    }
     return e;
 }
 
@@ -108,33 +116,39 @@ static int scale_exponent(const double *values, int n)
  * *radius of out; exact, or the radius is the next double up (_rescale) */
 static void rescale(const double t[3], double r, int e, double out[3], double *radius)
 {
+    if (e == 0) {
+        memcpy(out, t, 3 * sizeof(double));
+        *radius = r;
+        return;
+    }
     int exact_all = 1;
     for (int a = 0; a < 3; ++a) {
-        out[a] = e == 0 ? t[a] : ldexp(t[a], e);
+        out[a] = ldexp(t[a], e);
         exact_all &= ldexp(out[a], -e) == t[a];
     }
-    *radius = e == 0 ? r : ldexp(r, e);
+    *radius = ldexp(r, e);
     exact_all &= ldexp(*radius, -e) == r;
-    if (e != 0 && !exact_all) *radius = nextafter(*radius, INFINITY);
+    if (!exact_all) *radius = nextafter(*radius, INFINITY);
 }
 
 static void make_segment(Segment *seg, const double P0_given[3][3], const double P1_given[3][3], const double u[3][3],
                          const double d_given[3])
 {
-    double values[21], P0[3][3], P1[3][3], d[3];
-    for (int i = 0; i < 3; ++i)
-        for (int c = 0; c < 3; ++c) {
-            values[3 * i + c] = P0_given[i][c];
-            values[9 + 3 * i + c] = P1_given[i][c];
+    double P0_scaled[3][3], P1_scaled[3][3], d_scaled[3];
+    const double (*P0)[3] = P0_given, (*P1)[3] = P1_given, *d = d_given;
+    int e = scale_exponent(P0_given, P1_given, d_given);
+    if (e != 0) {  /* exact (scale_exponent) */
+        for (int i = 0; i < 3; ++i) {
+            for (int c = 0; c < 3; ++c) {
+                P0_scaled[i][c] = ldexp(P0_given[i][c], -e);
+                P1_scaled[i][c] = ldexp(P1_given[i][c], -e);
+            }
+            d_scaled[i] = ldexp(d_given[i], -e);
         }
-    for (int k = 0; k < 3; ++k) values[18 + k] = d_given[k];
-    int e = scale_exponent(values, 21);
-    for (int i = 0; i < 3; ++i)
-        for (int c = 0; c < 3; ++c) {
-            P0[i][c] = e == 0 ? P0_given[i][c] : ldexp(P0_given[i][c], -e);
-            P1[i][c] = e == 0 ? P1_given[i][c] : ldexp(P1_given[i][c], -e);
-        }
-    for (int k = 0; k < 3; ++k) d[k] = e == 0 ? d_given[k] : ldexp(d_given[k], -e);
+        P0 = (const double (*)[3])P0_scaled;
+        P1 = (const double (*)[3])P1_scaled;
+        d = d_scaled;
+    }
     seg->scale = e;
     for (int k = 0; k < 3; ++k) {
         int i = SIDE_I[k], j = SIDE_J[k];
