@@ -132,6 +132,9 @@ TRACK_NEWTON_STEPS = 6
 #: a certified step's Newton steps stop after a step of at most this times the largest |t_i| (four ulps: the next step could only move t by rounding)
 NEWTON_SETTLED = 8.881784197001252e-16
 
+#: a certified step runs in the units given while the largest magnitude of its lines and sides is 2^e with |e| <= TRACK_SCALE_FREE; beyond, in units scaled by 2^-e (exact: the distance equations are homogeneous), so the adjugate's M^3 cannot overflow nor BALL_ETA swamp the residuals
+TRACK_SCALE_FREE = 200
+
 #: an upper bound of Higham's gamma_8 = 8u / (1 - 8u), u = 2^-53: an expression evaluated in round-to-nearest with at most 8 roundings on any path from a leaf lies within TRACK_GAMMA times its absolute-value twin of the exact value (no underflow; BALL_ETA covers that)
 TRACK_GAMMA = 8.881784197001268e-16
 
@@ -187,6 +190,7 @@ TRACK_FOLD = 1  # the continuation stops inside the step where the Jacobian's en
 TRACK_UNDECIDED = 2  # the continuation stops inside the step (its sub-interval fell below 2^-TRACK_MIN_LEVEL) and no fold is proved: the mode is not reported
 TRACK_NEEDS_EXACT = 3  # the continuation stops where the Jacobian's enclosure contains singular matrices, and the verified float solve of an end of the step needs the exact path to count the real modes (the C library stops there; the Python API decides it)
 TRACK_NOT_RUN = 4  # a row of a batch of steps (ppsfda_track_inputs) that was not stepped: an earlier row was not continued, or the stop flag was raised; nothing of it is written but its status (NaN)
+TRACK_OUT_OF_RANGE = 5  # the step's inputs are not finite or beyond MAX_MAGNITUDE in magnitude (as the Python API refuses them), or the lines they give (P_i = A_i + x_i along the moving axis) are not finite: refused before any solve, the state is left as it was (s = 0, the state's enclosure)
 
 # the octic that served a row (the batch outputs' method field)
 METHOD_UNIVERSAL = 0  # the universal octic over the side invariants (any base)

@@ -184,7 +184,10 @@ CONSTANTS: tuple[Constant, ...] = (
     ),
     # input validation and tracking
     Constant(
-        "MAX_MAGNITUDE", 1e150, "largest magnitude of any input number: its squares and products stay finite in double"
+        "MAX_MAGNITUDE",
+        1e150,
+        "largest magnitude of any input number: its squares and products stay finite in double",
+        c=True,
     ),
     Constant(
         "VERTICAL_AXIS_TOL",
@@ -273,6 +276,14 @@ CONSTANTS: tuple[Constant, ...] = (
         2.0**-50,
         "a certified step's Newton steps stop after a step of at most this times the largest |t_i| (four ulps: "
         "the next step could only move t by rounding)",
+        c=True,
+    ),
+    Constant(
+        "TRACK_SCALE_FREE",
+        200,
+        "a certified step runs in the units given while the largest magnitude of its lines and sides is "
+        "2^e with |e| <= TRACK_SCALE_FREE; beyond, in units scaled by 2^-e (exact: the distance equations are "
+        "homogeneous), so the adjugate's M^3 cannot overflow nor BALL_ETA swamp the residuals",
         c=True,
     ),
     Constant(
@@ -389,6 +400,13 @@ CODES: tuple[Codes, ...] = (
                 4,
                 "a row of a batch of steps (ppsfda_track_inputs) that was not stepped: an earlier row was not "
                 "continued, or the stop flag was raised; nothing of it is written but its status (NaN)",
+            ),
+            Code(
+                "TRACK_OUT_OF_RANGE",
+                5,
+                "the step's inputs are not finite or beyond MAX_MAGNITUDE in magnitude (as the Python API refuses "
+                "them), or the lines they give (P_i = A_i + x_i along the moving axis) are not finite: refused "
+                "before any solve, the state is left as it was (s = 0, the state's enclosure)",
             ),
         ),
     ),

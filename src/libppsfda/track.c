@@ -10,7 +10,9 @@
  * plus the operands' radii; track_step.py's "Rounding", R1-R6, with each function's count of
  * roundings); up() covers the rounding of a radius (BALL_UP, BALL_ETA).  The Segment's sides
  * and _offset's are balls (balls.py).  The predictions (tangents, Newton, the
- * preconditioner C) are plain doubles and play no part in the proof.
+ * preconditioner C) are plain doubles and play no part in the proof.  Beyond
+ * 2^+-PPSFDA_TRACK_SCALE_FREE the step runs in units scaled by a power of two
+ * (track_step.py's "Units": scale_exponent, rescale).
  *
  * Compiled once, with the baseline flags (no instruction-set variants: a step costs far
  * less than a solve); -ffp-contract stays off under -std=c99, so no fused products.  No
@@ -18,6 +20,7 @@
  */
 #include <float.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "axes.h"
@@ -75,6 +78,7 @@ typedef struct {
     double q1[3][3];              /* Q_k(1), rounded: the predictions at s = 1 */
     double u[3][3], d[3];
     double uu[3][3];              /* |u_a . u_b|, upper bounds */
+    int scale;                    /* e: the fields above are of the lines 2^-e P and sides 2^-e d */
 } Segment;
 
 /* an upper bound of |a . b|: |fl(a . b)| + G sum |fl(a_c b_c)| (track_step._dot_bound) */
@@ -84,9 +88,68 @@ static double dot_bound(const double a[3], const double b[3])
     return up(fabs((p0 + p1) + p2) + G_ROUND * ((fabs(p0) + fabs(p1)) + fabs(p2)));
 }
 
-static void make_segment(Segment *seg, const double P0[3][3], const double P1[3][3], const double u[3][3],
-                         const double d[3])
+/* The e of track_step.py's "Units" for the lines P0, P1 and sides d: 0 while their largest
+ * magnitude 2^e (frexp) has |e| <= PPSFDA_TRACK_SCALE_FREE, or is not finite and positive,
+ * or when a value scaled by 2^-e would not be exact; else e (_scale_exponent; the order of
+ * the values changes neither the max, NaN skipped, nor the test) */
+static int scale_exponent(const double P0[3][3], const double P1[3][3], const double d[3])
 {
+    double lane[3] = {0.0, 0.0, 0.0};  /* three independent maxima (the latency of one chain) */
+    for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c) lane[c] = maxp(maxp(lane[c], fabs(P0[i][c])), fabs(P1[i][c]));
+    double top = maxp(maxp(lane[0], fabs(d[0])), maxp(maxp(lane[1], fabs(d[1])), maxp(lane[2], fabs(d[2]))));
+    /* |e| <= FREE, with 2^(e-1) <= top < 2^e: the common case, without frexp */
+    if (top >= ldexp(1.0, -PPSFDA_TRACK_SCALE_FREE - 1) && top < ldexp(1.0, PPSFDA_TRACK_SCALE_FREE)) return 0;
+    if (!(0.0 < top && top <= DBL_MAX)) return 0;
+    int e;
+    frexp(top, &e);
+    if (abs(e) <= PPSFDA_TRACK_SCALE_FREE) return 0;
+    for (int i = 0; i < 3; ++i) {
+        for (int c = 0; c < 3; ++c)
+            if (ldexp(ldexp(P0[i][c], -e), e) != P0[i][c] || ldexp(ldexp(P1[i][c], -e), e) != P1[i][c]) return 0;
+        if (ldexp(ldexp(d[i], -e), e) != d[i]) return 0;
+    }
+    return e;
+}
+
+/* t and r times 2^e into out and *radius: a zero within r of t is, times 2^e, within
+ * *radius of out; exact, or the radius is the next double up (_rescale) */
+static void rescale(const double t[3], double r, int e, double out[3], double *radius)
+{
+    if (e == 0) {
+        memcpy(out, t, 3 * sizeof(double));
+        *radius = r;
+        return;
+    }
+    int exact_all = 1;
+    for (int a = 0; a < 3; ++a) {
+        out[a] = ldexp(t[a], e);
+        exact_all &= ldexp(out[a], -e) == t[a];
+    }
+    *radius = ldexp(r, e);
+    exact_all &= ldexp(*radius, -e) == r;
+    if (!exact_all) *radius = nextafter(*radius, INFINITY);
+}
+
+static void make_segment(Segment *seg, const double P0_given[3][3], const double P1_given[3][3], const double u[3][3],
+                         const double d_given[3])
+{
+    double P0_scaled[3][3], P1_scaled[3][3], d_scaled[3];
+    const double (*P0)[3] = P0_given, (*P1)[3] = P1_given, *d = d_given;
+    int e = scale_exponent(P0_given, P1_given, d_given);
+    if (e != 0) {  /* exact (scale_exponent) */
+        for (int i = 0; i < 3; ++i) {
+            for (int c = 0; c < 3; ++c) {
+                P0_scaled[i][c] = ldexp(P0_given[i][c], -e);
+                P1_scaled[i][c] = ldexp(P1_given[i][c], -e);
+            }
+            d_scaled[i] = ldexp(d_given[i], -e);
+        }
+        P0 = (const double (*)[3])P0_scaled;
+        P1 = (const double (*)[3])P1_scaled;
+        d = d_scaled;
+    }
+    seg->scale = e;
     for (int k = 0; k < 3; ++k) {
         int i = SIDE_I[k], j = SIDE_J[k];
         for (int c = 0; c < 3; ++c) {
@@ -471,10 +534,13 @@ typedef struct {
 
 /* Continue the zero within r0 of t0 at s = 0 to s = 1 (track_step.step): sub-intervals with
  * dyadic ends, doubled on success, halved on failure, down to 2^-TRACK_MIN_LEVEL; the tangent
- * at (z, s_a) is computed once for the tries from there. */
+ * at (z, s_a) is computed once for the tries from there.  Runs in the segment's units, t0,
+ * r0 and out->t, out->radius in the units given (rescale). */
 static void step(const Segment *seg, const double t0[3], double r0, Outcome *out)
 {
-    double s_a = 0.0, z[3] = {t0[0], t0[1], t0[2]}, r_a[3] = {r0, r0, r0}, span = 1.0, slope[3];
+    double s_a = 0.0, z[3], r, span = 1.0, slope[3];
+    rescale(t0, r0, -seg->scale, z, &r);
+    double r_a[3] = {r, r, r};
     const double min_step = ldexp(1.0, -PPSFDA_TRACK_MIN_LEVEL);
     int substeps = 0, singular = 0, have_slope = 0;
     while (s_a < 1.0) {
@@ -504,8 +570,12 @@ static void step(const Segment *seg, const double t0[3], double r0, Outcome *out
         span *= 2.0;
     }
     out->continued = !(s_a < 1.0);
-    memcpy(out->t, z, sizeof z);
-    out->radius = max3(r_a);
+    if (substeps > 0) {
+        rescale(z, max3(r_a), seg->scale, out->t, &out->radius);
+    } else {  /* nothing proved: the enclosure given */
+        memcpy(out->t, t0, sizeof out->t);
+        out->radius = r0;
+    }
     out->s = out->continued ? 1.0 : s_a;
     out->substeps = substeps;
     out->singular = out->continued ? 0 : singular;
@@ -535,10 +605,16 @@ int ppsfda_track_start(const ppsfda_design *design, const double inputs[3], cons
     Segment seg;
     design_lines(design, inputs, P, &fixed);
     make_segment(&seg, (const double (*)[3])P, (const double (*)[3])P, fixed, design->d);
-    if (!point_enclosure(&seg, 0.0, passive, k)) return PPSFDA_TRACK_UNDECIDED;
+    /* the point test in the segment's units, there and back (track_step.enclose) */
+    double z[3], back[3], unused, radius;
+    rescale(passive, 0.0, -seg.scale, z, &unused);
+    if (!point_enclosure(&seg, 0.0, z, k)) return PPSFDA_TRACK_UNDECIDED;
+    rescale(z, max3(k), seg.scale, back, &radius);
+    for (int a = 0; a < 3; ++a)
+        if (back[a] != passive[a]) return PPSFDA_TRACK_UNDECIDED;  /* not back exactly */
     memcpy(state->inputs, inputs, sizeof state->inputs);
     memcpy(state->passive, passive, sizeof state->passive);
-    state->radius = max3(k);
+    state->radius = radius;
     return PPSFDA_TRACK_CONTINUED;
 }
 
@@ -557,14 +633,19 @@ static int real_modes(const ppsfda_design *design, const double x[3], int *count
 }
 
 /* The event of a step that stalled with a singular Jacobian's enclosure: FOLD when both ends
- * are decided in floating point and real modes are lost, NEEDS_EXACT when an end is not
- * decided, else UNDECIDED (or the library's refusal, negative) */
+ * are decided in floating point and real modes are lost; UNDECIDED when an end's modes are
+ * not computable in doubles (PPSFDA_ROW_NOT_FINITE, PPSFDA_ROW_PARALLEL: the exact path
+ * cannot count them either) or no real mode is lost; else NEEDS_EXACT (an end is
+ * PPSFDA_ROW_EXACT); or the library's refusal (negative) */
 static int stall_event(const ppsfda_design *design, const double x0[3], const double x1[3])
 {
     int before, after, s0 = real_modes(design, x0, &before), s1;
     if (s0 < 0) return s0;
     s1 = real_modes(design, x1, &after);
     if (s1 < 0) return s1;
+    if (s0 == PPSFDA_ROW_NOT_FINITE || s0 == PPSFDA_ROW_PARALLEL || s1 == PPSFDA_ROW_NOT_FINITE
+        || s1 == PPSFDA_ROW_PARALLEL)
+        return PPSFDA_TRACK_UNDECIDED;
     if (s0 != PPSFDA_ROW_OK || s1 != PPSFDA_ROW_OK) return PPSFDA_TRACK_NEEDS_EXACT;
     return after < before ? PPSFDA_TRACK_FOLD : PPSFDA_TRACK_UNDECIDED;
 }
@@ -581,11 +662,18 @@ int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, co
     design_lines(design, state->inputs, P0, &fixed);
     design_lines(design, inputs, P1, &fixed);
     make_segment(&seg, (const double (*)[3])P0, (const double (*)[3])P1, fixed, design->d);
+    /* inputs not finite or beyond PPSFDA_MAX_MAGNITUDE (as api's as_inputs), or lines not
+     * finite: refused before any solve (PPSFDA_TRACK_OUT_OF_RANGE) */
+    int in_range = 1;
+    for (int i = 0; i < 3; ++i) {
+        in_range &= fabs(inputs[i]) <= PPSFDA_MAX_MAGNITUDE;
+        for (int c = 0; c < 3; ++c) in_range &= isfinite(P1[i][c]) != 0;
+    }
     /* the proof's premise: a zero within state->radius of state->passive.  A NaN or negative
      * radius would be dropped by the max of the first box (maxp, as Python's max): refused */
     int premise = state->radius >= 0.0 && state->radius <= DBL_MAX;
     for (int a = 0; a < 3; ++a) premise &= isfinite(state->passive[a]) != 0;
-    if (premise) {
+    if (in_range && premise) {
         step(&seg, state->passive, state->radius, &got);
     } else {
         memcpy(got.t, state->passive, sizeof got.t);
@@ -594,7 +682,8 @@ int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, co
         got.s = 0.0;
     }
     int status = PPSFDA_TRACK_CONTINUED;
-    if (!got.continued) status = got.singular ? stall_event(design, state->inputs, inputs) : PPSFDA_TRACK_UNDECIDED;
+    if (!in_range) status = PPSFDA_TRACK_OUT_OF_RANGE;
+    else if (!got.continued) status = got.singular ? stall_event(design, state->inputs, inputs) : PPSFDA_TRACK_UNDECIDED;
     if (status < 0) return status;
     out->status = status;
     out->substeps = got.substeps;
