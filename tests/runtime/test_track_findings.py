@@ -202,18 +202,17 @@ def test_a_stop_with_no_loss_of_real_modes_is_undecided_and_says_what_was_counte
     assert "singular Jacobian" not in event
 
 
-def test_a_start_not_proved_simple_is_called_multiple_only_when_the_solve_proves_it():
-    """Example 1 scaled by 1e120 (finding 03): the solve finds 4 simple modes, Krawczyk's
-    test at the start fails in doubles; the event says so, not "a multiple mode, at a fold"."""
-    base = load_mechanism("example1")
-    f = 1e120
-    m = Mechanism(A=base.A * f, Z=base.Z, gamma=base.gamma, d=base.d * f, inputs=base.inputs * f, X=base.X)
-    path = np.column_stack([np.linspace(12.9, 13.05, 4), np.full(4, 5.0), np.full(4, 5.0)]) * f
-    tr = track(m, path, start_index=0)
-    if tr.lost_at is None:
-        pytest.skip("the scaled start is proved simple now (finding 03 fixed): no event to word")
-    event = tr.events[1]
-    assert event.startswith("undecided: the tracked mode of step 0 is not proved simple")
+def test_a_start_not_proved_simple_is_called_multiple_only_when_the_solve_proves_it(monkeypatch):
+    """Finding 03's words: where Krawczyk's test at the start fails on a mode the solve finds
+    simple (there: Example 1 scaled by 1e120, before the step ran in scaled units; here: the
+    start's test made to fail), the event says so, not "a multiple mode, at a fold"."""
+    monkeypatch.setattr(track_api, "enclose", lambda *args: None)
+    mech = load_mechanism("example1")
+    path = np.column_stack([np.linspace(12.9, 13.05, 4), np.full(4, 5.0), np.full(4, 5.0)])
+    tr = track(mech, path, start_index=0)
+    assert tr.lost_at is not None
+    event = tr.events[tr.lost_at]
+    assert event.startswith("undecided: the tracked mode of step 0 is not proved simple"), event
     assert "the solve does not prove it multiple" in event and "a multiple mode" not in event
 
 
