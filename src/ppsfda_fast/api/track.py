@@ -334,7 +334,7 @@ def track(
     radius0 = enclose(P0, u0, mech.d, passive0)
     events: dict[int, str] = {}
     poses = None  # (t, l, B) of the mode, when the steps gave them
-    if radius0 is None:  # a multiple mode (a fold at the first step): no box holds it alone
+    if radius0 is None:  # no box is proved to hold the start alone (a multiple mode, or beyond the doubles)
         status = np.r_[TRACK_CONTINUED, np.full(n - 1, TRACK_NOT_RUN)]
         passive = np.r_[[passive0], np.full((n - 1, 3), np.nan)]
         steps = _Steps(status, np.zeros(n, dtype=int), np.full(n, np.nan), passive, np.full(n, np.nan))
