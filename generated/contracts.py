@@ -126,6 +126,9 @@ BALL_ETA = 9.332636185032189e-302
 #: a certified step halves its sub-interval of s on each failed Krawczyk test; below 2^-TRACK_MIN_LEVEL of the step it stops (a fold, or undecided)
 TRACK_MIN_LEVEL = 30
 
+#: a certified step stops after this many proved sub-intervals of s (undecided, unless a fold is proved): it bounds a tick's work (each sub-interval costs one Krawczyk test and at most TRACK_MIN_LEVEL failed ones before it); a smooth step takes 1, a step that grazes a fold tens
+TRACK_MAX_SUBSTEPS = 1024
+
 #: most Newton steps on the predicted point at the end of each sub-interval of a certified step, before its enclosure (they only place the box: the proof is the Krawczyk test)
 TRACK_NEWTON_STEPS = 6
 
@@ -187,7 +190,7 @@ PATH_EXTRAPOLATED = 3  # sweep order: the zeros of the block's previous rows ext
 # what one certified step of tracking (ppsfda_track_step, engine/track_step.py) ends with
 TRACK_CONTINUED = 0  # the mode is continued to the step's end inputs: for every s in [0, 1] a Krawczyk box holds exactly one zero, the boxes of successive sub-intervals nest at their common s, so the zero reported is the continuation of the one given
 TRACK_FOLD = 1  # the continuation stops inside the step where the Jacobian's enclosure contains singular matrices, and the verified solves at both ends prove that real modes are lost within the step (a fold)
-TRACK_UNDECIDED = 2  # the continuation stops inside the step (its sub-interval fell below 2^-TRACK_MIN_LEVEL) and no fold is proved: the mode is not reported
+TRACK_UNDECIDED = 2  # the continuation stops inside the step (its sub-interval fell below 2^-TRACK_MIN_LEVEL, or it took TRACK_MAX_SUBSTEPS sub-intervals) and no fold is proved: the mode is not reported
 TRACK_NEEDS_EXACT = 3  # the continuation stops where the Jacobian's enclosure contains singular matrices, and the verified float solve of an end of the step needs the exact path to count the real modes (the C library stops there; the Python API decides it)
 TRACK_NOT_RUN = 4  # a row of a batch of steps (ppsfda_track_inputs) that was not stepped: an earlier row was not continued, or the stop flag was raised; nothing of it is written but its status (NaN)
 TRACK_OUT_OF_RANGE = 5  # the step's inputs are not finite or beyond MAX_MAGNITUDE in magnitude (as the Python API refuses them), or the lines they give (P_i = A_i + x_i along the moving axis) are not finite: refused before any solve, the state is left as it was (s = 0, the state's enclosure)

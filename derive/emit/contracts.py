@@ -265,6 +265,14 @@ CONSTANTS: tuple[Constant, ...] = (
         c=True,
     ),
     Constant(
+        "TRACK_MAX_SUBSTEPS",
+        1024,
+        "a certified step stops after this many proved sub-intervals of s (undecided, unless a fold is proved): "
+        "it bounds a tick's work (each sub-interval costs one Krawczyk test and at most TRACK_MIN_LEVEL failed "
+        "ones before it); a smooth step takes 1, a step that grazes a fold tens",
+        c=True,
+    ),
+    Constant(
         "TRACK_NEWTON_STEPS",
         6,
         "most Newton steps on the predicted point at the end of each sub-interval of a certified step, before its "
@@ -385,8 +393,8 @@ CODES: tuple[Codes, ...] = (
             Code(
                 "TRACK_UNDECIDED",
                 2,
-                "the continuation stops inside the step (its sub-interval fell below 2^-TRACK_MIN_LEVEL) and no fold "
-                "is proved: the mode is not reported",
+                "the continuation stops inside the step (its sub-interval fell below 2^-TRACK_MIN_LEVEL, or it took "
+                "TRACK_MAX_SUBSTEPS sub-intervals) and no fold is proved: the mode is not reported",
             ),
             Code(
                 "TRACK_NEEDS_EXACT",

@@ -533,7 +533,8 @@ typedef struct {
 } Outcome;
 
 /* Continue the zero within r0 of t0 at s = 0 to s = 1 (track_step.step): sub-intervals with
- * dyadic ends, doubled on success, halved on failure, down to 2^-TRACK_MIN_LEVEL; the tangent
+ * dyadic ends, doubled on success, halved on failure, down to 2^-TRACK_MIN_LEVEL and for at most
+ * TRACK_MAX_SUBSTEPS sub-intervals; the tangent
  * at (z, s_a) is computed once for the tries from there.  Runs in the segment's units, t0,
  * r0 and out->t, out->radius in the units given (rescale). */
 static void step(const Segment *seg, const double t0[3], double r0, Outcome *out)
@@ -545,7 +546,7 @@ static void step(const Segment *seg, const double t0[3], double r0, Outcome *out
     int substeps = 0, singular = 0, have_slope = 0;
     while (s_a < 1.0) {
         span = minp(span, 1.0 - s_a);
-        if (span < min_step) break;
+        if (span < min_step || substeps >= PPSFDA_TRACK_MAX_SUBSTEPS) break; /* the floor, or the bound on a step's work */
         if (!have_slope) {
             if (!tangent(seg, z, s_a, slope, NULL)) {
                 singular = 1;

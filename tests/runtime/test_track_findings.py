@@ -31,7 +31,8 @@ from ppsfda_fast.api.track import Track, start_slot, track
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine import track_step as ts
 from ppsfda_fast.errors import InputError
-from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
+from ppsfda_fast.generated.contracts import TRACK_MAX_SUBSTEPS, TRACK_UNDECIDED
+from ppsfda_fast.model.mechanism import Mechanism, load_mechanism, mechanism_from_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 FOLD_PATH = np.column_stack([np.linspace(12.9, 13.2, 31), np.full(31, 5.0), np.full(31, 5.0)])
@@ -229,3 +230,57 @@ def test_the_controllers_axes_are_the_mechanisms_bit_for_bit():
 
     w, z = load_mechanism("example1").axes()
     assert np.array_equal(table("W"), w) and np.array_equal(table("Z"), z)
+
+
+# -- 10: a step's work is bounded ------------------------------------------------------------------
+
+#: a machine with nearly parallel z axes (within ~4e-4 rad) where one coarse step took some
+#: 35 000 sub-intervals before the floor, the step before it 13 000 (finding 10)
+NEAR_PARALLEL = {
+    "angle_unit": "rad",
+    "actuated": "l",
+    "A": [
+        [-5.9942822244479155, -3.0474526833958855, 8.537463440369567],
+        [7.687709064574655, 4.662752204998448, -8.030893567403961],
+        [-9.174028817643975, -9.719477971387976, 1.641553321611127],
+    ],
+    "Z": [
+        [-0.09764741974122004, -0.08802302525902356, -0.991320799964437],
+        [-0.09754641507762386, -0.08766416517563495, -0.9913625426903938],
+        [-0.09747654925652958, -0.08785083303937263, -0.9913528904882094],
+    ],
+    "gamma": [1.137401457299707, 1.6795016088822088, -1.6083182772316365],
+    "l": [-7.711765811204211, 2.392616444793772, 1.5872488430924587],
+    "d": [14.639888354102483, 19.2722282876519, 16.609465833705613],
+}
+NEAR_PARALLEL_PATH = np.array(
+    [
+        [-7.711765811204211, 2.392616444793772, 1.5872488430924587],
+        [-10.01928664238164, 1.7769191838501603, 2.3699801333741655],
+        [-12.32680747355907, 1.1612219229065488, 3.152711423655872],
+    ]
+)
+
+
+@pytest.mark.parametrize("engine", ["numpy", *(["compiled"] if compiled.AVAILABLE else [])])
+def test_a_step_stops_after_the_most_sub_intervals_a_step_takes(engine):
+    """A controller's tick has a bounded cost: a step that would need more than
+    TRACK_MAX_SUBSTEPS proved sub-intervals stops there, undecided, and says why; both
+    engines stop at the same s."""
+    mech = mechanism_from_dict(NEAR_PARALLEL)
+    tr = track(mech, NEAR_PARALLEL_PATH, start_index=0, engine=engine)
+    assert tr.lost_at == 1 and not tr.certified[1:].any()
+    assert int(tr.substeps[1]) == TRACK_MAX_SUBSTEPS
+    event = tr.events[1]
+    assert event.startswith("undecided: the certified continuation of the tracked mode stops at s = "), event
+    assert f"(it took {TRACK_MAX_SUBSTEPS} sub-intervals, the most a step takes)" in event
+    P0, u = mech.lines(NEAR_PARALLEL_PATH[0])
+    P1, _ = mech.lines(NEAR_PARALLEL_PATH[1])
+    passive0 = tr.t[0]  # the passive travels: the l joints are actuated
+    radius0 = ts.enclose(P0, u, mech.d, passive0)
+    got = ts.step(ts.segment(P0, P1, u, mech.d), list(passive0), radius0)
+    assert not got.continued and got.substeps == TRACK_MAX_SUBSTEPS and 0.0 < got.s < 1.0
+    if engine == "compiled":
+        c = compiled.track_steps(mech, NEAR_PARALLEL_PATH[0], passive0, radius0, NEAR_PARALLEL_PATH[1:2])
+        assert int(c["substeps"][0]) == TRACK_MAX_SUBSTEPS and float(c["s"][0]) == got.s
+        assert int(c["status"][0]) == TRACK_UNDECIDED

@@ -53,6 +53,7 @@ from ppsfda_fast.generated.contracts import (
     FOLD_WARN_STEPS,
     SCHEMA_VERSION,
     TRACK_CONTINUED,
+    TRACK_MAX_SUBSTEPS,
     TRACK_MIN_LEVEL,
     TRACK_NOT_RUN,
     TRACK_UNDECIDED,
@@ -260,17 +261,23 @@ def _loss(mech: Mechanism, x0: np.ndarray, x1: np.ndarray, s_stop: float) -> tup
     return lo, hi, decided
 
 
-def _stop_event(mech: Mechanism, inputs: np.ndarray, s_stop: float, k: int) -> str:
+def _stop_event(mech: Mechanism, inputs: np.ndarray, s_stop: float, substeps: int, k: int) -> str:
     """The event of step ``k``, the first not continued, stopped at ``s_stop`` of its
-    segment: a fold when the verified solves prove real modes lost after the stop
-    (:func:`_loss`), else undecided; each says what was proved.  It depends on ``s_stop``
-    alone, which both engines give in the same bits, so both write the same event."""
+    segment after ``substeps`` proved sub-intervals: a fold when the verified solves prove
+    real modes lost after the stop (:func:`_loss`), else undecided; each says what was
+    proved.  It depends on ``s_stop`` and ``substeps`` alone, which both engines give in the
+    same bits, so both write the same event."""
     x0, x1 = inputs[k - 1], inputs[k]
     segment = f"of the segment from step {k - 1} to step {k}"
     stop_at = _along(x0, x1, s_stop)
+    why = (
+        f"it took {TRACK_MAX_SUBSTEPS} sub-intervals, the most a step takes"
+        if substeps >= TRACK_MAX_SUBSTEPS
+        else f"its sub-interval fell below 2^-{TRACK_MIN_LEVEL}"
+    )
     stop = (
         f"the certified continuation of the tracked mode stops at s = {s_stop!r} {segment}, inputs "
-        f"{_shown_inputs(stop_at)} (its sub-interval fell below 2^-{TRACK_MIN_LEVEL})"
+        f"{_shown_inputs(stop_at)} ({why})"
     )
     (a, x_a, c_a), lost, decided = _loss(mech, x0, x1, s_stop)
     if lost is not None:
@@ -359,7 +366,7 @@ def track(
     stopped = np.flatnonzero(~kept)
     lost_at = int(stopped[0]) if len(stopped) else None
     if lost_at is not None and lost_at not in events:
-        events[lost_at] = _stop_event(mech, inputs, float(steps.s[lost_at]), lost_at)
+        events[lost_at] = _stop_event(mech, inputs, float(steps.s[lost_at]), int(steps.substeps[lost_at]), lost_at)
     proved_singular = np.zeros(n, dtype=bool)
     proved_singular[0] = bool(first.singular[0])
     sigma_min, cond = conditioning(mech, B, proved_singular)  # sigma_min 0 at a proved singular first step

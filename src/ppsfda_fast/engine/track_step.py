@@ -83,8 +83,9 @@ radius is widened to cover the rounding).  Within the band nothing is scaled: th
 as unscaled.
 
 Sub-intervals grow on success (``H`` doubles) and halve on failure, with dyadic ends, so
-every ``s``, ``s_m`` and ``h`` is exact (``s >= 0``); below ``2^-TRACK_MIN_LEVEL`` the
-step stops and says where.  The same step runs in ``src/libppsfda/track.c``
+every ``s``, ``s_m`` and ``h`` is exact (``s >= 0``); below ``2^-TRACK_MIN_LEVEL``, or
+after ``TRACK_MAX_SUBSTEPS`` proved sub-intervals (a bound on one step's work: a tick of a
+controller), the step stops and says where.  The same step runs in ``src/libppsfda/track.c``
 (``ppsfda_track_step``), operation for operation, so both give the same bits.
 """
 
@@ -101,6 +102,7 @@ from ppsfda_fast.generated.contracts import (
     NEWTON_SETTLED,
     SIDES,
     TRACK_GAMMA,
+    TRACK_MAX_SUBSTEPS,
     TRACK_MIN_LEVEL,
     TRACK_NEWTON_STEPS,
     TRACK_SCALE_FREE,
@@ -569,7 +571,7 @@ def step(seg: Segment, t0: Vec, r0: float) -> StepOutcome:
     slope = None  # the tangent at (z, s_a), once computed
     while s_a < 1.0:
         span = min(span, 1.0 - s_a)
-        if span < MIN_STEP:
+        if span < MIN_STEP or substeps >= TRACK_MAX_SUBSTEPS:  # the floor, or the bound on a step's work
             last = _rescale(z, max(r_a), seg.scale) if substeps else given
             return StepOutcome(False, *last, s_a, substeps, singular)
         if slope is None:
