@@ -11,14 +11,16 @@ the unpacked sdist takes those copies: the sdist builds alone
 from __future__ import annotations
 
 import os
+import tomllib
 from pathlib import Path
 
 from setuptools import setup
 from setuptools.command.sdist import sdist
 
 HERE = Path(__file__).resolve().parent
-#: the import package -> its folder at the repository's top
-FOLDERS = {"ppsfda_derive": "derive", "ppsfda_tools": "tools"}
+#: the import package -> its folder at the repository's top (pyproject.toml's
+#: [tool.ppsfda-derive.folders])
+FOLDERS: dict[str, str] = tomllib.loads((HERE / "pyproject.toml").read_text())["tool"]["ppsfda-derive"]["folders"]
 #: where those folders are from this file in the repository
 REPOSITORY = Path("..") / ".."
 

@@ -419,9 +419,13 @@ def test_every_package_directory_is_declared(root, project):
     import tomllib
 
     base = (root / project).resolve()
-    config = tomllib.loads((base / "pyproject.toml").read_text())["tool"]["setuptools"]
-    declared = set(config["packages"])
-    for package, folder in config["package-dir"].items():
+    tool = tomllib.loads((base / "pyproject.toml").read_text())["tool"]
+    declared = set(tool["setuptools"]["packages"])
+    # ppsfda-derive's package-dir is made by its setup.py from its folders at the repository's top
+    folders = tool.get("ppsfda-derive", {}).get("folders", {})
+    package_dir = tool["setuptools"].get("package-dir") or {p: f"../../{f}" for p, f in folders.items()}
+    assert package_dir, "no package-dir"
+    for package, folder in package_dir.items():
         tree = (base / folder).resolve()
         for path in tree.rglob("*"):
             if path.is_dir() and "__pycache__" not in path.parts and any(p.is_file() for p in path.iterdir()):
