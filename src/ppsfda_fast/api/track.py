@@ -31,6 +31,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TextIO
 
 import numpy as np
 
@@ -276,11 +277,25 @@ def _finite(value: float) -> float | None:
     return float(value) if np.isfinite(value) else None
 
 
+def _summary(tr: Track, mech: Mechanism) -> dict:
+    """The document's fields before ``steps`` (schema :data:`SCHEMA_VERSION`)."""
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "mechanism": mech.name,
+        "actuated": mech.actuated,
+        "start_slot": tr.start_slot,
+        "n_steps": len(tr.inputs),
+        "lost_at": tr.lost_at,
+        "events": [{"index": k, "event": e} for k, e in tr.events.items()],
+    }
+
+
 def track_to_json(tr: Track, mech: Mechanism) -> dict:
     """``steps`` (each with ``index``, ``inputs``, ``t``, ``l``, ``B``, ``event``, whether it is
     ``certified`` the continuation of the step before, its ``substeps``, the proved
     ``radius`` of its passive travels, and the Jacobian's ``cond`` and ``sigma_min``) and a
-    summary (schema :data:`SCHEMA_VERSION`)."""
+    summary (schema :data:`SCHEMA_VERSION`), as one document in memory (about 4 KB a step:
+    :func:`write_track_json` writes its text in bounded memory)."""
     steps = []
     kept = tr.kept
     for k in range(len(tr.inputs)):
@@ -299,20 +314,75 @@ def track_to_json(tr: Track, mech: Mechanism) -> dict:
                 "sigma_min": _finite(tr.sigma_min[k]),
             }
         )
-    return {
-        "schema_version": SCHEMA_VERSION,
-        "mechanism": mech.name,
-        "actuated": mech.actuated,
-        "start_slot": tr.start_slot,
-        "n_steps": len(steps),
-        "lost_at": tr.lost_at,
-        "events": [{"index": k, "event": e} for k, e in tr.events.items()],
-        "steps": steps,
-    }
+    return {**_summary(tr, mech), "steps": steps}
 
 
-def json_text(doc: dict) -> str:
-    """``track_to_json``'s document as JSON text: the summary indented, one line per step."""
-    summary = json.dumps({k: v for k, v in doc.items() if k != "steps"}, indent=1)  # ends with "\n}"
-    steps = ",\n  ".join(json.dumps(step) for step in doc["steps"])
-    return f'{summary[:-2]},\n "steps": [\n  {steps}\n ]\n}}\n'
+#: steps formatted and written at a time by :func:`write_track_json`
+JSON_CHUNK_ROWS = 4096
+
+#: one step of the document as JSON text (``json.dumps`` of a step of :func:`track_to_json`)
+_STEP_TEXT = (
+    '{"index": %d, "inputs": %s, "t": %s, "l": %s, "B": %s, "event": %s, "certified": %s, "substeps": %d, '
+    '"radius": %s, "cond": %s, "sigma_min": %s}'
+)
+
+
+def _array_texts(a: np.ndarray, kept: np.ndarray | None = None) -> list[str]:
+    """Each row of ``a`` (m, ...) as ``json.dumps(a[i].tolist())`` writes it, ``null`` where
+    not ``kept``.  A list's ``repr`` is that text when its floats are finite (``float.__repr__``,
+    the shortest string that reads back to the same double, and the separator ``", "``), so the
+    rows are formatted by ``repr`` in one pass; a row holding NaN or an infinity is left to
+    ``json.dumps`` (``NaN``, ``Infinity``)."""
+    texts = list(map(repr, a.tolist()))
+    odd = ~np.isfinite(a.reshape(len(a), -1)).all(axis=1)
+    if kept is not None:
+        odd &= kept
+        for i in np.flatnonzero(~kept):
+            texts[i] = "null"
+    for i in np.flatnonzero(odd):
+        texts[i] = json.dumps(a[i].tolist())
+    return texts
+
+
+def _scalar_texts(a: np.ndarray) -> list[str]:
+    """Each value of ``a`` (m,) as ``json.dumps(_finite(value))`` writes it: ``repr``, or
+    ``null`` where not finite."""
+    texts = list(map(repr, a.tolist()))
+    for i in np.flatnonzero(~np.isfinite(a)):
+        texts[i] = "null"
+    return texts
+
+
+def _steps_text(tr: Track, kept: np.ndarray, events_at: np.ndarray, start: int, stop: int) -> str:
+    """Steps ``start`` to ``stop - 1`` of :func:`track_to_json`'s document as the JSON text
+    :func:`write_track_json` writes, one step a line, each formatted column by column
+    (``events_at``: the steps with an event, sorted)."""
+    rows = slice(start, stop)
+    events = ["null"] * (stop - start)
+    for k in events_at[np.searchsorted(events_at, start) : np.searchsorted(events_at, stop)]:
+        events[k - start] = json.dumps(tr.events[int(k)])
+    columns = (
+        range(start, stop),
+        _array_texts(tr.inputs[rows]),
+        *(_array_texts(a[rows], kept[rows]) for a in (tr.t, tr.l, tr.B)),
+        events,
+        np.where(tr.certified[rows], "true", "false").tolist(),
+        tr.substeps[rows].tolist(),
+        *(_scalar_texts(a[rows]) for a in (tr.radius, tr.cond, tr.sigma_min)),
+    )
+    return ",\n  ".join(map(_STEP_TEXT.__mod__, zip(*columns)))
+
+
+def write_track_json(tr: Track, mech: Mechanism, file: TextIO) -> None:
+    """Write :func:`track_to_json`'s document to ``file`` as JSON text, the summary indented
+    and one line per step, :data:`JSON_CHUNK_ROWS` steps at a time: memory stays bounded
+    whatever the number of steps, and every double reads back exactly (``repr``)."""
+    summary = json.dumps(_summary(tr, mech), indent=1)  # ends with "\n}"
+    file.write(f'{summary[:-2]},\n "steps": [\n  ')
+    kept, events_at = tr.kept, np.array(sorted(tr.events), dtype=int)
+    n = len(tr.inputs)
+    for start in range(0, n, JSON_CHUNK_ROWS):
+        if start:
+            file.write(",\n  ")
+        file.write(_steps_text(tr, kept, events_at, start, min(start + JSON_CHUNK_ROWS, n)))
+    file.write("\n ]\n}\n")

@@ -12,7 +12,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ppsfda_fast.api.track import json_text, track, track_to_json
+from ppsfda_fast.api.track import Track, track, write_track_json
 from ppsfda_fast.api.workmap import count_map, parse_range, save_npz
 from ppsfda_fast.cli.support import (
     check_outputs,
@@ -42,6 +42,13 @@ def plot_command(mechanism: str, out: Path, l: Sequence[float] | None, t: Sequen
         mech = mechanism_with_inputs(mechanism, l, t)
         picture = write_output(out, "-o", lambda path: plot_modes(mech, path), sources={"FILE": mechanism})
     click.echo(f"wrote {cut(str(out))}: {picture.panels} mode(s), {picture.width}x{picture.height} px")
+
+
+def _write_track(tr: Track, mech: Mechanism, path: Path) -> None:
+    """The track's JSON document into ``path`` (the hidden sibling of ``--out``), streamed
+    (:func:`ppsfda_fast.api.track.write_track_json`: bounded memory)."""
+    with path.open("w", encoding="utf-8") as file:
+        write_track_json(tr, mech, file)
 
 
 @click.command("track")
@@ -101,13 +108,7 @@ def track_command(
             )
         with progress_bar(len(inputs), "tracking") as progress:
             tr = track(mech, inputs, start_index=start_index, start_pose=pose, progress=progress, engine=engine)
-        text = json_text(track_to_json(tr, mech))
-        write_output(
-            out,
-            "--out",
-            lambda path: path.write_text(text, encoding="utf-8"),
-            sources=sources,
-        )
+        write_output(out, "--out", lambda path: _write_track(tr, mech, path), sources=sources)
     done = len(inputs) if tr.lost_at is None else tr.lost_at
     click.echo(
         f"{cut(mech.name)}: followed the real mode of index {tr.start_slot} at step 0 "
