@@ -11,7 +11,11 @@ random rows and on the same trajectory.  Target: a tick costs at most
 (b) ``track`` on many steps: :func:`ppsfda_fast.api.track.track` (row 0 solved whole, then
 the certified steps in C) against solving every row and matching the modes by the nearest
 pose (:func:`ppsfda_tools.nearest_track.nearest_track`, how ``ppsfda track`` worked
-before), on the same trajectory.  Target: at least :data:`SPEEDUP_TARGET` times faster.
+before), on the same trajectory; and the whole ``ppsfda track`` command on those rows, in a
+subprocess (interpreter start, reading the CSV, tracking, writing the JSON: everything the
+user waits for), against the same in-process matching, which reads and writes nothing (so
+the command's ratio is a lower bound of its speed-up over the old command).  Target: at
+least :data:`SPEEDUP_TARGET` times faster.
 
 Every time is the best of ``repeats`` after a warm-up, the runs interleaved
 (:func:`ppsfda_tools.bench.best_of_each`), all in the same process.
@@ -19,7 +23,11 @@ Every time is the best of ``repeats`` after a warm-up, the runs interleaved
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -52,6 +60,7 @@ class TrackBench:
     solve_call: float | None  # one call of api.solve (random rows)
     track: float | None  # api.track, per step
     matched: float | None  # solve_batch and nearest-pose matching, per step
+    command: float | None  # the whole ppsfda track command (a subprocess), per step
     substeps: float  # mean sub-steps of a tick
     note: str = ""
 
@@ -65,6 +74,11 @@ class TrackBench:
         """Solve-and-match's time over the certified track's."""
         return None if self.matched is None or not self.track else self.matched / self.track
 
+    @property
+    def command_speedup(self) -> float | None:
+        """Solve-and-match's time over the whole ``ppsfda track`` command's."""
+        return None if self.matched is None or not self.command else self.matched / self.command
+
 
 def _solve_rows(mech: Mechanism, inputs: np.ndarray) -> None:
     w, z = mech.axes()
@@ -72,13 +86,28 @@ def _solve_rows(mech: Mechanism, inputs: np.ndarray) -> None:
     compiled.solve_inputs(mech.A, w, z, mech.d, mech.actuated == "t", cga, inputs, 1, _SOLVE_FIELDS)
 
 
+def _track_command(inputs: Path, out: Path) -> None:
+    """``ppsfda track example1 --inputs INPUTS --out OUT`` in a fresh interpreter."""
+    command = [sys.executable, "-m", "ppsfda_fast", "track", "example1", "--inputs", str(inputs), "--out", str(out)]
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+
+
 def run_track_bench(rows: int, repeats: int, seed: int) -> TrackBench:
     """Measure (a) and (b) of the module's docstring on ``rows`` rows (0: nothing run)."""
     if rows < 2 or not compiled.AVAILABLE:
         why = "fewer than 2 rows asked" if rows < 2 else "the compiled extension is not built"
-        return TrackBench(rows, None, None, None, None, None, None, float("nan"), f"not run: {why}")
+        return TrackBench(rows, None, None, None, None, None, None, None, float("nan"), f"not run: {why}")
     mech = load_mechanism("example1")
     path, noise = trajectory_inputs(mech, rows), random_inputs(mech, rows, seed)
+    with tempfile.TemporaryDirectory(prefix="ppsfda-track-bench-") as folder:
+        csv = Path(folder) / "trajectory.csv"
+        np.savetxt(csv, path, fmt="%.17g", delimiter=",", header="l1,l2,l3", comments="")  # the doubles exactly
+        return _run(mech, path, noise, csv, repeats)
+
+
+def _run(mech: Mechanism, path: np.ndarray, noise: np.ndarray, csv: Path, repeats: int) -> TrackBench:
+    """(a) and (b) on the trajectory ``path`` (also in ``csv``) and the random rows ``noise``."""
+    rows = len(path)
     first = track(mech, path[:1], engine="compiled")
     passive0 = (first.t if mech.actuated == "l" else first.l)[0]
     P0, u0 = mech.lines(path[0])
@@ -89,6 +118,7 @@ def run_track_bench(rows: int, repeats: int, seed: int) -> TrackBench:
         "solve_trajectory": lambda: _solve_rows(mech, path),
         "solve_call": lambda: [solve(mech, x) for x in noise[:SOLVE_CALLS]],
         "track": lambda: track(mech, path, engine="compiled"),
+        "command": lambda: _track_command(csv, csv.with_suffix(".json")),
     }
     try:
         from ppsfda_tools.nearest_track import nearest_track
@@ -112,6 +142,7 @@ def run_track_bench(rows: int, repeats: int, seed: int) -> TrackBench:
         per_row["solve_call"],
         per_row["track"],
         per_row.get("matched"),
+        per_row["command"],
         float(np.mean(steps["substeps"])),
         note,
     )
@@ -130,7 +161,7 @@ def format_track(result: TrackBench) -> str:
     if result.tick is None:
         return f"Certified tracking ({result.note})."
     share = result.tick_share
-    speedup = result.speedup
+    speedup, whole = result.speedup, result.command_speedup
     lines = [
         f"Certified tracking (Example 1, a smooth closed trajectory of {result.rows} rows; {result.note}):",
         "",
@@ -145,11 +176,16 @@ def format_track(result: TrackBench) -> str:
         f"| one call of api.solve (Python), random rows | {_time(result.solve_call)} | "
         f"{_ratio(None if not result.solve_random else result.solve_call / result.solve_random)} |",
         f"| api.track, certified steps in C | {_time(result.track)} | {_ratio(speedup)}x faster than matching |",
-        f"| solve_batch + nearest-pose matching (the old track) | {_time(result.matched)} | 1 |",
+        f"| the whole ppsfda track command (a subprocess: start, CSV, track, JSON) | {_time(result.command)} | "
+        f"{_ratio(whole)}x faster than matching |",
+        f"| solve_batch + nearest-pose matching (the old track; in process, no file read or written) | "
+        f"{_time(result.matched)} | 1 |",
         "",
         f"Targets: a tick at most {TICK_TARGET:.0%} of a full C solve: "
         f"{'-' if share is None else ('met' if share <= TICK_TARGET else 'NOT met')} ({_ratio(share)}); "
         f"track at least {SPEEDUP_TARGET:g}x faster than solve-and-match: "
-        f"{'-' if speedup is None else ('met' if speedup >= SPEEDUP_TARGET else 'NOT met')} ({_ratio(speedup)}x).",
+        f"{'-' if speedup is None else ('met' if speedup >= SPEEDUP_TARGET else 'NOT met')} ({_ratio(speedup)}x; "
+        f"the whole command: {'-' if whole is None else ('met' if whole >= SPEEDUP_TARGET else 'NOT met')}, "
+        f"{_ratio(whole)}x).",
     ]
     return "\n".join(lines)
