@@ -7,8 +7,9 @@ value, and the command's memory stays bounded on long trajectories.
   and a track with NaN and infinite fields planted in it; with chunks of a few steps, so
   that events and lost steps fall on the chunks' edges.  Each parsed document is
   compared through ``json.dumps``, which spells every double by ``repr`` (a double
-  written with ``%.15g``, a lost step's pose written as NaN, an event on the wrong step
-  or a missing comma between chunks each fail it).
+  written with ``%.15g``, a lost step's pose written as NaN, an event on the wrong step,
+  a missing comma between chunks, or the inputs' text reused for joints that differ from
+  them by a sign of zero or an ulp each fail it).
 - The text is also byte for byte the layout the command wrote before it streamed (the
   summary indented by one, one line per step), so files and doc snippets are unchanged.
 - Peak resident memory of the whole command on 2e5 steps, in a subprocess
@@ -58,14 +59,21 @@ def turning_path(steps: int, top: float) -> np.ndarray:
 
 def planted(tr: Track) -> Track:
     """``tr`` with NaN and infinities in kept steps (a NaN in ``t``, an infinite ``B`` entry
-    and ``cond``, a NaN ``radius``) and events on every step from 2 to 5."""
-    t, B, cond, radius = tr.t.copy(), tr.B.copy(), tr.cond.copy(), tr.radius.copy()
+    and ``cond``, a NaN ``radius``), events on every step from 2 to 5, and actuated joints
+    ``l`` that differ from the inputs by a sign of zero (step 6) or one ulp (step 7), and
+    passive ones ``t`` equal to them (step 8)."""
+    inputs, t, l, B = tr.inputs.copy(), tr.t.copy(), tr.l.copy(), tr.B.copy()
+    cond, radius = tr.cond.copy(), tr.radius.copy()
+    inputs[6, 1], l[6, 1] = 0.0, -0.0
+    l[7, 0] = np.nextafter(inputs[7, 0], np.inf)
+    t[8] = inputs[8]
     t[1, 2] = np.nan
     B[3, 1, 0] = -np.inf
     cond[2] = np.inf
     radius[4] = np.nan
     events = {**tr.events, **{k: f'planted "event" {k}\n\u00e9' for k in range(2, 6)}}
-    return dataclasses.replace(tr, t=t, B=B, cond=cond, radius=radius, events=dict(sorted(events.items())))
+    events = dict(sorted(events.items()))
+    return dataclasses.replace(tr, inputs=inputs, t=t, l=l, B=B, cond=cond, radius=radius, events=events)
 
 
 def old_text(doc: dict) -> str:
@@ -116,6 +124,7 @@ def test_the_cases_hold_what_they_are_there_for():
     assert any(e["event"].startswith("approaching a fold") for e in fold["events"])
     text = streamed(TRACKS["planted NaN, infinities and events"]())
     assert '"t": [' in text and "NaN]" in text and "-Infinity" in text and '"cond": null' in text
+    assert '"inputs": [12.96, 0.0, 5.0], "t": [' in text and '"l": [12.96, -0.0, 5.0]' in text
     turning = json.loads(streamed(TRACKS["turning near the fold (approaching events)"]()))
     assert turning["lost_at"] is None and any(e["event"].startswith("approaching") for e in turning["events"])
 

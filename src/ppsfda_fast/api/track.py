@@ -327,14 +327,27 @@ _STEP_TEXT = (
 )
 
 
-def _array_texts(a: np.ndarray, kept: np.ndarray | None = None) -> list[str]:
+def _array_texts(
+    a: np.ndarray, kept: np.ndarray | None = None, like: tuple[np.ndarray, list[str]] | None = None
+) -> list[str]:
     """Each row of ``a`` (m, ...) as ``json.dumps(a[i].tolist())`` writes it, ``null`` where
     not ``kept``.  A list's ``repr`` is that text when its floats are finite (``float.__repr__``,
     the shortest string that reads back to the same double, and the separator ``", "``), so the
     rows are formatted by ``repr`` in one pass; a row holding NaN or an infinity is left to
-    ``json.dumps`` (``NaN``, ``Infinity``)."""
-    texts = list(map(repr, a.tolist()))
-    odd = ~np.isfinite(a.reshape(len(a), -1)).all(axis=1)
+    ``json.dumps`` (``NaN``, ``Infinity``).  ``like``: ``(b, texts)``, the texts of the rows
+    of ``b``; a row of ``a`` equal to ``b``'s bit for bit (``==`` and the same signs) takes
+    its text, unformatted (the actuated joints of a track are its inputs)."""
+    flat = a.reshape(len(a), -1)
+    if like is None:
+        fresh = np.ones(len(a), dtype=bool)
+        texts = list(map(repr, a.tolist()))
+    else:
+        b = like[0].reshape(len(a), -1)
+        fresh = ~((flat == b) & (np.signbit(flat) == np.signbit(b))).all(axis=1)
+        texts = list(like[1])
+        for i, text in zip(np.flatnonzero(fresh), map(repr, a[fresh].tolist())):
+            texts[i] = text
+    odd = fresh & ~np.isfinite(flat).all(axis=1)
     if kept is not None:
         odd &= kept
         for i in np.flatnonzero(~kept):
@@ -361,10 +374,13 @@ def _steps_text(tr: Track, kept: np.ndarray, events_at: np.ndarray, start: int, 
     events = ["null"] * (stop - start)
     for k in events_at[np.searchsorted(events_at, start) : np.searchsorted(events_at, stop)]:
         events[k - start] = json.dumps(tr.events[int(k)])
+    inputs = _array_texts(tr.inputs[rows])
+    like = (tr.inputs[rows], inputs)
     columns = (
         range(start, stop),
-        _array_texts(tr.inputs[rows]),
-        *(_array_texts(a[rows], kept[rows]) for a in (tr.t, tr.l, tr.B)),
+        inputs,
+        *(_array_texts(a[rows], kept[rows], like) for a in (tr.t, tr.l)),
+        _array_texts(tr.B[rows], kept[rows]),
         events,
         np.where(tr.certified[rows], "true", "false").tolist(),
         tr.substeps[rows].tolist(),
