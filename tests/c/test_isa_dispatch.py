@@ -51,6 +51,7 @@ from tests.c.test_c_library import (
     extension,
     outputs,
 )
+from tests.helpers.c_harness import Design
 from tests.runtime.test_files_and_refusals import one_line_error
 
 GCC = shutil.which("gcc")
@@ -438,16 +439,6 @@ def test_the_api_refuses_with_an_input_error(module, monkeypatch):
         text = str(err.value)
         assert text.startswith("PPSFDA_ISA: must be one of auto, baseline, avx2, avx512, got '\\x1b[31mxxx")
         assert "\n" not in text and "\x1b" not in text and len(text) < 400  # escaped and cut (errors.shown)
-
-
-class Design(ctypes.Structure):
-    """ppsfda_design of ppsfda.h"""
-
-    _fields_ = [(name, ctypes.c_double * 9) for name in ("A", "w", "z")] + [
-        ("d", ctypes.c_double * 3),
-        ("actuated_t", ctypes.c_int),
-        ("cga", ctypes.c_int),
-    ]
 
 
 class Batch(ctypes.Structure):

@@ -35,7 +35,7 @@ from setuptools.command.build_ext import build_ext
 from setuptools.errors import PlatformError
 
 from tests.c.test_c_library import A, C, D, W, Z  # contracts; Example 1, l actuated: P_i = A_i + l_i w_i, u_i = z_i
-from tests.helpers.c_harness import EXTENSION_FLAGS
+from tests.helpers.c_harness import EXTENSION_FLAGS, Design
 
 ROOT = Path(__file__).resolve().parents[2]
 LIBRARY = ROOT / "src" / "libppsfda"
@@ -51,19 +51,6 @@ DEGREE = C.DEGREE
 INPUTS = np.array([5.0, 5.0, 5.0])  # Example 1's l
 RANDOM_ROWS = 300
 PATH_ROWS = 100
-
-
-class Design(ctypes.Structure):
-    """ppsfda_design"""
-
-    _fields_ = [
-        ("A", ctypes.c_double * 9),
-        ("w", ctypes.c_double * 9),
-        ("z", ctypes.c_double * 9),
-        ("d", ctypes.c_double * 3),
-        ("actuated_t", ctypes.c_int),
-        ("cga", ctypes.c_int),
-    ]
 
 
 #: ppsfda_batch's fields in order, with their dtype and the shape of a row

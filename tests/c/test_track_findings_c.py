@@ -36,7 +36,8 @@ from ppsfda_fast.generated.contracts import (
     TRACK_UNDECIDED,
 )
 from ppsfda_fast.model.mechanism import Mechanism
-from tests.c.test_track_step import Design, TrackResult, TrackState, _fastmodes, starts
+from tests.c.test_track_step import TrackResult, TrackState, _fastmodes, starts
+from tests.helpers.c_harness import Design
 
 pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="the C extension is not built")
 
@@ -115,18 +116,24 @@ def _vector(x) -> ctypes.Array:
     return (ctypes.c_double * 3)(*x)
 
 
-@pytest.mark.parametrize(
-    "end",
-    [[np.nan, 5, 5], [5, np.inf, 5], [5, 5, -np.inf], [1e300, 5, 5], [5, -2 * MAX_MAGNITUDE, 5]],
-    ids=str,
-)
-def test_a_tick_to_inputs_out_of_range_is_refused_and_holds_the_state(library, end) -> None:
+def _started(library) -> tuple[Design, TrackState]:
+    """Example 1's design and a track state started at mode 0 of its inputs."""
     mech = load_mechanism("example1")
     w, z = mech.axes()
     t0 = starts(mech, mech.inputs)[0]
     design = _design(mech.A, w, z, mech.d)
     state = TrackState()
     assert library.ppsfda_track_start(ctypes.byref(design), _vector(mech.inputs), _vector(t0), ctypes.byref(state)) == 0
+    return design, state
+
+
+@pytest.mark.parametrize(
+    "end",
+    [[np.nan, 5, 5], [5, np.inf, 5], [5, 5, -np.inf], [1e300, 5, 5], [5, -2 * MAX_MAGNITUDE, 5]],
+    ids=str,
+)
+def test_a_tick_to_inputs_out_of_range_is_refused_and_holds_the_state(library, end) -> None:
+    design, state = _started(library)
     before, out = bytes(state), TrackResult()
     status = library.ppsfda_track_step(ctypes.byref(design), ctypes.byref(state), _vector(end), ctypes.byref(out))
     assert status == out.status == TRACK_OUT_OF_RANGE
@@ -138,12 +145,7 @@ def test_a_tick_to_inputs_out_of_range_is_refused_and_holds_the_state(library, e
 def test_inputs_at_max_magnitude_are_stepped_not_refused(library) -> None:
     """The refusal's edge: |x| = MAX_MAGNITUDE is in range (stepped: it does not continue, and
     is not OUT_OF_RANGE)."""
-    mech = load_mechanism("example1")
-    w, z = mech.axes()
-    t0 = starts(mech, mech.inputs)[0]
-    design = _design(mech.A, w, z, mech.d)
-    state = TrackState()
-    assert library.ppsfda_track_start(ctypes.byref(design), _vector(mech.inputs), _vector(t0), ctypes.byref(state)) == 0
+    design, state = _started(library)
     out = TrackResult()
     status = library.ppsfda_track_step(
         ctypes.byref(design), ctypes.byref(state), _vector([MAX_MAGNITUDE, 5, 5]), ctypes.byref(out)

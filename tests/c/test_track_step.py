@@ -35,6 +35,7 @@ from ppsfda_fast.generated.contracts import (
     TRACK_UNDECIDED,
 )
 from ppsfda_fast.model.mechanism import Mechanism, mechanism_from_dict
+from tests.helpers.c_harness import Design
 from tests.helpers.mechanisms import T_ACTUATED
 
 pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="the C extension is not built")
@@ -193,19 +194,6 @@ class TrackResult(ctypes.Structure):
         ("l", ctypes.c_double * 3),
         ("B", ctypes.c_double * 9),
         ("residual", ctypes.c_double),
-    ]
-
-
-class Design(ctypes.Structure):
-    """ppsfda_design of ppsfda.h"""
-
-    _fields_ = [
-        ("A", ctypes.c_double * 9),
-        ("w", ctypes.c_double * 9),
-        ("z", ctypes.c_double * 9),
-        ("d", ctypes.c_double * 3),
-        ("actuated_t", ctypes.c_int),
-        ("cga", ctypes.c_int),
     ]
 
 

@@ -90,3 +90,17 @@ def build_harness(source: str, folder: Path) -> ctypes.CDLL:
     if done.returncode != 0:
         raise RuntimeError(f"the harness does not build:\n{done.stderr}")
     return ctypes.CDLL(str(folder / "harness.so"))
+
+
+class Design(ctypes.Structure):
+    """``ppsfda_design`` of ``src/libppsfda/ppsfda.h``, for the tests that call the library
+    through ctypes."""
+
+    _fields_ = [
+        ("A", ctypes.c_double * 9),
+        ("w", ctypes.c_double * 9),
+        ("z", ctypes.c_double * 9),
+        ("d", ctypes.c_double * 3),
+        ("actuated_t", ctypes.c_int),
+        ("cga", ctypes.c_int),
+    ]
