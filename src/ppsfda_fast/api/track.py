@@ -14,7 +14,7 @@ track, bit for bit (the same start, the same steps, the same events).
 Events (the step's ``event`` field):
 
 - ``fold``: the continuation stops inside the step (at ``s``, its sub-interval fell below
-  ``2^-TRACK_MIN_LEVEL``), and the verified solves (NumPy engine, the exact path where
+  ``2^-TRACK_MIN_LEVEL``, or it took ``TRACK_MAX_SUBSTEPS`` sub-intervals), and the verified solves (NumPy engine, the exact path where
   floating point cannot decide) count fewer real modes at a point of the segment after the
   stop than at an earlier one, from the stop on (:func:`_loss`).  The real solutions of
   the distance equations change in number only at a singular pose: a simple real zero
