@@ -20,7 +20,7 @@
 #include <string.h>
 
 #include "contracts.h"
-#include "axes.h"  /* unit_axes: the check of the axes, shared with track.c */
+#include "axes.h"  /* unit_design, design_lines: the check of the axes and the lines, shared with track.c */
 #include "cplx.h"
 #include "portable.h"
 #include "ppsfda.h"
@@ -1071,9 +1071,8 @@ int PPSFDA_ENTRY(ppsfda_solve_inputs)(const ppsfda_design *design, const double 
 {
     if (done != NULL) *done = 0;
     if (design == NULL || out == NULL || (count > 0 && inputs == NULL)) return PPSFDA_CALL_NULL;
-    if (count > 0 && (!unit_axes(design->w, 3) || !unit_axes(design->z, 3))) return PPSFDA_CALL_NOT_UNIT;
-    const double (*moving)[3] = design->actuated_t ? design->z : design->w;
-    const double (*fixed)[3] = design->actuated_t ? design->w : design->z;
+    if (count > 0 && !unit_design(design)) return PPSFDA_CALL_NOT_UNIT;
+    const double (*fixed)[3];
     Sweep sweep;
     /* a range that starts inside a block first replays the block's earlier rows (not written):
      * the same history, so the same results, however the rows are split (no rows: nothing) */
@@ -1085,8 +1084,7 @@ int PPSFDA_ENTRY(ppsfda_solve_inputs)(const ppsfda_design *design, const double 
         if (row % PPSFDA_BLOCK_ROWS == 0) sweep_reset(&sweep);
         const double *x = inputs + 3 * row;
         double P[3][3];
-        for (int i = 0; i < 3; ++i)
-            for (int c = 0; c < 3; ++c) P[i][c] = design->A[i][c] + x[i] * moving[i][c];
+        design_lines(design, x, P, &fixed);
         ppsfda_row_result r;
         RowResult unsorted;
         ppsfda_complex guess[W][3], warm[W];

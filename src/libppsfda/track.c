@@ -584,18 +584,6 @@ static void step(const Segment *seg, const double t0[3], double r0, Outcome *out
 
 /* -- the public calls ------------------------------------------------------------------------ */
 
-/* the lines of the design at inputs x: P_i = A_i + x_i moving_i along fixed_i (as
- * Mechanism.lines and ppsfda_solve_inputs: the same operations) */
-static void design_lines(const ppsfda_design *design, const double x[3], double P[3][3], const double (**fixed)[3])
-{
-    const double (*moving)[3] = design->actuated_t ? design->z : design->w;
-    *fixed = design->actuated_t ? design->w : design->z;
-    for (int i = 0; i < 3; ++i)
-        for (int c = 0; c < 3; ++c) P[i][c] = design->A[i][c] + x[i] * moving[i][c];
-}
-
-static int unit_design(const ppsfda_design *design) { return unit_axes(design->w, 3) && unit_axes(design->z, 3); }
-
 int ppsfda_track_start(const ppsfda_design *design, const double inputs[3], const double passive[3],
                        ppsfda_track_state *state)
 {
