@@ -117,11 +117,14 @@ $(RUNTIME_VENV)/.installed: pyproject.toml $(C_SOURCES) $(wildcard src/ppsfda_fa
 	$(RUNTIME_PY) -m pip install --quiet ".[test]"
 	touch $@
 
+## Both run the tests on every core (pytest-xdist; tests/conftest.py keeps a module's tests,
+## and the folders whose tests write in the checkout, each on one worker).
+PARALLEL := -n auto --dist loadgroup
 test-runtime: $(RUNTIME_VENV)/.installed
-	$(RUNTIME_PY) -m pytest -q -p no:cacheprovider -m "not derive and not tools" tests/runtime tests/c
+	$(RUNTIME_PY) -m pytest -q -p no:cacheprovider $(PARALLEL) -m "not derive and not tools" tests/runtime tests/c
 
 test-full: $(EXT) lint
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q $(PARALLEL)
 
 clean:
 	rm -rf $(VENV) $(RUNTIME_VENV) $(EXAMPLE_VENV) build dist *.egg-info src/*.egg-info .pytest_cache $(DERIVE_DIST)/build $(DERIVE_DIST)/*.egg-info

@@ -8,6 +8,13 @@ second distribution ppsfda-derive (``packaging/ppsfda-derive``); ``tests/packagi
 markers are set here from the folder, so ``-m "not derive and not tools"`` deselects
 them.  Shared helpers live in
 ``tests/helpers``, never in a test module.
+
+Run in parallel (``pytest -n 2``, pytest-xdist: ``make test`` does), each test carries an
+``xdist_group`` (:data:`SHARED`; ``--dist loadgroup`` keeps a group on one worker): a test
+module's tests stay together, so its module fixtures (a compiled harness, a venv) are built
+once; the folders whose tests write in the checkout (``tests/packaging``: ``build/``,
+``dist/``, egg-info; ``tests/tools``: ``build/core-bench-*``) are one group each, so none of
+their tests runs beside another of the same folder.
 """
 
 from __future__ import annotations
@@ -26,6 +33,8 @@ LAYERS = {
     "tools": pytest.mark.tools,
     "packaging": pytest.mark.packaging,
 }
+#: the folders whose tests write in the checkout: one xdist group each (the module's docstring)
+SHARED = ("packaging", "tools")
 
 
 @pytest.fixture(scope="session")
@@ -44,3 +53,4 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         marker = LAYERS[parts[0]]
         if marker is not None:
             item.add_marker(marker)
+        item.add_marker(pytest.mark.xdist_group(parts[0] if parts[0] in SHARED else "/".join(parts[:2])))
