@@ -107,8 +107,12 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
 
-## CI runs both: the runtime and C tests in a fresh `pip install ".[test]"`, then lint and the full suite.
-test: test-runtime test-full
+## CI runs both: the runtime and C tests in a fresh `pip install ".[test]"`, then lint and the
+## full suite, which leaves out the tests that passed in the first on this very tree
+## (tests/conftest.py: --passed-file, --skip-passed; a file of another tree leaves out nothing).
+RUNTIME_PASSED := build/runtime-passed.txt
+test: test-runtime
+	$(MAKE) test-full FULL_ARGS="--skip-passed $(RUNTIME_PASSED)"
 
 $(RUNTIME_VENV)/.installed: pyproject.toml $(C_SOURCES) $(wildcard src/ppsfda_fast/*.py src/ppsfda_fast/*/*.py generated/*)
 	rm -rf $(RUNTIME_VENV)
@@ -119,12 +123,13 @@ $(RUNTIME_VENV)/.installed: pyproject.toml $(C_SOURCES) $(wildcard src/ppsfda_fa
 
 ## Both run the tests on every core (pytest-xdist; tests/conftest.py keeps a module's tests,
 ## and the folders whose tests write in the checkout, each on one worker).
-PARALLEL := -n auto --dist loadgroup
+PARALLEL := -n auto --dist loadgroup --no-loadscope-reorder
 test-runtime: $(RUNTIME_VENV)/.installed
-	$(RUNTIME_PY) -m pytest -q -p no:cacheprovider $(PARALLEL) -m "not derive and not tools" tests/runtime tests/c
+	rm -f $(RUNTIME_PASSED)
+	$(RUNTIME_PY) -m pytest -q -p no:cacheprovider $(PARALLEL) --passed-file $(RUNTIME_PASSED) -m "not derive and not tools" tests/runtime tests/c
 
 test-full: $(EXT) lint
-	$(PY) -m pytest -q $(PARALLEL)
+	$(PY) -m pytest -q $(PARALLEL) $(FULL_ARGS)
 
 clean:
 	rm -rf $(VENV) $(RUNTIME_VENV) $(EXAMPLE_VENV) build dist *.egg-info src/*.egg-info .pytest_cache $(DERIVE_DIST)/build $(DERIVE_DIST)/*.egg-info

@@ -14,11 +14,19 @@ Run in parallel (``pytest -n 2``, pytest-xdist: ``make test`` does), each test c
 module's tests stay together, so its module fixtures (a compiled harness, a venv) are built
 once; the folders whose tests write in the checkout (``tests/packaging``: ``build/``,
 ``dist/``, egg-info; ``tests/tools``: ``build/core-bench-*``) are one group each, so none of
-their tests runs beside another of the same folder.
+their tests runs beside another of the same folder.  Those two groups are collected first
+(``--no-loadscope-reorder`` keeps that order), so that the longest groups do not start last.
+
+Each test runs once in ``make test``: the runtime environment records the tests that passed
+there (``--passed-file``), and the full suite deselects them (``--skip-passed``), but only when
+the file was written for this very tree (:func:`tree_digest`, over the sources, the generated
+code and the tests); a file from another tree deselects nothing, and the run says so.  The
+full suite's summary says how many it left to the runtime environment.
 """
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import pytest
@@ -37,12 +45,95 @@ LAYERS = {
 SHARED = ("packaging", "tools")
 
 
+#: what the runtime environment's tests run on: a digest of these is written with the tests that passed
+DIGESTED = ("src", "generated", "tests", "setup.py", "pyproject.toml")
+#: not sources: what a build or a run leaves in those folders
+UNDIGESTED_SUFFIXES = (".so", ".pyd", ".pyc", ".o")
+
+
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
 
 
+def tree_digest() -> str:
+    """SHA-256 over the relative paths and bytes of the files of :data:`DIGESTED` (builds,
+    caches and egg-info left out): equal exactly when the tests would run the same code."""
+    digest = hashlib.sha256()
+    for top in DIGESTED:
+        path = ROOT / top
+        files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
+        for file in files:
+            rel = file.relative_to(ROOT)
+            if "__pycache__" in rel.parts or any(part.endswith(".egg-info") for part in rel.parts):
+                continue
+            if file.suffix in UNDIGESTED_SUFFIXES:
+                continue
+            digest.update(str(rel.as_posix()).encode() + b"\0" + file.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    group = parser.getgroup("ppsfda")
+    group.addoption("--passed-file", help="write the node ids of the tests that passed, with the tree's digest, here")
+    group.addoption(
+        "--skip-passed", help="deselect the tests this file (of --passed-file) lists, when it is of this very tree"
+    )
+
+
+def _passed_in(path: str) -> tuple[set[str], str]:
+    """The node ids a ``--passed-file`` lists, and a line for the summary; none when it is
+    missing or of another tree."""
+    file = Path(path)
+    if not file.is_file():
+        return set(), f"--skip-passed {path}: no such file; every test runs"
+    first, *ids = file.read_text(encoding="utf-8").splitlines()
+    if first != f"# tree {tree_digest()}":
+        return set(), f"--skip-passed {path}: written for another tree; every test runs"
+    return set(ids), f"{len(ids)} tests passed in this tree's runtime environment ({path}): deselected here"
+
+
+class PassedLog:
+    """``--passed-file``: the node ids of the tests whose call passed (not xfail), written at
+    the end of the run by its own process (with pytest-xdist, the controller, which receives
+    every worker's reports), after the line ``# tree <digest>``."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.passed: list[str] = []
+
+    def pytest_runtest_logreport(self, report: pytest.TestReport) -> None:
+        if report.when == "call" and report.passed and not hasattr(report, "wasxfail"):
+            self.passed.append(report.nodeid)
+
+    def pytest_sessionfinish(self) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.path.write_text("\n".join([f"# tree {tree_digest()}", *self.passed]) + "\n", encoding="utf-8")
+
+
+_SKIP = pytest.StashKey[tuple[set[str], str]]()
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    out = config.getoption("passed_file")
+    if out and not hasattr(config, "workerinput"):  # not in a pytest-xdist worker
+        config.pluginmanager.register(PassedLog(Path(out)), "ppsfda-passed-log")
+    skip = config.getoption("skip_passed")
+    config.stash[_SKIP] = _passed_in(skip) if skip else (set(), "")
+
+
+def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter, config: pytest.Config) -> None:
+    line = config.stash[_SKIP][1]
+    if line:
+        terminalreporter.write_line(line)
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    passed = config.stash[_SKIP][0]
+    if passed:
+        config.hook.pytest_deselected(items=[item for item in items if item.nodeid in passed])
+        items[:] = [item for item in items if item.nodeid not in passed]
+    items.sort(key=lambda item: _folder(item) not in SHARED)  # stable: the shared folders' groups first
     for item in items:
         try:
             parts = item.path.resolve().relative_to(TESTS).parts
@@ -54,3 +145,11 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if marker is not None:
             item.add_marker(marker)
         item.add_marker(pytest.mark.xdist_group(parts[0] if parts[0] in SHARED else "/".join(parts[:2])))
+
+
+def _folder(item: pytest.Item) -> str:
+    """The folder of tests/ that ``item`` is in ("" outside tests/)."""
+    try:
+        return item.path.resolve().relative_to(TESTS).parts[0]
+    except ValueError:
+        return ""
