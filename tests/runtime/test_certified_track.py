@@ -346,6 +346,33 @@ def test_the_rounding_of_the_diagonal_is_counted(monkeypatch):
         assert 1 - fr(tiny) <= fr(ts._column_magnitude(c, jac, [[0.0] * 3] * 3, 0, 1.0))
 
 
+# -- the predictions ---------------------------------------------------------------------------
+
+
+def test_the_inverse_of_the_cyclic_sparsity_is_the_inverse():
+    """``_inverse`` takes the Jacobian's cyclic sparsity (row k an exact 0 in column k + 2):
+    the Jacobians it is given have it (``_jacobian`` and ``_jacobian_rows``' midpoints along a
+    segment), and on random matrices of it ``inv m`` is I within rounding times the condition
+    number; None on a zero determinant, an entry not finite, and a determinant whose
+    reciprocal overflows (an inverse not finite)."""
+    seg, _, t0 = example_segment(1.0)
+    for s in (0.0, 0.25, 1.0):
+        jac = ts._jacobian(seg, ts._sides(seg, ts._lines_at(seg, s), t0))
+        mid = ts._jacobian_rows(seg, *ts._side_vectors(seg, s, t0))[0]
+        assert all(m[k][(k + 2) % 3] == 0.0 for m in (jac, mid) for k in range(3))
+    rng = np.random.default_rng(21)
+    for _ in range(500):
+        m = rng.normal(size=(3, 3)) * 10.0 ** rng.integers(-3, 4, (3, 3))
+        for k in range(3):
+            m[k, (k + 2) % 3] = 0.0
+        inv = np.array(ts._inverse(m.tolist()))
+        assert np.abs(inv @ m - np.eye(3)).max() <= 64 * 2.0**-52 * np.linalg.cond(m)
+    m = [[1.0, 2.0, 0.0], [0.0, 1.0, 3.0], [0.5, 0.0, 1.0]]
+    assert ts._inverse([[1.0, 1.0, 0.0], [0.0, 1.0, 1.0], [-1.0, 0.0, 1.0]]) is None  # a0 a1 a2 + b0 b1 b2 = 0
+    assert ts._inverse([m[0], [0.0, math.inf, 3.0], m[2]]) is None
+    assert ts._inverse([[1e-104 * x for x in row] for row in m]) is None  # det subnormal, 1 / det infinite
+
+
 # -- Krawczyk's bound over an interval of s ----------------------------------------------------
 
 

@@ -245,20 +245,26 @@ def _jacobian(seg: Segment, v: Mat) -> Mat:
 
 
 def _inverse(m: Mat) -> Mat | None:
-    """``m^-1`` by the adjugate; None when it is singular or not finite."""
-    adj = [
-        [
-            m[(c + 1) % 3][(r + 1) % 3] * m[(c + 2) % 3][(r + 2) % 3]
-            - m[(c + 1) % 3][(r + 2) % 3] * m[(c + 2) % 3][(r + 1) % 3]
-            for c in range(3)
-        ]
-        for r in range(3)
-    ]
-    det = m[0][0] * adj[0][0] + m[0][1] * adj[1][0] + m[0][2] * adj[2][0]
-    if not (det != 0.0 and np.isfinite(det)):
+    """``m^-1`` of a matrix of the Jacobian's cyclic sparsity, or None when ``det`` is 0 or
+    not finite, or an entry of the inverse is not finite.  Every matrix given here has it:
+    :func:`_jacobian`'s and the midpoints of :func:`_jacobian_rows` have row ``k`` (the side
+    ``(k, k + 1)`` of ``SIDES``) in the columns ``k``, ``k + 1`` only, and an exact ``0.0`` in
+    column ``k + 2`` (R6).  So each cofactor is one product and ``det = a0 a1 a2 + b0 b1 b2``
+    (``a_k = m_kk``, ``b_k = m_k,k+1``), as ``adjugate_r`` and ``inverse_c`` of
+    ``src/libppsfda/ppsfda.c``; the adjugate times one reciprocal of ``det``.  It makes
+    predictions only (Newton, tangents, ``C``): no part of the proof."""
+    adj = [[0.0, 0.0, 0.0] for _ in range(3)]
+    for i in range(3):
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        adj[i][i] = m[i1][i1] * m[i2][i2]
+        adj[i1][i] = m[i1][i2] * m[i2][i]
+        adj[i2][i] = -(m[i1][i1] * m[i2][i])
+    det = m[0][0] * adj[0][0] + m[0][1] * adj[1][0]
+    if not (det != 0.0 and math.isfinite(det)):
         return None
-    inv = [[adj[r][c] / det for c in range(3)] for r in range(3)]
-    return inv if all(np.isfinite(x) for row in inv for x in row) else None
+    scale = 1.0 / det
+    inv = [[adj[r][c] * scale for c in range(3)] for r in range(3)]
+    return inv if all(math.isfinite(x) for row in inv for x in row) else None
 
 
 def _times(m: Mat, x: Vec) -> Vec:
