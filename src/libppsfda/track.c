@@ -245,12 +245,11 @@ static int newton(const Segment *seg, double t[3], double s, int steps)
     return 1;
 }
 
-/* dt/ds = -J^-1 dF/ds at (t, s) into dt, dF_k/ds = 2 v_k . dQ_k, and that J^-1 into inv
- * (NULL: not wanted); 0 on a singular Jacobian (_tangent, _slope) */
-static int tangent(const Segment *seg, const double t[3], double s, double dt[3], double inv[3][3])
+/* dt/ds = -J^-1 dF/ds at (t, s) into dt, dF_k/ds = 2 v_k . dQ_k, and that J^-1 into c; 0 on
+ * a singular Jacobian (_tangent, _slope) */
+static int tangent(const Segment *seg, const double t[3], double s, double dt[3], double c[3][3])
 {
-    double q[3][3], v[3][3], jac[3][3], own[3][3], fs[3], out[3];
-    double (*c)[3] = inv != NULL ? inv : own;
+    double q[3][3], v[3][3], jac[3][3], fs[3], out[3];
     lines_at(seg, s, q);
     sides(seg, (const double (*)[3])q, t, v);
     jacobian(seg, (const double (*)[3])v, jac);
@@ -497,19 +496,30 @@ static int enclosure_singular(const Segment *seg, const Terms *terms, const doub
 }
 
 /* One Krawczyk test on [s_m - h, s_b] (_sub_interval), from the enclosure z +- r_a at
- * s_a = s_m - h where the path's tangent is slope: 1 with the enclosure z_b +- r_b at s_b;
- * else 0, with *singular set when the Jacobian's enclosure of the box tried holds a singular
- * matrix. */
+ * s_a = s_m - h where the path's tangent is slope and cm the inverse of J (tangent); retry: a
+ * try from s_a has failed already.  1 with the enclosure z_b +- r_b at s_b; else 0, with
+ * *singular set when the Jacobian's enclosure of the box tried holds a singular matrix. */
 static int sub_interval(const Segment *seg, double s_m, double s_b, double h, const double z[3], const double r_a[3],
-                        const double slope[3], double z_b[3], double r_b[3], int *singular)
+                        const double slope[3], const double cm_a[3][3], int retry, double z_b[3], double r_b[3],
+                        int *singular)
 {
-    double guess[3], v[3], cm[3][3];
+    /* The predicted path guess + (s - s_m) v and the preconditioner C: predictions only;
+     * Krawczyk's bound holds for any C and any path (track_step.py's docstring).  The first
+     * try from s_a: the tangent line from s_a (guess = z + h slope, v = slope) and C = cm_a, J^-1
+     * at s_a.  The tries after a failure: guess one Newton step at s_m from there, v and C the
+     * tangent and J^-1 at (guess, s_m). */
+    double guess[3], own_v[3], own_cm[3][3];
+    const double *v = slope;
+    const double (*cm)[3] = cm_a;
     *singular = 1;
     for (int a = 0; a < 3; ++a) guess[a] = z[a] + h * slope[a];
-    /* cm: the inverse of mid J at (guess, s_m), the preconditioner (the same bits as Python's) */
-    if (!newton(seg, guess, s_m, 1) || !tangent(seg, guess, s_m, v, cm)) return 0;
+    if (retry) {
+        if (!newton(seg, guess, s_m, 1) || !tangent(seg, guess, s_m, own_v, own_cm)) return 0;
+        v = own_v;
+        cm = (const double (*)[3])own_cm;
+    }
     Terms terms;
-    if (!interval_terms(seg, s_m, h, guess, v, (const double (*)[3])cm, &terms)) return 0;
+    (void)interval_terms(seg, s_m, h, guess, v, cm, &terms);  /* cm given: nothing to invert, never 0 */
     /* X(s) = guess + (s - s_m) v +- rho holds E_a at s_a: rho >= |guess - h v - z| + r_a; a
      * cube (one tight component would fail by the others' coupling) */
     double back[3], need[3], k[3];
@@ -541,20 +551,20 @@ typedef struct {
 /* Continue the zero within r0 of t0 at s = 0 to s = 1 (track_step.step): sub-intervals with
  * dyadic ends, doubled on success, halved on failure, down to 2^-TRACK_MIN_LEVEL and for at most
  * TRACK_MAX_SUBSTEPS sub-intervals; the tangent
- * at (z, s_a) is computed once for the tries from there.  Runs in the segment's units, t0,
+ * at (z, s_a) and that J^-1 are computed once for the tries from there.  Runs in the segment's units, t0,
  * r0 and out->t, out->radius in the units given (rescale). */
 static void step(const Segment *seg, const double t0[3], double r0, Outcome *out)
 {
-    double s_a = 0.0, z[3], r, span = 1.0, slope[3];
+    double s_a = 0.0, z[3], r, span = 1.0, slope[3], cm[3][3];
     rescale(t0, r0, -seg->scale, z, &r);
     double r_a[3] = {r, r, r};
     const double min_step = ldexp(1.0, -PPSFDA_TRACK_MIN_LEVEL);
-    int substeps = 0, singular = 0, have_slope = 0;
+    int substeps = 0, singular = 0, have_slope = 0, retry = 0;
     while (s_a < 1.0) {
         span = minp(span, 1.0 - s_a);
         if (span < min_step || substeps >= PPSFDA_TRACK_MAX_SUBSTEPS) break; /* the floor, or the bound on a step's work */
         if (!have_slope) {
-            if (!tangent(seg, z, s_a, slope, NULL)) {
+            if (!tangent(seg, z, s_a, slope, cm)) {
                 singular = 1;
                 span *= 0.5;
                 continue;
@@ -563,8 +573,9 @@ static void step(const Segment *seg, const double t0[3], double r0, Outcome *out
         }
         double h = 0.5 * span, s_m = s_a + h, s_b = s_a + span, z_b[3], r_b[3];
         int hit;
-        if (!sub_interval(seg, s_m, s_b, h, z, r_a, slope, z_b, r_b, &hit)) {
+        if (!sub_interval(seg, s_m, s_b, h, z, r_a, slope, (const double (*)[3])cm, retry, z_b, r_b, &hit)) {
             singular = singular || hit;
+            retry = 1;
             span *= 0.5;
             continue;
         }
@@ -574,6 +585,7 @@ static void step(const Segment *seg, const double t0[3], double r0, Outcome *out
         s_a = s_b;
         substeps += 1;
         singular = 0;
+        retry = 0;
         span *= 2.0;
     }
     out->continued = !(s_a < 1.0);

@@ -10,9 +10,9 @@ directions ``u`` fixed.  The distance equations (Eqs. 23, 29, 30) are
 
 Krawczyk's test over an interval of ``s``.  On a sub-interval ``S = [s_m - h, s_m + h]``
 take the predicted path ``x~(s) = c + (s - s_m) v`` (``c`` near the zero at ``s_m``, ``v``
-the tangent there) and the boxes ``X(s) = x~(s) + [-rho, rho]``.  With ``sigma = s - s_m``
-the side vectors on the path are exactly ``v_k0 + sigma w_k`` (``w_k = dQ_k + v_i u_i -
-v_j u_j``), so
+near the tangent there: :func:`_sub_interval` takes the tangent line at ``s_a``) and the
+boxes ``X(s) = x~(s) + [-rho, rho]``.  With ``sigma = s - s_m`` the side vectors on the
+path are exactly ``v_k0 + sigma w_k`` (``w_k = dQ_k + v_i u_i - v_j u_j``), so
 
 - ``F(x~(s), s) = g0 + sigma g1 + sigma^2 g2`` with ``g0_k = |v_k0|^2 - d_k^2``,
   ``g1_k = 2 v_k0 . w_k``, ``g2_k = |w_k|^2``;
@@ -573,48 +573,55 @@ def step(seg: Segment, t0: Vec, r0: float) -> StepOutcome:
     given = z, r_a[0]
     z, r = _rescale(z, r_a[0], -seg.scale)
     r_a = [r] * 3
-    span, substeps, singular = 1.0, 0, False
-    slope = None  # the tangent at (z, s_a), once computed
+    span, substeps, singular, retry = 1.0, 0, False, False
+    tangent = None  # the tangent at (z, s_a) and that J^-1, once computed
     while s_a < 1.0:
         span = min(span, 1.0 - s_a)
         if span < MIN_STEP or substeps >= TRACK_MAX_SUBSTEPS:  # the floor, or the bound on a step's work
             last = _rescale(z, max(r_a), seg.scale) if substeps else given
             return StepOutcome(False, *last, s_a, substeps, singular)
-        if slope is None:
-            found_slope = _tangent(seg, z, s_a)
-            if found_slope is None:
+        if tangent is None:
+            tangent = _tangent(seg, z, s_a)
+            if tangent is None:
                 singular = True
                 span *= 0.5
                 continue
-            slope = found_slope[0]
         h = 0.5 * span
         s_m, s_b = s_a + h, s_a + span
-        found = _sub_interval(seg, s_m, s_b, h, z, r_a, slope)
+        found = _sub_interval(seg, s_m, s_b, h, z, r_a, *tangent, retry)
         if isinstance(found, bool):
-            singular = singular or found
+            singular, retry = singular or found, True
             span *= 0.5
             continue
-        (z, r_a), slope = found, None
-        s_a, substeps, singular = s_b, substeps + 1, False
+        (z, r_a), tangent = found, None
+        s_a, substeps, singular, retry = s_b, substeps + 1, False, False
         span *= 2.0
     return StepOutcome(True, *_rescale(z, max(r_a), seg.scale), 1.0, substeps, False)
 
 
 def _sub_interval(
-    seg: Segment, s_m: float, s_b: float, h: float, z: Vec, r_a: Vec, slope: Vec
+    seg: Segment, s_m: float, s_b: float, h: float, z: Vec, r_a: Vec, slope: Vec, cm: Mat, retry: bool
 ) -> tuple[Vec, Vec] | bool:
     """The enclosure at ``s_b`` of the zero enclosed by ``z +- r_a`` at ``s_a = s_m - h``
-    (where the path's tangent is ``slope``), through one Krawczyk test on ``[s_a, s_b]``;
-    when it fails, whether the Jacobian's
-    enclosure of the box tried holds a singular matrix (its determinant's ball contains 0)."""
-    guess = _newton(seg, [z[a] + h * slope[a] for a in range(3)], s_m, 1)
-    found = None if guess is None else _tangent(seg, guess, s_m)
-    if guess is None or found is None:
-        return True
-    v, cm = found  # cm: the inverse of mid J0 at (guess, s_m), the same bits
+    (where the path's tangent is ``slope`` and ``cm`` the inverse of ``J`` there,
+    :func:`_tangent`), through one Krawczyk test on ``[s_a, s_b]``; when it fails, whether
+    the Jacobian's enclosure of the box tried holds a singular matrix (its determinant's ball
+    contains 0).  ``retry``: a try from ``s_a`` has failed already."""
+    # The predicted path c + (s - s_m) v and the preconditioner C: predictions only.
+    # Krawczyk's bound holds for any C and any path (the module's docstring); they only
+    # decide how tight it is.  The first try from s_a takes the tangent line from s_a,
+    # c = z + h slope, v = slope, and C = cm (J^-1 at s_a): nothing to compute.  Where that
+    # failed (near a fold the tangent line strays from the curving path), the tries after it
+    # take c = one Newton step at s_m from there, v and C the tangent and J^-1 at (c, s_m).
+    guess, v = [z[a] + h * slope[a] for a in range(3)], slope
+    if retry:
+        corrected = _newton(seg, guess, s_m, 1)
+        found = None if corrected is None else _tangent(seg, corrected, s_m)
+        if corrected is None or found is None:
+            return True
+        guess, (v, cm) = corrected, found
     terms = _interval_terms(seg, s_m, h, guess, v, cm)
-    if terms is None:
-        return True
+    assert terms is not None  # None only where it would invert mid J0 itself
     back = _offset(guess, -h, v, z)
     need = [up(back[a] + r_a[a]) for a in range(3)]  # E_a inside X(s_a)
     rho = [2.0 * max(max(terms.a), max(need))] * 3  # a cube: one tight component would fail by the others' coupling
