@@ -226,13 +226,14 @@ static void times(const double m[3][3], const double x[3], double out[3])
     for (int r = 0; r < 3; ++r) out[r] = dot(m[r], x);
 }
 
-/* at most `steps` Newton steps at s from t, in place; 0 on a singular Jacobian (_newton) */
-static int newton(const Segment *seg, double t[3], double s, int steps)
+/* at most `steps` (>= 1) Newton steps at s from t, in place, and the J^-1 of the last step
+ * into inv; 0 on a singular Jacobian (_newton) */
+static int newton(const Segment *seg, double t[3], double s, int steps, double inv[3][3])
 {
     double q[3][3];
     lines_at(seg, s, q);
     for (int n = 0; n < steps; ++n) {
-        double v[3][3], jac[3][3], inv[3][3], f[3], dx[3];
+        double v[3][3], jac[3][3], f[3], dx[3];
         sides(seg, (const double (*)[3])q, t, v);
         jacobian(seg, (const double (*)[3])v, jac);
         if (!inverse((const double (*)[3])jac, inv)) return 0;
@@ -460,11 +461,12 @@ static void offset(const double c[3], double h, const double v[3], const double 
 }
 
 /* half-widths k of a box z +- k holding the only zero at s within 2 max |C F(z)| of z (a
- * cube), by Krawczyk's test with h = 0; 0 when it fails (_point_enclosure) */
-static int point_enclosure(const Segment *seg, double s, const double z[3], double k[3])
+ * cube), by Krawczyk's test with h = 0 and the preconditioner cm (NULL: mid J0^-1); 0 when
+ * it fails (_point_enclosure) */
+static int point_enclosure(const Segment *seg, double s, const double z[3], const double cm[3][3], double k[3])
 {
     Terms terms;
-    if (!interval_terms(seg, s, 0.0, z, NULL, NULL, &terms)) return 0;
+    if (!interval_terms(seg, s, 0.0, z, NULL, cm, &terms)) return 0;
     double cube = 2.0 * max3(terms.a), rho[3] = {cube, cube, cube};
     k_bound(seg, &terms, rho, k);
     return inside(k, rho);
@@ -514,7 +516,7 @@ static int sub_interval(const Segment *seg, double s_m, double s_b, double h, co
     *singular = 1;
     for (int a = 0; a < 3; ++a) guess[a] = z[a] + h * slope[a];
     if (retry) {
-        if (!newton(seg, guess, s_m, 1) || !tangent(seg, guess, s_m, own_v, own_cm)) return 0;
+        if (!newton(seg, guess, s_m, 1, own_cm) || !tangent(seg, guess, s_m, own_v, own_cm)) return 0;
         v = own_v;
         cm = (const double (*)[3])own_cm;
     }
@@ -535,7 +537,11 @@ static int sub_interval(const Segment *seg, double s_m, double s_b, double h, co
     }
     *singular = 0;
     for (int a = 0; a < 3; ++a) z_b[a] = guess[a] + h * v[a];
-    if (!newton(seg, z_b, s_b, PPSFDA_TRACK_NEWTON_STEPS) || !point_enclosure(seg, s_b, z_b, r_b)) return 0;
+    /* the point test at s_b preconditioned by the J^-1 of Newton's last step there (a prediction) */
+    double cm_b[3][3];
+    if (!newton(seg, z_b, s_b, PPSFDA_TRACK_NEWTON_STEPS, cm_b)
+        || !point_enclosure(seg, s_b, z_b, (const double (*)[3])cm_b, r_b))
+        return 0;
     double ahead[3];
     offset(guess, h, v, z_b, ahead);
     for (int a = 0; a < 3; ++a)
@@ -615,7 +621,7 @@ int ppsfda_track_start(const ppsfda_design *design, const double inputs[3], cons
     /* the point test in the segment's units, there and back (track_step.enclose) */
     double z[3], back[3], unused, radius;
     rescale(passive, 0.0, -seg.scale, z, &unused);
-    if (!point_enclosure(&seg, 0.0, z, k)) return PPSFDA_TRACK_UNDECIDED;
+    if (!point_enclosure(&seg, 0.0, z, NULL, k)) return PPSFDA_TRACK_UNDECIDED;
     rescale(z, max3(k), seg.scale, back, &radius);
     for (int a = 0; a < 3; ++a)
         if (back[a] != passive[a]) return PPSFDA_TRACK_UNDECIDED;  /* not back exactly */

@@ -433,7 +433,7 @@ def test_krawczyk_bound_holds_for_every_s_of_the_interval(scale, tangent, rho):
     the interval in s is what the bound covers (with h replaced by 0, the midpoint's bound,
     this fails), whatever the path (the tangent, or not) and the box."""
     seg, lines, t0 = example_segment(scale)
-    c = ts._newton(seg, t0, 0.5, 6)
+    c = ts._newton(seg, t0, 0.5, 6)[0]
     v = ts._tangent(seg, c, 0.5)[0] if tangent else [0.3, -0.2, 0.1]
     assert check_bound(seg, lines, 0.5, 0.5, c, v, [rho] * 3) <= 1.0
 
@@ -444,7 +444,7 @@ def test_the_bound_holds_for_any_preconditioner(monkeypatch):
     inverse = ts._inverse
     monkeypatch.setattr(ts, "_inverse", lambda m: [[1.3 * x for x in row] for row in inverse(m)])
     seg, lines, t0 = example_segment(1.0)
-    c = ts._newton(seg, t0, 0.5, 6)
+    c = ts._newton(seg, t0, 0.5, 6)[0]
     assert check_bound(seg, lines, 0.5, 0.5, c, ts._tangent(seg, c, 0.5)[0], [1e-3] * 3) <= 1.0
 
 
@@ -490,8 +490,8 @@ def test_a_newton_point_on_another_mode_is_not_taken(monkeypatch):
     P1, _ = mech.lines(x1)
     start, other = solve(mech).poses[0].t, solve(mech, x1).poses[1].t
     newton = ts._newton
-    monkeypatch.setattr(
-        ts, "_newton", lambda seg, t, s, steps: [float(x) for x in other] if steps > 1 else newton(seg, t, s, steps)
+    monkeypatch.setattr(  # Newton at s_b lands on the other mode (and hands back its J^-1 there)
+        ts, "_newton", lambda seg, t, s, steps: newton(seg, [float(x) for x in other] if steps > 1 else t, s, steps)
     )
     out = ts.step(ts.segment(P0, P1, u, mech.d), [float(x) for x in start], ts.enclose(P0, u, mech.d, start))
     assert not out.continued

@@ -271,10 +271,13 @@ def _times(m: Mat, x: Vec) -> Vec:
     return [_dot(m[r], x) for r in range(3)]
 
 
-def _newton(seg: Segment, t: Vec, s: float, steps: int) -> Vec | None:
-    """At most ``steps`` Newton steps at ``s`` from ``t``; they stop after a step below
-    ``NEWTON_SETTLED`` relative (the next could only move ``t`` by rounding)."""
+def _newton(seg: Segment, t: Vec, s: float, steps: int) -> tuple[Vec, Mat] | None:
+    """At most ``steps`` (>= 1) Newton steps at ``s`` from ``t``; they stop after a step below
+    ``NEWTON_SETTLED`` relative (the next could only move ``t`` by rounding).  The point, and
+    the ``J^-1`` of the last step (at the point before it: a preconditioner for a point test
+    there, :func:`_sub_interval`)."""
     q = _lines_at(seg, s)
+    inv: Mat | None = None
     for _ in range(steps):
         v = _sides(seg, q, t)
         inv = _inverse(_jacobian(seg, v))
@@ -285,7 +288,7 @@ def _newton(seg: Segment, t: Vec, s: float, steps: int) -> Vec | None:
         t = [t[a] - dx[a] for a in range(3)]
         if max(abs(dx[0]), abs(dx[1]), abs(dx[2])) <= NEWTON_SETTLED * max(abs(t[0]), abs(t[1]), abs(t[2])):
             break
-    return t
+    return None if inv is None else (t, inv)
 
 
 def _tangent(seg: Segment, t: Vec, s: float) -> tuple[Vec, Mat] | None:
@@ -510,11 +513,12 @@ def _offset(c: Vec, h: float, v: Vec, z: Vec) -> Vec:
     return [mag(sub(add(exact(c[a]), mul(exact(h), exact(v[a]))), exact(z[a]))) for a in range(3)]
 
 
-def _point_enclosure(seg: Segment, s: float, z: Vec) -> Vec | None:
+def _point_enclosure(seg: Segment, s: float, z: Vec, cm: Mat | None = None) -> Vec | None:
     """Half-widths ``k`` of a box ``z + [-k, k]`` that holds a zero at ``s``, the only one
     within ``rho = 2 max |C F(z)|`` of ``z`` (Krawczyk's test with ``h = 0``: the zeros of
-    the cube ``z +- rho`` lie in its image ``z +- k``); None when the test fails."""
-    terms = _interval_terms(seg, s, 0.0, z, None)
+    the cube ``z +- rho`` lie in its image ``z +- k``); None when the test fails.  ``C`` is
+    ``cm`` (any matrix: a prediction), or ``mid J0^-1`` when not given."""
+    terms = _interval_terms(seg, s, 0.0, z, None, cm)
     if terms is None:
         return None
     rho = [2.0 * max(terms.a)] * 3
@@ -616,10 +620,10 @@ def _sub_interval(
     guess, v = [z[a] + h * slope[a] for a in range(3)], slope
     if retry:
         corrected = _newton(seg, guess, s_m, 1)
-        found = None if corrected is None else _tangent(seg, corrected, s_m)
+        found = None if corrected is None else _tangent(seg, corrected[0], s_m)
         if corrected is None or found is None:
             return True
-        guess, (v, cm) = corrected, found
+        guess, (v, cm) = corrected[0], found
     terms = _interval_terms(seg, s_m, h, guess, v, cm)
     assert terms is not None  # None only where it would invert mid J0 itself
     back = _offset(guess, -h, v, z)
@@ -628,9 +632,13 @@ def _sub_interval(
     k = _k_bound(seg, terms, rho)
     if not _inside(k, rho):
         return _enclosure_singular(seg, terms, rho)
-    end = _newton(seg, [guess[a] + h * v[a] for a in range(3)], s_b, TRACK_NEWTON_STEPS)
-    r_b = None if end is None else _point_enclosure(seg, s_b, end)
-    if end is None or r_b is None:
+    # the point test at s_b preconditioned by the J^-1 of Newton's last step there (a prediction)
+    found_end = _newton(seg, [guess[a] + h * v[a] for a in range(3)], s_b, TRACK_NEWTON_STEPS)
+    if found_end is None:
+        return False
+    end = found_end[0]
+    r_b = _point_enclosure(seg, s_b, *found_end)
+    if r_b is None:
         return False
     ahead = _offset(guess, h, v, end)
     if not all(up(ahead[a] + r_b[a]) <= rho[a] for a in range(3)):  # E_b inside X(s_b)
