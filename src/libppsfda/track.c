@@ -556,9 +556,9 @@ typedef struct {
 
 /* Continue the zero within r0 of t0 at s = 0 to s = 1 (track_step.step): sub-intervals with
  * dyadic ends, doubled on success, halved on failure, down to 2^-TRACK_MIN_LEVEL and for at most
- * TRACK_MAX_SUBSTEPS sub-intervals; the tangent
- * at (z, s_a) and that J^-1 are computed once for the tries from there.  Runs in the segment's units, t0,
- * r0 and out->t, out->radius in the units given (rescale). */
+ * TRACK_MAX_SUBSTEPS sub-intervals; the tangent at (z, s_a) and that J^-1 are computed once for
+ * the tries from there (retry: one has failed).  Runs in the segment's units, t0, r0 and
+ * out->t, out->radius in the units given (rescale). */
 static void step(const Segment *seg, const double t0[3], double r0, Outcome *out)
 {
     double s_a = 0.0, z[3], r, span = 1.0, slope[3], cm[3][3];
