@@ -346,6 +346,33 @@ def test_the_rounding_of_the_diagonal_is_counted(monkeypatch):
         assert 1 - fr(tiny) <= fr(ts._column_magnitude(c, jac, [[0.0] * 3] * 3, 0, 1.0))
 
 
+# -- the predictions ---------------------------------------------------------------------------
+
+
+def test_the_inverse_of_the_cyclic_sparsity_is_the_inverse():
+    """``_inverse`` takes the Jacobian's cyclic sparsity (row k an exact 0 in column k + 2):
+    the Jacobians it is given have it (``_jacobian`` and ``_jacobian_rows``' midpoints along a
+    segment), and on random matrices of it ``inv m`` is I within rounding times the condition
+    number; None on a zero determinant, an entry not finite, and a determinant whose
+    reciprocal overflows (an inverse not finite)."""
+    seg, _, t0 = example_segment(1.0)
+    for s in (0.0, 0.25, 1.0):
+        jac = ts._jacobian(seg, ts._sides(seg, ts._lines_at(seg, s), t0))
+        mid = ts._jacobian_rows(seg, *ts._side_vectors(seg, s, t0))[0]
+        assert all(m[k][(k + 2) % 3] == 0.0 for m in (jac, mid) for k in range(3))
+    rng = np.random.default_rng(21)
+    for _ in range(500):
+        m = rng.normal(size=(3, 3)) * 10.0 ** rng.integers(-3, 4, (3, 3))
+        for k in range(3):
+            m[k, (k + 2) % 3] = 0.0
+        inv = np.array(ts._inverse(m.tolist()))
+        assert np.abs(inv @ m - np.eye(3)).max() <= 64 * 2.0**-52 * np.linalg.cond(m)
+    m = [[1.0, 2.0, 0.0], [0.0, 1.0, 3.0], [0.5, 0.0, 1.0]]
+    assert ts._inverse([[1.0, 1.0, 0.0], [0.0, 1.0, 1.0], [-1.0, 0.0, 1.0]]) is None  # a0 a1 a2 + b0 b1 b2 = 0
+    assert ts._inverse([m[0], [0.0, math.inf, 3.0], m[2]]) is None
+    assert ts._inverse([[1e-104 * x for x in row] for row in m]) is None  # det subnormal, 1 / det infinite
+
+
 # -- Krawczyk's bound over an interval of s ----------------------------------------------------
 
 
@@ -406,7 +433,7 @@ def test_krawczyk_bound_holds_for_every_s_of_the_interval(scale, tangent, rho):
     the interval in s is what the bound covers (with h replaced by 0, the midpoint's bound,
     this fails), whatever the path (the tangent, or not) and the box."""
     seg, lines, t0 = example_segment(scale)
-    c = ts._newton(seg, t0, 0.5, 6)
+    c = ts._newton(seg, t0, 0.5, 6)[0]
     v = ts._tangent(seg, c, 0.5)[0] if tangent else [0.3, -0.2, 0.1]
     assert check_bound(seg, lines, 0.5, 0.5, c, v, [rho] * 3) <= 1.0
 
@@ -417,7 +444,7 @@ def test_the_bound_holds_for_any_preconditioner(monkeypatch):
     inverse = ts._inverse
     monkeypatch.setattr(ts, "_inverse", lambda m: [[1.3 * x for x in row] for row in inverse(m)])
     seg, lines, t0 = example_segment(1.0)
-    c = ts._newton(seg, t0, 0.5, 6)
+    c = ts._newton(seg, t0, 0.5, 6)[0]
     assert check_bound(seg, lines, 0.5, 0.5, c, ts._tangent(seg, c, 0.5)[0], [1e-3] * 3) <= 1.0
 
 
@@ -463,8 +490,8 @@ def test_a_newton_point_on_another_mode_is_not_taken(monkeypatch):
     P1, _ = mech.lines(x1)
     start, other = solve(mech).poses[0].t, solve(mech, x1).poses[1].t
     newton = ts._newton
-    monkeypatch.setattr(
-        ts, "_newton", lambda seg, t, s, steps: [float(x) for x in other] if steps > 1 else newton(seg, t, s, steps)
+    monkeypatch.setattr(  # Newton at s_b lands on the other mode (and hands back its J^-1 there)
+        ts, "_newton", lambda seg, t, s, steps: newton(seg, [float(x) for x in other] if steps > 1 else t, s, steps)
     )
     out = ts.step(ts.segment(P0, P1, u, mech.d), [float(x) for x in start], ts.enclose(P0, u, mech.d, start))
     assert not out.continued

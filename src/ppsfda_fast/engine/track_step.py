@@ -10,9 +10,9 @@ directions ``u`` fixed.  The distance equations (Eqs. 23, 29, 30) are
 
 Krawczyk's test over an interval of ``s``.  On a sub-interval ``S = [s_m - h, s_m + h]``
 take the predicted path ``x~(s) = c + (s - s_m) v`` (``c`` near the zero at ``s_m``, ``v``
-the tangent there) and the boxes ``X(s) = x~(s) + [-rho, rho]``.  With ``sigma = s - s_m``
-the side vectors on the path are exactly ``v_k0 + sigma w_k`` (``w_k = dQ_k + v_i u_i -
-v_j u_j``), so
+near the tangent there: :func:`_sub_interval` takes the tangent line at ``s_a``) and the
+boxes ``X(s) = x~(s) + [-rho, rho]``.  With ``sigma = s - s_m`` the side vectors on the
+path are exactly ``v_k0 + sigma w_k`` (``w_k = dQ_k + v_i u_i - v_j u_j``), so
 
 - ``F(x~(s), s) = g0 + sigma g1 + sigma^2 g2`` with ``g0_k = |v_k0|^2 - d_k^2``,
   ``g1_k = 2 v_k0 . w_k``, ``g2_k = |w_k|^2``;
@@ -245,30 +245,39 @@ def _jacobian(seg: Segment, v: Mat) -> Mat:
 
 
 def _inverse(m: Mat) -> Mat | None:
-    """``m^-1`` by the adjugate; None when it is singular or not finite."""
-    adj = [
-        [
-            m[(c + 1) % 3][(r + 1) % 3] * m[(c + 2) % 3][(r + 2) % 3]
-            - m[(c + 1) % 3][(r + 2) % 3] * m[(c + 2) % 3][(r + 1) % 3]
-            for c in range(3)
-        ]
-        for r in range(3)
-    ]
-    det = m[0][0] * adj[0][0] + m[0][1] * adj[1][0] + m[0][2] * adj[2][0]
-    if not (det != 0.0 and np.isfinite(det)):
+    """``m^-1`` of a matrix of the Jacobian's cyclic sparsity, or None when ``det`` is 0 or
+    not finite, or an entry of the inverse is not finite.  Every matrix given here has it:
+    :func:`_jacobian`'s and the midpoints of :func:`_jacobian_rows` have row ``k`` (the side
+    ``(k, k + 1)`` of ``SIDES``) in the columns ``k``, ``k + 1`` only, and an exact ``0.0`` in
+    column ``k + 2`` (R6).  So each cofactor is one product and ``det = a0 a1 a2 + b0 b1 b2``
+    (``a_k = m_kk``, ``b_k = m_k,k+1``), as ``adjugate_r`` and ``inverse_c`` of
+    ``src/libppsfda/ppsfda.c``; the adjugate times one reciprocal of ``det``.  It makes
+    predictions only (Newton, tangents, ``C``): no part of the proof."""
+    adj = [[0.0, 0.0, 0.0] for _ in range(3)]
+    for i in range(3):
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        adj[i][i] = m[i1][i1] * m[i2][i2]
+        adj[i1][i] = m[i1][i2] * m[i2][i]
+        adj[i2][i] = -(m[i1][i1] * m[i2][i])
+    det = m[0][0] * adj[0][0] + m[0][1] * adj[1][0]
+    if not (det != 0.0 and math.isfinite(det)):
         return None
-    inv = [[adj[r][c] / det for c in range(3)] for r in range(3)]
-    return inv if all(np.isfinite(x) for row in inv for x in row) else None
+    scale = 1.0 / det
+    inv = [[adj[r][c] * scale for c in range(3)] for r in range(3)]
+    return inv if all(math.isfinite(x) for row in inv for x in row) else None
 
 
 def _times(m: Mat, x: Vec) -> Vec:
     return [_dot(m[r], x) for r in range(3)]
 
 
-def _newton(seg: Segment, t: Vec, s: float, steps: int) -> Vec | None:
-    """At most ``steps`` Newton steps at ``s`` from ``t``; they stop after a step below
-    ``NEWTON_SETTLED`` relative (the next could only move ``t`` by rounding)."""
+def _newton(seg: Segment, t: Vec, s: float, steps: int) -> tuple[Vec, Mat] | None:
+    """At most ``steps`` (>= 1) Newton steps at ``s`` from ``t``; they stop after a step below
+    ``NEWTON_SETTLED`` relative (the next could only move ``t`` by rounding).  The point, and
+    the ``J^-1`` of the last step (at the point before it: a preconditioner for a point test
+    there, :func:`_sub_interval`)."""
     q = _lines_at(seg, s)
+    inv: Mat | None = None
     for _ in range(steps):
         v = _sides(seg, q, t)
         inv = _inverse(_jacobian(seg, v))
@@ -279,7 +288,7 @@ def _newton(seg: Segment, t: Vec, s: float, steps: int) -> Vec | None:
         t = [t[a] - dx[a] for a in range(3)]
         if max(abs(dx[0]), abs(dx[1]), abs(dx[2])) <= NEWTON_SETTLED * max(abs(t[0]), abs(t[1]), abs(t[2])):
             break
-    return t
+    return None if inv is None else (t, inv)
 
 
 def _tangent(seg: Segment, t: Vec, s: float) -> tuple[Vec, Mat] | None:
@@ -504,11 +513,12 @@ def _offset(c: Vec, h: float, v: Vec, z: Vec) -> Vec:
     return [mag(sub(add(exact(c[a]), mul(exact(h), exact(v[a]))), exact(z[a]))) for a in range(3)]
 
 
-def _point_enclosure(seg: Segment, s: float, z: Vec) -> Vec | None:
+def _point_enclosure(seg: Segment, s: float, z: Vec, cm: Mat | None = None) -> Vec | None:
     """Half-widths ``k`` of a box ``z + [-k, k]`` that holds a zero at ``s``, the only one
     within ``rho = 2 max |C F(z)|`` of ``z`` (Krawczyk's test with ``h = 0``: the zeros of
-    the cube ``z +- rho`` lie in its image ``z +- k``); None when the test fails."""
-    terms = _interval_terms(seg, s, 0.0, z, None)
+    the cube ``z +- rho`` lie in its image ``z +- k``); None when the test fails.  ``C`` is
+    ``cm`` (any matrix: a prediction), or ``mid J0^-1`` when not given."""
+    terms = _interval_terms(seg, s, 0.0, z, None, cm)
     if terms is None:
         return None
     rho = [2.0 * max(terms.a)] * 3
@@ -567,57 +577,68 @@ def step(seg: Segment, t0: Vec, r0: float) -> StepOutcome:
     given = z, r_a[0]
     z, r = _rescale(z, r_a[0], -seg.scale)
     r_a = [r] * 3
-    span, substeps, singular = 1.0, 0, False
-    slope = None  # the tangent at (z, s_a), once computed
+    span, substeps, singular, retry = 1.0, 0, False, False
+    tangent = None  # the tangent at (z, s_a) and that J^-1, once computed
     while s_a < 1.0:
         span = min(span, 1.0 - s_a)
         if span < MIN_STEP or substeps >= TRACK_MAX_SUBSTEPS:  # the floor, or the bound on a step's work
             last = _rescale(z, max(r_a), seg.scale) if substeps else given
             return StepOutcome(False, *last, s_a, substeps, singular)
-        if slope is None:
-            found_slope = _tangent(seg, z, s_a)
-            if found_slope is None:
+        if tangent is None:
+            tangent = _tangent(seg, z, s_a)
+            if tangent is None:
                 singular = True
                 span *= 0.5
                 continue
-            slope = found_slope[0]
         h = 0.5 * span
         s_m, s_b = s_a + h, s_a + span
-        found = _sub_interval(seg, s_m, s_b, h, z, r_a, slope)
+        found = _sub_interval(seg, s_m, s_b, h, z, r_a, *tangent, retry)
         if isinstance(found, bool):
-            singular = singular or found
+            singular, retry = singular or found, True
             span *= 0.5
             continue
-        (z, r_a), slope = found, None
-        s_a, substeps, singular = s_b, substeps + 1, False
+        (z, r_a), tangent = found, None
+        s_a, substeps, singular, retry = s_b, substeps + 1, False, False
         span *= 2.0
     return StepOutcome(True, *_rescale(z, max(r_a), seg.scale), 1.0, substeps, False)
 
 
 def _sub_interval(
-    seg: Segment, s_m: float, s_b: float, h: float, z: Vec, r_a: Vec, slope: Vec
+    seg: Segment, s_m: float, s_b: float, h: float, z: Vec, r_a: Vec, slope: Vec, cm: Mat, retry: bool
 ) -> tuple[Vec, Vec] | bool:
     """The enclosure at ``s_b`` of the zero enclosed by ``z +- r_a`` at ``s_a = s_m - h``
-    (where the path's tangent is ``slope``), through one Krawczyk test on ``[s_a, s_b]``;
-    when it fails, whether the Jacobian's
-    enclosure of the box tried holds a singular matrix (its determinant's ball contains 0)."""
-    guess = _newton(seg, [z[a] + h * slope[a] for a in range(3)], s_m, 1)
-    found = None if guess is None else _tangent(seg, guess, s_m)
-    if guess is None or found is None:
-        return True
-    v, cm = found  # cm: the inverse of mid J0 at (guess, s_m), the same bits
+    (where the path's tangent is ``slope`` and ``cm`` the inverse of ``J`` there,
+    :func:`_tangent`), through one Krawczyk test on ``[s_a, s_b]``; when it fails, whether
+    the Jacobian's enclosure of the box tried holds a singular matrix (its determinant's ball
+    contains 0).  ``retry``: a try from ``s_a`` has failed already."""
+    # The predicted path c + (s - s_m) v and the preconditioner C: predictions only.
+    # Krawczyk's bound holds for any C and any path (the module's docstring); they only
+    # decide how tight it is.  The first try from s_a takes the tangent line from s_a,
+    # c = z + h slope, v = slope, and C = cm (J^-1 at s_a): nothing to compute.  Where that
+    # failed (near a fold the tangent line strays from the curving path), the tries after it
+    # take c = one Newton step at s_m from there, v and C the tangent and J^-1 at (c, s_m).
+    guess, v = [z[a] + h * slope[a] for a in range(3)], slope
+    if retry:
+        corrected = _newton(seg, guess, s_m, 1)
+        found = None if corrected is None else _tangent(seg, corrected[0], s_m)
+        if corrected is None or found is None:
+            return True
+        guess, (v, cm) = corrected[0], found
     terms = _interval_terms(seg, s_m, h, guess, v, cm)
-    if terms is None:
-        return True
+    assert terms is not None  # None only where it would invert mid J0 itself
     back = _offset(guess, -h, v, z)
     need = [up(back[a] + r_a[a]) for a in range(3)]  # E_a inside X(s_a)
     rho = [2.0 * max(max(terms.a), max(need))] * 3  # a cube: one tight component would fail by the others' coupling
     k = _k_bound(seg, terms, rho)
     if not _inside(k, rho):
         return _enclosure_singular(seg, terms, rho)
-    end = _newton(seg, [guess[a] + h * v[a] for a in range(3)], s_b, TRACK_NEWTON_STEPS)
-    r_b = None if end is None else _point_enclosure(seg, s_b, end)
-    if end is None or r_b is None:
+    # the point test at s_b preconditioned by the J^-1 of Newton's last step there (a prediction)
+    found_end = _newton(seg, [guess[a] + h * v[a] for a in range(3)], s_b, TRACK_NEWTON_STEPS)
+    if found_end is None:
+        return False
+    end = found_end[0]
+    r_b = _point_enclosure(seg, s_b, *found_end)
+    if r_b is None:
         return False
     ahead = _offset(guess, h, v, end)
     if not all(up(ahead[a] + r_b[a]) <= rho[a] for a in range(3)):  # E_b inside X(s_b)
