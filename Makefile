@@ -109,7 +109,8 @@ lint: $(STAMP)
 
 ## CI runs both: the runtime and C tests in a fresh `pip install ".[test]"`, then lint and the
 ## full suite, which leaves out the tests that passed in the first on this very tree
-## (tests/conftest.py: --passed-file, --skip-passed; a file of another tree leaves out nothing).
+## (tests/conftest.py: --passed-file, --skip-passed; a file of another tree leaves out nothing;
+## the folder is named, so that pytest reads tests/conftest.py before it reads the options).
 RUNTIME_PASSED := build/runtime-passed.txt
 test: test-runtime
 	$(MAKE) test-full FULL_ARGS="--skip-passed $(RUNTIME_PASSED)"
@@ -129,7 +130,7 @@ test-runtime: $(RUNTIME_VENV)/.installed
 	$(RUNTIME_PY) -m pytest -q -p no:cacheprovider $(PARALLEL) --passed-file $(RUNTIME_PASSED) -m "not derive and not tools" tests/runtime tests/c
 
 test-full: $(EXT) lint
-	$(PY) -m pytest -q $(PARALLEL) $(FULL_ARGS)
+	$(PY) -m pytest -q $(PARALLEL) $(FULL_ARGS) tests
 
 clean:
 	rm -rf $(VENV) $(RUNTIME_VENV) $(EXAMPLE_VENV) build dist *.egg-info src/*.egg-info .pytest_cache $(DERIVE_DIST)/build $(DERIVE_DIST)/*.egg-info
