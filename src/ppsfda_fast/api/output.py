@@ -55,7 +55,8 @@ import stat
 import struct
 import tempfile
 import zlib
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
 from types import ModuleType
@@ -628,15 +629,44 @@ def write_npz(
     inputs, _ = _checked(mech, inputs, method, engine, threads, chunk)
     with atomic_path(path) as partial, open(partial, "wb") as handle:
         archive = NpzStream(handle, names, inputs.shape[0], compress, spill_dir=path.parent)
+
+        def write(part: Any) -> None:
+            for name in names:
+                archive.write(name, field_rows(part, name))
+
         try:
-            for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras_of(names)):
-                for name in names:
-                    archive.write(name, field_rows(part, name))
-                if progress is not None:
-                    progress(rows.stop)
+            write_behind(iter_batch(mech, inputs, method, engine, chunk, threads, extras_of(names)), write, progress)
             archive.close()
         finally:
             archive.discard()
+
+
+def write_behind(
+    chunks: Iterable[tuple[slice, Any]], write: Callable[[Any], None], progress: Callable[[int], None] | None = None
+) -> None:
+    """``write`` each chunk's result in a second thread while this thread solves the next
+    (``chunks``: :func:`iter_batch`'s), in order, one chunk written at a time; ``progress``
+    is called with the rows done once a chunk is written.  The solve stays in this thread,
+    where a signal handler runs (Ctrl-C stops the compiled solve within a block of rows);
+    the writes (``zlib.crc32``, the file's ``write``) release the GIL, so a write overlaps
+    the solve instead of following it.  On an error or an interrupt, the write under way
+    ends before this returns (the caller then discards the file); a write's own error is
+    raised here, at the next chunk or at the end."""
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="ppsfda-write") as writer:
+        pending: tuple[Future[None], int] | None = None
+        for rows, part in chunks:
+            if pending is not None:
+                _written(pending, progress)
+            pending = writer.submit(write, part), rows.stop
+        if pending is not None:
+            _written(pending, progress)
+
+
+def _written(pending: tuple[Future[None], int], progress: Callable[[int], None] | None) -> None:
+    """Wait for a chunk's write (its error raised), then report its rows done."""
+    pending[0].result()
+    if progress is not None:
+        progress(pending[1])
 
 
 # ---------------------------------------------------------------------------- Zarr
