@@ -11,7 +11,8 @@ here beside its baseline, so that the ratios compare times of the same run:
   timed);
 - ``solve_batch`` on 2 threads against 1 (the speed-up);
 - the whole process ``ppsfda batch`` on ``Sizes.process`` rows (reading the ``.npy``,
-  solving, writing the ``.npz``), per pose, against the same ``numpy.roots`` loop;
+  solving, writing the ``.npz``; the best of 3 processes), per pose, against the same
+  ``numpy.roots`` loop;
 - the NumPy engine; one ``solve`` from the Python API; ``ppsfda solve FILE`` as a
   process against ``python -c "import numpy, click"``; ``make derive`` (when the
   derive extra is installed).
@@ -126,7 +127,7 @@ def measure_targets(inputs: np.ndarray, rows: int, loop: int, process_rows: int,
                 "--out",
                 str(Path(tmp) / "out.npz"),
             ]
-            seconds = _process_seconds(batch) / process_rows
+            seconds = min(_process_seconds(batch) for _ in range(3)) / process_rows  # best of 3, as the starts below
         out.append(
             Target(
                 f"whole process `ppsfda batch`, {process_rows} rows, against the numpy.roots loop",
