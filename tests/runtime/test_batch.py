@@ -100,3 +100,30 @@ def test_batch_command_refuses_non_numeric_arrays(tmp_path):
     result = CliRunner().invoke(main, ["batch", "example2", "--inputs", str(tmp_path / "s.npy"), "--out", str(out)])
     assert result.exit_code == 2 and "--inputs: expected real numbers" in result.output
     assert result.exception is None or isinstance(result.exception, SystemExit)
+
+
+@needs_compiled
+def test_the_compiled_batch_is_one_chunk_unless_progress_or_chunk_is_asked(monkeypatch):
+    """solve_batch's result is all in memory: on the compiled engine it is solved as one
+    chunk (no merge of chunks, copied once more), with the same bytes as chunk by chunk."""
+    import dataclasses
+
+    from ppsfda_fast.api import batch
+
+    mech, inputs = _inputs("example1", 45_000, 9)
+    calls = []
+    real = batch._compiled_part
+    monkeypatch.setattr(batch, "_compiled_part", lambda *a, **k: calls.append(1) or real(*a, **k))
+    whole = solve_batch(mech, inputs, engine="compiled")
+    assert len(calls) == 1
+    chunked = solve_batch(mech, inputs, engine="compiled", chunk=batch.CHUNK)
+    assert len(calls) == 1 + 3  # 45000 rows in chunks of 20000 (rounded up to whole blocks)
+    done = []
+    solve_batch(mech, inputs, engine="compiled", progress=done.append)
+    assert len(calls) == 1 + 3 + 3 and done[-1] == 45_000 and len(done) == 3
+    for f in dataclasses.fields(whole):
+        a, b = getattr(whole, f.name), getattr(chunked, f.name)
+        if a is None or a.dtype == object:  # absent, or strings (compared as values)
+            assert (a is None and b is None) or list(a) == list(b), f.name
+        else:
+            assert a.tobytes() == b.tobytes(), f.name

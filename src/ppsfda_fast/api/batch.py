@@ -221,7 +221,7 @@ def solve_batch(
     inputs: np.ndarray,
     method: str = "auto",
     engine: str = "auto",
-    chunk: int = CHUNK,
+    chunk: int | None = None,
     progress: Callable[[int], None] | None = None,
     threads: int | None = None,
     extras: str | Sequence[str] = (),
@@ -230,10 +230,17 @@ def solve_batch(
     """All roots and real modes for each row of ``inputs[lead:]`` (N, 3): the actuated ``l_i``
     (or ``t_i``); ``lead`` rows of context as in :func:`iter_batch`.  ``engine``: ``"compiled"`` (the C extension), ``"numpy"``, or
     ``"auto"`` (compiled when it is built).  ``progress`` is called with the number
-    of rows done after each chunk.  ``threads``: the compiled engine's threads (default:
-    every core); results are the same for any number.  ``extras``: the
+    of rows done after each chunk.  ``chunk``: the rows of a chunk; by default
+    :data:`CHUNK`, but on the compiled engine without ``progress`` the whole batch at once
+    (its result is all in memory anyway: chunks would only be copied into it once more,
+    single-threaded, and held twice meanwhile).  ``threads``: the compiled engine's threads (default:
+    every core); results are the same for any number, and any ``chunk``.  ``extras``: the
     :data:`EXTRA_FIELDS` to compute as well (platform frames, Jacobians): names, or one
     string of comma-separated names.  Malformed inputs raise :class:`InputError`."""
+    if chunk is None:
+        whole = progress is None and engine_in_use(engine) == "compiled"
+        inputs = _rows_of(inputs) if whole else inputs
+        chunk = max(len(inputs), 1) if whole else CHUNK
     parts = []
     for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras, lead):
         parts.append(part)
@@ -241,6 +248,8 @@ def solve_batch(
             progress(rows.stop)
     if not parts:
         raise InputError("inputs: no rows")
+    if len(parts) == 1:
+        return parts[0]
     merged: dict[str, Any] = {
         f.name: None if getattr(parts[0], f.name) is None else np.concatenate([getattr(p, f.name) for p in parts])
         for f in fields(BatchResult)
