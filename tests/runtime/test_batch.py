@@ -103,7 +103,7 @@ def test_batch_command_refuses_non_numeric_arrays(tmp_path):
 
 
 @needs_compiled
-def test_the_compiled_batch_is_one_chunk_unless_progress_or_chunk_is_asked(monkeypatch):
+def test_the_compiled_batch_is_one_chunk_unless_progress_chunk_or_extras_are_asked(monkeypatch):
     """solve_batch's result is all in memory: on the compiled engine it is solved as one
     chunk (no merge of chunks, copied once more), with the same bytes as chunk by chunk."""
     import dataclasses
@@ -121,6 +121,8 @@ def test_the_compiled_batch_is_one_chunk_unless_progress_or_chunk_is_asked(monke
     done = []
     solve_batch(mech, inputs, engine="compiled", progress=done.append)
     assert len(calls) == 1 + 3 + 3 and done[-1] == 45_000 and len(done) == 3
+    solve_batch(mech, inputs, engine="compiled", extras="jacobian_passive")  # the extras' work arrays: by chunk
+    assert len(calls) == 1 + 3 + 3 + 3
     for f in dataclasses.fields(whole):
         a, b = getattr(whole, f.name), getattr(chunked, f.name)
         if a is None or a.dtype == object:  # absent, or strings (compared as values)

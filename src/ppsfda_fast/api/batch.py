@@ -231,14 +231,15 @@ def solve_batch(
     (or ``t_i``); ``lead`` rows of context as in :func:`iter_batch`.  ``engine``: ``"compiled"`` (the C extension), ``"numpy"``, or
     ``"auto"`` (compiled when it is built).  ``progress`` is called with the number
     of rows done after each chunk.  ``chunk``: the rows of a chunk; by default
-    :data:`CHUNK`, but on the compiled engine without ``progress`` the whole batch at once
-    (its result is all in memory anyway: chunks would only be copied into it once more,
-    single-threaded, and held twice meanwhile).  ``threads``: the compiled engine's threads (default:
+    :data:`CHUNK`, but on the compiled engine without ``progress`` or ``extras`` the whole
+    batch at once (its result is all in memory anyway: chunks would only be copied into it
+    once more, single-threaded, and held twice meanwhile; the extras' NumPy work arrays
+    stay bounded by the chunk).  ``threads``: the compiled engine's threads (default:
     every core); results are the same for any number, and any ``chunk``.  ``extras``: the
     :data:`EXTRA_FIELDS` to compute as well (platform frames, Jacobians): names, or one
     string of comma-separated names.  Malformed inputs raise :class:`InputError`."""
     if chunk is None:
-        whole = progress is None and engine_in_use(engine) == "compiled"
+        whole = progress is None and not extras and engine_in_use(engine) == "compiled"
         inputs = _rows_of(inputs) if whole else inputs
         chunk = max(len(inputs), 1) if whole else CHUNK
     parts = []
