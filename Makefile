@@ -7,6 +7,8 @@ STAMP  := $(VENV)/.installed
 RUNTIME_VENV := .venv-runtime
 RUNTIME_PY   := $(RUNTIME_VENV)/bin/python
 C_SOURCES    := $(wildcard src/libppsfda/*.c src/libppsfda/*.h src/fastmodes/*.c) $(wildcard generated/*.h) setup.py
+## what `pip install .` puts in an environment: it is installed again when one of them changes
+INSTALLED_FILES := pyproject.toml $(C_SOURCES) $(wildcard src/ppsfda_fast/*.py src/ppsfda_fast/*/*.py src/ppsfda_fast/examples/* generated/*)
 
 .PHONY: wheel setup example derive derive-check test test-runtime test-full lint appendix-diff reproduction bench sweep clib clean
 
@@ -35,7 +37,7 @@ setup: $(EXT)
 ## The main job on a built-in example: every assembly mode of the paper's Example 2, from
 ## the runtime alone (`pip install .`, once, into its own environment; no extra).
 EXAMPLE_VENV := .venv-example
-$(EXAMPLE_VENV)/.installed: pyproject.toml $(C_SOURCES) $(wildcard src/ppsfda_fast/*.py src/ppsfda_fast/*/*.py generated/*)
+$(EXAMPLE_VENV)/.installed: $(INSTALLED_FILES)
 	rm -rf $(EXAMPLE_VENV)
 	$(PYTHON) -m venv $(EXAMPLE_VENV)
 	$(EXAMPLE_VENV)/bin/python -m pip install --quiet .
@@ -115,7 +117,7 @@ RUNTIME_PASSED := build/runtime-passed.txt
 test: test-runtime
 	$(MAKE) test-full FULL_ARGS="--skip-passed $(RUNTIME_PASSED)"
 
-$(RUNTIME_VENV)/.installed: pyproject.toml $(C_SOURCES) $(wildcard src/ppsfda_fast/*.py src/ppsfda_fast/*/*.py generated/*)
+$(RUNTIME_VENV)/.installed: $(INSTALLED_FILES)
 	rm -rf $(RUNTIME_VENV)
 	$(PYTHON) -m venv $(RUNTIME_VENV)
 	$(RUNTIME_PY) -m pip install --quiet --upgrade pip

@@ -19,14 +19,16 @@ their tests runs beside another of the same folder.  Those two groups are collec
 
 Each test runs once in ``make test``: the runtime environment records the tests that passed
 there (``--passed-file``), and the full suite deselects them (``--skip-passed``), but only when
-the file was written for this very tree (:func:`tree_digest`, over the sources, the generated
-code and the tests); a file from another tree deselects nothing, and the run says so.  The
-full suite's summary says how many it left to the runtime environment.
+the file was written for this very tree (:func:`tree_digest`, over every file of the checkout
+but what builds and runs leave, as the runtime run started); a file from another tree, or
+an empty one, deselects nothing, and the run says so.  The full suite's summary says how
+many it left to the runtime environment.
 """
 
 from __future__ import annotations
 
 import hashlib
+import os
 from pathlib import Path
 
 import pytest
@@ -45,9 +47,11 @@ LAYERS = {
 SHARED = ("packaging", "tools")
 
 
-#: what the runtime environment's tests run on: a digest of these is written with the tests that passed
-DIGESTED = ("src", "generated", "tests", "setup.py", "pyproject.toml")
-#: not sources: what a build or a run leaves in those folders
+#: what builds, runs and tools leave in the checkout, left out of the tree's digest: folders (by
+#: name, at any depth; and any ``*.egg-info``) and file suffixes
+UNDIGESTED_DIRS = frozenset(
+    {".git", "build", "dist", "__pycache__", ".mypy_cache", ".ruff_cache", ".pytest_cache", ".hypothesis"}
+)
 UNDIGESTED_SUFFIXES = (".so", ".pyd", ".pyc", ".o")
 
 
@@ -57,19 +61,20 @@ def root() -> Path:
 
 
 def tree_digest() -> str:
-    """SHA-256 over the relative paths and bytes of the files of :data:`DIGESTED` (builds,
-    caches and egg-info left out): equal exactly when the tests would run the same code."""
+    """SHA-256 over the relative paths and bytes of every file of the checkout (the tests read
+    the docs, the Makefile and the examples too), but what builds, runs and tools leave
+    there (:data:`UNDIGESTED_DIRS`, :data:`UNDIGESTED_SUFFIXES`, the virtual environments
+    ``.venv*``): equal when the tests would run the same code on the same files."""
     digest = hashlib.sha256()
-    for top in DIGESTED:
-        path = ROOT / top
-        files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
-        for file in files:
-            rel = file.relative_to(ROOT)
-            if "__pycache__" in rel.parts or any(part.endswith(".egg-info") for part in rel.parts):
+    for folder, dirs, files in os.walk(ROOT):
+        dirs[:] = sorted(
+            d for d in dirs if d not in UNDIGESTED_DIRS and not d.startswith(".venv") and not d.endswith(".egg-info")
+        )
+        for name in sorted(files):
+            if name.endswith(UNDIGESTED_SUFFIXES):
                 continue
-            if file.suffix in UNDIGESTED_SUFFIXES:
-                continue
-            digest.update(str(rel.as_posix()).encode() + b"\0" + file.read_bytes() + b"\0")
+            file = Path(folder) / name
+            digest.update(file.relative_to(ROOT).as_posix().encode() + b"\0" + file.read_bytes() + b"\0")
     return digest.hexdigest()
 
 
@@ -87,7 +92,7 @@ def _passed_in(path: str) -> tuple[set[str], str]:
     file = Path(path)
     if not file.is_file():
         return set(), f"--skip-passed {path}: no such file; every test runs"
-    first, *ids = file.read_text(encoding="utf-8").splitlines()
+    first, *ids = file.read_text(encoding="utf-8").splitlines() or [""]
     if first != f"# tree {tree_digest()}":
         return set(), f"--skip-passed {path}: written for another tree; every test runs"
     return set(ids), f"{len(ids)} tests passed in this tree's runtime environment ({path}): deselected here"
@@ -96,11 +101,13 @@ def _passed_in(path: str) -> tuple[set[str], str]:
 class PassedLog:
     """``--passed-file``: the node ids of the tests whose call passed (not xfail), written at
     the end of the run by its own process (with pytest-xdist, the controller, which receives
-    every worker's reports), after the line ``# tree <digest>``."""
+    every worker's reports), after the line ``# tree <digest>``, the digest of the tree as the
+    run started."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
         self.passed: list[str] = []
+        self.digest = tree_digest()  # the tree as the run starts: what it tests (an edit meanwhile is not)
 
     def pytest_runtest_logreport(self, report: pytest.TestReport) -> None:
         if report.when == "call" and report.passed and not hasattr(report, "wasxfail"):
@@ -108,7 +115,7 @@ class PassedLog:
 
     def pytest_sessionfinish(self) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.path.write_text("\n".join([f"# tree {tree_digest()}", *self.passed]) + "\n", encoding="utf-8")
+        self.path.write_text("\n".join([f"# tree {self.digest}", *self.passed]) + "\n", encoding="utf-8")
 
 
 _SKIP = pytest.StashKey[tuple[set[str], str]]()

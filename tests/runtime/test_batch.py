@@ -129,3 +129,12 @@ def test_the_compiled_batch_is_one_chunk_unless_progress_chunk_or_extras_are_ask
             assert (a is None and b is None) or list(a) == list(b), f.name
         else:
             assert a.tobytes() == b.tobytes(), f.name
+
+
+def test_extras_given_as_an_array_of_names_are_accepted():
+    """``extras`` may be an array of names (``_extra_names``): the one-chunk rule must not take
+    its truth value (a bare ValueError; found by review)."""
+    mech, inputs = _inputs("example1", 50, 1)
+    result = solve_batch(mech, inputs, extras=np.array(["rotation", "position"]))
+    assert result.rotation is not None and result.position is not None
+    assert solve_batch(mech, inputs, extras=np.array([], dtype=str)).rotation is None

@@ -19,6 +19,9 @@ def tree(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
         "tests/runtime/test_a.py": "def test_a(): pass\n",
         "setup.py": "",
         "pyproject.toml": "",
+        "README.md": "# ppsfda\n",
+        "docs/architecture.md": "layers\n",
+        "src/ppsfda_fast/examples/example1.toml": "[design]\n",
     }.items():
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text(text)
@@ -26,8 +29,18 @@ def tree(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     return tmp_path
 
 
-@pytest.mark.parametrize("changed", ["src/ppsfda_fast/solver.py", "generated/contracts.py", "tests/runtime/test_a.py"])
-def test_the_digest_follows_every_source_generated_file_and_test(tree: Path, changed: str) -> None:
+@pytest.mark.parametrize(
+    "changed",
+    [
+        "src/ppsfda_fast/solver.py",
+        "src/ppsfda_fast/examples/example1.toml",
+        "generated/contracts.py",
+        "tests/runtime/test_a.py",
+        "README.md",
+        "docs/architecture.md",
+    ],
+)
+def test_the_digest_follows_every_file_the_tests_read(tree: Path, changed: str) -> None:
     before = conftest.tree_digest()
     (tree / changed).write_text((tree / changed).read_text() + "# edited\n")
     assert conftest.tree_digest() != before
@@ -40,6 +53,10 @@ def test_the_digest_ignores_what_builds_and_runs_leave(tree: Path) -> None:
         "src/ppsfda_fast/__pycache__/solver.cpython-311.pyc",
         "src/ppsfda.egg-info/PKG-INFO",
         "build/runtime-passed.txt",
+        ".venv-runtime/lib/site.py",
+        ".hypothesis/examples/x",
+        ".mypy_cache/3.11/x.json",
+        "packaging/ppsfda-derive/build/lib/x.py",
     ):
         (tree / name).parent.mkdir(parents=True, exist_ok=True)
         (tree / name).write_text("built")
@@ -47,7 +64,8 @@ def test_the_digest_ignores_what_builds_and_runs_leave(tree: Path) -> None:
 
 
 def test_a_file_of_this_tree_names_the_tests_to_leave_out(tree: Path) -> None:
-    file = tree / "passed.txt"
+    file = tree / "build" / "passed.txt"
+    file.parent.mkdir(exist_ok=True)
     file.write_text(f"# tree {conftest.tree_digest()}\ntests/runtime/test_a.py::test_a\n")
     ids, line = conftest._passed_in(str(file))
     assert ids == {"tests/runtime/test_a.py::test_a"}
@@ -55,13 +73,28 @@ def test_a_file_of_this_tree_names_the_tests_to_leave_out(tree: Path) -> None:
 
 
 def test_a_file_of_another_tree_leaves_out_nothing(tree: Path) -> None:
-    file = tree / "passed.txt"
+    file = tree / "build" / "passed.txt"
+    file.parent.mkdir(exist_ok=True)
     file.write_text(f"# tree {conftest.tree_digest()}\ntests/runtime/test_a.py::test_a\n")
     (tree / "src/ppsfda_fast/solver.py").write_text("x = 2\n")  # the code changed since
     ids, line = conftest._passed_in(str(file))
     assert ids == set() and "another tree; every test runs" in line
     ids, line = conftest._passed_in(str(tree / "missing.txt"))
     assert ids == set() and "no such file; every test runs" in line
+    (tree / "empty.txt").write_text("")
+    ids, line = conftest._passed_in(str(tree / "empty.txt"))
+    assert ids == set() and "another tree; every test runs" in line
+
+
+def test_the_file_has_the_tree_as_the_run_started(tree: Path) -> None:
+    """An edit made while the runtime tests run was not tested there: the file must not
+    vouch for it."""
+    log = conftest.PassedLog(tree / "build" / "passed.txt")  # build/: left out of the digest, as make test's
+    started = conftest.tree_digest()
+    (tree / "src/ppsfda_fast/solver.py").write_text("x = 3\n")  # edited during the run
+    log.pytest_sessionfinish()
+    assert (tree / "build" / "passed.txt").read_text().splitlines()[0] == f"# tree {started}"
+    assert conftest._passed_in(str(tree / "build" / "passed.txt"))[0] == set()
 
 
 def test_only_calls_that_passed_are_written(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

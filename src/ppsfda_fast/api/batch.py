@@ -239,7 +239,7 @@ def solve_batch(
     :data:`EXTRA_FIELDS` to compute as well (platform frames, Jacobians): names, or one
     string of comma-separated names.  Malformed inputs raise :class:`InputError`."""
     if chunk is None:
-        whole = progress is None and not extras and engine_in_use(engine) == "compiled"
+        whole = progress is None and not _extra_names(extras) and engine_in_use(engine) == "compiled"
         inputs = _rows_of(inputs) if whole else inputs
         chunk = max(len(inputs), 1) if whole else CHUNK
     parts = []
