@@ -179,13 +179,14 @@ def iter_batch(
     inputs: np.ndarray,
     method: str = "auto",
     engine: str = "auto",
-    chunk: int = CHUNK,
+    chunk: int | None = CHUNK,
     threads: int | None = None,
     extras: str | Sequence[str] = (),
     lead: int = 0,
 ) -> Iterator[tuple[slice, BatchResult]]:
     """Solve ``inputs[lead:]`` (N, 3) chunk by chunk, yielding ``(rows, result of those
-    rows)`` (rows of ``inputs[lead:]``), ``chunk`` rows at a time (:func:`chunk_rows`).  The
+    rows)`` (rows of ``inputs[lead:]``), ``chunk`` rows at a time (:func:`chunk_rows`; None:
+    all of them as one chunk).  The
     compiled engine splits each chunk over ``threads`` (default: every core); the result
     does not depend on ``threads`` or ``chunk``: the C solver's candidates come from the earlier rows of a row's block of
     ``BLOCK_ROWS`` rows (counted from row 0 of ``inputs``), which each chunk takes along.
@@ -194,7 +195,7 @@ def iter_batch(
     batch.  ``extras``: the :data:`EXTRA_FIELDS` to compute as well."""
     inputs = _rows_of(inputs)
     mech.check_resolution(inputs, "inputs")  # before the work: such rows would all be undecided
-    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
+    if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1):
         raise InputError(f"chunk: must be a whole number of at least 1, got {shown(chunk)}")
     if isinstance(lead, bool) or not isinstance(lead, int | np.integer) or not 0 <= lead < BLOCK_ROWS:
         raise InputError(f"lead: must be a whole number from 0 to {BLOCK_ROWS - 1}, got {shown(lead)}")
@@ -202,7 +203,7 @@ def iter_batch(
         raise InputError(f"lead: {lead} rows of context, but inputs has only {inputs.shape[0]}")
     extras = _extra_names(extras)
     in_use = engine_in_use(engine)
-    chunk = chunk_rows(chunk, in_use)
+    chunk = chunk_rows(chunk, in_use) if chunk is not None else max(inputs.shape[0] - lead, 1)
     n_threads = threads_in_use(threads)
     finder = mode_finder(engine)
     cga = cga_path.uses_cga(mech, method)  # refuses a method that cannot serve
@@ -238,10 +239,8 @@ def solve_batch(
     every core); results are the same for any number, and any ``chunk``.  ``extras``: the
     :data:`EXTRA_FIELDS` to compute as well (platform frames, Jacobians): names, or one
     string of comma-separated names.  Malformed inputs raise :class:`InputError`."""
-    if chunk is None:
-        whole = progress is None and not _extra_names(extras) and engine_in_use(engine) == "compiled"
-        inputs = _rows_of(inputs) if whole else inputs
-        chunk = max(len(inputs), 1) if whole else CHUNK
+    if chunk is None and (progress is not None or _extra_names(extras) or engine_in_use(engine) != "compiled"):
+        chunk = CHUNK
     parts = []
     for rows, part in iter_batch(mech, inputs, method, engine, chunk, threads, extras, lead):
         parts.append(part)
