@@ -140,7 +140,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     if passed:
         config.hook.pytest_deselected(items=[item for item in items if item.nodeid in passed])
         items[:] = [item for item in items if item.nodeid not in passed]
-    items.sort(key=lambda item: _folder(item) not in SHARED)  # stable: the shared folders' groups first
+    shared = set()
     for item in items:
         try:
             parts = item.path.resolve().relative_to(TESTS).parts
@@ -152,11 +152,6 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if marker is not None:
             item.add_marker(marker)
         item.add_marker(pytest.mark.xdist_group(parts[0] if parts[0] in SHARED else "/".join(parts[:2])))
-
-
-def _folder(item: pytest.Item) -> str:
-    """The folder of tests/ that ``item`` is in ("" outside tests/)."""
-    try:
-        return item.path.resolve().relative_to(TESTS).parts[0]
-    except ValueError:
-        return ""
+        if parts[0] in SHARED:
+            shared.add(item.nodeid)
+    items.sort(key=lambda item: item.nodeid not in shared)  # stable: the shared folders' groups first
