@@ -20,7 +20,7 @@
 #include <string.h>
 
 #include "contracts.h"
-#include "axes.h"  /* unit_design, design_lines: the check of the axes and the lines, shared with track.c */
+#include "axes.h"  /* unit_design, design_lines, adjugate_r: shared with track.c */
 #include "cplx.h"
 #include "portable.h"
 #include "ppsfda.h"
@@ -350,19 +350,6 @@ static inline int inverse_c(ppsfda_complex m[3][3], ppsfda_complex out[3][3])
     return ppsfda_cnonzero(det) & isfinite(ppsfda_creal(det)) & isfinite(ppsfda_cimag(det)) & isfinite(abs_hi(scale));
 }
 
-/* adj(J) (adj[c][r] the cofactor of J[r][c]) and det J, returned, of a real J of the cyclic
- * sparsity: inverse_c's products in real arithmetic (polish) */
-static inline double adjugate_r(double m[3][3], double adj[3][3])
-{
-    PPSFDA_UNROLL(3)
-    for (int i = 0; i < 3; ++i) {
-        int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
-        adj[i][i] = m[i1][i1] * m[i2][i2];
-        adj[i1][i] = m[i1][i2] * m[i2][i];
-        adj[i2][i] = -(m[i1][i1] * m[i2][i]);
-    }
-    return m[0][0] * adj[0][0] + m[0][1] * adj[1][0];
-}
 
 /* a candidate zero: ok when Kantorovich's test passed (radii r_exist, r_unique about x), precise
  * when it passed with the Newton step at the level of rounding (not only at the last step);
@@ -740,7 +727,7 @@ static void polish(const Problem *pr, double t[3][W], const int *real, double *r
         for (int l = 0; l < W; ++l) {  /* vectorized */
             double jl[3][3], adj[3][3], trial[3], ft[3], jt[3][3];
             for (int k = 0; k < 9; ++k) jl[k / 3][k % 3] = jac[k][l];
-            double det = adjugate_r(jl, adj);  /* the cyclic sparsity (inverse_c) */
+            double det = adjugate_r((const double (*)[3])jl, adj);  /* the cyclic sparsity (axes.h) */
             for (int c = 0; c < 3; ++c)
                 trial[c] = t[c][l] - (f[0][l] * adj[c][0] + f[1][l] * adj[c][1] + f[2][l] * adj[c][2]) / det;
             distances(v, trial, ft, jt);

@@ -198,18 +198,11 @@ static void jacobian(const Segment *seg, const double v[3][3], double jac[3][3])
 
 /* m^-1 into inv of a matrix of the Jacobian's cyclic sparsity (row k nonzero in the columns
  * k, k + 1 only: jacobian's and jacobian_rows' midpoints): each cofactor one product, det =
- * a0 a1 a2 + b0 b1 b2 (ppsfda.c's adjugate_r, inverse_c), the adjugate times one reciprocal of
+ * a0 a1 a2 + b0 b1 b2 (adjugate_r, axes.h), the adjugate times one reciprocal of
  * det; 0 when det is 0 or not finite, or an entry is not finite (track_step._inverse) */
 static int inverse(const double m[3][3], double inv[3][3])
 {
-    double adj[3][3];
-    for (int i = 0; i < 3; ++i) {
-        int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
-        adj[i][i] = m[i1][i1] * m[i2][i2];
-        adj[i1][i] = m[i1][i2] * m[i2][i];
-        adj[i2][i] = -(m[i1][i1] * m[i2][i]);
-    }
-    double det = m[0][0] * adj[0][0] + m[0][1] * adj[1][0];
+    double adj[3][3], det = adjugate_r(m, adj);
     if (!(det != 0.0 && isfinite(det))) return 0;
     double scale = 1.0 / det;
     int finite = 1;

@@ -250,8 +250,8 @@ def _inverse(m: Mat) -> Mat | None:
     :func:`_jacobian`'s and the midpoints of :func:`_jacobian_rows` have row ``k`` (the side
     ``(k, k + 1)`` of ``SIDES``) in the columns ``k``, ``k + 1`` only, and an exact ``0.0`` in
     column ``k + 2`` (R6).  So each cofactor is one product and ``det = a0 a1 a2 + b0 b1 b2``
-    (``a_k = m_kk``, ``b_k = m_k,k+1``), as ``adjugate_r`` and ``inverse_c`` of
-    ``src/libppsfda/ppsfda.c``; the adjugate times one reciprocal of ``det``.  It makes
+    (``a_k = m_kk``, ``b_k = m_k,k+1``), as ``adjugate_r`` of ``src/libppsfda/axes.h`` and
+    ``inverse_c`` of ``src/libppsfda/ppsfda.c``; the adjugate times one reciprocal of ``det``.  It makes
     predictions only (Newton, tangents, ``C``): no part of the proof."""
     adj = [[0.0, 0.0, 0.0] for _ in range(3)]
     for i in range(3):
