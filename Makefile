@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 ## the runtime-only environment of CI: `pip install ".[test]"` and nothing else
 RUNTIME_VENV := .venv-runtime
 RUNTIME_PY   := $(RUNTIME_VENV)/bin/python
-C_SOURCES    := $(wildcard src/libppsfda/*.c src/libppsfda/*.h src/fastmodes/*.c) $(wildcard generated/*.h) setup.py
+C_SOURCES    := $(wildcard src/libppsfda/*.c src/libppsfda/*.h src/fastmodes/*.c src/fastmodes/*.h) $(wildcard generated/*.h) setup.py
 ## what `pip install .` puts in an environment: it is installed again when one of them changes
 INSTALLED_FILES := pyproject.toml $(C_SOURCES) $(wildcard src/ppsfda_fast/*.py src/ppsfda_fast/*/*.py src/ppsfda_fast/examples/* generated/*)
 

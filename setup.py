@@ -99,6 +99,7 @@ setup(
             # instruction set, and dispatch.c chooses between them at every call
             sources=[
                 "src/fastmodes/fastmodes.c",
+                "src/fastmodes/float_repr.c",
                 "src/libppsfda/dispatch.c",
                 "src/libppsfda/isa_baseline.c",
                 "src/libppsfda/isa_avx2.c",
@@ -112,6 +113,7 @@ setup(
                 "src/libppsfda/portable.h",
                 "src/libppsfda/cplx.h",
                 "src/libppsfda/axes.h",
+                "src/fastmodes/float_repr.h",
             ],
             include_dirs=["generated", "src/libppsfda"],
             # complex products without the guards of Annex G (the quotients are cplx.h's):

@@ -27,6 +27,7 @@
 #include <time.h>
 #endif
 
+#include "float_repr.h"
 #include "ppsfda.h"
 
 /* one argument: its name, the native struct code of its items ("d", "Zd", "b", "i"),
@@ -574,7 +575,96 @@ static PyObject *track_inputs(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* an ASCII text of len characters as a str */
+static PyObject *ascii_text(const char *text, Py_ssize_t len)
+{
+    PyObject *out = PyUnicode_New(len, 127);
+    if (out != NULL) memcpy(PyUnicode_1BYTE_DATA(out), text, (size_t)len);
+    return out;
+}
+
+/* repr of x[0 .. width - 1] as a list (width 0: of x[0] alone) into line at *at */
+static int row_text(const double *x, Py_ssize_t width, char *line, Py_ssize_t *at)
+{
+    if (width > 0) line[(*at)++] = '[';
+    for (Py_ssize_t c = 0; c < (width > 0 ? width : 1); ++c) {
+        if (c > 0) {
+            line[(*at)++] = ',';
+            line[(*at)++] = ' ';
+        }
+        int n = float_repr(x[c], line + *at);
+        if (n < 0) return 0;
+        *at += n;
+    }
+    if (width > 0) line[(*at)++] = ']';
+    return 1;
+}
+
+static PyObject *float_texts(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *values;
+    Py_ssize_t width, group;
+    if (!PyArg_ParseTuple(args, "Onn:float_texts", &values, &width, &group)) return NULL;
+    Py_buffer view;
+    if (PyObject_GetBuffer(values, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
+    PyObject *out = NULL;
+    Py_ssize_t count = view.len / (Py_ssize_t)sizeof(double), row = width > 0 ? width : 1;
+    Py_ssize_t rows = group > 0 ? group : 1, per = row * rows; /* doubles a text */
+    if (view.itemsize != sizeof(double) || view.format == NULL || strcmp(view.format, "d") != 0) {
+        PyErr_SetString(PyExc_ValueError, "float_texts: values must be float64");
+    } else if (width < 0 || group < 0 || (width == 0 && group > 0) || count % per != 0) {
+        PyErr_Format(PyExc_ValueError, "float_texts: %zd values are not texts of %zd rows of width %zd", count,
+                     group, width);
+    } else {
+        const double *x = view.buf;
+        char *line = PyMem_Malloc((size_t)(per * (FLOAT_REPR_CHARS + 4) + 2));
+        out = line != NULL ? PyList_New(count / per) : PyErr_NoMemory();
+        for (Py_ssize_t k = 0; out != NULL && k < count / per; ++k) {
+            Py_ssize_t at = 0;
+            int ok = 1;
+            if (group > 0) line[at++] = '[';
+            for (Py_ssize_t r = 0; ok && r < rows; ++r) {
+                if (r > 0) {
+                    line[at++] = ',';
+                    line[at++] = ' ';
+                }
+                ok = row_text(x + k * per + r * row, width, line, &at);
+            }
+            if (group > 0) line[at++] = ']';
+            PyObject *text = ok ? ascii_text(line, at) : NULL;
+            if (text == NULL) {
+                Py_CLEAR(out);
+                break;
+            }
+            PyList_SET_ITEM(out, k, text);
+        }
+        PyMem_Free(line);
+    }
+    PyBuffer_Release(&view);
+    return out;
+}
+
+static PyObject *repr_by_integers(PyObject *self, PyObject *arg)
+{
+    (void)self;
+    double x = PyFloat_AsDouble(arg);
+    if (x == -1.0 && PyErr_Occurred()) return NULL;
+    char text[FLOAT_REPR_CHARS];
+    int n = float_repr_fast(x, text);
+    if (n == 0) Py_RETURN_NONE;
+    return ascii_text(text, n);
+}
+
 static PyMethodDef methods[] = {
+    {"float_texts", float_texts, METH_VARARGS,
+     "float_texts(values, width, group)\n\n"
+     "The texts of repr, as a list of str (src/fastmodes/float_repr.c), of the doubles of values\n"
+     "(float64, C-contiguous) taken as a (-1,) array (width 0, group 0), a (-1, width) one\n"
+     "(group 0) or a (-1, group, width) one: repr of each value, or of each row's tolist()."},
+    {"repr_by_integers", repr_by_integers, METH_O,
+     "repr_by_integers(x)\n\n"
+     "repr(x) when float_repr.c decides it by integers, else None (left to CPython's dtoa)."},
     {"isa", isa, METH_NOARGS,
      "isa()\n\n"
      "The instruction set (\"baseline\", \"avx2\", \"avx512\") the next call runs: the one the environment\n"

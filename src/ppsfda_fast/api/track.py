@@ -452,19 +452,20 @@ def _array_texts(
     """Each row of ``a`` (m, ...) as ``json.dumps(a[i].tolist())`` writes it, ``null`` where
     not ``kept``.  A list's ``repr`` is that text when its floats are finite (``float.__repr__``,
     the shortest string that reads back to the same double, and the separator ``", "``), so the
-    rows are formatted by ``repr`` in one pass; a row holding NaN or an infinity is left to
+    rows are formatted as ``repr`` in one pass (:func:`~ppsfda_fast.engine.compiled.float_texts`:
+    the same texts); a row holding NaN or an infinity is left to
     ``json.dumps`` (``NaN``, ``Infinity``).  ``like``: ``(b, texts)``, the texts of the rows
     of ``b``; a row of ``a`` equal to ``b``'s bit for bit (``==`` and the same signs) takes
     its text, unformatted (the actuated joints of a track are its inputs)."""
     flat = a.reshape(len(a), -1)
     if like is None:
         fresh = np.ones(len(a), dtype=bool)
-        texts = list(map(repr, a.tolist()))
+        texts = compiled.float_texts(a)
     else:
         b = like[0].reshape(len(a), -1)
         fresh = ~((flat == b) & (np.signbit(flat) == np.signbit(b))).all(axis=1)
         texts = list(like[1])
-        for i, text in zip(np.flatnonzero(fresh), map(repr, a[fresh].tolist())):
+        for i, text in zip(np.flatnonzero(fresh), compiled.float_texts(a[fresh])):
             texts[i] = text
     odd = fresh & ~np.isfinite(flat).all(axis=1)
     if kept is not None:
@@ -479,7 +480,7 @@ def _array_texts(
 def _scalar_texts(a: np.ndarray) -> list[str]:
     """Each value of ``a`` (m,) as ``json.dumps(_finite(value))`` writes it: ``repr``, or
     ``null`` where not finite."""
-    texts = list(map(repr, a.tolist()))
+    texts = compiled.float_texts(a)
     for i in np.flatnonzero(~np.isfinite(a)):
         texts[i] = "null"
     return texts

@@ -207,3 +207,15 @@ def track_inputs(mech: Mechanism, inputs: np.ndarray, passive: np.ndarray, radiu
         out[name] = np.concatenate([np.asarray(value, dtype=float)[None], steps[name]])
         out[name][lost] = np.nan
     return out
+
+
+def float_texts(a: np.ndarray) -> list[str]:
+    """``repr`` of each ``a[i].tolist()`` (``a`` of shape ``(m,)``, ``(m, w)`` or
+    ``(m, g, w)``, float64, ``g, w >= 1``), as ``list(map(repr, a.tolist()))`` gives
+    them: by the extension (``src/fastmodes/float_repr.c``, the same texts, 3x faster)
+    when it is built, else by ``repr``."""
+    values = np.ascontiguousarray(a, dtype=np.float64)
+    if _fastmodes is None:
+        return list(map(repr, values.tolist()))
+    width = values.shape[-1] if values.ndim > 1 else 0
+    return list(_fastmodes.float_texts(values, width, values.shape[1] if values.ndim == 3 else 0))
