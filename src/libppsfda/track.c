@@ -36,35 +36,35 @@ typedef struct {
 static const int SIDE_I[3] = PPSFDA_SIDE_I, SIDE_J[3] = PPSFDA_SIDE_J;
 
 /* Python's max(a, b) and min(a, b) */
-static double maxp(double a, double b) { return b > a ? b : a; }
-static double minp(double a, double b) { return b < a ? b : a; }
+PPSFDA_ALWAYS_INLINE double maxp(double a, double b) { return b > a ? b : a; }
+PPSFDA_ALWAYS_INLINE double minp(double a, double b) { return b < a ? b : a; }
 /* Python's max(v[0], v[1], v[2]) */
-static double max3(const double v[3]) { return maxp(maxp(v[0], v[1]), v[2]); }
+PPSFDA_ALWAYS_INLINE double max3(const double v[3]) { return maxp(maxp(v[0], v[1]), v[2]); }
 
 /* -- balls (engine/balls.py) ------------------------------------------------------------ */
 
-static double up(double x) { return x * PPSFDA_BALL_UP + PPSFDA_BALL_ETA; }
-static Ball exact(double x) { Ball b = {x, 0.0}; return b; }
-static Ball add(Ball a, Ball b)
+PPSFDA_ALWAYS_INLINE double up(double x) { return x * PPSFDA_BALL_UP + PPSFDA_BALL_ETA; }
+PPSFDA_ALWAYS_INLINE Ball exact(double x) { Ball b = {x, 0.0}; return b; }
+PPSFDA_ALWAYS_INLINE Ball add(Ball a, Ball b)
 {
     double m = a.m + b.m;
     Ball out = {m, up((a.r + b.r) + U_ROUND * fabs(m))};
     return out;
 }
-static Ball sub(Ball a, Ball b)
+PPSFDA_ALWAYS_INLINE Ball sub(Ball a, Ball b)
 {
     double m = a.m - b.m;
     Ball out = {m, up((a.r + b.r) + U_ROUND * fabs(m))};
     return out;
 }
-static Ball mul(Ball a, Ball b)
+PPSFDA_ALWAYS_INLINE Ball mul(Ball a, Ball b)
 {
     double m = a.m * b.m;
     Ball out = {m, up(((fabs(a.m) * b.r + a.r * fabs(b.m)) + a.r * b.r) + U_ROUND * fabs(m))};
     return out;
 }
 static inline Ball dot3b(const Ball a[3], const Ball b[3]) { return add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2])); }
-static double mag(Ball a) { return up(fabs(a.m) + a.r); }
+PPSFDA_ALWAYS_INLINE double mag(Ball a) { return up(fabs(a.m) + a.r); }
 static int contains_zero(Ball a) { return fabs(a.m) <= a.r; }
 
 /* -- the segment (track_step.segment) ---------------------------------------------------- */
@@ -82,7 +82,7 @@ typedef struct {
 } Segment;
 
 /* an upper bound of |a . b|: |fl(a . b)| + G sum |fl(a_c b_c)| (track_step._dot_bound) */
-static double dot_bound(const double a[3], const double b[3])
+PPSFDA_ALWAYS_INLINE double dot_bound(const double a[3], const double b[3])
 {
     double p0 = a[0] * b[0], p1 = a[1] * b[1], p2 = a[2] * b[2];
     return up(fabs((p0 + p1) + p2) + G_ROUND * ((fabs(p0) + fabs(p1)) + fabs(p2)));
@@ -172,13 +172,13 @@ static void make_segment(Segment *seg, const double P0_given[3][3], const double
 
 static double dot(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-static void lines_at(const Segment *seg, double s, double q[3][3])
+PPSFDA_ALWAYS_INLINE void lines_at(const Segment *seg, double s, double q[3][3])
 {
     for (int k = 0; k < 3; ++k)
         for (int c = 0; c < 3; ++c) q[k][c] = s == 1.0 ? seg->q1[k][c] : seg->q0m[k][c] + s * seg->dqm[k][c];
 }
 
-static void sides(const Segment *seg, const double q[3][3], const double t[3], double v[3][3])
+PPSFDA_ALWAYS_INLINE void sides(const Segment *seg, const double q[3][3], const double t[3], double v[3][3])
 {
     for (int k = 0; k < 3; ++k) {
         int i = SIDE_I[k], j = SIDE_J[k];
@@ -186,7 +186,7 @@ static void sides(const Segment *seg, const double q[3][3], const double t[3], d
     }
 }
 
-static void jacobian(const Segment *seg, const double v[3][3], double jac[3][3])
+PPSFDA_ALWAYS_INLINE void jacobian(const Segment *seg, const double v[3][3], double jac[3][3])
 {
     memset(jac, 0, 9 * sizeof(double));
     for (int k = 0; k < 3; ++k) {
@@ -200,7 +200,7 @@ static void jacobian(const Segment *seg, const double v[3][3], double jac[3][3])
  * k, k + 1 only: jacobian's and jacobian_rows' midpoints): each cofactor one product, det =
  * a0 a1 a2 + b0 b1 b2 (adjugate_r, axes.h), the adjugate times one reciprocal of
  * det; 0 when det is 0 or not finite, or an entry is not finite (track_step._inverse) */
-static int inverse(const double m[3][3], double inv[3][3])
+PPSFDA_ALWAYS_INLINE int inverse(const double m[3][3], double inv[3][3])
 {
     double adj[3][3], det = adjugate_r(m, adj);
     if (!(det != 0.0 && isfinite(det))) return 0;
@@ -214,7 +214,7 @@ static int inverse(const double m[3][3], double inv[3][3])
     return finite;
 }
 
-static void times(const double m[3][3], const double x[3], double out[3])
+PPSFDA_ALWAYS_INLINE void times(const double m[3][3], const double x[3], double out[3])
 {
     for (int r = 0; r < 3; ++r) out[r] = dot(m[r], x);
 }
@@ -258,7 +258,7 @@ static int tangent(const Segment *seg, const double t[3], double s, double dt[3]
 
 /* v_k0 = Q_k(0) + s_m dQ_k + c_i u_i - c_j u_j: midpoints ((q + a) + b) - e and radii
  * (q0r + s_m dqr) + G (((|q| + |a|) + |b|) + |e|) (_side_vectors: k + j <= 5) */
-static void side_vectors(const Segment *seg, double s_m, const double c[3], double vm[3][3], double vr[3][3])
+PPSFDA_ALWAYS_INLINE void side_vectors(const Segment *seg, double s_m, const double c[3], double vm[3][3], double vr[3][3])
 {
     for (int k = 0; k < 3; ++k) {
         int i = SIDE_I[k], j = SIDE_J[k];
@@ -274,7 +274,7 @@ static void side_vectors(const Segment *seg, double s_m, const double c[3], doub
 
 /* w_k = dQ_k + v_i u_i - v_j u_j: midpoints (q + b) - e and radii dqr + G ((|q| + |b|) + |e|)
  * (_side_slopes: k + j <= 4) */
-static void side_slopes(const Segment *seg, const double v[3], double wm[3][3], double wr[3][3])
+PPSFDA_ALWAYS_INLINE void side_slopes(const Segment *seg, const double v[3], double wm[3][3], double wr[3][3])
 {
     for (int k = 0; k < 3; ++k) {
         int i = SIDE_I[k], j = SIDE_J[k];
@@ -289,7 +289,7 @@ static void side_slopes(const Segment *seg, const double v[3], double wm[3][3], 
 
 /* |x|^2 - d^2 over x in m +- r: midpoint sq - dd and radius spread + G (sq + dd), the spread
  * sum (2 |m_c| + r_c) r_c (_square: k + j <= 7) */
-static void square(const double m[3], const double r[3], double d, double *mid, double *rad)
+PPSFDA_ALWAYS_INLINE void square(const double m[3], const double r[3], double d, double *mid, double *rad)
 {
     double dd = d * d;
     double sq = (m[0] * m[0] + m[1] * m[1]) + m[2] * m[2];
@@ -301,7 +301,7 @@ static void square(const double m[3], const double r[3], double d, double *mid, 
 
 /* J_ki = 2 x_k . u_i, J_kj = -2 x_k . u_j over x_k in m_k +- r_k, exact zeros elsewhere:
  * midpoints and radii 2 sum_c |u_c| (r_c + G |m_c|) (_jacobian_rows: k <= 3) */
-static void jacobian_rows(const Segment *seg, const double m[3][3], const double r[3][3], double jm[3][3],
+PPSFDA_ALWAYS_INLINE void jacobian_rows(const Segment *seg, const double m[3][3], const double r[3][3], double jm[3][3],
                           double jr[3][3])
 {
     memset(jm, 0, 9 * sizeof(double));
@@ -320,7 +320,7 @@ static void jacobian_rows(const Segment *seg, const double m[3][3], const double
 }
 
 /* 2 x . y over x in m +- r, y in n +- q: midpoint and radius (_product: k + j <= 4) */
-static void product(const double m[3], const double r[3], const double n[3], const double q[3], double *mid,
+PPSFDA_ALWAYS_INLINE void product(const double m[3], const double r[3], const double n[3], const double q[3], double *mid,
                     double *rad)
 {
     double p[3] = {m[0] * n[0], m[1] * n[1], m[2] * n[2]}, spread[3];
@@ -332,7 +332,7 @@ static void product(const double m[3], const double r[3], const double n[3], con
 
 /* an upper bound of |diagonal - c . x| over x in m +- r, diagonal 0 or 1:
  * |mid| + G diagonal + sum |c_a| (r_a + G |m_a|) (_row_magnitude: k <= 4) */
-static double row_magnitude(const double c[3], const double m[3], const double r[3], double diagonal)
+PPSFDA_ALWAYS_INLINE double row_magnitude(const double c[3], const double m[3], const double r[3], double diagonal)
 {
     double mid = diagonal - ((c[0] * m[0] + c[1] * m[1]) + c[2] * m[2]);
     double spread = (fabs(c[0]) * (r[0] + G_ROUND * fabs(m[0])) + fabs(c[1]) * (r[1] + G_ROUND * fabs(m[1])))
@@ -343,7 +343,7 @@ static double row_magnitude(const double c[3], const double m[3], const double r
 /* row_magnitude of column col of a Jacobian m +- r of the distance equations: its entries of
  * the sides col (as i) and col - 1 (as j); the third, an exact zero, left out
  * (_column_magnitude: k <= 3) */
-static double column_magnitude(const double c[3], const double m[3][3], const double r[3][3], int col,
+PPSFDA_ALWAYS_INLINE double column_magnitude(const double c[3], const double m[3][3], const double r[3][3], int col,
                                double diagonal)
 {
     int k = col, n = (col + 2) % 3;
@@ -416,7 +416,7 @@ static int interval_terms(const Segment *seg, double s_m, double h, const double
 }
 
 /* |Jy|(rho) (_jy_bound) */
-static void jy_bound(const Segment *seg, const double rho[3], double out[3][3])
+PPSFDA_ALWAYS_INLINE void jy_bound(const Segment *seg, const double rho[3], double out[3][3])
 {
     memset(out, 0, 9 * sizeof(double));
     for (int k = 0; k < 3; ++k) {
@@ -429,7 +429,7 @@ static void jy_bound(const Segment *seg, const double rho[3], double out[3][3])
 }
 
 /* k_a, the half-widths of Krawczyk's image around the path (_k_bound) */
-static void k_bound(const Segment *seg, const Terms *terms, const double rho[3], double k[3])
+PPSFDA_ALWAYS_INLINE void k_bound(const Segment *seg, const Terms *terms, const double rho[3], double k[3])
 {
     double jy[3][3];
     jy_bound(seg, rho, jy);
@@ -448,7 +448,7 @@ static void k_bound(const Segment *seg, const Terms *terms, const double rho[3],
 static int inside(const double k[3], const double rho[3]) { return k[0] < rho[0] && k[1] < rho[1] && k[2] < rho[2]; }
 
 /* upper bounds of |c + h v - z|, componentwise (_offset) */
-static void offset(const double c[3], double h, const double v[3], const double z[3], double out[3])
+PPSFDA_ALWAYS_INLINE void offset(const double c[3], double h, const double v[3], const double z[3], double out[3])
 {
     for (int a = 0; a < 3; ++a) out[a] = mag(sub(add(exact(c[a]), mul(exact(h), exact(v[a]))), exact(z[a])));
 }
