@@ -110,6 +110,7 @@ NOT_PLAIN = {
     "an overflow to inf": b"l1,l2,l3\n5,1e400,5\n",
     "a lone carriage return": b"l1,l2,l3\n5,5\r,5\n",
     "a carriage return ending the header": b"l1,l2,l3\r5,5,5\n",
+    "a carriage return inside the header": b"l1,l2\r,l3\n5,5,5\n",
     "four fields": b"l1,l2,l3\n5,5,5,5\n",
     "two fields": b"l1,l2,l3\n5,5\n",
     "an empty field": b"l1,l2,l3\n5,,5\n",

@@ -215,8 +215,8 @@ def _plain_rows(handle: IO[bytes], actuated: str) -> np.ndarray | None:
     other file (a blank or comment line, quotes, ``nan``, an error) is left to it."""
     first = handle.readline(_PLAIN_LINE + 1)
     line = first.removeprefix(b"\xef\xbb\xbf").rstrip(b"\r\n")
-    if not first.endswith(b"\n") or not line.isascii() or b'"' in line or b"#" in line:
-        return None
+    if not first.endswith(b"\n") or not line.isascii() or any(c in line for c in (b'"', b"#", b"\r")):
+        return None  # quotes, a comment, or a \r that ends a line for the checked reader
     order = _column_order(line.decode("ascii").split(","), actuated)
     if order is None:
         return None
