@@ -14,8 +14,10 @@ pose (:func:`ppsfda_tools.nearest_track.nearest_track`, how ``ppsfda track`` wor
 before), on the same trajectory; and the whole ``ppsfda track`` command on those rows, in a
 subprocess (interpreter start, reading the CSV, tracking, writing the JSON: everything the
 user waits for), against the same in-process matching, which reads and writes nothing (so
-the command's ratio is a lower bound of its speed-up over the old command).  Target: at
-least :data:`SPEEDUP_TARGET` times faster.
+the command's ratio is a lower bound of its speed-up over the old command), with two of
+its parts timed in process: reading the CSV (:func:`ppsfda_fast.model.readers.read_inputs`)
+and writing the JSON (:func:`ppsfda_fast.api.track.write_track_json`).  Target: at least
+:data:`SPEEDUP_TARGET` times faster.
 
 Every time is the best of ``repeats`` after a warm-up, the runs interleaved
 (:func:`ppsfda_tools.bench.best_of_each`), all in the same process.
@@ -23,6 +25,7 @@ Every time is the best of ``repeats`` after a warm-up, the runs interleaved
 
 from __future__ import annotations
 
+import io
 import subprocess
 import sys
 import tempfile
@@ -32,11 +35,12 @@ from pathlib import Path
 import numpy as np
 
 from ppsfda_fast.api.solve import solve
-from ppsfda_fast.api.track import track
+from ppsfda_fast.api.track import track, write_track_json
 from ppsfda_fast.engine import cga_path, compiled
 from ppsfda_fast.engine.track_step import enclose
 from ppsfda_fast.generated.contracts import TRACK_CONTINUED
 from ppsfda_fast.model.mechanism import Mechanism, load_mechanism
+from ppsfda_fast.model.readers import read_inputs
 from ppsfda_tools.bench import _duration, best_of_each, random_inputs, trajectory_inputs
 
 #: a certified tick's cost, at most this share of a full solve's (issue 20)
@@ -61,6 +65,8 @@ class TrackBench:
     track: float | None  # api.track, per step
     matched: float | None  # solve_batch and nearest-pose matching, per step
     command: float | None  # the whole ppsfda track command (a subprocess), per step
+    read: float | None  # the command's reading of the CSV, per row
+    write: float | None  # the command's writing of the JSON, per step
     substeps: float  # mean sub-steps of a tick
     note: str = ""
 
@@ -96,7 +102,7 @@ def run_track_bench(rows: int, repeats: int, seed: int) -> TrackBench:
     """Measure (a) and (b) of the module's docstring on ``rows`` rows (0: nothing run)."""
     if rows < 2 or not compiled.AVAILABLE:
         why = "fewer than 2 rows asked" if rows < 2 else "the compiled extension is not built"
-        return TrackBench(rows, None, None, None, None, None, None, None, float("nan"), f"not run: {why}")
+        return TrackBench(rows, None, None, None, None, None, None, None, None, None, float("nan"), f"not run: {why}")
     mech = load_mechanism("example1")
     path, noise = trajectory_inputs(mech, rows), random_inputs(mech, rows, seed)
     with tempfile.TemporaryDirectory(prefix="ppsfda-track-bench-") as folder:
@@ -112,6 +118,7 @@ def _run(mech: Mechanism, path: np.ndarray, noise: np.ndarray, csv: Path, repeat
     passive0 = (first.t if mech.actuated == "l" else first.l)[0]
     P0, u0 = mech.lines(path[0])
     radius0 = enclose(P0, u0, mech.d, passive0)
+    whole = track(mech, path, engine="compiled")  # the document the command writes
     runs = {
         "tick": lambda: compiled.track_steps(mech, path[0], passive0, radius0, path[1:]),
         "solve_random": lambda: _solve_rows(mech, noise),
@@ -119,6 +126,8 @@ def _run(mech: Mechanism, path: np.ndarray, noise: np.ndarray, csv: Path, repeat
         "solve_call": lambda: [solve(mech, x) for x in noise[:SOLVE_CALLS]],
         "track": lambda: track(mech, path, engine="compiled"),
         "command": lambda: _track_command(csv, csv.with_suffix(".json")),
+        "read": lambda: read_inputs(csv, mech.actuated),
+        "write": lambda: write_track_json(whole, mech, io.StringIO()),
     }
     try:
         from ppsfda_tools.nearest_track import nearest_track
@@ -143,6 +152,8 @@ def _run(mech: Mechanism, path: np.ndarray, noise: np.ndarray, csv: Path, repeat
         per_row["track"],
         per_row.get("matched"),
         per_row["command"],
+        per_row["read"],
+        per_row["write"],
         float(np.mean(steps["substeps"])),
         note,
     )
@@ -178,6 +189,10 @@ def format_track(result: TrackBench) -> str:
         f"| api.track, certified steps in C | {_time(result.track)} | {_ratio(speedup)}x faster than matching |",
         f"| the whole ppsfda track command (a subprocess: start, CSV, track, JSON) | {_time(result.command)} | "
         f"{_ratio(whole)}x faster than matching |",
+        f"| the command's reading of the CSV (read_inputs), in process | {_time(result.read)} | "
+        f"{_ratio(None if not result.command else result.read / result.command)} of the command |",
+        f"| the command's writing of the JSON (write_track_json, to memory), in process | {_time(result.write)} | "
+        f"{_ratio(None if not result.command else result.write / result.command)} of the command |",
         f"| solve_batch + nearest-pose matching (the old track; in process, no file read or written) | "
         f"{_time(result.matched)} | 1 |",
         "",

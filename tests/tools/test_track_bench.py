@@ -16,6 +16,7 @@ def test_the_section_measures_a_tick_against_a_solve_and_track_against_matching(
     result = run_track_bench(300, 1, 5)
     assert result.note.startswith("299 of 299 ticks continued"), result.note
     timed = (result.tick, result.solve_random, result.solve_trajectory, result.solve_call, result.track, result.command)
+    timed += (result.read, result.write)
     for seconds in timed:
         assert seconds is not None and seconds > 0
     assert result.matched is not None and result.matched > 0  # ppsfda_tools.nearest_track is there
@@ -26,6 +27,8 @@ def test_the_section_measures_a_tick_against_a_solve_and_track_against_matching(
     assert "| one certified tick in C (ppsfda_track_inputs)" in text and "x faster than matching |" in text
     assert "| one call of api.solve (Python), random rows |" in text
     assert "| the whole ppsfda track command (a subprocess: start, CSV, track, JSON) | " in text
+    assert "| the command's reading of the CSV (read_inputs), in process | " in text
+    assert "| the command's writing of the JSON (write_track_json, to memory), in process | " in text
     assert f"the whole command: {'met' if result.command_speedup >= SPEEDUP_TARGET else 'NOT met'}, " in text
     assert f"a tick at most {TICK_TARGET:.0%} of a full C solve: " in text
     assert f"track at least {SPEEDUP_TARGET:g}x faster than solve-and-match: " in text
