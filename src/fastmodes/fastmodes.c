@@ -610,12 +610,15 @@ static PyObject *float_texts(PyObject *self, PyObject *args)
     if (PyObject_GetBuffer(values, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
     PyObject *out = NULL;
     Py_ssize_t count = view.len / (Py_ssize_t)sizeof(double), row = width > 0 ? width : 1;
-    Py_ssize_t rows = group > 0 ? group : 1, per = row * rows; /* doubles a text */
+    Py_ssize_t rows = group > 0 ? group : 1;
+    /* doubles a text: at most count (so that the line below fits; any, without values),
+     * or -1 when the product would overflow or exceed count */
+    Py_ssize_t per = count == 0 ? 1 : (rows <= count / row ? row * rows : -1);
     if (view.itemsize != sizeof(double) || view.format == NULL || strcmp(view.format, "d") != 0) {
         PyErr_SetString(PyExc_ValueError, "float_texts: values must be float64");
-    } else if (width < 0 || group < 0 || (width == 0 && group > 0) || count % per != 0) {
-        PyErr_Format(PyExc_ValueError, "float_texts: %zd values are not texts of %zd rows of width %zd", count,
-                     group, width);
+    } else if (width < 0 || group < 0 || (width == 0 && group > 0) || per < 0 || count % per != 0) {
+        PyErr_Format(PyExc_ValueError, "float_texts: %zd values are not texts of group %zd rows of width %zd",
+                     count, group, width);
     } else {
         const double *x = view.buf;
         char *line = PyMem_Malloc((size_t)(per * (FLOAT_REPR_CHARS + 4) + 2));

@@ -19,7 +19,11 @@
  * - The shortest is the fewest decimals t that read back: if t - 1 read back, so do t
  *   (the interval about x is symmetric, and D is the nearest t-decimal number, so no
  *   farther than the one of t - 1 padded with a zero), and 17 significant digits always
- *   read back.  The nearest of the shortest is that D.
+ *   read back.  The nearest of the shortest is that D.  t runs from T, the decimals of 17
+ *   digits, down to T - 17, where D is 0 (which never reads back: x >= 1e-4) or 1 (x
+ *   next to 10^(E+1)), and to 0 at the least: for an integer x, D = x at t = 0 holds its
+ *   trailing zeros, which the positional layout (decpt >= digits: "1200.0") prints as it
+ *   would print the shorter digits.  So D has no trailing zero after the point.
  *
  * Left to CPython (PyOS_double_to_string, repr's own call): a value outside that range,
  * 0, an infinity or NaN, and a power of 2 (the interval below it is half the one above,
@@ -80,7 +84,7 @@ static int shortest(double x, char *out)
     }
     /* the fewest decimals t that read back: most doubles need 16 or 17 digits, so 15 are
      * tried first, then 16, or the rest by bisection */
-    int lo = T - 16 > 0 ? T - 16 : 0, hi = T; /* t = hi reads back, with d */
+    int lo = T - 17 > 0 ? T - 17 : 0, hi = T; /* t = hi reads back, with d */
     for (int t = T - 2; t >= lo && t < T; ++t) {
         u128 at = rounded(m, t, S);
         if (reads_back(at, m, t, S)) {

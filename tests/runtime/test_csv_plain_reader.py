@@ -146,6 +146,20 @@ def test_every_other_file_is_left_to_the_checked_reader(tmp_path, name):
     assert same(read(path), checked(path))
 
 
+@pytest.mark.filterwarnings("error")
+def test_a_block_of_blank_lines_is_left_to_the_checked_reader_without_a_warning(tmp_path, monkeypatch):
+    """Blank lines alone in a block made loadtxt warn "input contained no data" (an error
+    under -W error): the checked reader reads them, silently."""
+    path = write(tmp_path, b"l1,l2,l3\n\n\n")
+    assert plain(path) is None
+    got = read(path)
+    assert isinstance(got, str) and "no rows after the header" in got
+    monkeypatch.setattr(readers, "_PLAIN_BLOCK", 6)  # the last block is the final blank line alone
+    path = write(tmp_path, b"l1,l2,l3\n5,5,5\n\n")
+    assert plain(path) is None
+    assert same(read(path), np.array([[5.0, 5.0, 5.0]]))
+
+
 def test_the_refusals_the_plain_path_must_not_hide(tmp_path):
     """Files the plain path would read, were a check of its own missing, and the checked
     reader refuses: a lone ``\\r`` breaks a line there; a line of 70000 bytes is too long;

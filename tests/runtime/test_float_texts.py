@@ -82,7 +82,7 @@ def test_what_is_left_to_cpython():
         assert fast().repr_by_integers(v) is None, v
 
 
-@pytest.mark.parametrize("shape", [(7,), (7, 3), (7, 3, 3), (0, 3), (5, 1), (4, 2, 1)])
+@pytest.mark.parametrize("shape", [(7,), (7, 3), (7, 3, 3), (0, 3), (5, 1), (4, 2, 1), (5, 0), (2, 0, 3), (2, 3, 0)])
 def test_float_texts_is_repr_of_each_row(shape, monkeypatch):
     a = np.random.default_rng(1).uniform(-9, 9, shape)
     a.flat[::4] = np.nan  # left to CPython within a row
@@ -100,3 +100,9 @@ def test_float_texts_refuses_what_it_cannot_lay_out():
         fast().float_texts(np.zeros(7), 3, 0)
     with pytest.raises(ValueError, match="not texts of"):
         fast().float_texts(np.zeros(9), 0, 3)
+    # widths whose product wraps (2^32 * 2^32 is 0; 7 * 7905747460161236407 is 1 mod 2^64)
+    # killed the process (SIGFPE; a heap write past the line)
+    assert fast().float_texts(np.zeros(0), 2**32, 2**32) == []
+    with pytest.raises(ValueError, match="not texts of"):
+        fast().float_texts(np.arange(1.0, 4.0), 7, 7905747460161236407)
+    assert fast().float_texts(np.zeros(0), 3, 2) == []

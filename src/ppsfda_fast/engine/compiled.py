@@ -210,12 +210,12 @@ def track_inputs(mech: Mechanism, inputs: np.ndarray, passive: np.ndarray, radiu
 
 
 def float_texts(a: np.ndarray) -> list[str]:
-    """``repr`` of each ``a[i].tolist()`` (``a`` of shape ``(m,)``, ``(m, w)`` or
-    ``(m, g, w)``, float64, ``g, w >= 1``), as ``list(map(repr, a.tolist()))`` gives
-    them: by the extension (``src/fastmodes/float_repr.c``, the same texts, 3x faster)
-    when it is built, else by ``repr``."""
+    """``repr`` of each ``a[i].tolist()``, as ``list(map(repr, a.tolist()))`` gives them:
+    by the extension (``src/fastmodes/float_repr.c``, the same texts, 3.7x faster) for
+    ``a`` of shape ``(m,)``, ``(m, w)`` or ``(m, g, w)`` (``g, w >= 1``), else (another
+    shape, or the extension not built) by ``repr``."""
     values = np.ascontiguousarray(a, dtype=np.float64)
-    if _fastmodes is None:
+    if _fastmodes is None or values.ndim not in (1, 2, 3) or 0 in values.shape[1:]:
         return list(map(repr, values.tolist()))
     width = values.shape[-1] if values.ndim > 1 else 0
     return list(_fastmodes.float_texts(values, width, values.shape[1] if values.ndim == 3 else 0))

@@ -29,12 +29,14 @@ in one line, without being opened for reading (nothing blocks, nothing is read w
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import math
 import os
 import re
 import stat
+from collections.abc import Generator, Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -171,18 +173,23 @@ def _check_npy(handle: IO[bytes], where: str, flag: str) -> None:
         )
 
 
-def _data_lines(handle: IO[bytes], where: str) -> Any:
-    """``(line number, cells)`` of each line that is neither blank nor a comment."""
+def _data_lines(handle: IO[bytes], where: str) -> Generator[tuple[int, list[str]], None, None]:
+    """``(line number, cells)`` of each line that is neither blank nor a comment.  The text
+    wrapper is detached when the lines end, fail or are closed: ``handle`` stays its
+    caller's to close (a wrapper collected unclosed warned ``ResourceWarning``)."""
     text = io.TextIOWrapper(handle, encoding="utf-8-sig", newline="")
-    for n, line in enumerate(iter(lambda: text.readline(_LINE_CHARS), ""), 1):
-        if len(line) == _LINE_CHARS and not line.endswith("\n"):
-            raise InputError(f"{where}: line {n}: longer than {_LINE_CHARS} characters (a row is three numbers)")
-        stripped = line.strip()
-        if not stripped or stripped.startswith("#"):
-            continue
-        if "#" in stripped:
-            raise InputError(f"{where}: line {n}: a comment after values (a line may be a # comment, or values)")
-        yield n, (stripped.split(",") if '"' not in stripped else next(csv.reader([stripped])))
+    try:
+        for n, line in enumerate(iter(lambda: text.readline(_LINE_CHARS), ""), 1):
+            if len(line) == _LINE_CHARS and not line.endswith("\n"):
+                raise InputError(f"{where}: line {n}: longer than {_LINE_CHARS} characters (a row is three numbers)")
+            stripped = line.strip()
+            if not stripped or stripped.startswith("#"):
+                continue
+            if "#" in stripped:
+                raise InputError(f"{where}: line {n}: a comment after values (a line may be a # comment, or values)")
+            yield n, (stripped.split(",") if '"' not in stripped else next(csv.reader([stripped])))
+    finally:
+        text.detach()
 
 
 def _read_csv(handle: IO[bytes], actuated: str, where: str) -> np.ndarray:
@@ -249,8 +256,9 @@ def _plain_block(text: bytes) -> np.ndarray | None:
     breaks = np.flatnonzero(codes == ord("\n"))
     if text[-1:] != b"\n":
         breaks = np.append(breaks, len(text))
-    if (np.diff(breaks, prepend=-1) - 1 > _PLAIN_LINE).any():
-        return None
+    lengths = np.diff(breaks, prepend=-1) - 1
+    if (lengths > _PLAIN_LINE).any() or (lengths == 0).any():
+        return None  # a blank line: a block of them would make loadtxt warn "no data"
     try:
         rows = np.loadtxt(io.StringIO(text.decode("ascii")), delimiter=",", dtype=np.float64, ndmin=2, comments=None)
     except ValueError:
@@ -259,12 +267,18 @@ def _plain_block(text: bytes) -> np.ndarray | None:
 
 
 def _checked_rows(handle: IO[bytes], actuated: str, where: str) -> np.ndarray:
-    """The rows of a CSV, checked line by line and parsed as they are read into an array
-    that doubles as it fills (in place, ``ndarray.resize``): memory stays proportional to
-    the array."""
+    """The rows of a CSV, checked line by line (:func:`_checked_lines`); its lines closed
+    before ``handle`` is (their text wrapper detached, not left to the collector)."""
+    with contextlib.closing(_data_lines(handle, where)) as lines:
+        return _checked_lines(lines, actuated, where)
+
+
+def _checked_lines(lines: Iterator[tuple[int, list[str]]], actuated: str, where: str) -> np.ndarray:
+    """The rows of a CSV's data lines (:func:`_data_lines`), checked and parsed as they are
+    read into an array that doubles as it fills (in place, ``ndarray.resize``): memory
+    stays proportional to the array."""
     names = [f"{actuated}{i}" for i in (1, 2, 3)]
     expected = ", ".join(names)
-    lines = _data_lines(handle, where)
     first = next(lines, None)
     if first is None:
         raise InputError(f"{where}: empty (expected a header naming {expected}, then rows)")
