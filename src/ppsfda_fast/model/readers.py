@@ -19,7 +19,8 @@ in one line, without being opened for reading (nothing blocks, nothing is read w
     A file of plain rows (only ASCII numbers, commas and blanks; no blank, comment or
     quoted line) is parsed by ``numpy.loadtxt`` in blocks of lines, 3.6x faster than
     line by line; any other file is read again from its start, line by line, by the
-    checked reader, whose refusals name the line.  Both give the same doubles: within
+    checked reader, whose refusals name the line (a file found not plain near its end is
+    so read twice, 1.3x the checked reader's time).  Both give the same doubles: within
     the plain bytes, ``loadtxt`` takes exactly the numbers the checked reader takes, and
     rounds them as Python's ``float`` does.
   - A line whose first non-blank character is ``#`` is a comment. A ``#`` anywhere
