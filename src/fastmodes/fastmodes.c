@@ -7,7 +7,8 @@
  * outputs writable), and a mismatch raises ValueError naming the argument.
  * solve_inputs solves in worker threads while the calling thread watches for
  * signals: a handler that raises (Ctrl-C) stops the rows within one block of
- * PPSFDA_STOP_ROWS and the call raises it.  isa() names the instruction set the
+ * PPSFDA_STOP_ROWS and the call raises it (a call of at most PPSFDA_STOP_ROWS rows,
+ * one solve, runs in the calling thread: no thread to start).  isa() names the instruction set the
  * library's next call runs (ppsfda_isa).  When the environment variable PPSFDA_ISA
  * asks for one that does not run here, every function raises one line naming it
  * (ppsfda_fast.errors.InputError) and nothing is solved.  track_start and track_inputs
@@ -355,8 +356,9 @@ static int wait_for_shares(Batch *batch)
     return !interrupted;
 }
 
-/* Run the shares, one worker thread each (this thread when none can be had), while this
- * thread (holding the GIL) watches for signals (wait_for_shares).  Returns 0 with the
+/* Run the shares, one worker thread each (this thread when none can be had, or when they
+ * run at most PPSFDA_STOP_ROWS rows), while this thread (holding the GIL) watches for
+ * signals (wait_for_shares).  Returns 0 with the
  * handler's exception set when a signal handler raised (the shares stopped within their
  * next PPSFDA_STOP_ROWS rows), else 1, each share's code set. */
 static int run_watched(Share *shares, int threads, Batch *batch)
@@ -364,6 +366,19 @@ static int run_watched(Share *shares, int threads, Batch *batch)
     lock_init(&batch->lock);
     cond_init(&batch->finished);
     batch->running = threads;
+    size_t rows = 0;  /* the rows the shares run, a block's earlier rows replayed included */
+    for (int k = 0; k < threads; ++k) rows += shares[k].first % PPSFDA_BLOCK_ROWS + shares[k].count;
+    if (rows <= PPSFDA_STOP_ROWS) {
+        /* no more rows than a stop is checked by (one solve): run here, the GIL released,
+         * without a thread to start, join and watch (most of a solve's time); a signal's
+         * handler runs as the call returns, when a worker would have been stopped no sooner */
+        Py_BEGIN_ALLOW_THREADS
+        for (int k = 0; k < threads; ++k) run_share(&shares[k]);
+        Py_END_ALLOW_THREADS
+        cond_free(&batch->finished);
+        lock_free(&batch->lock);
+        return 1;
+    }
     Thread ids[PPSFDA_MAX_THREADS];
     int started[PPSFDA_MAX_THREADS] = {0};
     for (int k = 0; k < threads; ++k) started[k] = thread_start(&ids[k], &shares[k]);

@@ -28,6 +28,7 @@ from ppsfda_fast.generated.contracts import (
     PATH_EXTRAPOLATED,
     ROW_EXACT,
     ROW_OK,
+    STOP_ROWS,
 )
 from ppsfda_fast.model.mechanism import Mechanism
 from tests.helpers.batches import assert_holds, assert_same_result, example1_rows
@@ -112,6 +113,25 @@ def test_lead_context_is_the_whole_batch(whole, batches, case):
         assert_same_bytes(part, {name: value[start:] for name, value in whole[case].items()}, f"start {start}")
         tail = solve_batch(EXAMPLE1, x[start - back :], threads=1, lead=back)
         assert_same_result(tail, BatchResult(**{k: _rows(v, start) for k, v in vars(batches[case]).items()}))
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_small_calls_in_the_calling_thread_give_the_same_bytes(whole, case):
+    """A call of at most ``STOP_ROWS`` rows, its block's replayed rows included, runs in the
+    calling thread (no worker to start: most of a single solve's time); 65 rows or more in
+    workers.  Both give the whole batch's bytes, with and without ``lead`` context."""
+    x = CASES[case]
+    for start, count in (
+        (0, 1),
+        (0, STOP_ROWS - 1),
+        (0, STOP_ROWS),
+        (0, STOP_ROWS + 1),
+        (30, STOP_ROWS - 30),
+        (30, 40),
+    ):
+        part = solve_c(EXAMPLE1, x[: start + count], threads=2, lead=start)
+        want = {name: value[start : start + count] for name, value in whole[case].items()}
+        assert_same_bytes(part, want, f"rows {start} .. {start + count - 1}")
 
 
 def _rows(value: np.ndarray | None, start: int) -> np.ndarray | None:
