@@ -14,7 +14,8 @@
  * (ppsfda_fast.errors.InputError) and nothing is solved.  track_start and track_inputs
  * run the certified steps of tracking (src/libppsfda/track.c), the latter in a worker
  * thread watched as solve_inputs' (run_watched): Ctrl-C stops it within PPSFDA_STOP_ROWS
- * rows and the call raises it.
+ * rows and the call raises it.  float_texts writes Python's repr of doubles, as the track
+ * JSON needs them, by float_repr.c; repr_by_integers tells which it decides itself.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
