@@ -5,7 +5,7 @@
  * (dtoa's mode 0; at an exact tie, the even one: dtoa rounds its last digit half to even),
  * laid out positionally for a decimal point position decpt in (-4, 16] (x = 0.d1 d2 ...
  * 10^decpt) and with an exponent otherwise.  CPython's dtoa takes about 400 ns a double
- * here, mostly in its bignums; `shortest` decides the same digits exactly in 128-bit
+ * here, mostly in its bignums; `float_repr_fast` decides the same digits exactly in 128-bit
  * integers for |x| in [1e-4, 2^53), where every number below fits:
  *
  * - x = m 2^-S with 2^52 <= m < 2^53 and 0 <= S <= 66.
@@ -66,7 +66,7 @@ static int reads_back(u128 d, uint64_t m, int t, int S)
 }
 
 /* the digits of x's repr into out (its length), or 0: left to CPython (above) */
-static int shortest(double x, char *out)
+int float_repr_fast(double x, char *out)
 {
     double a = fabs(x);
     if (!(a >= 1e-4 && a < 9007199254740992.0)) return 0; /* [1e-4, 2^53); NaN fails too */
@@ -129,7 +129,7 @@ static int shortest(double x, char *out)
     return at;
 }
 #else
-static int shortest(double x, char *out)
+int float_repr_fast(double x, char *out)
 {
     (void)x;
     (void)out;
@@ -137,11 +137,9 @@ static int shortest(double x, char *out)
 }
 #endif
 
-int float_repr_fast(double x, char *out) { return shortest(x, out); }
-
 int float_repr(double x, char *out)
 {
-    int n = shortest(x, out);
+    int n = float_repr_fast(x, out);
     if (n > 0) return n;
     char *text = PyOS_double_to_string(x, 'r', 0, Py_DTSF_ADD_DOT_0, NULL);
     if (text == NULL) return -1;

@@ -218,4 +218,5 @@ def float_texts(a: np.ndarray) -> list[str]:
     if _fastmodes is None or values.ndim not in (1, 2, 3) or 0 in values.shape[1:]:
         return list(map(repr, values.tolist()))
     width = values.shape[-1] if values.ndim > 1 else 0
-    return list(_fastmodes.float_texts(values, width, values.shape[1] if values.ndim == 3 else 0))
+    texts: list[str] = _fastmodes.float_texts(values, width, values.shape[1] if values.ndim == 3 else 0)
+    return texts
