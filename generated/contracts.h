@@ -37,6 +37,9 @@
 /* the shifts and the centre are rounded to 2^-GRID_BITS of the problem's size, so exact rationals stay short */
 #define PPSFDA_GRID_BITS 30
 
+/* the double nearest sqrt(2), which lies above it: a double m in [1, 2) is above sqrt(2) exactly when m >= SQRT2_ABOVE (the integer nearest log2 of a size, exactly) */
+#define PPSFDA_SQRT2_ABOVE 1.4142135623730951
+
 /* two unit axes with |u_i x u_j| at most this (4 ulp of 1) are parallel to rounding */
 #define PPSFDA_PARALLEL_TOL 8.881784197001252e-16
 

@@ -33,6 +33,9 @@ CENTROID_WEIGHT = 1e-10
 #: the shifts and the centre are rounded to 2^-GRID_BITS of the problem's size, so exact rationals stay short
 GRID_BITS = 30
 
+#: the double nearest sqrt(2), which lies above it: a double m in [1, 2) is above sqrt(2) exactly when m >= SQRT2_ABOVE (the integer nearest log2 of a size, exactly)
+SQRT2_ABOVE = 1.4142135623730951
+
 #: two unit axes with |u_i x u_j| at most this (4 ulp of 1) are parallel to rounding
 PARALLEL_TOL = 8.881784197001252e-16
 

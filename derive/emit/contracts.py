@@ -113,6 +113,12 @@ CONSTANTS: tuple[Constant, ...] = (
         c=True,
     ),
     Constant(
+        "SQRT2_ABOVE",
+        float.fromhex("0x1.6a09e667f3bcdp+0"),
+        "the double nearest sqrt(2), which lies above it: a double m in [1, 2) is above sqrt(2) exactly when m >= SQRT2_ABOVE (the integer nearest log2 of a size, exactly)",
+        c=True,
+    ),
+    Constant(
         "PARALLEL_TOL",
         2.0**-50,
         "two unit axes with |u_i x u_j| at most this (4 ulp of 1) are parallel to rounding",

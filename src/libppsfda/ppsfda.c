@@ -17,6 +17,7 @@
  */
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "contracts.h"
@@ -168,7 +169,30 @@ static const int SIDE_I[3] = PPSFDA_SIDE_I, SIDE_J[3] = PPSFDA_SIDE_J;
 /* the larger of a and b, NaN when either is: a NaN never hides in a bound */
 static inline double maxp(double a, double b) { double m = a > b ? a : b; return a != a ? a : m; }
 
-static inline double floor_log2(double x) { return floor(log2(x)); }
+/* The preconditioning's powers of two, exact and without libm (engine.precondition's
+ * _exponent and nearest_power; tests/c/test_precondition_powers.py): x = m 2^e, 1 <= m < 2,
+ * read from the IEEE bits of a positive, normal, finite x (the callers floor each size at
+ * PPSFDA_TINY, a normal double, and keep a size that is not finite as it is); then
+ * floor(log2 x) = e, and the integer nearest log2 x is e + (m > sqrt 2), where m > sqrt 2
+ * exactly when m >= PPSFDA_SQRT2_ABOVE, the double nearest sqrt 2, which lies above it
+ * (no double lies between them) */
+static inline uint64_t bits_of(double x) { uint64_t b; memcpy(&b, &x, sizeof b); return b; }
+static inline int exponent_of(double x) { return (int)(bits_of(x) >> 52) - 1023; }
+static inline double mantissa_of(double x)
+{
+    uint64_t b = (bits_of(x) & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL;
+    memcpy(&x, &b, sizeof x);
+    return x;
+}
+/* 2^k, exact: from its bits where it is normal, else ldexp (subnormal, or infinite) */
+static inline double power_of_two(int k)
+{
+    if (k < -1022 || k > 1023) return ldexp(1.0, k);
+    uint64_t b = (uint64_t)(k + 1023) << 52;
+    double x;
+    memcpy(&x, &b, sizeof x);
+    return x;
+}
 
 /* |z| <= |Re z| + |Im z| and |z| >= max(|Re z|, |Im z|): bounds without hypot
  * (ppsfda_fast.engine.kantorovich.upper, lower) */
@@ -223,8 +247,9 @@ static int parallel_axes(const Problem *pr)
 /* engine.precondition.on_grid: x[0..2] rounded to a multiple of 2^-PPSFDA_GRID_BITS times max(|x|, floor) */
 static void on_grid(double *x, double floor)
 {
-    double size = maxp(floor, maxp(fabs(x[0]), maxp(fabs(x[1]), fabs(x[2]))));
-    double step = exp2(floor_log2(maxp(size, PPSFDA_TINY)) - PPSFDA_GRID_BITS);
+    double size = maxp(maxp(floor, maxp(fabs(x[0]), maxp(fabs(x[1]), fabs(x[2])))), PPSFDA_TINY);
+    /* not finite: the step is size itself (inf or NaN, as exp2 of its log2 would be) */
+    double step = size <= DBL_MAX ? power_of_two(exponent_of(size) - PPSFDA_GRID_BITS) : size;
     for (int c = 0; c < 3; ++c) x[c] = nearbyint(x[c] / step) * step;
 }
 
@@ -271,7 +296,8 @@ static void precondition(Problem *pr)
             size = maxp(size, fabs(pr->Q[i][c]));
         }
     }
-    pr->factor = exp2(nearbyint(log2(maxp(size, PPSFDA_TINY))));
+    size = maxp(size, PPSFDA_TINY);
+    pr->factor = size <= DBL_MAX ? power_of_two(exponent_of(size) + (mantissa_of(size) >= PPSFDA_SQRT2_ABOVE)) : size;
     double top_q = 0.0;
     for (int i = 0; i < 3; ++i) {
         pr->dq[i] = pr->d[i] / pr->factor;

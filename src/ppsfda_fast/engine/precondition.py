@@ -15,11 +15,15 @@ large and clustered, and rounding spreads them.  So, before any octic is formed:
    exact problem of :mod:`ppsfda_fast.engine.certify` as short as the user's):
    ``Q_i = P_i + s_i u_i - v``.  The distances are unchanged, the new travels are
    ``tau_i = t_i - s_i``.
-3. The problem is divided by a power of two near its size ``max(d, |Q|)`` (exact in
+3. The problem is divided by the power of two nearest its size ``max(d, |Q|)`` (exact in
    binary): the octic's coefficients span ``size^8``.
 
+The powers of two (the grid's step, the factor) come from each size's own exponent and
+mantissa (``frexp``), never from a rounded ``log2``, so no ``libm`` decides them, and the C
+core, which reads them from the same double's bits, gets the same ones.
+
 The answer maps back to the user's parametrisation as ``t_i = factor tau_i + s_i``.
-The same arithmetic runs in ``src/fastmodes/fastmodes.c`` (``precondition``).
+The same arithmetic runs in ``src/libppsfda/ppsfda.c`` (``precondition``).
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ppsfda_fast.generated.contracts import CENTROID_WEIGHT, GRID_BITS, TINY
+from ppsfda_fast.generated.contracts import CENTROID_WEIGHT, GRID_BITS, SQRT2_ABOVE, TINY
 
 
 @dataclass(frozen=True)
@@ -62,8 +66,32 @@ def on_grid(x: np.ndarray, size: np.ndarray) -> np.ndarray:
     row's ``size`` (N,): any origin serves, and one with few bits keeps the exact
     rationals of the preconditioned problem as short as the user's own (a shift of
     ``1e-300`` beside ``1`` would give every coordinate a 1000-bit denominator)."""
-    step = np.exp2(np.floor(np.log2(np.maximum(size, TINY))) - GRID_BITS)[:, None]
+    size = np.maximum(size, TINY)
+    step = _power_of_two(size, _exponent(size) - GRID_BITS)[:, None]
     return np.round(x / step) * step
+
+
+def _exponent(size: np.ndarray) -> np.ndarray:
+    """``floor(log2(size))``, exactly: ``e`` of ``size = m 2^e``, ``1 <= m < 2`` (``frexp``),
+    for a positive ``size``; no logarithm is rounded, so no ``libm`` decides it."""
+    return np.frexp(size)[1] - 1
+
+
+def _power_of_two(size: np.ndarray, exponent: np.ndarray) -> np.ndarray:
+    """``2^exponent``, exact; ``size`` itself where it is not finite (inf or NaN, as the
+    power of its logarithm would be)."""
+    with np.errstate(over="ignore"):
+        return np.where(np.isfinite(size), np.ldexp(1.0, exponent), size)
+
+
+def nearest_power(size: np.ndarray) -> np.ndarray:
+    """The power of two nearest ``size`` in the logarithm, ``2^round(log2 size)``, exactly:
+    with ``size = m 2^e``, ``1 <= m < 2``, the exponent is ``e + (m > sqrt 2)``, and a double
+    ``m`` is above ``sqrt 2`` exactly when ``m >= SQRT2_ABOVE`` (the nearest double to
+    ``sqrt 2`` lies above it)."""
+    size = np.maximum(size, TINY)
+    mantissa, exponent = np.frexp(size)  # size = mantissa 2^exponent, 1/2 <= mantissa < 1
+    return _power_of_two(size, exponent - 1 + (2.0 * mantissa >= SQRT2_ABOVE))
 
 
 def precondition(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Preconditioned:
@@ -74,5 +102,5 @@ def precondition(P: np.ndarray, u: np.ndarray, d: np.ndarray) -> Preconditioned:
     shift = on_grid(shift, np.maximum(np.abs(shift).max(axis=-1), np.abs(d).max(axis=-1)))
     Q = P + shift[..., None] * u - v[:, None, :]
     size = np.maximum(np.abs(d).max(axis=-1), np.abs(Q).max(axis=(-2, -1)))
-    factor = np.exp2(np.round(np.log2(np.maximum(size, TINY))))
+    factor = nearest_power(size)
     return Preconditioned(Q=Q / factor[:, None, None], u=u, d=d / factor[:, None], shift=shift, factor=factor, origin=v)
