@@ -20,7 +20,7 @@ class Zeros:
     """Verified zeros of the rows the floating-point path decided."""
 
     rows: np.ndarray  # (K,) indices into the batch
-    x: np.ndarray  # (K, 8, 3) complex zeros in the preconditioned problem
+    x: np.ndarray  # (K, 8, 3) complex zeros in the preconditioned problem (Newton points of the proved ones)
     real: np.ndarray  # (K, 8) bool
     start: np.ndarray  # (K, 8, 3) the back-substituted start of each zero
     path: np.ndarray  # (K,) PATH_DIRECT or PATH_BRANCHES
@@ -68,7 +68,7 @@ def float_path(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[Zeros,
     k, m = roots.shape
     starts = branch_starts(roots, inv)  # (K, 8, 4, 3)
     first = best_start(starts, inv)
-    x, ok, r_exist, r_unique = refined(Q, u, d, first, q_error)
+    x, newton, ok, r_exist, r_unique = refined(Q, u, d, first, q_error)  # proved at x, reported at newton
     real, classified = kantorovich.classify(x, r_exist, r_unique)
     decided = ok.all(axis=1) & kantorovich.distinct(x, r_exist) & classified.all(axis=1) & (m == DEGREE)
     path = np.full(k, PATH_DIRECT, dtype=np.int8)
@@ -77,8 +77,8 @@ def float_path(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[Zeros,
     if again.size:
         for row, found in zip(again, every_branch(Q[again], u[again], d[again], starts[again], q_error[again])):
             if found is not None:
-                x[row], real[row], start[row] = found
+                newton[row], real[row], start[row] = found
                 decided[row], path[row] = True, PATH_BRANCHES
     keep = np.flatnonzero(decided)
-    zeros = Zeros(rows=rows[keep], x=x[keep], real=real[keep], start=start[keep], path=path[keep])
+    zeros = Zeros(rows=rows[keep], x=newton[keep], real=real[keep], start=start[keep], path=path[keep])
     return zeros, not_finite

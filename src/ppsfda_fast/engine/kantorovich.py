@@ -76,6 +76,23 @@ Numerical Algorithms*, Lemma 3.1; no underflow: the problem is of unit size).
   ``2 |Im x| + r_exist < r_unique`` (``|Im x|`` is exact), and :func:`disjoint`'s gap (the
   largest of correctly rounded differences, one rounding of the exact largest) against the
   sum of two radii.
+
+The Newton point.  A zero is reported at the Newton point ``x~ = fl(x - fl(Y f))`` of the
+point ``x`` where its test passed, not at ``x``: the test is made from the start itself, and
+one evaluation serves for the proof and the step.  With ``x*`` the zero in ``x``'s ball and
+``x_N = x - J(x)^-1 f(x)`` the exact Newton point:
+
+- ``x_N - x* = J(x)^-1 int_0^1 (J(x) - J(x* + s (x - x*))) (x - x*) ds``, so
+  ``||x_N - x*|| <= K L ||x - x*||^2 / 2 <= K L r_exist^2 / 2`` (``L`` the Lipschitz constant);
+- ``J(x)^-1 f(x) - Y f(x) = (I - Y J(x)) J(x)^-1 f(x)``, at most ``delta beta``;
+- ``Y f(x) - fl(Y f)`` is at most ``||Y|| (f_error + 4 EPS max |f|)``, and the rounding of
+  ``x - dx`` at most ``u (max |x| + size)`` (``size = max |dx|``): within ``noise`` (its
+  ``4 EPS max |x|``) but for ``EPS size``.
+
+So ``||x~ - x*|| <= newton_truncation + noise``, ``newton_truncation = (K L r_exist^2 / 2 +
+delta beta + EPS size)`` rounded up (5 roundings: ``L`` and ``1/2`` are powers of two).  A
+zero is accepted when ``newton_truncation <= noise``: its reported point is within twice the
+level of rounding of the zero (:func:`refine`; ``tests/runtime/test_newton_point.py``).
 """
 
 from __future__ import annotations
@@ -148,12 +165,20 @@ def equations_at(
     return f, jac, np.max(f_error, axis=0), np.max(jac_error, axis=0)
 
 
-def bound(x: np.ndarray, f: np.ndarray, jac: np.ndarray, f_error: np.ndarray, jac_error: np.ndarray) -> Bound:
+def bound(
+    x: np.ndarray,
+    f: np.ndarray,
+    jac: np.ndarray,
+    f_error: np.ndarray,
+    jac_error: np.ndarray,
+    Y: np.ndarray | None = None,
+) -> Bound:
     """Kantorovich's test at points ``x`` (K, 3) of any system whose Jacobian is ``LIPSCHITZ``-
     Lipschitz, from its computed ``f`` (K, 3) and ``J`` (K, 3, 3) there, known to within
-    ``f_error`` and ``jac_error`` (K,) (infinity norms).  Every bound is rounded up (the
-    module's "Rounding")."""
-    Y = _inverse(jac)
+    ``f_error`` and ``jac_error`` (K,) (infinity norms), with ``Y`` (K, 3, 3) any approximate
+    inverse of ``J`` (by default ``J``'s by the adjugate; as the C test's, the proof takes
+    none for granted).  Every bound is rounded up (the module's "Rounding")."""
+    Y = _inverse(jac) if Y is None else Y
     norm_y = upper(Y).sum(axis=-1).max(axis=-1) * UP
     norm_j = upper(jac).sum(axis=-1).max(axis=-1) * UP
     # ||I - Y J(x)|| <= ||I - Y J|| (computed, its rounding 8 EPS ||Y|| ||J||) + ||Y|| ||J - J(x)||
@@ -178,34 +203,43 @@ def verify(Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: 
     return bound(x, *equations_at(Q, u, d, x, q_error))
 
 
+def newton_truncation(b: Bound, size: np.ndarray) -> np.ndarray:
+    """Where the test ``b`` passed (``size`` (K,) the largest ``|Y f|`` computed), the computed
+    Newton point lies within this plus ``b.noise`` of the zero (the module's "The Newton
+    point"); infinite where it did not."""
+    return (b.K * LIPSCHITZ * b.r_exist * b.r_exist * 0.5 + b.delta * b.beta + EPS * size) * UP
+
+
 def refine(
     Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Newton steps from candidates ``x`` (K, 3), complex, of problems ``Q, u`` (K, 3, 3),
-    ``d`` (K, 3), until Kantorovich's test passes with the step at the level of
-    rounding (at most ``NEWTON_STEPS``); ``(x, verified, r_exist, r_unique)`` at the
-    final points.  ``q_error`` (K,) bounds the error of each coordinate of ``Q`` (the
-    rounding of the preconditioning), so a verified zero is one of the problem as
-    given, not only of its rounded image."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Kantorovich's test at candidates ``x`` (K, 3), complex, of problems ``Q, u`` (K, 3, 3),
+    ``d`` (K, 3), then at each Newton point, until it passes with its Newton point proved
+    accurate (``newton_truncation <= noise``; at most ``NEWTON_STEPS`` tests);
+    ``(x, newton, verified, r_exist, r_unique)``: the points tested last, their Newton
+    points (what is reported of a zero: within ``2 noise`` of it where accepted before the
+    last test), and the verdicts and radii about ``x``.  ``q_error`` (K,) bounds the error
+    of each coordinate of ``Q`` (the rounding of the preconditioning), so a verified zero is
+    one of the problem as given, not only of its rounded image."""
     x = np.array(x, dtype=complex, copy=True)
+    newton = x.copy()
     k = x.shape[0]
     ok, r_exist, r_unique = np.zeros(k, dtype=bool), np.full(k, np.inf), np.zeros(k)
-    f, jac = distance_equations(Q, u, d, x)  # a first plain step: a root of the octic is never final
-    dx = np.einsum("kij,kj->ki", _inverse(jac), f)
-    x = np.where(np.isfinite(dx).all(axis=-1, keepdims=True), x - dx, x)
     active = np.arange(k)
     for step in range(1, NEWTON_STEPS + 1):
         if not active.size:
             break
-        a_ok, a_re, a_ru, dx, noise = verify(Q[active], u[active], d[active], x[active], q_error[active])[:5]
-        ok[active], r_exist[active], r_unique[active] = a_ok, a_re, a_ru
-        size = upper(dx).max(axis=-1)
-        done = (a_ok & (size <= noise)) | ~np.isfinite(size) | (step == NEWTON_STEPS)
-        ok[active[~np.isfinite(size)]] = False
+        b = verify(Q[active], u[active], d[active], x[active], q_error[active])
+        ok[active], r_exist[active], r_unique[active] = b.verified, b.r_exist, b.r_unique
+        size = upper(b.step).max(axis=-1)
+        finite = np.isfinite(size)
+        newton[active] = np.where(finite[:, None], x[active] - b.step, x[active])
+        done = (b.verified & (newton_truncation(b, size) <= b.noise)) | ~finite | (step == NEWTON_STEPS)
+        ok[active[~finite]] = False
         move = ~done
-        x[active[move]] -= dx[move]
+        x[active[move]] = newton[active[move]]
         active = active[move]
-    return x, ok, r_exist, r_unique
+    return x, newton, ok, r_exist, r_unique
 
 
 def classify(x: np.ndarray, r_exist: np.ndarray, r_unique: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
