@@ -71,7 +71,7 @@ void speed_polish(const double *P, const double *u, const double *d, double *t, 
     memcpy(pr.u, u, sizeof pr.u);
     memcpy(pr.d, d, sizeof pr.d);
     for (int l = 0; l < W; ++l) real[l] = 1;
-    polish(&pr, (double (*)[W])t, real, residual);
+    (void)polish(&pr, (double (*)[W])t, real, residual);
 }
 
 /* the computed Jacobian at complex travels t on the lines Q, u, sides d (distances_v) */

@@ -74,8 +74,8 @@ def test_balls_hold_their_zero_and_no_other():
     """From starts 1e-3 off, each verified ball holds the known zero, and its uniqueness
     ball none of the 7 others."""
     pre, tau = example2_zeros()
-    x, newton, ok, r_exist, r_unique = run_test(pre, (tau + 1e-3).astype(complex))
-    assert ok.all()
+    x, newton, ok, precise, r_exist, r_unique = run_test(pre, (tau + 1e-3).astype(complex))
+    assert ok.all() and precise.all()
     assert np.abs(newton - tau).max() <= 1e-14  # the reported points: accepted as accurate
     for k in range(8):
         gaps = np.abs(x[k] - tau).max(axis=1)

@@ -120,8 +120,8 @@ class PythonNewton:
     def refine(self, Q, u, d, starts) -> tuple[np.ndarray, np.ndarray, int]:
         k = len(starts)
         rep = np.zeros(k, dtype=int)
-        _, newton, ok, _, _ = kantorovich.refine(Q[None][rep], u[None][rep], d[None][rep], starts, np.zeros(k))
-        return newton, ok, -1
+        r = kantorovich.refine(Q[None][rep], u[None][rep], d[None][rep], starts, np.zeros(k))
+        return r.newton, r.verified & r.precise, -1
 
 
 class CNewton:

@@ -39,11 +39,11 @@ def best_start(starts: np.ndarray, inv: np.ndarray) -> np.ndarray:
 
 def refined(Q: np.ndarray, u: np.ndarray, d: np.ndarray, starts: np.ndarray, q_error: np.ndarray):
     """:func:`ppsfda_fast.engine.kantorovich.refine` on ``M`` starts (K, M, 3) of each of ``K`` problems,
-    results ``(x, newton, ok, r_exist, r_unique)`` shaped (K, M, ...)."""
+    its fields shaped (K, M, ...)."""
     k, m = starts.shape[:2]
     rep = np.repeat(np.arange(k), m)
     out = kantorovich.refine(Q[rep], u[rep], d[rep], starts.reshape(-1, 3), q_error[rep])
-    return tuple(a.reshape(k, m, *a.shape[1:]) for a in out)
+    return kantorovich.Refined(*(a.reshape(k, m, *a.shape[1:]) for a in out))
 
 
 def every_branch(
@@ -54,15 +54,15 @@ def every_branch(
     starts, or None when they are not 8 or not all classified (the zeros at their Newton
     points, proved at the points tested: :func:`ppsfda_fast.engine.kantorovich.refine`)."""
     every = starts.reshape(starts.shape[0], -1, 3)
-    x, newton, ok, r_exist, r_unique = refined(Q, u, d, every, q_error)
+    r = refined(Q, u, d, every, q_error)
     out: list[tuple[np.ndarray, np.ndarray, np.ndarray] | None] = []
     for i in range(every.shape[0]):
-        kept = collect(x[i], ok[i], r_exist[i], r_unique[i])
+        kept = collect(r.x[i], r.verified[i], r.r_exist[i], r.r_unique[i])
         if kept is None:
             out.append(None)
             continue
-        real, classified = kantorovich.classify(x[i, kept], r_exist[i, kept], r_unique[i, kept])
-        out.append((newton[i, kept], real, every[i, kept]) if classified.all() else None)
+        real, classified = kantorovich.classify(r.x[i, kept], r.r_exist[i, kept], r.r_unique[i, kept])
+        out.append((r.newton[i, kept], real, every[i, kept]) if classified.all() else None)
     return out
 
 

@@ -68,9 +68,10 @@ def float_path(pre: Preconditioned, rows: np.ndarray, cga: bool) -> tuple[Zeros,
     k, m = roots.shape
     starts = branch_starts(roots, inv)  # (K, 8, 4, 3)
     first = best_start(starts, inv)
-    x, newton, ok, r_exist, r_unique = refined(Q, u, d, first, q_error)  # proved at x, reported at newton
-    real, classified = kantorovich.classify(x, r_exist, r_unique)
-    decided = ok.all(axis=1) & kantorovich.distinct(x, r_exist) & classified.all(axis=1) & (m == DEGREE)
+    r = refined(Q, u, d, first, q_error)  # proved at r.x, reported at r.newton
+    real, classified = kantorovich.classify(r.x, r.r_exist, r.r_unique)
+    decided = r.verified.all(axis=1) & kantorovich.distinct(r.x, r.r_exist) & classified.all(axis=1) & (m == DEGREE)
+    newton = r.newton
     path = np.full(k, PATH_DIRECT, dtype=np.int8)
     start = first.copy()
     again = np.flatnonzero(~decided)

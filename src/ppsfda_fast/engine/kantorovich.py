@@ -210,21 +210,28 @@ def newton_truncation(b: Bound, size: np.ndarray) -> np.ndarray:
     return (b.K * LIPSCHITZ * b.r_exist * b.r_exist * 0.5 + b.delta * b.beta + EPS * size) * UP
 
 
-def refine(
-    Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+class Refined(NamedTuple):
+    """:func:`refine`'s result, per candidate (K, ...)."""
+
+    x: np.ndarray  # the points tested last: the verdict and the radii are about them
+    newton: np.ndarray  # their Newton points: what is reported of a zero
+    verified: np.ndarray
+    precise: np.ndarray  # accepted with the Newton point within 2 noise of the zero (not only at the last test)
+    r_exist: np.ndarray
+    r_unique: np.ndarray
+
+
+def refine(Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: np.ndarray) -> Refined:
     """Kantorovich's test at candidates ``x`` (K, 3), complex, of problems ``Q, u`` (K, 3, 3),
     ``d`` (K, 3), then at each Newton point, until it passes with its Newton point proved
-    accurate (``newton_truncation <= noise``; at most ``NEWTON_STEPS`` tests);
-    ``(x, newton, verified, r_exist, r_unique)``: the points tested last, their Newton
-    points (what is reported of a zero: within ``2 noise`` of it where accepted before the
-    last test), and the verdicts and radii about ``x``.  ``q_error`` (K,) bounds the error
-    of each coordinate of ``Q`` (the rounding of the preconditioning), so a verified zero is
-    one of the problem as given, not only of its rounded image."""
+    accurate (``newton_truncation <= noise``: precise; at most ``NEWTON_STEPS`` tests).
+    ``q_error`` (K,) bounds the error of each coordinate of ``Q`` (the rounding of the
+    preconditioning), so a verified zero is one of the problem as given, not only of its
+    rounded image."""
     x = np.array(x, dtype=complex, copy=True)
     newton = x.copy()
     k = x.shape[0]
-    ok, r_exist, r_unique = np.zeros(k, dtype=bool), np.full(k, np.inf), np.zeros(k)
+    ok, precise, r_exist, r_unique = np.zeros(k, dtype=bool), np.zeros(k, dtype=bool), np.full(k, np.inf), np.zeros(k)
     active = np.arange(k)
     for step in range(1, NEWTON_STEPS + 1):
         if not active.size:
@@ -234,12 +241,14 @@ def refine(
         size = upper(b.step).max(axis=-1)
         finite = np.isfinite(size)
         newton[active] = np.where(finite[:, None], x[active] - b.step, x[active])
-        done = (b.verified & (newton_truncation(b, size) <= b.noise)) | ~finite | (step == NEWTON_STEPS)
+        accurate = b.verified & (newton_truncation(b, size) <= b.noise)
+        precise[active] = accurate
+        done = accurate | ~finite | (step == NEWTON_STEPS)
         ok[active[~finite]] = False
         move = ~done
         x[active[move]] = newton[active[move]]
         active = active[move]
-    return x, newton, ok, r_exist, r_unique
+    return Refined(x, newton, ok, precise, r_exist, r_unique)
 
 
 def classify(x: np.ndarray, r_exist: np.ndarray, r_unique: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
