@@ -26,13 +26,11 @@ import flint
 import numpy as np
 import pytest
 
-from ppsfda_fast import load_mechanism
 from ppsfda_fast.engine import kantorovich
-from ppsfda_fast.engine.modes import find_modes
-from ppsfda_fast.engine.precondition import precondition
 from ppsfda_fast.generated.contracts import DEGREE, LIPSCHITZ, NEWTON_STEPS
 from tests.helpers.c_harness import PRELUDE, build_harness
-from tests.runtime.test_proof_audit import quadratic, quadratic_zeros
+from tests.runtime.test_kantorovich import example2_zeros
+from tests.runtime.test_proof_audit import bound_at, exact_equations, quadratic, quadratic_zeros
 
 GCC = shutil.which("gcc")
 EPS = kantorovich.EPS
@@ -96,14 +94,7 @@ class PythonNewton:
     name = "numpy"
 
     def bound(self, x, f, jac, Y, f_error=0.0, jac_error=0.0) -> dict:
-        b = kantorovich.bound(
-            np.asarray(x, complex)[None],
-            np.asarray(f, complex)[None],
-            np.asarray(jac, complex)[None],
-            np.array([f_error]),
-            np.array([jac_error]),
-            np.asarray(Y, complex)[None],
-        )
+        b = bound_at(x, f, jac, f_error, jac_error, Y)
         size = kantorovich.upper(b.step).max(axis=-1)
         return {
             "verified": bool(b.verified[0]),
@@ -185,19 +176,13 @@ def _fails(gap: flint.arb, bound: float) -> bool:
 
 def exact_zero(Q, u, d, x0) -> list:
     """The zero of the distance equations of ``Q, u, d`` near ``x0``: Newton in 256-bit balls."""
-    x = flint.acb_mat(3, 1, [flint.acb(float(z.real), float(z.imag)) for z in x0])
+    x = [flint.acb(float(z.real), float(z.imag)) for z in x0]
     for _ in range(12):
-        t = [x[i, 0].mid() for i in range(3)]
-        tm = flint.acb_mat(3, 1, t)
-        B = [[flint.acb(float(Q[i, c])) + t[i] * float(u[i, c]) for c in range(3)] for i in range(3)]
-        f, jac = [], [[flint.acb(0)] * 3 for _ in range(3)]
-        for k, (i, j) in enumerate(((0, 1), (1, 2), (2, 0))):
-            diff = [B[i][c] - B[j][c] for c in range(3)]
-            f.append(sum((v * v for v in diff), flint.acb(0)) - flint.acb(float(d[k])) ** 2)
-            jac[k][i] = 2 * sum((diff[c] * float(u[i, c]) for c in range(3)), flint.acb(0))
-            jac[k][j] = -2 * sum((diff[c] * float(u[j, c]) for c in range(3)), flint.acb(0))
-        x = tm - flint.acb_mat(3, 3, [v for row in jac for v in row]).solve(flint.acb_mat(3, 1, f))
-    return [x[i, 0] for i in range(3)]
+        x = [z.mid() for z in x]
+        f, jac = exact_equations(Q, u, d, x)
+        step = jac.solve(f)
+        x = [x[i] - step[i, 0] for i in range(3)]
+    return x
 
 
 # --- each term of the bound ---------------------------------------------------------------------
@@ -286,11 +271,8 @@ def _random_problem(rng):
 
 
 def _example2():
-    mech = load_mechanism("example2")
-    P, u = mech.lines()
-    pre = precondition(P[None], u[None], mech.d[None])
-    modes = find_modes(P[None], u[None], mech.d[None])
-    tau = (modes.passive[0] - pre.shift[0]) / pre.factor[0]
+    """Example 2's preconditioned lines and its 8 real zeros there."""
+    pre, tau = example2_zeros()
     return pre.Q[0], pre.u[0], pre.d[0], tau.astype(complex)
 
 

@@ -23,28 +23,12 @@ import pytest
 
 from ppsfda_fast.engine.equations import distance_equations, polish_where_needed, side_error
 from ppsfda_fast.generated.contracts import DEGREE, POLISH_ABOVE, SIDES
-from tests.helpers.c_harness import build_harness
+from tests.helpers.c_harness import POLISH, PRELUDE, build_harness
 
 GCC = shutil.which("gcc")
 EPS = float(np.finfo(float).eps)
 
-HARNESS = r"""
-#include "ppsfda.c"
-
-/* polish on the user's lines P, u, sides d from the W real travels t (3 x W, by coordinate):
- * t in place, the side errors into residual; how many lanes it polished */
-int pw_polish(const double *P, const double *u, const double *d, double *t, double *residual)
-{
-    Problem pr;
-    int real[W];
-    memset(&pr, 0, sizeof pr);
-    memcpy(pr.P, P, sizeof pr.P);
-    memcpy(pr.u, u, sizeof pr.u);
-    memcpy(pr.d, d, sizeof pr.d);
-    for (int l = 0; l < W; ++l) real[l] = 1;
-    return polish(&pr, (double (*)[W])t, real, residual);
-}
-"""
+HARNESS = PRELUDE + POLISH
 
 
 def python_polish(P, u, d, t):
@@ -63,14 +47,14 @@ def polish(request, tmp_path_factory):
     if GCC is None:
         pytest.skip("gcc is not installed")
     lib = build_harness(HARNESS, tmp_path_factory.mktemp("polish"))
-    lib.pw_polish.argtypes = [ctypes.c_void_p] * 5
-    lib.pw_polish.restype = ctypes.c_int
+    lib.harness_polish.argtypes = [ctypes.c_void_p] * 5
+    lib.harness_polish.restype = ctypes.c_int
 
     def c_polish(P, u, d, t):
         by_coordinate = np.ascontiguousarray(np.asarray(t, float).T)
         residual = np.zeros(DEGREE)
         bufs = [np.ascontiguousarray(a, float) for a in (P, u, d)]
-        count = lib.pw_polish(*(b.ctypes.data for b in bufs), by_coordinate.ctypes.data, residual.ctypes.data)
+        count = lib.harness_polish(*(b.ctypes.data for b in bufs), by_coordinate.ctypes.data, residual.ctypes.data)
         return by_coordinate.T.copy(), residual, count
 
     return c_polish
