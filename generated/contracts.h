@@ -49,9 +49,6 @@
 /* most Newton steps of a real mode on the user's lines (the polish) */
 #define PPSFDA_POLISH_STEPS 8
 
-/* a real mode is polished on the user's lines only where its side error at its Newton point exceeds POLISH_ABOVE EPS max(d) */
-#define PPSFDA_POLISH_ABOVE 4
-
 /* floor of a size before its logarithm: a zero problem has no scale */
 #define PPSFDA_TINY 1e-300
 

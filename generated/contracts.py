@@ -45,9 +45,6 @@ INVERSE_DEFECT_MAX = 0.5
 #: most Newton steps of a real mode on the user's lines (the polish)
 POLISH_STEPS = 8
 
-#: a real mode is polished on the user's lines only where its side error at its Newton point exceeds POLISH_ABOVE EPS max(d)
-POLISH_ABOVE = 4
-
 #: floor of a size before its logarithm: a zero problem has no scale
 TINY = 1e-300
 

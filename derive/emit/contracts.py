@@ -132,12 +132,6 @@ CONSTANTS: tuple[Constant, ...] = (
         c=True,
     ),
     Constant("POLISH_STEPS", 8, "most Newton steps of a real mode on the user's lines (the polish)", c=True),
-    Constant(
-        "POLISH_ABOVE",
-        4,
-        "a real mode is polished on the user's lines only where its side error at its Newton point exceeds POLISH_ABOVE EPS max(d)",
-        c=True,
-    ),
     Constant("TINY", 1e-300, "floor of a size before its logarithm: a zero problem has no scale", c=True),
     Constant(
         "NEWTON_STEPS",

@@ -723,36 +723,26 @@ static inline void distances(const double *v, const double *t, double *f, double
 
 static inline double max_abs3(const double *f) { return maxp(fabs(f[0]), maxp(fabs(f[1]), fabs(f[2]))); }
 
-/* The real modes' travels t (the user's, W lanes: the Newton points of verified zeros, within
- * twice the rounding noise of the zero where precise: refine_lanes) and their side errors
- * into residual (not used where the lane is not real); a real lane is polished where its side
- * error exceeds PPSFDA_POLISH_ABOVE EPS max(d) (engine.equations.polish_where_needed): Newton
- * on the user's lines while a step helps, at most PPSFDA_POLISH_STEPS, each lane on its own
- * (selects: the loops over lanes vectorize).  Returns how many lanes were polished. */
-static int polish(const Problem *pr, double t[3][W], const int *real, double *residual)
+/* engine.equations.polish_travels on the W lanes of t (the user's travels) where real[l]:
+ * Newton on the user's lines while a step helps, at most PPSFDA_POLISH_STEPS, each lane on
+ * its own (selects: the loops over lanes vectorize); residual[l] the side error after it
+ * (side_error; not used where the lane is not real) */
+static void polish(const Problem *pr, double t[3][W], const int *real, double *residual)
 {
     double v[PPSFDA_DISTANCE_COUNT], d[3], f[3][W], jac[9][W], size[W];
-    int active[W], needs[W], polished = 0;
+    int active[W];
     lines_of(v, pr->P, pr->u, pr->d);
     memcpy(d, pr->d, sizeof d);
-    const double limit = PPSFDA_POLISH_ABOVE * EPS * maxp(d[0], maxp(d[1], d[2]));
-    for (int l = 0; l < W; ++l) {
-        double tl[3] = {t[0][l], t[1][l], t[2][l]};
-        residual[l] = side_error(v, d, tl);
-        needs[l] = real[l] & !(residual[l] <= limit);
-        polished += needs[l];
-    }
-    if (!polished) return 0;
     for (int l = 0; l < W; ++l) {
         double tl[3] = {t[0][l], t[1][l], t[2][l]}, fl[3], jl[3][3];
         distances(v, tl, fl, jl);
         for (int k = 0; k < 3; ++k) f[k][l] = fl[k];
         for (int k = 0; k < 9; ++k) jac[k][l] = jl[k / 3][k % 3];
         size[l] = max_abs3(fl);
-        active[l] = needs[l];
+        active[l] = real[l];
     }
-    for (int step = 0, any = 1; any && step < PPSFDA_POLISH_STEPS; ++step) {
-        any = 0;
+    for (int step = 0; step < PPSFDA_POLISH_STEPS; ++step) {
+        int any = 0;
         for (int l = 0; l < W; ++l) {  /* vectorized */
             double jl[3][3], adj[3][3], trial[3], ft[3], jt[3][3];
             for (int k = 0; k < 9; ++k) jl[k / 3][k % 3] = jac[k][l];
@@ -769,12 +759,12 @@ static int polish(const Problem *pr, double t[3][W], const int *real, double *re
             active[l] = better;
         }
         for (int l = 0; l < W; ++l) any |= active[l];
+        if (!any) break;
     }
     for (int l = 0; l < W; ++l) {
-        double tl[3] = {t[0][l], t[1][l], t[2][l]}, after = side_error(v, d, tl);
-        residual[l] = needs[l] ? after : residual[l];
+        double tl[3] = {t[0][l], t[1][l], t[2][l]};
+        residual[l] = side_error(v, d, tl);
     }
-    return polished;
 }
 
 typedef struct {
@@ -786,8 +776,7 @@ typedef struct {
 } RowResult;
 
 /* out from the 8 verified zeros of a row: roots, real flags, and for each real mode its travels
- * (the Newton point mapped to the user's travels, t = factor tau + shift, polished where it
- * needs it: polish) and the side errors at its start and at them */
+ * polished on the user's lines and the side errors before and after */
 static int finish_row(const Problem *pr, const Zero *zeros, RowResult *out)
 {
     double q[PPSFDA_DISTANCE_COUNT], dq[3], t[3][W], start[3][W], raw[W], residual[W];
@@ -808,7 +797,7 @@ static int finish_row(const Problem *pr, const Zero *zeros, RowResult *out)
         double at[3] = {start[0][l], start[1][l], start[2][l]};
         raw[l] = side_error(q, dq, at) * pr->factor;
     }
-    (void)polish(pr, t, out->real, residual);
+    polish(pr, t, out->real, residual);
     memcpy(out->residual_raw, raw, sizeof raw);
     for (int k = 0; k < PPSFDA_DEGREE; ++k) {
         if (!out->real[k]) continue;

@@ -24,7 +24,7 @@ import pytest
 
 from ppsfda_fast.generated import contracts
 from ppsfda_fast.generated import distance_equations as generated
-from tests.helpers.c_harness import DENSE_INVERSES, POLISH, PRELUDE, build_harness
+from tests.helpers.c_harness import DENSE_INVERSES, PRELUDE, build_harness
 
 GCC = shutil.which("gcc")
 pytestmark = pytest.mark.skipif(GCC is None, reason="gcc is not installed")
@@ -37,7 +37,6 @@ ENTRIES = [k for k in range(9) if k not in ZEROS]
 HARNESS = (
     PRELUDE
     + DENSE_INVERSES
-    + POLISH
     + r"""
 /* inverse_c and dense_inverse of the 3 x 3 jac into fast and dense; their verdicts in ok[0], ok[1] */
 void speed_inverses(const double complex *jac, double complex *fast, double complex *dense, int *ok)
@@ -59,6 +58,20 @@ void speed_adjugates(const double *jac, double *fast, double *dense, double *det
     det[1] = dense_adjugate_r(J, D);
     memcpy(fast, A, sizeof A);
     memcpy(dense, D, sizeof D);
+}
+
+/* polish on the user's lines P, u, sides d from the W real travels t (3 x W, by coordinate):
+ * t polished in place, each lane's side error after it in residual */
+void speed_polish(const double *P, const double *u, const double *d, double *t, double *residual)
+{
+    Problem pr;
+    int real[W];
+    memset(&pr, 0, sizeof pr);
+    memcpy(pr.P, P, sizeof pr.P);
+    memcpy(pr.u, u, sizeof pr.u);
+    memcpy(pr.d, d, sizeof pr.d);
+    for (int l = 0; l < W; ++l) real[l] = 1;
+    polish(&pr, (double (*)[W])t, real, residual);
 }
 
 /* the computed Jacobian at complex travels t on the lines Q, u, sides d (distances_v) */
@@ -83,11 +96,10 @@ def lib(tmp_path_factory):
         "speed_inverses": [p] * 4,
         "speed_adjugates": [p] * 4,
         "speed_jacobian": [p] * 5,
+        "speed_polish": [p] * 5,
     }.items():
         getattr(lib, name).argtypes = args
         getattr(lib, name).restype = None
-    lib.harness_polish.argtypes = [p] * 5
-    lib.harness_polish.restype = ctypes.c_int
     return lib
 
 
@@ -195,6 +207,6 @@ def test_polish_reaches_a_real_pose_from_near_it(lib):
         d = np.array([np.linalg.norm(B[i] - B[j]) for i, j in contracts.SIDES])
         t = np.ascontiguousarray(pose[:, None] + 1e-7 * rng.standard_normal((3, contracts.DEGREE)))
         residual = np.zeros(contracts.DEGREE)
-        lib.harness_polish(*map(_ptr, (P, np.ascontiguousarray(u), d, t, residual)))
+        lib.speed_polish(*map(_ptr, (P, np.ascontiguousarray(u), d, t, residual)))
         assert np.all(residual <= 1e-14), residual
         assert np.allclose(t, pose[:, None], rtol=0, atol=1e-12)

@@ -43,24 +43,6 @@ static Problem problem_of(const double *Q, const double *u, const double *d, dou
 """
 
 
-#: after PRELUDE: ``harness_polish``, the library's ``polish`` of W real travels (every lane
-#: real) on the user's lines P, u, sides d; t (3 x W, by coordinate) in place, each lane's
-#: side error into residual; returns the lanes polished
-POLISH = r"""
-int harness_polish(const double *P, const double *u, const double *d, double *t, double *residual)
-{
-    Problem pr;
-    int real[W];
-    memset(&pr, 0, sizeof pr);
-    memcpy(pr.P, P, sizeof pr.P);
-    memcpy(pr.u, u, sizeof pr.u);
-    memcpy(pr.d, d, sizeof pr.d);
-    for (int l = 0; l < W; ++l) real[l] = 1;
-    return polish(&pr, (double (*)[W])t, real, residual);
-}
-"""
-
-
 #: after PRELUDE: the library's inverses before they took the Jacobian's cyclic sparsity, operation
 #: for operation (``inverse_c`` and ``polish``'s real one at 7746e0a), for any 3 x 3 matrix:
 #: ``dense_inverse`` (the dense adjugate over det, the verdict ``inverse_c``'s) and

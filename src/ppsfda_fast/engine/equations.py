@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ppsfda_fast.generated import distance_equations as generated
-from ppsfda_fast.generated.contracts import DISTANCE_LINES, POLISH_ABOVE, POLISH_STEPS
+from ppsfda_fast.generated.contracts import DISTANCE_LINES, POLISH_STEPS
 from ppsfda_fast.model.kinematics import cross
 
 
@@ -107,20 +107,3 @@ def polish_travels(
         t[kept], f[kept], jac[kept], size[kept] = trial[better], f_trial[better], jac_trial[better], size_trial[better]
         active = kept
     return t, before, _side_error(f, d)
-
-
-def polish_where_needed(
-    P: np.ndarray, u: np.ndarray, d: np.ndarray, t: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Real travels ``t`` (K, 3) of verified zeros (their Newton points, proved within twice
-    the rounding noise of the zero where precise: :func:`ppsfda_fast.engine.kantorovich.refine`),
-    :func:`polish_travels` where the side error exceeds ``POLISH_ABOVE EPS max(d)``: the polish
-    lowers the side error reported, and moves a zero accepted only at the last test, which
-    such a side error shows.  Returns the travels, their side errors and which were polished
-    (the C core's ``polish``)."""
-    t = np.array(t, dtype=float, copy=True)
-    after = side_error(P, u, d, t)
-    polish = ~(after <= POLISH_ABOVE * np.finfo(float).eps * d.max(axis=-1))
-    if polish.any():
-        t[polish], _, after[polish] = polish_travels(P[polish], u[polish], d[polish], t[polish])
-    return t, after, polish

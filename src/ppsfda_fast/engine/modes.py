@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ppsfda_fast.engine.equations import polish_where_needed, side_error
+from ppsfda_fast.engine.equations import polish_travels, side_error
 from ppsfda_fast.engine.float_path import Zeros, float_path
 from ppsfda_fast.engine.precondition import Preconditioned, precondition
 from ppsfda_fast.generated.contracts import (
@@ -127,8 +127,7 @@ class _Table:
     def store_zeros(
         self, zeros: Zeros, P: np.ndarray, u: np.ndarray, d: np.ndarray, pre: Preconditioned, cga: bool
     ) -> None:
-        """Every zero's ``t2`` as the row's roots; the real ones mapped to the user's travels
-        (``t = factor tau + shift``), polished where needed (:func:`polish_where_needed`)."""
+        """Real zeros polished on the user's lines; every zero's ``t2`` as the row's roots."""
         rows = zeros.rows
         sub = Preconditioned(
             Q=pre.Q[rows],
@@ -146,8 +145,7 @@ class _Table:
             start = zeros.start[r, s].real
             f_start = side_error(sub.Q[r], sub.u[r], sub.d[r], start) * sub.factor[r]
             t = zeros.x[r, s].real * sub.factor[r, None] + sub.shift[r]
-            at = rows[r]
-            t, after, _ = polish_where_needed(P[at], u[at], d[at], t)
+            t, _, after = polish_travels(P[rows[r]], u[rows[r]], d[rows[r]], t)
             passive[r, s] = t
             raw[r, s] = f_start
             self.residual[rows[r], s] = after
