@@ -48,8 +48,8 @@ POLISH_STEPS = 8
 #: floor of a size before its logarithm: a zero problem has no scale
 TINY = 1e-300
 
-#: Kantorovich's tests over C^3, each with its Newton step, before a start is given up (the first at the start itself)
-NEWTON_STEPS = 7
+#: Newton steps over C^3 before Kantorovich's test gives up on a start
+NEWTON_STEPS = 6
 
 #: Lipschitz constant of the Jacobian of the distance equations (infinity norm): its entries' derivatives are bounded by 4 (1 + |u_i . u_j|) <= 8
 LIPSCHITZ = 8.0

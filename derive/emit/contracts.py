@@ -133,12 +133,7 @@ CONSTANTS: tuple[Constant, ...] = (
     ),
     Constant("POLISH_STEPS", 8, "most Newton steps of a real mode on the user's lines (the polish)", c=True),
     Constant("TINY", 1e-300, "floor of a size before its logarithm: a zero problem has no scale", c=True),
-    Constant(
-        "NEWTON_STEPS",
-        7,
-        "Kantorovich's tests over C^3, each with its Newton step, before a start is given up (the first at the start itself)",
-        c=True,
-    ),
+    Constant("NEWTON_STEPS", 6, "Newton steps over C^3 before Kantorovich's test gives up on a start", c=True),
     Constant(
         "LIPSCHITZ",
         8.0,

@@ -378,10 +378,9 @@ static inline int inverse_c(ppsfda_complex m[3][3], ppsfda_complex out[3][3])
 
 
 /* a candidate zero: ok when Kantorovich's test passed (radii r_exist, r_unique about x), precise
- * when it passed with its Newton point proved as accurate as rounding allows (newton_truncation
- * at most the test's noise; not only at the last step); newton, the Newton point from x, is
- * what is reported of the zero (x is where it is proved: classify, same and disjoint use x
- * and the radii) */
+ * when it passed with the Newton step at the level of rounding (not only at the last step);
+ * newton, the Newton point from x, is what is reported of the zero (x is where it is proved:
+ * classify, same and disjoint use x and the radii) */
 typedef struct { ppsfda_complex x[3], start[3], newton[3]; double r_exist, r_unique; int ok, precise; } Zero;
 
 /* 1 + PPSFDA_BOUND_ROUNDINGS EPS: a computed upper bound times UP (a lower bound times DOWN)
@@ -444,14 +443,6 @@ static inline void kantorovich_bound(const ppsfda_complex *x, const ppsfda_compl
     *r_unique = passes ? unique : 0.0;
 }
 
-/* engine.kantorovich.newton_truncation: where the test at x passed (b, r_exist; size the
- * largest |Newton step| computed), the Newton point x - Y f computed lies within this plus
- * b->noise of the zero (engine/kantorovich.py, "The Newton point") */
-static inline double newton_truncation(const Bound *b, double r_exist, double size)
-{
-    return (b->K * PPSFDA_LIPSCHITZ * r_exist * r_exist * 0.5 + b->delta * b->beta + EPS * size) * UP;
-}
-
 /* engine.kantorovich.equations_at: bounds on max_k |f_k - f_k(x)| and ||J - J(x)|| of the
  * computed f and J at x (side vectors diff) against the exact ones of the lines v
  * (lines_of), their coordinates known to qerr */
@@ -476,11 +467,10 @@ static inline ppsfda_complex times3(const ppsfda_complex *Y, const ppsfda_comple
     return ppsfda_cadd(ppsfda_cadd(ppsfda_cmul(Y[0], f[0]), ppsfda_cmul(Y[1], f[1])), ppsfda_cmul(Y[2], f[2]));
 }
 
-/* engine.kantorovich.refine on the W zeros z[0 .. W-1] at once, lane l for z[l]: Kantorovich's
- * test from z[l].x itself, then at each Newton point, until it passes with its Newton point
- * proved accurate (precise: newton_truncation at most the test's noise), at most
- * PPSFDA_NEWTON_STEPS tests; the zero is reported at the Newton point of the final test, so
- * a start already accurate needs one evaluation and no separate step.  Every lane follows
+/* engine.kantorovich.refine on the W zeros z[0 .. W-1] at once, lane l for z[l]: Newton steps
+ * from z[l].x until Kantorovich's test passes with the step at the level of rounding, at
+ * most PPSFDA_NEWTON_STEPS, the test made at the final point; the first step is a plain
+ * one (a root of the octic, or an extrapolated zero, is never final).  Every lane follows
  * this rule on its own: a finished lane keeps its point and its verdict (selects, no
  * branches, so the compiler vectorizes the loop over lanes).  Returns the number of tests
  * made (the last lane's).  Where the starts came from plays no part in the verdict:
@@ -495,11 +485,28 @@ static int refine_lanes(const Problem *pr, Zero *z)
         for (int c = 0; c < 3; ++c) { xr[c][l] = ppsfda_creal(z[l].x[c]); xi[c][l] = ppsfda_cimag(z[l].x[c]); }
         active[l] = 1; ok[l] = precise[l] = 0; r_exist[l] = INFINITY; r_unique[l] = 0.0;
     }
+    for (int l = 0; l < W; ++l) {  /* the plain step: Newton's alone, no test (vectorized) */
+        ppsfda_complex x[3], f[3], jac[3][3], diff[3][3], Y[3][3], dx[3];
+        for (int c = 0; c < 3; ++c) x[c] = ppsfda_cmake(xr[c][l], xi[c][l]);
+        distances_v(v, x, f, jac, diff);
+        int inverted = inverse_c(jac, Y);
+        double top = 0.0;
+        for (int r = 0; r < 3; ++r) {
+            dx[r] = times3(Y[r], f);
+            top = maxp(top, abs_hi(dx[r]));
+        }
+        int moves = inverted & isfinite(top);  /* a step that is not finite is not taken */
+        for (int c = 0; c < 3; ++c) {
+            xr[c][l] -= moves ? ppsfda_creal(dx[c]) : 0.0;
+            xi[c][l] -= moves ? ppsfda_cimag(dx[c]) : 0.0;
+        }
+        active[l] = inverted;
+    }
     int step = 1;
     for (; step <= PPSFDA_NEWTON_STEPS; ++step) {
         const int last = step == PPSFDA_NEWTON_STEPS;
-        double dxr[3][W], dxi[3][W], size[W], exist[W], unique[W];
-        int inverted[W], passes[W], accurate[W], any = 0;
+        double dxr[3][W], dxi[3][W], size[W], noise[W], exist[W], unique[W];
+        int inverted[W], passes[W], any = 0;
         for (int l = 0; l < W; ++l) {  /* the arithmetic, vectorized */
             ppsfda_complex x[3], f[3], jac[3][3], diff[3][3], Y[3][3];
             for (int c = 0; c < 3; ++c) x[c] = ppsfda_cmake(xr[c][l], xi[c][l]);
@@ -516,16 +523,16 @@ static int refine_lanes(const Problem *pr, Zero *z)
             Bound b;
             equation_errors_v(v, qerr, x, diff, &ferr, &jerr);
             kantorovich_bound(x, f, jac, Y, ferr, jerr, &b, &passes[l], &exist[l], &unique[l]);
-            accurate[l] = newton_truncation(&b, exist[l], top) <= b.noise;
+            noise[l] = b.delta < PPSFDA_INVERSE_DEFECT_MAX ? b.noise : INFINITY;
         }
         for (int l = 0; l < W; ++l) {  /* refine's rule, lane by lane */
-            int done = active[l] && inverted[l] && passes[l] && (accurate[l] || last);
+            int done = active[l] && inverted[l] && passes[l] && (size[l] <= noise[l] || last);
             int fails = active[l] && (!inverted[l] || (!done && (!isfinite(size[l]) || last)));
             int moves = active[l] && !done && !fails && isfinite(size[l]);
             if (done) {
                 int finite = isfinite(size[l]);
                 ok[l] = 1;
-                precise[l] = accurate[l];
+                precise[l] = size[l] <= noise[l];
                 r_exist[l] = exist[l];
                 r_unique[l] = unique[l];
                 for (int c = 0; c < 3; ++c) {  /* the Newton point: its error is of the order of the step squared */

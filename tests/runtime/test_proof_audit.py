@@ -29,19 +29,6 @@ from ppsfda_fast.generated.contracts import DEGREE, LIPSCHITZ
 EPS = kantorovich.EPS
 
 
-def bound_at(x, f, jac, f_error=0.0, jac_error=0.0, Y=None) -> kantorovich.Bound:
-    """:func:`kantorovich.bound` at one point ``x`` (3,) of a system given by ``f`` (3,) and ``J``
-    (3, 3) (and ``Y``, any approximate inverse; by default ``J``'s), each field of length 1."""
-    return kantorovich.bound(
-        np.asarray(x, complex)[None],
-        np.asarray(f, complex)[None],
-        np.asarray(jac, complex)[None],
-        np.array([f_error]),
-        np.array([jac_error]),
-        None if Y is None else np.asarray(Y, complex)[None],
-    )
-
-
 class PythonProof:
     """The NumPy engine's proof behind the interface the checks use (one point at a time)."""
 
@@ -49,7 +36,13 @@ class PythonProof:
 
     def bound(self, x, f, jac, f_error=0.0, jac_error=0.0) -> dict:
         """Kantorovich's test of a system given by ``f`` (3,), ``J`` (3, 3) at ``x`` (3,)."""
-        b = bound_at(x, f, jac, f_error, jac_error)
+        b = kantorovich.bound(
+            np.asarray(x, complex)[None],
+            np.asarray(f, complex)[None],
+            np.asarray(jac, complex)[None],
+            np.array([f_error]),
+            np.array([jac_error]),
+        )
         out = {name: getattr(b, name)[0] for name in ("verified", "r_exist", "r_unique", "norm_y", "delta", "K")}
         out.update(beta=b.beta[0], h=b.h[0], Y=kantorovich._inverse(np.asarray(jac, complex)))
         return out

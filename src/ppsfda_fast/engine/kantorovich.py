@@ -77,22 +77,9 @@ Numerical Algorithms*, Lemma 3.1; no underflow: the problem is of unit size).
   largest of correctly rounded differences, one rounding of the exact largest) against the
   sum of two radii.
 
-The Newton point.  A zero is reported at the Newton point ``x~ = fl(x - fl(Y f))`` of the
-point ``x`` where its test passed, not at ``x``: the test is made from the start itself, and
-one evaluation serves for the proof and the step.  With ``x*`` the zero in ``x``'s ball and
-``x_N = x - J(x)^-1 f(x)`` the exact Newton point:
-
-- ``x_N - x* = J(x)^-1 int_0^1 (J(x) - J(x* + s (x - x*))) (x - x*) ds``, so
-  ``||x_N - x*|| <= K L ||x - x*||^2 / 2 <= K L r_exist^2 / 2`` (``L`` the Lipschitz constant);
-- ``J(x)^-1 f(x) - Y f(x) = (I - Y J(x)) J(x)^-1 f(x)``, at most ``delta beta``;
-- ``Y f(x) - fl(Y f)`` is at most ``||Y|| (f_error + 4 EPS max |f|)``, and the rounding of
-  ``x - dx`` at most ``u (max |x| + size)`` (``size = max |dx|``): within ``noise`` (its
-  ``4 EPS max |x|``) but for ``EPS size``.
-
-So ``||x~ - x*|| <= newton_truncation + noise``, ``newton_truncation = (K L r_exist^2 / 2 +
-delta beta + EPS size)`` rounded up (5 roundings: ``L`` and ``1/2`` are powers of two).  A
-zero is accepted when ``newton_truncation <= noise``: its reported point is within twice the
-level of rounding of the zero (:func:`refine`; ``tests/runtime/test_newton_point.py``).
+A zero is reported at the Newton point ``x - Y f`` of the point ``x`` where its test passed
+with the step at the level of rounding (:func:`refine`), as the C core does; the proof is
+about ``x`` and its radii.
 """
 
 from __future__ import annotations
@@ -165,20 +152,12 @@ def equations_at(
     return f, jac, np.max(f_error, axis=0), np.max(jac_error, axis=0)
 
 
-def bound(
-    x: np.ndarray,
-    f: np.ndarray,
-    jac: np.ndarray,
-    f_error: np.ndarray,
-    jac_error: np.ndarray,
-    Y: np.ndarray | None = None,
-) -> Bound:
+def bound(x: np.ndarray, f: np.ndarray, jac: np.ndarray, f_error: np.ndarray, jac_error: np.ndarray) -> Bound:
     """Kantorovich's test at points ``x`` (K, 3) of any system whose Jacobian is ``LIPSCHITZ``-
     Lipschitz, from its computed ``f`` (K, 3) and ``J`` (K, 3, 3) there, known to within
-    ``f_error`` and ``jac_error`` (K,) (infinity norms), with ``Y`` (K, 3, 3) any approximate
-    inverse of ``J`` (by default ``J``'s by the adjugate; as the C test's, the proof takes
-    none for granted).  Every bound is rounded up (the module's "Rounding")."""
-    Y = _inverse(jac) if Y is None else Y
+    ``f_error`` and ``jac_error`` (K,) (infinity norms).  Every bound is rounded up (the
+    module's "Rounding")."""
+    Y = _inverse(jac)
     norm_y = upper(Y).sum(axis=-1).max(axis=-1) * UP
     norm_j = upper(jac).sum(axis=-1).max(axis=-1) * UP
     # ||I - Y J(x)|| <= ||I - Y J|| (computed, its rounding 8 EPS ||Y|| ||J||) + ||Y|| ||J - J(x)||
@@ -203,35 +182,30 @@ def verify(Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: 
     return bound(x, *equations_at(Q, u, d, x, q_error))
 
 
-def newton_truncation(b: Bound, size: np.ndarray) -> np.ndarray:
-    """Where the test ``b`` passed (``size`` (K,) the largest ``|Y f|`` computed), the computed
-    Newton point lies within this plus ``b.noise`` of the zero (the module's "The Newton
-    point"); infinite where it did not."""
-    return (b.K * LIPSCHITZ * b.r_exist * b.r_exist * 0.5 + b.delta * b.beta + EPS * size) * UP
-
-
 class Refined(NamedTuple):
     """:func:`refine`'s result, per candidate (K, ...)."""
 
     x: np.ndarray  # the points tested last: the verdict and the radii are about them
     newton: np.ndarray  # their Newton points: what is reported of a zero
     verified: np.ndarray
-    precise: np.ndarray  # accepted with the Newton point within 2 noise of the zero (not only at the last test)
+    precise: np.ndarray  # passed with the step at the level of rounding (not only at the last test)
     r_exist: np.ndarray
     r_unique: np.ndarray
 
 
 def refine(Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: np.ndarray) -> Refined:
-    """Kantorovich's test at candidates ``x`` (K, 3), complex, of problems ``Q, u`` (K, 3, 3),
-    ``d`` (K, 3), then at each Newton point, until it passes with its Newton point proved
-    accurate (``newton_truncation <= noise``: precise; at most ``NEWTON_STEPS`` tests).
-    ``q_error`` (K,) bounds the error of each coordinate of ``Q`` (the rounding of the
-    preconditioning), so a verified zero is one of the problem as given, not only of its
-    rounded image."""
+    """Newton steps from candidates ``x`` (K, 3), complex, of problems ``Q, u`` (K, 3, 3),
+    ``d`` (K, 3), until Kantorovich's test passes with the step at the level of rounding
+    (precise; at most ``NEWTON_STEPS`` tests after a first plain step).  ``q_error`` (K,)
+    bounds the error of each coordinate of ``Q`` (the rounding of the preconditioning), so
+    a verified zero is one of the problem as given, not only of its rounded image."""
     x = np.array(x, dtype=complex, copy=True)
-    newton = x.copy()
     k = x.shape[0]
     ok, precise, r_exist, r_unique = np.zeros(k, dtype=bool), np.zeros(k, dtype=bool), np.full(k, np.inf), np.zeros(k)
+    f, jac = distance_equations(Q, u, d, x)  # a first plain step: a root of the octic is never final
+    dx = np.einsum("kij,kj->ki", _inverse(jac), f)
+    x = np.where(np.isfinite(dx).all(axis=-1, keepdims=True), x - dx, x)
+    newton = x.copy()
     active = np.arange(k)
     for step in range(1, NEWTON_STEPS + 1):
         if not active.size:
@@ -241,9 +215,8 @@ def refine(Q: np.ndarray, u: np.ndarray, d: np.ndarray, x: np.ndarray, q_error: 
         size = upper(b.step).max(axis=-1)
         finite = np.isfinite(size)
         newton[active] = np.where(finite[:, None], x[active] - b.step, x[active])
-        accurate = b.verified & (newton_truncation(b, size) <= b.noise)
-        precise[active] = accurate
-        done = accurate | ~finite | (step == NEWTON_STEPS)
+        precise[active] = b.verified & (size <= b.noise)
+        done = precise[active] | ~finite | (step == NEWTON_STEPS)
         ok[active[~finite]] = False
         move = ~done
         x[active[move]] = newton[active[move]]
