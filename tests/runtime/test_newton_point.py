@@ -30,7 +30,7 @@ from tests.runtime.test_kantorovich import example2_zeros
 from tests.runtime.test_proof_audit import exact_equations
 
 GCC = shutil.which("gcc")
-#: the reported points of accepted zeros, against the exact zeros: 2 noise, relative
+#: the reported points of precise zeros against the exact zeros, relative to max(1, |x|)
 ACCURATE = 2e-14
 
 HARNESS = (
@@ -112,11 +112,6 @@ def _gap(newton: np.ndarray, exact: list) -> flint.arb:
 def _holds(gap: flint.arb, bound: float) -> bool:
     """``gap < bound`` proved (the ball's upper end below it)."""
     return bool(gap < flint.arb(bound))
-
-
-def _fails(gap: flint.arb, bound: float) -> bool:
-    """``gap > bound`` proved."""
-    return bool(gap > flint.arb(bound))
 
 
 def exact_zero(Q, u, d, x0) -> list:
