@@ -46,6 +46,13 @@ def same(a: np.ndarray | str, b: np.ndarray | str) -> bool:
     return a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
 
 
+def savetxt_csv(values: np.ndarray) -> bytes:
+    """``values`` (n, 3) as ``numpy.savetxt`` writes them (``%.17g``) under the header l1,l2,l3."""
+    buf = io.BytesIO()
+    np.savetxt(buf, values, fmt="%.17g", delimiter=",", header="l1,l2,l3", comments="")
+    return buf.getvalue()
+
+
 def write(tmp_path: Path, data: bytes, name: str = "in.csv") -> Path:
     path = tmp_path / name
     path.write_bytes(data)
@@ -53,7 +60,7 @@ def write(tmp_path: Path, data: bytes, name: str = "in.csv") -> Path:
 
 
 PLAIN = {
-    "savetxt %.17g": None,  # filled from a random array below
+    "savetxt %.17g": savetxt_csv(np.random.default_rng(3).uniform(-9, 9, (3000, 3))),
     "short decimals": b"l1,l2,l3\n5,5.5,-0.25\n4.75,5,5e0\n",
     "CRLF": b"l1,l2,l3\r\n5,5,5\r\n5.5,5,5\r\n",
     "byte-order mark": b"\xef\xbb\xbfl1,l2,l3\n5,5,5\n",
@@ -66,19 +73,7 @@ PLAIN = {
 
 @pytest.mark.parametrize("name", sorted(PLAIN))
 def test_plain_files_take_the_plain_path_and_read_as_the_checked_reader(tmp_path, name):
-    data = PLAIN[name]
-    if data is None:
-        buf = io.BytesIO()
-        np.savetxt(
-            buf,
-            np.random.default_rng(3).uniform(-9, 9, (3000, 3)),
-            fmt="%.17g",
-            delimiter=",",
-            header="l1,l2,l3",
-            comments="",
-        )
-        data = buf.getvalue()
-    path = write(tmp_path, data)
+    path = write(tmp_path, PLAIN[name])
     assert plain(path) is not None  # the plain path was taken
     expected = checked(path)
     assert not isinstance(expected, str)
@@ -90,9 +85,7 @@ def test_a_file_larger_than_a_block_is_read_across_its_blocks(tmp_path, monkeypa
     """Lines cut by a block's end are carried into the next block."""
     monkeypatch.setattr(readers, "_PLAIN_BLOCK", 37)  # a block ends inside most lines
     values = np.random.default_rng(4).uniform(1, 9, (500, 3))
-    buf = io.BytesIO()
-    np.savetxt(buf, values, fmt="%.17g", delimiter=",", header="l1,l2,l3", comments="")
-    path = write(tmp_path, buf.getvalue())
+    path = write(tmp_path, savetxt_csv(values))
     assert plain(path) is not None
     assert same(read(path), values) and same(read(path), checked(path))
 
