@@ -88,6 +88,12 @@
 /* most Newton steps on the predicted point at the end of each sub-interval of a certified step, before its enclosure (they only place the box: the proof is the Krawczyk test) */
 #define PPSFDA_TRACK_NEWTON_STEPS 6
 
+/* a batch of certified steps proves a tube ahead of a row: the straight segment of the inputs from the last row proved, this many times that row's step long, its lines' sides widened by TRACK_TUBE_WIDTH of their change along it; every later row inside the tube is continued by that one proof and its own point test */
+#define PPSFDA_TRACK_TUBE_ROWS 1024
+
+/* the widening of a tube's sides (TRACK_TUBE_ROWS), relative to their largest change along the tube: the rows that leave the straight segment by up to about that much, as a curving trajectory does, stay in it */
+#define PPSFDA_TRACK_TUBE_WIDTH 0.0625
+
 /* a certified step's Newton steps stop after a step of at most this times the largest |t_i| (four ulps: the next step could only move t by rounding) */
 #define PPSFDA_NEWTON_SETTLED 8.881784197001252e-16
 

@@ -286,6 +286,21 @@ CONSTANTS: tuple[Constant, ...] = (
         c=True,
     ),
     Constant(
+        "TRACK_TUBE_ROWS",
+        1024,
+        "a batch of certified steps proves a tube ahead of a row: the straight segment of the inputs from the last "
+        "row proved, this many times that row's step long, its lines' sides widened by TRACK_TUBE_WIDTH of their "
+        "change along it; every later row inside the tube is continued by that one proof and its own point test",
+        c=True,
+    ),
+    Constant(
+        "TRACK_TUBE_WIDTH",
+        2.0**-4,
+        "the widening of a tube's sides (TRACK_TUBE_ROWS), relative to their largest change along the tube: the "
+        "rows that leave the straight segment by up to about that much, as a curving trajectory does, stay in it",
+        c=True,
+    ),
+    Constant(
         "NEWTON_SETTLED",
         2.0**-50,
         "a certified step's Newton steps stop after a step of at most this times the largest |t_i| (four ulps: "

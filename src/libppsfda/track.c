@@ -656,6 +656,58 @@ static int stall_event(const ppsfda_design *design, const double x0[3], const do
     return after < before ? PPSFDA_TRACK_FOLD : PPSFDA_TRACK_UNDECIDED;
 }
 
+/* inputs finite and at most PPSFDA_MAX_MAGNITUDE (as api's as_inputs), and their lines P1 finite */
+static int inputs_in_range(const double inputs[3], const double P1[3][3])
+{
+    int in_range = 1;
+    for (int i = 0; i < 3; ++i) {
+        in_range &= fabs(inputs[i]) <= PPSFDA_MAX_MAGNITUDE;
+        for (int c = 0; c < 3; ++c) in_range &= isfinite(P1[i][c]) != 0;
+    }
+    return in_range;
+}
+
+/* the proof's premise: a zero within state->radius of state->passive.  A NaN or negative
+ * radius would be dropped by the max of the first box (maxp, as Python's max): refused */
+static int premise(const ppsfda_track_state *state)
+{
+    int holds = state->radius >= 0.0 && state->radius <= DBL_MAX;
+    for (int a = 0; a < 3; ++a) holds &= isfinite(state->passive[a]) != 0;
+    return holds;
+}
+
+/* *out from a step's outcome at the inputs of lines P1 (along fixed) and its status; on
+ * PPSFDA_TRACK_CONTINUED *state moves there */
+static void write_result(const ppsfda_design *design, ppsfda_track_state *state, const double inputs[3],
+                         const double P1[3][3], const double (*fixed)[3], int status, const Outcome *got,
+                         ppsfda_track_result *out)
+{
+    out->status = status;
+    out->substeps = got->substeps;
+    out->s = got->s;
+    memcpy(out->passive, got->t, sizeof out->passive);
+    out->radius = got->radius;
+    double worst = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        double *in = design->actuated_t ? out->t : out->l, *pa = design->actuated_t ? out->l : out->t;
+        int ok = status == PPSFDA_TRACK_CONTINUED;
+        in[i] = ok ? inputs[i] : NAN;
+        pa[i] = ok ? got->t[i] : NAN;
+        for (int c = 0; c < 3; ++c) out->B[i][c] = ok ? P1[i][c] + got->t[i] * fixed[i][c] : NAN;
+    }
+    for (int k = 0; k < 3; ++k) {
+        const double *bi = out->B[SIDE_I[k]], *bj = out->B[SIDE_J[k]];
+        double e[3] = {bi[0] - bj[0], bi[1] - bj[1], bi[2] - bj[2]};
+        worst = maxp(worst, fabs(sqrt(dot(e, e)) - design->d[k]));
+    }
+    out->residual = status == PPSFDA_TRACK_CONTINUED ? worst : NAN;
+    if (status == PPSFDA_TRACK_CONTINUED) {
+        memcpy(state->inputs, inputs, sizeof state->inputs);
+        memcpy(state->passive, got->t, sizeof state->passive);
+        state->radius = got->radius;
+    }
+}
+
 int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, const double inputs[3],
                       ppsfda_track_result *out)
 {
@@ -670,16 +722,8 @@ int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, co
     make_segment(&seg, (const double (*)[3])P0, (const double (*)[3])P1, fixed, design->d);
     /* inputs not finite or beyond PPSFDA_MAX_MAGNITUDE (as api's as_inputs), or lines not
      * finite: refused before any solve (PPSFDA_TRACK_OUT_OF_RANGE) */
-    int in_range = 1;
-    for (int i = 0; i < 3; ++i) {
-        in_range &= fabs(inputs[i]) <= PPSFDA_MAX_MAGNITUDE;
-        for (int c = 0; c < 3; ++c) in_range &= isfinite(P1[i][c]) != 0;
-    }
-    /* the proof's premise: a zero within state->radius of state->passive.  A NaN or negative
-     * radius would be dropped by the max of the first box (maxp, as Python's max): refused */
-    int premise = state->radius >= 0.0 && state->radius <= DBL_MAX;
-    for (int a = 0; a < 3; ++a) premise &= isfinite(state->passive[a]) != 0;
-    if (in_range && premise) {
+    int in_range = inputs_in_range(inputs, (const double (*)[3])P1);
+    if (in_range && premise(state)) {
         step(&seg, state->passive, state->radius, &got);
     } else {
         memcpy(got.t, state->passive, sizeof got.t);
@@ -691,31 +735,135 @@ int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, co
     if (!in_range) status = PPSFDA_TRACK_OUT_OF_RANGE;
     else if (!got.continued) status = got.singular ? stall_event(design, state->inputs, inputs) : PPSFDA_TRACK_UNDECIDED;
     if (status < 0) return status;
-    out->status = status;
-    out->substeps = got.substeps;
-    out->s = got.s;
-    memcpy(out->passive, got.t, sizeof out->passive);
-    out->radius = got.radius;
-    double worst = 0.0;
-    for (int i = 0; i < 3; ++i) {
-        double *in = design->actuated_t ? out->t : out->l, *pa = design->actuated_t ? out->l : out->t;
-        int ok = status == PPSFDA_TRACK_CONTINUED;
-        in[i] = ok ? inputs[i] : NAN;
-        pa[i] = ok ? got.t[i] : NAN;
-        for (int c = 0; c < 3; ++c) out->B[i][c] = ok ? P1[i][c] + got.t[i] * fixed[i][c] : NAN;
-    }
-    for (int k = 0; k < 3; ++k) {
-        const double *bi = out->B[SIDE_I[k]], *bj = out->B[SIDE_J[k]];
-        double e[3] = {bi[0] - bj[0], bi[1] - bj[1], bi[2] - bj[2]};
-        worst = maxp(worst, fabs(sqrt(dot(e, e)) - design->d[k]));
-    }
-    out->residual = status == PPSFDA_TRACK_CONTINUED ? worst : NAN;
-    if (status == PPSFDA_TRACK_CONTINUED) {
-        memcpy(state->inputs, inputs, sizeof state->inputs);
-        memcpy(state->passive, got.t, sizeof state->passive);
-        state->radius = got.radius;
-    }
+    write_result(design, state, inputs, (const double (*)[3])P1, fixed, status, &got, out);
     return status;
+}
+
+/* -- tubes: a batch's rows continued by one proof ahead (track_step.py's "Tubes") ---------- */
+
+typedef struct {
+    Segment seg;  /* the lines P(x_a) to P(x_a + dx), the sides' balls as given */
+    double eps, x_a[3], dx[3], dx2, guess[3], v[3], rho;
+} Tube;
+
+/* the tube of the lines P_a to P_b (of the inputs x_a and x_a + dx) proved around the zero
+ * within r of z at P_a into *tb: the sides widened by TRACK_TUBE_WIDTH of their largest
+ * change, one Krawczyk test over s in [0, 1] on the tangent line from z (C its J^-1), and
+ * the enclosure at s = 0 inside X(0); 0 when it fails, or out of the units given
+ * (track_step.tube) */
+static int tube(const double P_a[3][3], const double P_b[3][3], const double u[3][3], const double d[3],
+                const double x_a[3], const double dx[3], const double z[3], double r, Tube *tb)
+{
+    make_segment(&tb->seg, P_a, P_b, u, d);
+    double dx2 = dot(dx, dx);
+    if (tb->seg.scale != 0 || !(0.0 < dx2 && dx2 <= DBL_MAX) || !(0.0 <= r && r < INFINITY)) return 0;
+    double top = fabs(tb->seg.dqm[0][0]);
+    for (int k = 0; k < 3; ++k)
+        for (int c = k == 0 ? 1 : 0; c < 3; ++c) top = maxp(top, fabs(tb->seg.dqm[k][c]));
+    double eps = PPSFDA_TRACK_TUBE_WIDTH * top;
+    if (!(eps <= DBL_MAX)) return 0;
+    Segment wide = tb->seg;
+    for (int k = 0; k < 3; ++k)
+        for (int c = 0; c < 3; ++c) wide.q0r[k][c] = up(tb->seg.q0r[k][c] + eps);
+    double slope[3], cm[3][3], guess[3], back[3], k[3];
+    if (!tangent(&wide, z, 0.0, slope, cm)) return 0;
+    for (int a = 0; a < 3; ++a) guess[a] = z[a] + 0.5 * slope[a];
+    Terms terms;
+    (void)interval_terms(&wide, 0.5, 0.5, guess, slope, (const double (*)[3])cm, &terms);  /* cm given: never 0 */
+    offset(guess, -0.5, slope, z, back);
+    double need = maxp(maxp(up(back[0] + r), up(back[1] + r)), up(back[2] + r));
+    double rho = 2.0 * maxp(max3(terms.a), need), rhos[3] = {rho, rho, rho};
+    k_bound(&wide, &terms, rhos, k);
+    if (!inside(k, rhos)) return 0;
+    tb->eps = eps;
+    tb->dx2 = dx2;
+    tb->rho = rho;
+    memcpy(tb->x_a, x_a, sizeof tb->x_a);
+    memcpy(tb->dx, dx, sizeof tb->dx);
+    memcpy(tb->guess, guess, sizeof tb->guess);
+    memcpy(tb->v, slope, sizeof tb->v);
+    return 1;
+}
+
+/* The row of inputs x (lines P) continued in the tube *tb from the row before it (at s_prev,
+ * its zero near z): its Newton point into t, the radius of its point test into *radius and its
+ * s into *s_row; 0 when the row is not in the tube or its enclosure not inside X(s)
+ * (track_step.in_tube) */
+static int in_tube(const Tube *tb, const double x[3], const double P[3][3], const double u[3][3], const double d[3],
+                   const double z[3], double s_prev, double t[3], double *radius, double *s_row)
+{
+    double w[3] = {x[0] - tb->x_a[0], x[1] - tb->x_a[1], x[2] - tb->x_a[2]};
+    double s = minp(maxp(dot(w, tb->dx) / tb->dx2, 0.0), 1.0);
+    const Segment *seg = &tb->seg;
+    for (int k = 0; k < 3; ++k) {
+        int i = SIDE_I[k], j = SIDE_J[k];
+        for (int c = 0; c < 3; ++c) {
+            Ball q0 = {seg->q0m[k][c], seg->q0r[k][c]}, dq = {seg->dqm[k][c], seg->dqr[k][c]};
+            Ball at = add(q0, mul(exact(s), dq));
+            if (!(mag(sub(sub(exact(P[i][c]), exact(P[j][c])), at)) <= tb->eps)) return 0;
+        }
+    }
+    Segment row;
+    make_segment(&row, P, P, u, d);
+    if (row.scale != 0) return 0;
+    double inv[3][3], k[3], ahead[3];
+    for (int a = 0; a < 3; ++a) t[a] = z[a] + (s - s_prev) * tb->v[a];
+    if (!newton(&row, t, 0.0, PPSFDA_TRACK_NEWTON_STEPS, inv) || !point_enclosure(&row, 0.0, t, (const double (*)[3])inv, k))
+        return 0;
+    offset(tb->guess, s - 0.5, tb->v, t, ahead);
+    for (int a = 0; a < 3; ++a)
+        if (!(up(ahead[a] + k[a]) <= tb->rho)) return 0;
+    *radius = max3(k);
+    *s_row = s;
+    return 1;
+}
+
+/* What a batch keeps from row to row: the tube proved last and the tube length to try next */
+typedef struct {
+    Tube tb;
+    int have;      /* tb is proved */
+    double s_prev; /* the s of the row before in tb */
+    double rows;   /* a new tube's length in steps of the row that builds it */
+} Tubes;
+
+/* Row x continued in a tube (the batch's, else one proved from *state along the row's step,
+ * tubes->rows steps long), into *out with *state moved: 1; else 0 (with no tube kept) and
+ * nothing written.  Rows out of range, or a state that proves nothing, are left to
+ * ppsfda_track_step (api/track.py's _steps_numpy). */
+static int tube_row(const ppsfda_design *design, ppsfda_track_state *state, const double x[3], Tubes *tubes,
+                    ppsfda_track_result *out)
+{
+    double P1[3][3];
+    const double (*fixed)[3];
+    Outcome got;
+    design_lines(design, x, P1, &fixed);
+    if (!inputs_in_range(x, (const double (*)[3])P1) || !premise(state)) return tubes->have = 0;
+    const double (*P)[3] = (const double (*)[3])P1;
+    int found = tubes->have && in_tube(&tubes->tb, x, P, fixed, design->d, state->passive, tubes->s_prev, got.t,
+                                       &got.radius, &tubes->s_prev);
+    if (!found) {
+        double P0[3][3], Pb[3][3], dx[3], xb[3];
+        const double *x0 = state->inputs;
+        for (int a = 0; a < 3; ++a) {
+            dx[a] = (x[a] - x0[a]) * tubes->rows;
+            xb[a] = x0[a] + dx[a];
+        }
+        design_lines(design, x0, P0, &fixed);
+        design_lines(design, xb, Pb, &fixed);
+        tubes->have = tube((const double (*)[3])P0, (const double (*)[3])Pb, fixed, design->d, x0, dx, state->passive,
+                           state->radius, &tubes->tb);
+        tubes->s_prev = 0.0;
+        tubes->rows = tubes->have ? minp(2.0 * tubes->rows, PPSFDA_TRACK_TUBE_ROWS) : maxp(0.5 * tubes->rows, 1.0);
+        found = tubes->have && in_tube(&tubes->tb, x, P, fixed, design->d, state->passive, tubes->s_prev, got.t,
+                                       &got.radius, &tubes->s_prev);
+    }
+    if (!found) return tubes->have = 0;
+    got.continued = 1;
+    got.substeps = 1;
+    got.singular = 0;
+    got.s = 1.0;
+    write_result(design, state, x, P, fixed, PPSFDA_TRACK_CONTINUED, &got, out);
+    return 1;
 }
 
 /* row r of the batch's outputs from one step's result */
@@ -746,13 +894,20 @@ int ppsfda_track_inputs(const ppsfda_design *design, ppsfda_track_state *state, 
         for (int c = 0; c < 3; ++c) skipped.B[i][c] = NAN;
     }
     int result = PPSFDA_CALL_DONE, running = 1;
+    Tubes tubes;
+    tubes.have = 0;
+    tubes.s_prev = 0.0;
+    tubes.rows = PPSFDA_TRACK_TUBE_ROWS;
     for (size_t r = 0; r < count; ++r) {
         if (running && stop != NULL && r % PPSFDA_STOP_ROWS == 0 && *stop) {
             result = PPSFDA_CALL_STOPPED;
             running = 0;
         }
         ppsfda_track_result res;
-        int status = running ? ppsfda_track_step(design, state, inputs + 3 * r, &res) : PPSFDA_TRACK_NOT_RUN;
+        int status = PPSFDA_TRACK_NOT_RUN;
+        if (running)
+            status = tube_row(design, state, inputs + 3 * r, &tubes, &res) ? PPSFDA_TRACK_CONTINUED
+                                                                           : ppsfda_track_step(design, state, inputs + 3 * r, &res);
         if (status < 0) return status;  /* the library's refusal (PPSFDA_CALL_ISA): the rows before are written */
         if (out->status) out->status[r] = status;
         write_row(out, r, running ? &res : &skipped);

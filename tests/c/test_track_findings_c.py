@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from ppsfda_fast import load_mechanism
-from ppsfda_fast.api.track import track
+from ppsfda_fast.api.track import _steps_numpy, track
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine import track_step as ts
 from ppsfda_fast.generated.contracts import (
@@ -84,19 +84,19 @@ def test_a_signal_handler_that_raises_stops_the_c_track_call_within_its_rows() -
 
 
 def test_the_track_call_without_a_signal_runs_every_row_as_before() -> None:
-    """The worker thread changes nothing of the results: the same bits as the Python steps."""
+    """The worker thread changes nothing of the results: the same bits as the Python steps
+    (the NumPy engine's, tubes and all)."""
     mech = load_mechanism("example1")
     x = _smooth_rows(40)
     t0 = starts(mech, x[0])[0]
     P, u = mech.lines(x)
     r0 = ts.enclose(P[0], u[0], mech.d, t0)
     got = compiled.track_steps(mech, x[0], t0, r0, x[1:])
-    t, r = [float(v) for v in t0], float(r0)
-    for k in range(1, len(x)):
-        want = ts.step(ts.segment(P[k - 1], P[k], u[k], mech.d), t, r)
-        assert want.continued and got["status"][k - 1] == TRACK_CONTINUED
-        assert got["passive"][k - 1].tobytes() == np.asarray(want.t).tobytes() and got["radius"][k - 1] == want.radius
-        t, r = want.t, want.radius
+    want = _steps_numpy(mech, x, t0, r0, None)
+    assert np.all(want.status == TRACK_CONTINUED) and np.all(got["status"] == TRACK_CONTINUED)
+    assert (
+        got["passive"].tobytes() == want.passive[1:].tobytes() and got["radius"].tobytes() == want.radius[1:].tobytes()
+    )
 
 
 # -- 02: inputs out of range, refused before any solve -----------------------------------------

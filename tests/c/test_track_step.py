@@ -22,6 +22,7 @@ import pytest
 
 from ppsfda_fast import load_mechanism
 from ppsfda_fast.api.batch import solve_batch
+from ppsfda_fast.api.track import _steps_numpy
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine import track_step as ts
 from ppsfda_fast.generated.contracts import (
@@ -96,9 +97,35 @@ def bits(x) -> bytes:
     return np.asarray(x, dtype=np.float64).tobytes()
 
 
+def design_of(mech: Mechanism) -> Design:
+    """``ppsfda_design`` of ``mech`` for the ctypes calls."""
+    w, z = mech.axes()
+    flat = lambda a: (ctypes.c_double * a.size)(*np.ravel(a))  # noqa: E731
+    return Design(flat(mech.A), flat(w), flat(z), flat(mech.d), int(mech.actuated == "t"), 0)
+
+
+def c_ticks(mech: Mechanism, path: np.ndarray, t0: np.ndarray) -> list[TrackResult]:
+    """``ppsfda_track_step`` once a row (a controller's ticks) until the first not continued."""
+    library, design_, state = ctypes.CDLL(_fastmodes().__file__), design_of(mech), TrackState()
+    x = (ctypes.c_double * 3)(*path[0])
+    assert library.ppsfda_track_start(ctypes.byref(design_), x, (ctypes.c_double * 3)(*t0), ctypes.byref(state)) == 0
+    out = []
+    for row in path[1:]:
+        res = TrackResult()
+        status = library.ppsfda_track_step(
+            ctypes.byref(design_), ctypes.byref(state), (ctypes.c_double * 3)(*row), ctypes.byref(res)
+        )
+        out.append(res)
+        if status != TRACK_CONTINUED:
+            break
+    return out
+
+
 def check_agree(mech: Mechanism, path: np.ndarray) -> list[int]:
-    """Every mode at ``path[0]`` tracked in Python and in C: the same bits on every step.
-    Returns the C statuses of each mode's last step stepped."""
+    """Every mode at ``path[0]`` tracked in Python and in C: the same bits on every step, both
+    ways: a controller's ticks (``ppsfda_track_step`` against :func:`ts.step` row to row) and
+    a batch (``ppsfda_track_inputs``, its tubes, against the NumPy engine's steps).  Returns
+    the C batch's statuses of each mode's last step stepped."""
     P, u = mech.lines(path[0])
     last = []
     for t0 in starts(mech, path[0]):
@@ -106,15 +133,25 @@ def check_agree(mech: Mechanism, path: np.ndarray) -> list[int]:
         assert r0 is not None
         assert bits(compiled.track_start(mech, path[0], t0)) == bits(r0)
         want = python_track(mech, path, t0, r0)
+        ticks = c_ticks(mech, path, t0)
+        assert len(ticks) == len(want)
+        for k, (step, tick) in enumerate(zip(want, ticks)):
+            where = f"mode {t0}, tick {k + 1}"
+            assert (tick.status == TRACK_CONTINUED) == step.continued, where
+            assert tick.substeps == step.substeps, where
+            assert bits(tick.s) == bits(step.s), where
+            assert bits(list(tick.passive)) == bits(step.t), where
+            assert bits(tick.radius) == bits(step.radius), where
+        batch = _steps_numpy(mech, path, t0, r0, None)
         got = compiled.track_steps(mech, path[0], t0, r0, path[1:])
-        for k, step in enumerate(want):
-            where = f"mode {t0}, step {k + 1}"
-            assert (got["status"][k] == TRACK_CONTINUED) == step.continued, where
-            assert got["substeps"][k] == step.substeps, where
-            assert bits(got["s"][k]) == bits(step.s), where
-            assert bits(got["passive"][k]) == bits(step.t), where
-            assert bits(got["radius"][k]) == bits(step.radius), where
-        stepped = len(want)
+        stepped = int(np.count_nonzero(batch.status != TRACK_NOT_RUN)) - 1
+        ok = batch.status[1 : stepped + 1] == TRACK_CONTINUED
+        where = f"mode {t0}"
+        assert np.array_equal(got["status"][:stepped] == TRACK_CONTINUED, ok), where
+        assert np.array_equal(got["substeps"][:stepped], batch.substeps[1 : stepped + 1]), where
+        assert bits(got["s"][:stepped]) == bits(batch.s[1 : stepped + 1]), where
+        assert bits(got["passive"][:stepped][ok]) == bits(batch.passive[1 : stepped + 1][ok]), where
+        assert bits(got["radius"][:stepped][ok]) == bits(batch.radius[1 : stepped + 1][ok]), where
         assert np.all(got["status"][stepped:] == TRACK_NOT_RUN)
         assert np.all(np.isnan(got["s"][stepped:]))
         ok = got["status"][:stepped] == TRACK_CONTINUED

@@ -82,6 +82,24 @@ at 1e-120; the start and the result cross the units by :func:`_rescale` (exact, 
 radius is widened to cover the rounding).  Within the band nothing is scaled: the same bits
 as unscaled.
 
+Tubes (a batch of steps: :func:`tube`, :func:`in_tube`).  A smooth trajectory's rows move
+far less than one sub-interval can prove, so a batch proves a tube ahead of a row once and
+continues every later row inside it with that proof and the row's own point test.  The
+tube is the segment of lines ``P(x_a)`` to ``P(x_b)`` (``x_b = x_a + dx``) with each
+``Q_k(0)`` widened by ``eps`` (``q0r + eps``), proved over all of ``[0, 1]`` at once by
+the test above: for every ``s`` and every perturbation ``E_k`` of the sides with
+``|E_k| <= eps``, the box ``X(s)`` holds exactly one zero of the lines
+``Q_k(s) + E_k``, ``J`` regular there, so that zero is continuous in ``(s, E)``
+(Krawczyk with interval parameters; the implicit function theorem).  A row of lines
+``P`` belongs to the tube at ``s`` (any ``s`` of ``[0, 1]``: a projection, a prediction)
+when its sides' balls lie within ``eps`` of ``Q_k(0) + s dQ_k``; then so does every point
+of the straight path of lines from the row before it (at ``s'``, in the tube or its
+start ``x_a``, ``s' = 0``, ``E = 0``), since along it ``s`` and ``E`` move affinely and
+the bounds are convex.  The row's point test (its own lines) gives an enclosure; inside
+``X(s)`` it holds the tube's zero there, which is the continuation along the path of the
+row before it's.  The tube's start is linked as a sub-interval's: the enclosure of the
+row ``x_a`` inside ``X(0)``.
+
 Sub-intervals grow on success (``H`` doubles) and halve on failure, with dyadic ends, so
 every ``s``, ``s_m`` and ``h`` is exact (``s >= 0``); below ``2^-TRACK_MIN_LEVEL``, or
 after ``TRACK_MAX_SUBSTEPS`` proved sub-intervals (a bound on one step's work: a tick of a
@@ -93,7 +111,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -106,6 +124,7 @@ from ppsfda_fast.generated.contracts import (
     TRACK_MIN_LEVEL,
     TRACK_NEWTON_STEPS,
     TRACK_SCALE_FREE,
+    TRACK_TUBE_WIDTH,
 )
 
 Vec = list[float]
@@ -644,3 +663,82 @@ def _sub_interval(
     if not all(up(ahead[a] + r_b[a]) <= rho[a] for a in range(3)):  # E_b inside X(s_b)
         return False
     return end, r_b
+
+
+# -- tubes: a batch's rows continued by one proof ahead (the module's "Tubes") ---------------
+
+
+@dataclass(frozen=True)
+class Tube:
+    """A proved tube: the lines of ``seg`` (from ``P(x_a)`` to ``P(x_a + dx)``, its sides'
+    balls as given) widened by ``eps``, and its boxes ``guess + (s - 1/2) v +- rho``."""
+
+    seg: Segment
+    eps: float
+    x_a: Vec
+    dx: Vec
+    dx2: float  # dx . dx, rounded: a row's s by projection (a prediction)
+    guess: Vec
+    v: Vec
+    rho: float
+
+
+def tube(
+    P_a: np.ndarray, P_b: np.ndarray, u: np.ndarray, d: np.ndarray, x_a: Vec, dx: Vec, z: Vec, r: float
+) -> Tube | None:
+    """The tube of the lines ``P_a`` to ``P_b`` (of the inputs ``x_a`` and ``x_a + dx``)
+    proved around the zero within ``r`` of ``z`` at ``P_a``, or None: the sides widened by
+    ``TRACK_TUBE_WIDTH`` of their largest change, one Krawczyk test over ``s`` in
+    ``[0, 1]`` on the tangent line from ``z`` (``C`` its ``J^-1``), and the enclosure at
+    ``s = 0`` inside ``X(0)``.  Only in the units given (a segment with ``scale`` 0)."""
+    seg = segment(P_a, P_b, u, d)
+    dx2 = _dot(dx, dx)
+    if seg.scale != 0 or not 0.0 < dx2 <= sys.float_info.max or not 0.0 <= r < math.inf:
+        return None
+    eps = TRACK_TUBE_WIDTH * max(abs(x) for row in seg.dqm for x in row)
+    if not eps <= sys.float_info.max:
+        return None
+    wide = replace(seg, q0r=[[up(x + eps) for x in row] for row in seg.q0r])
+    found = _tangent(wide, z, 0.0)
+    if found is None:
+        return None
+    slope, cm = found
+    guess = [z[a] + 0.5 * slope[a] for a in range(3)]
+    terms = _interval_terms(wide, 0.5, 0.5, guess, slope, cm)
+    assert terms is not None  # cm given
+    back = _offset(guess, -0.5, slope, z)
+    rho = 2.0 * max(max(terms.a), max(up(back[a] + r) for a in range(3)))
+    if not _inside(_k_bound(wide, terms, [rho] * 3), [rho] * 3):
+        return None
+    return Tube(seg, eps, list(x_a), list(dx), dx2, guess, slope, rho)
+
+
+def in_tube(
+    tb: Tube, x: Vec, P: np.ndarray, u: np.ndarray, d: np.ndarray, z: Vec, s_prev: float
+) -> tuple[Vec, float, float] | None:
+    """The row of inputs ``x`` (lines ``P``) continued in the tube ``tb`` from the row before
+    it (at ``s_prev``, its zero near ``z``): its Newton point, the radius of its point test
+    and its ``s``; None when the row is not in the tube, or its enclosure is not inside
+    ``X(s)``."""
+    w = [x[a] - tb.x_a[a] for a in range(3)]
+    s = min(max(_dot(w, tb.dx) / tb.dx2, 0.0), 1.0)
+    seg, p = tb.seg, np.asarray(P, float).tolist()
+    for k, (i, j) in enumerate(SIDES):
+        for c in range(3):
+            at = add((seg.q0m[k][c], seg.q0r[k][c]), mul(exact(s), (seg.dqm[k][c], seg.dqr[k][c])))
+            if not mag(sub(sub(exact(p[i][c]), exact(p[j][c])), at)) <= tb.eps:
+                return None
+    row = segment(P, P, u, d)
+    if row.scale != 0:
+        return None
+    found = _newton(row, [z[a] + (s - s_prev) * tb.v[a] for a in range(3)], 0.0, TRACK_NEWTON_STEPS)
+    if found is None:
+        return None
+    r = _point_enclosure(row, 0.0, *found)
+    if r is None:
+        return None
+    t = found[0]
+    ahead = _offset(tb.guess, s - 0.5, tb.v, t)
+    if not all(up(ahead[a] + r[a]) <= tb.rho for a in range(3)):
+        return None
+    return t, max(r), s
