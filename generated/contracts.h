@@ -97,6 +97,9 @@
 /* a certified step's Newton steps stop after a step of at most this times the largest |t_i| (four ulps: the next step could only move t by rounding) */
 #define PPSFDA_NEWTON_SETTLED 8.881784197001252e-16
 
+/* a certified step's Newton steps also stop where the next would be settled (NEWTON_SETTLED): after a step dx the distance equations are exactly |dx_i u_i - dx_j u_j|^2 <= 4 max|dx|^2 (unit u), so the next step is about at most NEWTON_AHEAD ||J^-1|| max|dx|^2 (a prediction: the point test proves the point) */
+#define PPSFDA_NEWTON_AHEAD 4
+
 /* a certified step runs in the units given while the largest magnitude of its lines and sides is 2^e with |e| <= TRACK_SCALE_FREE; beyond, in units scaled by 2^-e (exact: the distance equations are homogeneous), so the adjugate's M^3 cannot overflow nor BALL_ETA swamp the residuals */
 #define PPSFDA_TRACK_SCALE_FREE 200
 

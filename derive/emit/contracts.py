@@ -308,6 +308,14 @@ CONSTANTS: tuple[Constant, ...] = (
         c=True,
     ),
     Constant(
+        "NEWTON_AHEAD",
+        4,
+        "a certified step's Newton steps also stop where the next would be settled (NEWTON_SETTLED): after a step "
+        "dx the distance equations are exactly |dx_i u_i - dx_j u_j|^2 <= 4 max|dx|^2 (unit u), so the next step is "
+        "about at most NEWTON_AHEAD ||J^-1|| max|dx|^2 (a prediction: the point test proves the point)",
+        c=True,
+    ),
+    Constant(
         "TRACK_SCALE_FREE",
         200,
         "a certified step runs in the units given while the largest magnitude of its lines and sides is "

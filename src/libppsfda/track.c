@@ -219,8 +219,9 @@ PPSFDA_ALWAYS_INLINE void times(const double m[3][3], const double x[3], double 
     for (int r = 0; r < 3; ++r) out[r] = dot(m[r], x);
 }
 
-/* at most `steps` (>= 1) Newton steps at s from t, in place, and the J^-1 of the last step
- * into inv; 0 on a singular Jacobian (_newton) */
+/* at most `steps` (>= 1) Newton steps at s from t, in place, until a step, or the next one
+ * predicted (PPSFDA_NEWTON_AHEAD), is settled, and the J^-1 of the last step into inv; 0 on a
+ * singular Jacobian (_newton) */
 static int newton(const Segment *seg, double t[3], double s, int steps, double inv[3][3])
 {
     double q[3][3];
@@ -234,7 +235,9 @@ static int newton(const Segment *seg, double t[3], double s, int steps, double i
         times((const double (*)[3])inv, f, dx);
         for (int a = 0; a < 3; ++a) t[a] = t[a] - dx[a];
         double step[3] = {fabs(dx[0]), fabs(dx[1]), fabs(dx[2])}, size[3] = {fabs(t[0]), fabs(t[1]), fabs(t[2])};
-        if (max3(step) <= PPSFDA_NEWTON_SETTLED * max3(size)) break;
+        double rows[3], largest = max3(step), settled = PPSFDA_NEWTON_SETTLED * max3(size);
+        for (int r = 0; r < 3; ++r) rows[r] = (fabs(inv[r][0]) + fabs(inv[r][1])) + fabs(inv[r][2]);
+        if (largest <= settled || PPSFDA_NEWTON_AHEAD * max3(rows) * (largest * largest) <= settled) break;
     }
     return 1;
 }
@@ -785,29 +788,54 @@ static int tube(const double P_a[3][3], const double P_b[3][3], const double u[3
     return 1;
 }
 
+/* make_segment(seg, P, P, u, d) of a row's lines P, where it runs in the units given, for
+ * Newton and the point test at s = 0: the same values there, uu given (the design's), the
+ * sides' balls once; 0 (seg not written) where it would run scaled (track_step.in_tube's
+ * segment of the row) */
+static int point_segment(Segment *seg, const double P[3][3], const double u[3][3], const double d[3],
+                         const double uu[3][3])
+{
+    if (scale_exponent(P, P, d) != 0) return 0;
+    seg->scale = 0;
+    for (int k = 0; k < 3; ++k) {
+        int i = SIDE_I[k], j = SIDE_J[k];
+        for (int c = 0; c < 3; ++c) {
+            Ball a = sub(exact(P[i][c]), exact(P[j][c]));
+            seg->q0m[k][c] = seg->q1[k][c] = a.m;
+            seg->q0r[k][c] = a.r;
+            /* make_segment's dQ_k is sub(a, a): midpoint +0 (a.m finite: the row is in range);
+             * its radius enters only as 0 dqr at s = 0, 0 for any finite one */
+            seg->dqm[k][c] = seg->dqr[k][c] = 0.0;
+        }
+    }
+    memcpy(seg->u, u, sizeof seg->u);
+    memcpy(seg->d, d, sizeof seg->d);
+    memcpy(seg->uu, uu, sizeof seg->uu);
+    return 1;
+}
+
 /* The row of inputs x (lines P) continued in the tube *tb from the row before it (at s_prev,
- * its zero near z): its Newton point into t, the radius of its point test into *radius and its
+ * its zero near z; slope a prediction of dz/ds there, tube_slope): its Newton point into t, the radius of its point test into *radius and its
  * s into *s_row; 0 when the row is not in the tube or its enclosure not inside X(s)
  * (track_step.in_tube) */
 static int in_tube(const Tube *tb, const double x[3], const double P[3][3], const double u[3][3], const double d[3],
-                   const double z[3], double s_prev, double t[3], double *radius, double *s_row)
+                   const double z[3], double s_prev, const double slope[3], double t[3], double *radius,
+                   double *s_row)
 {
     double w[3] = {x[0] - tb->x_a[0], x[1] - tb->x_a[1], x[2] - tb->x_a[2]};
     double s = minp(maxp(dot(w, tb->dx) / tb->dx2, 0.0), 1.0);
     const Segment *seg = &tb->seg;
-    for (int k = 0; k < 3; ++k) {
-        int i = SIDE_I[k], j = SIDE_J[k];
-        for (int c = 0; c < 3; ++c) {
-            Ball q0 = {seg->q0m[k][c], seg->q0r[k][c]}, dq = {seg->dqm[k][c], seg->dqr[k][c]};
-            Ball at = add(q0, mul(exact(s), dq));
-            if (!(mag(sub(sub(exact(P[i][c]), exact(P[j][c])), at)) <= tb->eps)) return 0;
-        }
-    }
     Segment row;
-    make_segment(&row, P, P, u, d);
-    if (row.scale != 0) return 0;
+    if (!point_segment(&row, P, u, d, (const double (*)[3])seg->uu)) return 0;
+    for (int k = 0; k < 3; ++k)
+        for (int c = 0; c < 3; ++c) {
+            double m1 = s * seg->dqm[k][c], qm = row.q0m[k][c], m3 = qm - (seg->q0m[k][c] + m1);
+            double offset_bound = up((fabs(m3) + ((row.q0r[k][c] + seg->q0r[k][c]) + s * seg->dqr[k][c]))
+                                     + G_ROUND * ((fabs(qm) + fabs(seg->q0m[k][c])) + fabs(m1)));
+            if (!(offset_bound <= tb->eps)) return 0;  /* the row's side within eps of Q_k(s) (_side_offset) */
+        }
     double inv[3][3], k[3], ahead[3];
-    for (int a = 0; a < 3; ++a) t[a] = z[a] + (s - s_prev) * tb->v[a];
+    for (int a = 0; a < 3; ++a) t[a] = z[a] + (s - s_prev) * slope[a];
     if (!newton(&row, t, 0.0, PPSFDA_TRACK_NEWTON_STEPS, inv) || !point_enclosure(&row, 0.0, t, (const double (*)[3])inv, k))
         return 0;
     offset(tb->guess, s - 0.5, tb->v, t, ahead);
@@ -821,10 +849,22 @@ static int in_tube(const Tube *tb, const double x[3], const double P[3][3], cons
 /* What a batch keeps from row to row: the tube proved last and the tube length to try next */
 typedef struct {
     Tube tb;
-    int have;      /* tb is proved */
-    double s_prev; /* the s of the row before in tb */
-    double rows;   /* a new tube's length in steps of the row that builds it */
+    int have;       /* tb is proved */
+    double s_prev;  /* the s of the row before in tb */
+    int before;     /* the row before that is in tb too: its zero z_before at s_before */
+    double z_before[3], s_before;
+    double rows;    /* a new tube's length in steps of the row that builds it */
 } Tubes;
+
+/* a prediction of dz/ds at the row at s_prev of the tube (zero near z): the secant from the
+ * row before it in the tube, or the tube's tangent v at its start when there is none or the
+ * two rows share s (track_step.tube_slope) */
+static void tube_slope(const Tubes *tubes, const double z[3], double slope[3])
+{
+    int secant = tubes->before && tubes->s_before != tubes->s_prev;
+    for (int a = 0; a < 3; ++a)
+        slope[a] = secant ? (z[a] - tubes->z_before[a]) / (tubes->s_prev - tubes->s_before) : tubes->tb.v[a];
+}
 
 /* Row x continued in a tube (the batch's, else one proved from *state along the row's step,
  * tubes->rows steps long), into *out with *state moved: 1; else 0 (with no tube kept) and
@@ -839,8 +879,13 @@ static int tube_row(const ppsfda_design *design, ppsfda_track_state *state, cons
     design_lines(design, x, P1, &fixed);
     if (!inputs_in_range(x, (const double (*)[3])P1) || !premise(state)) return tubes->have = 0;
     const double (*P)[3] = (const double (*)[3])P1;
-    int found = tubes->have && in_tube(&tubes->tb, x, P, fixed, design->d, state->passive, tubes->s_prev, got.t,
-                                       &got.radius, &tubes->s_prev);
+    double slope[3], s_row = 0.0;
+    int found = 0;
+    if (tubes->have) {
+        tube_slope(tubes, state->passive, slope);
+        found = in_tube(&tubes->tb, x, P, fixed, design->d, state->passive, tubes->s_prev, slope, got.t, &got.radius,
+                        &s_row);
+    }
     if (!found) {
         double P0[3][3], Pb[3][3], dx[3], xb[3];
         const double *x0 = state->inputs;
@@ -853,11 +898,16 @@ static int tube_row(const ppsfda_design *design, ppsfda_track_state *state, cons
         tubes->have = tube((const double (*)[3])P0, (const double (*)[3])Pb, fixed, design->d, x0, dx, state->passive,
                            state->radius, &tubes->tb);
         tubes->s_prev = 0.0;
+        tubes->before = 0;
         tubes->rows = tubes->have ? minp(2.0 * tubes->rows, PPSFDA_TRACK_TUBE_ROWS) : maxp(0.5 * tubes->rows, 1.0);
-        found = tubes->have && in_tube(&tubes->tb, x, P, fixed, design->d, state->passive, tubes->s_prev, got.t,
-                                       &got.radius, &tubes->s_prev);
+        found = tubes->have && in_tube(&tubes->tb, x, P, fixed, design->d, state->passive, tubes->s_prev,
+                                       tubes->tb.v, got.t, &got.radius, &s_row);
     }
     if (!found) return tubes->have = 0;
+    tubes->before = 1;
+    memcpy(tubes->z_before, state->passive, sizeof tubes->z_before);
+    tubes->s_before = tubes->s_prev;
+    tubes->s_prev = s_row;
     got.continued = 1;
     got.substeps = 1;
     got.singular = 0;
@@ -895,8 +945,8 @@ int ppsfda_track_inputs(const ppsfda_design *design, ppsfda_track_state *state, 
     }
     int result = PPSFDA_CALL_DONE, running = 1;
     Tubes tubes;
-    tubes.have = 0;
-    tubes.s_prev = 0.0;
+    tubes.have = tubes.before = 0;
+    tubes.s_prev = tubes.s_before = 0.0;
     tubes.rows = PPSFDA_TRACK_TUBE_ROWS;
     for (size_t r = 0; r < count; ++r) {
         if (running && stop != NULL && r % PPSFDA_STOP_ROWS == 0 && *stop) {

@@ -46,7 +46,7 @@ import numpy as np
 from ppsfda_fast.api.batch import solve_batch
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine.choice import engine_in_use
-from ppsfda_fast.engine.track_step import Tube, enclose, in_tube, segment, step, tube
+from ppsfda_fast.engine.track_step import Tube, enclose, in_tube, segment, step, tube, tube_slope
 from ppsfda_fast.errors import InputError, shown
 from ppsfda_fast.generated.contracts import (
     COND_TOL,
@@ -176,15 +176,19 @@ def _steps_numpy(
     x = inputs.tolist()
     tb: Tube | None = None
     s_prev, rows = 0.0, float(TRACK_TUBE_ROWS)
+    before: tuple[list[float], float] | None = None  # the zero and s of the row before the last in the tube
     for k in range(1, n):
-        got = None if tb is None else in_tube(tb, x[k], P[k], u[k], mech.d, z, s_prev)
+        got = None
+        if tb is not None:
+            got = in_tube(tb, x[k], P[k], u[k], mech.d, z, s_prev, tube_slope(tb, z, s_prev, before))
         if got is None:
             dx = [(x[k][a] - x[k - 1][a]) * rows for a in range(3)]
             P_b = mech.lines(np.array([x[k - 1][a] + dx[a] for a in range(3)]))[0]
-            tb, s_prev = tube(P[k - 1], P_b, u[k], mech.d, x[k - 1], dx, z, r), 0.0
+            tb, s_prev, before = tube(P[k - 1], P_b, u[k], mech.d, x[k - 1], dx, z, r), 0.0, None
             rows = max(0.5 * rows, 1.0) if tb is None else min(2.0 * rows, float(TRACK_TUBE_ROWS))
-            got = None if tb is None else in_tube(tb, x[k], P[k], u[k], mech.d, z, s_prev)
+            got = None if tb is None else in_tube(tb, x[k], P[k], u[k], mech.d, z, s_prev, tb.v)
         if got is not None:
+            before = z, s_prev
             z, r, s_prev = got
             status[k], substeps[k], along[k], out[k], radii[k] = TRACK_CONTINUED, 1, 1.0, z, r
             if progress is not None and k % _REPORT_EVERY == 0:

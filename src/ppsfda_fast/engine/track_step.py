@@ -117,6 +117,7 @@ import numpy as np
 
 from ppsfda_fast.engine.balls import Ball, add, contains_zero, dot3, exact, mag, mul, sub, up
 from ppsfda_fast.generated.contracts import (
+    NEWTON_AHEAD,
     NEWTON_SETTLED,
     SIDES,
     TRACK_GAMMA,
@@ -292,7 +293,8 @@ def _times(m: Mat, x: Vec) -> Vec:
 
 def _newton(seg: Segment, t: Vec, s: float, steps: int) -> tuple[Vec, Mat] | None:
     """At most ``steps`` (>= 1) Newton steps at ``s`` from ``t``; they stop after a step below
-    ``NEWTON_SETTLED`` relative (the next could only move ``t`` by rounding).  The point, and
+    ``NEWTON_SETTLED`` relative (the next could only move ``t`` by rounding), or one whose
+    next would be (``NEWTON_AHEAD``: the equations are quadratic).  The point, and
     the ``J^-1`` of the last step (at the point before it: a preconditioner for a point test
     there, :func:`_sub_interval`)."""
     q = _lines_at(seg, s)
@@ -305,7 +307,9 @@ def _newton(seg: Segment, t: Vec, s: float, steps: int) -> tuple[Vec, Mat] | Non
         f = [_dot(v[k], v[k]) - seg.d[k] * seg.d[k] for k in range(3)]
         dx = _times(inv, f)
         t = [t[a] - dx[a] for a in range(3)]
-        if max(abs(dx[0]), abs(dx[1]), abs(dx[2])) <= NEWTON_SETTLED * max(abs(t[0]), abs(t[1]), abs(t[2])):
+        step, settled = max(abs(dx[0]), abs(dx[1]), abs(dx[2])), NEWTON_SETTLED * max(abs(t[0]), abs(t[1]), abs(t[2]))
+        norm = max((abs(inv[r][0]) + abs(inv[r][1])) + abs(inv[r][2]) for r in range(3))
+        if step <= settled or NEWTON_AHEAD * norm * (step * step) <= settled:
             break
     return None if inv is None else (t, inv)
 
@@ -713,25 +717,39 @@ def tube(
     return Tube(seg, eps, list(x_a), list(dx), dx2, guess, slope, rho)
 
 
+def _side_offset(q: Ball, seg: Segment, k: int, c: int, s: float) -> float:
+    """An upper bound of ``|E|``, ``E = Q - (Q_k(0) + s dQ_k)`` in coordinate ``c``, for every
+    ``Q`` in the ball ``q`` (a row's side) and the segment's balls of ``Q_k(0)`` and ``dQ_k``
+    (``s >= 0``): ``|m3| + ((q_r + q0r) + s dqr) + G ((|q_m| + |q0m|) + |m1|)`` with
+    ``m1 = fl(s dqm)``, ``m3 = fl(q_m - fl(q0m + m1))``.  The midpoint's roundings a term:
+    ``k`` = 1 (``q_m``), 2 (``q0m``), 3 (``s dqm``), ``j = 1`` for ``|m1|``: ``k + j <= 4``
+    (R2, R3); the radius has at most 5 roundings a path (R4)."""
+    m1 = s * seg.dqm[k][c]
+    m3 = q[0] - (seg.q0m[k][c] + m1)
+    return up(
+        (abs(m3) + ((q[1] + seg.q0r[k][c]) + s * seg.dqr[k][c])) + G * ((abs(q[0]) + abs(seg.q0m[k][c])) + abs(m1))
+    )
+
+
 def in_tube(
-    tb: Tube, x: Vec, P: np.ndarray, u: np.ndarray, d: np.ndarray, z: Vec, s_prev: float
+    tb: Tube, x: Vec, P: np.ndarray, u: np.ndarray, d: np.ndarray, z: Vec, s_prev: float, slope: Vec
 ) -> tuple[Vec, float, float] | None:
     """The row of inputs ``x`` (lines ``P``) continued in the tube ``tb`` from the row before
-    it (at ``s_prev``, its zero near ``z``): its Newton point, the radius of its point test
-    and its ``s``; None when the row is not in the tube, or its enclosure is not inside
-    ``X(s)``."""
+    it (at ``s_prev``, its zero near ``z``; ``slope``: a prediction of ``dz/ds`` there, see
+    :func:`tube_slope`): its Newton point, the radius of its point test and its ``s``; None
+    when the row is not in the tube, or its enclosure is not inside ``X(s)``."""
     w = [x[a] - tb.x_a[a] for a in range(3)]
     s = min(max(_dot(w, tb.dx) / tb.dx2, 0.0), 1.0)
     seg, p = tb.seg, np.asarray(P, float).tolist()
     for k, (i, j) in enumerate(SIDES):
         for c in range(3):
-            at = add((seg.q0m[k][c], seg.q0r[k][c]), mul(exact(s), (seg.dqm[k][c], seg.dqr[k][c])))
-            if not mag(sub(sub(exact(p[i][c]), exact(p[j][c])), at)) <= tb.eps:
+            q = sub(exact(p[i][c]), exact(p[j][c]))
+            if not _side_offset(q, seg, k, c, s) <= tb.eps:
                 return None
     row = segment(P, P, u, d)
     if row.scale != 0:
         return None
-    found = _newton(row, [z[a] + (s - s_prev) * tb.v[a] for a in range(3)], 0.0, TRACK_NEWTON_STEPS)
+    found = _newton(row, [z[a] + (s - s_prev) * slope[a] for a in range(3)], 0.0, TRACK_NEWTON_STEPS)
     if found is None:
         return None
     r = _point_enclosure(row, 0.0, *found)
@@ -742,3 +760,12 @@ def in_tube(
     if not all(up(ahead[a] + r[a]) <= tb.rho for a in range(3)):
         return None
     return t, max(r), s
+
+
+def tube_slope(tb: Tube, z: Vec, s_prev: float, before: tuple[Vec, float] | None) -> Vec:
+    """A prediction of ``dz/ds`` at the row at ``s_prev`` of the tube (zero near ``z``): the
+    secant from the row before it in the tube (``before``: its zero and ``s``), or the tube's
+    tangent ``v`` at its start when there is none or the two rows share ``s``."""
+    if before is None or before[1] == s_prev:
+        return tb.v
+    return [(z[a] - before[0][a]) / (s_prev - before[1]) for a in range(3)]
