@@ -560,6 +560,7 @@ static PyObject *track_inputs(PyObject *self, PyObject *args)
         return NULL;
     ppsfda_design design;
     ppsfda_track_state state;
+    memset(&state, 0, sizeof state);  /* filled by hand: no tube yet (ppsfda.h) */
     state.radius = radius;
     if (!read_design(A, w, z, d, actuated_t, cga, &design) || !design_array(obj[0], &TRACK_SPECS[0], 3, state.inputs)
         || !design_array(obj[1], &TRACK_SPECS[1], 3, state.passive))

@@ -155,18 +155,38 @@ int ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_
  * verified solve (ppsfda_track_start), then per tick continues that one assembly mode to
  * the tick's inputs (ppsfda_track_step): along the segment of inputs from the state's to
  * the new ones, Krawczyk's test over sub-intervals of it proves that a single zero moves
- * continuously from the one given to the one reported, with no other branch in reach.  The
- * mode reported is never another branch: where the proof stops, the status says so and
- * the state keeps the last pose.  Compiled once (no instruction-set variants); no
+ * continuously from the one given to the one reported, with no other branch in reach.  A
+ * tick first tries the state's tube: one such test, made once over a segment of inputs
+ * ahead of the mode (TRACK_TUBE_ROWS of the tick's steps long) with its lines' sides
+ * widened (TRACK_TUBE_WIDTH), proves every later tick whose lines stay in it, each with its
+ * own point test (1 sub-step).  The mode reported is never another branch: where the proof
+ * stops, the status says so and the state keeps the last pose.  Compiled once (no instruction-set variants); no
  * allocation and no static state: reentrant.  NULL pointers: PPSFDA_CALL_NULL, nothing
  * read or written; a design's w_i or z_i not unit: PPSFDA_CALL_NOT_UNIT, nothing written. */
 
+/* The tube a state keeps from tick to tick (track.c's "tubes"; read and written by the track
+ * calls alone): a proof ahead of the mode, along the straight segment of the inputs from
+ * x_a to x_a + dx with the sides of its lines widened by eps, valid for the state it was
+ * left with (held_*: a state changed by hand drops it).  ppsfda_track_start clears it; a
+ * state filled by hand must be zeroed first (memset). */
+typedef struct {
+    double q0m[3][3], q0r[3][3], dqm[3][3], dqr[3][3];  /* the sides' balls of its lines */
+    double uu[3][3];                                     /* |u_a . u_b|, upper bounds */
+    double eps, x_a[3], dx[3], dx2, guess[3], v[3], rho; /* the proof: boxes guess + (s - 1/2) v +- rho */
+    double s_prev, z_before[3], s_before;                /* the last row's s; the row before it */
+    double rows;                                         /* the next tube's length, in steps */
+    double held_inputs[3], held_passive[3], held_radius; /* the state it holds for */
+    int have, before;
+} ppsfda_track_tube;
+
 /* The followed assembly mode: at the actuated inputs `inputs`, the zero of the distance
- * equations is within `radius` (infinity norm, proved) of the passive travels `passive`. */
+ * equations is within `radius` (infinity norm, proved) of the passive travels `passive`;
+ * `tube`: the proof ahead, the library's. */
 typedef struct {
     double inputs[3];
     double passive[3];
     double radius;
+    ppsfda_track_tube tube;
 } ppsfda_track_state;
 
 /* One certified step.  status is a PPSFDA_TRACK_* code:

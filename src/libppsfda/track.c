@@ -624,6 +624,7 @@ int ppsfda_track_start(const ppsfda_design *design, const double inputs[3], cons
     memcpy(state->inputs, inputs, sizeof state->inputs);
     memcpy(state->passive, passive, sizeof state->passive);
     state->radius = radius;
+    memset(&state->tube, 0, sizeof state->tube);  /* no tube yet */
     return PPSFDA_TRACK_CONTINUED;
 }
 
@@ -711,63 +712,28 @@ static void write_result(const ppsfda_design *design, ppsfda_track_state *state,
     }
 }
 
-int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, const double inputs[3],
-                      ppsfda_track_result *out)
-{
-    if (design == NULL || state == NULL || inputs == NULL || out == NULL) return PPSFDA_CALL_NULL;
-    if (!unit_design(design)) return PPSFDA_CALL_NOT_UNIT;
-    double P0[3][3], P1[3][3];
-    const double (*fixed)[3];
-    Segment seg;
-    Outcome got;
-    design_lines(design, state->inputs, P0, &fixed);
-    design_lines(design, inputs, P1, &fixed);
-    make_segment(&seg, (const double (*)[3])P0, (const double (*)[3])P1, fixed, design->d);
-    /* inputs not finite or beyond PPSFDA_MAX_MAGNITUDE (as api's as_inputs), or lines not
-     * finite: refused before any solve (PPSFDA_TRACK_OUT_OF_RANGE) */
-    int in_range = inputs_in_range(inputs, (const double (*)[3])P1);
-    if (in_range && premise(state)) {
-        step(&seg, state->passive, state->radius, &got);
-    } else {
-        memcpy(got.t, state->passive, sizeof got.t);
-        got.radius = state->radius;
-        got.continued = got.substeps = got.singular = 0;
-        got.s = 0.0;
-    }
-    int status = PPSFDA_TRACK_CONTINUED;
-    if (!in_range) status = PPSFDA_TRACK_OUT_OF_RANGE;
-    else if (!got.continued) status = got.singular ? stall_event(design, state->inputs, inputs) : PPSFDA_TRACK_UNDECIDED;
-    if (status < 0) return status;
-    write_result(design, state, inputs, (const double (*)[3])P1, fixed, status, &got, out);
-    return status;
-}
-
-/* -- tubes: a batch's rows continued by one proof ahead (track_step.py's "Tubes") ---------- */
-
-typedef struct {
-    Segment seg;  /* the lines P(x_a) to P(x_a + dx), the sides' balls as given */
-    double eps, x_a[3], dx[3], dx2, guess[3], v[3], rho;
-} Tube;
+/* -- tubes: ticks continued by one proof ahead (track_step.py's "Tubes") ------------------ */
 
 /* the tube of the lines P_a to P_b (of the inputs x_a and x_a + dx) proved around the zero
- * within r of z at P_a into *tb: the sides widened by TRACK_TUBE_WIDTH of their largest
- * change, one Krawczyk test over s in [0, 1] on the tangent line from z (C its J^-1), and
- * the enclosure at s = 0 inside X(0); 0 when it fails, or out of the units given
- * (track_step.tube) */
+ * within r of z at P_a into *tb (its proof's fields; nothing written when it fails): the
+ * sides widened by TRACK_TUBE_WIDTH of their largest change, one Krawczyk test over s in
+ * [0, 1] on the tangent line from z (C its J^-1), and the enclosure at s = 0 inside X(0);
+ * 0 when it fails, or out of the units given (track_step.tube) */
 static int tube(const double P_a[3][3], const double P_b[3][3], const double u[3][3], const double d[3],
-                const double x_a[3], const double dx[3], const double z[3], double r, Tube *tb)
+                const double x_a[3], const double dx[3], const double z[3], double r, ppsfda_track_tube *tb)
 {
-    make_segment(&tb->seg, P_a, P_b, u, d);
+    Segment seg, wide;
+    make_segment(&seg, P_a, P_b, u, d);
     double dx2 = dot(dx, dx);
-    if (tb->seg.scale != 0 || !(0.0 < dx2 && dx2 <= DBL_MAX) || !(0.0 <= r && r < INFINITY)) return 0;
-    double top = fabs(tb->seg.dqm[0][0]);
+    if (seg.scale != 0 || !(0.0 < dx2 && dx2 <= DBL_MAX) || !(0.0 <= r && r < INFINITY)) return 0;
+    double top = fabs(seg.dqm[0][0]);
     for (int k = 0; k < 3; ++k)
-        for (int c = k == 0 ? 1 : 0; c < 3; ++c) top = maxp(top, fabs(tb->seg.dqm[k][c]));
+        for (int c = k == 0 ? 1 : 0; c < 3; ++c) top = maxp(top, fabs(seg.dqm[k][c]));
     double eps = PPSFDA_TRACK_TUBE_WIDTH * top;
     if (!(eps <= DBL_MAX)) return 0;
-    Segment wide = tb->seg;
+    wide = seg;
     for (int k = 0; k < 3; ++k)
-        for (int c = 0; c < 3; ++c) wide.q0r[k][c] = up(tb->seg.q0r[k][c] + eps);
+        for (int c = 0; c < 3; ++c) wide.q0r[k][c] = up(seg.q0r[k][c] + eps);
     double slope[3], cm[3][3], guess[3], back[3], k[3];
     if (!tangent(&wide, z, 0.0, slope, cm)) return 0;
     for (int a = 0; a < 3; ++a) guess[a] = z[a] + 0.5 * slope[a];
@@ -778,6 +744,11 @@ static int tube(const double P_a[3][3], const double P_b[3][3], const double u[3
     double rho = 2.0 * maxp(max3(terms.a), need), rhos[3] = {rho, rho, rho};
     k_bound(&wide, &terms, rhos, k);
     if (!inside(k, rhos)) return 0;
+    memcpy(tb->q0m, seg.q0m, sizeof tb->q0m);
+    memcpy(tb->q0r, seg.q0r, sizeof tb->q0r);
+    memcpy(tb->dqm, seg.dqm, sizeof tb->dqm);
+    memcpy(tb->dqr, seg.dqr, sizeof tb->dqr);
+    memcpy(tb->uu, seg.uu, sizeof tb->uu);
     tb->eps = eps;
     tb->dx2 = dx2;
     tb->rho = rho;
@@ -815,23 +786,22 @@ static int point_segment(Segment *seg, const double P[3][3], const double u[3][3
 }
 
 /* The row of inputs x (lines P) continued in the tube *tb from the row before it (at s_prev,
- * its zero near z; slope a prediction of dz/ds there, tube_slope): its Newton point into t, the radius of its point test into *radius and its
- * s into *s_row; 0 when the row is not in the tube or its enclosure not inside X(s)
- * (track_step.in_tube) */
-static int in_tube(const Tube *tb, const double x[3], const double P[3][3], const double u[3][3], const double d[3],
-                   const double z[3], double s_prev, const double slope[3], double t[3], double *radius,
-                   double *s_row)
+ * its zero near z; slope a prediction of dz/ds there, tube_slope): its Newton point into t,
+ * the radius of its point test into *radius and its s into *s_row; 0 when the row is not in
+ * the tube or its enclosure not inside X(s) (track_step.in_tube) */
+static int in_tube(const ppsfda_track_tube *tb, const double x[3], const double P[3][3], const double u[3][3],
+                   const double d[3], const double z[3], double s_prev, const double slope[3], double t[3],
+                   double *radius, double *s_row)
 {
     double w[3] = {x[0] - tb->x_a[0], x[1] - tb->x_a[1], x[2] - tb->x_a[2]};
     double s = minp(maxp(dot(w, tb->dx) / tb->dx2, 0.0), 1.0);
-    const Segment *seg = &tb->seg;
     Segment row;
-    if (!point_segment(&row, P, u, d, (const double (*)[3])seg->uu)) return 0;
+    if (!point_segment(&row, P, u, d, (const double (*)[3])tb->uu)) return 0;
     for (int k = 0; k < 3; ++k)
         for (int c = 0; c < 3; ++c) {
-            double m1 = s * seg->dqm[k][c], qm = row.q0m[k][c], m3 = qm - (seg->q0m[k][c] + m1);
-            double offset_bound = up((fabs(m3) + ((row.q0r[k][c] + seg->q0r[k][c]) + s * seg->dqr[k][c]))
-                                     + G_ROUND * ((fabs(qm) + fabs(seg->q0m[k][c])) + fabs(m1)));
+            double m1 = s * tb->dqm[k][c], qm = row.q0m[k][c], m3 = qm - (tb->q0m[k][c] + m1);
+            double offset_bound = up((fabs(m3) + ((row.q0r[k][c] + tb->q0r[k][c]) + s * tb->dqr[k][c]))
+                                     + G_ROUND * ((fabs(qm) + fabs(tb->q0m[k][c])) + fabs(m1)));
             if (!(offset_bound <= tb->eps)) return 0;  /* the row's side within eps of Q_k(s) (_side_offset) */
         }
     double inv[3][3], k[3], ahead[3];
@@ -846,74 +816,115 @@ static int in_tube(const Tube *tb, const double x[3], const double P[3][3], cons
     return 1;
 }
 
-/* What a batch keeps from row to row: the tube proved last and the tube length to try next */
-typedef struct {
-    Tube tb;
-    int have;       /* tb is proved */
-    double s_prev;  /* the s of the row before in tb */
-    int before;     /* the row before that is in tb too: its zero z_before at s_before */
-    double z_before[3], s_before;
-    double rows;    /* a new tube's length in steps of the row that builds it */
-} Tubes;
-
-/* a prediction of dz/ds at the row at s_prev of the tube (zero near z): the secant from the
+/* a prediction of dz/ds at the tube's last row (at s_prev, zero near z): the secant from the
  * row before it in the tube, or the tube's tangent v at its start when there is none or the
  * two rows share s (track_step.tube_slope) */
-static void tube_slope(const Tubes *tubes, const double z[3], double slope[3])
+static void tube_slope(const ppsfda_track_tube *tb, const double z[3], double slope[3])
 {
-    int secant = tubes->before && tubes->s_before != tubes->s_prev;
-    for (int a = 0; a < 3; ++a)
-        slope[a] = secant ? (z[a] - tubes->z_before[a]) / (tubes->s_prev - tubes->s_before) : tubes->tb.v[a];
+    int secant = tb->before && tb->s_before != tb->s_prev;
+    for (int a = 0; a < 3; ++a) slope[a] = secant ? (z[a] - tb->z_before[a]) / (tb->s_prev - tb->s_before) : tb->v[a];
 }
 
-/* Row x continued in a tube (the batch's, else one proved from *state along the row's step,
- * tubes->rows steps long), into *out with *state moved: 1; else 0 (with no tube kept) and
- * nothing written.  Rows out of range, or a state that proves nothing, are left to
- * ppsfda_track_step (api/track.py's _steps_numpy). */
-static int tube_row(const ppsfda_design *design, ppsfda_track_state *state, const double x[3], Tubes *tubes,
-                    ppsfda_track_result *out)
+/* whether *tb holds for *state: proved, and left with the state as it is */
+static int tube_holds(const ppsfda_track_state *state)
 {
-    double P1[3][3];
-    const double (*fixed)[3];
-    Outcome got;
-    design_lines(design, x, P1, &fixed);
-    if (!inputs_in_range(x, (const double (*)[3])P1) || !premise(state)) return tubes->have = 0;
-    const double (*P)[3] = (const double (*)[3])P1;
-    double slope[3], s_row = 0.0;
-    int found = 0;
-    if (tubes->have) {
-        tube_slope(tubes, state->passive, slope);
-        found = in_tube(&tubes->tb, x, P, fixed, design->d, state->passive, tubes->s_prev, slope, got.t, &got.radius,
-                        &s_row);
-    }
-    if (!found) {
-        double P0[3][3], Pb[3][3], dx[3], xb[3];
-        const double *x0 = state->inputs;
-        for (int a = 0; a < 3; ++a) {
-            dx[a] = (x[a] - x0[a]) * tubes->rows;
-            xb[a] = x0[a] + dx[a];
+    const ppsfda_track_tube *tb = &state->tube;
+    int holds = tb->have && tb->held_radius == state->radius;
+    for (int a = 0; a < 3; ++a) holds &= tb->held_inputs[a] == state->inputs[a] && tb->held_passive[a] == state->passive[a];
+    return holds;
+}
+
+/* The tick to x (lines P1 along fixed, in range; the state's premise holds) in a tube (track_step.tick):
+ * the state's, or one proved from the state along the tick's step, tube->rows of its steps long
+ * (TRACK_TUBE_ROWS when 0).  1: the mode continued into *got and the tube moved to it (not
+ * yet the state: write_result); 0: nothing written, and *built says whether a tube was
+ * proved (1), failed (-1) or not tried (0). */
+static int tube_tick(const ppsfda_design *design, ppsfda_track_state *state, const double x[3], const double P1[3][3],
+                     const double (*fixed)[3], Outcome *got, int *built)
+{
+    ppsfda_track_tube *tb = &state->tube, fresh;
+    double slope[3], s_row = 0.0, rows = tb->rows > 0.0 ? tb->rows : PPSFDA_TRACK_TUBE_ROWS;
+    *built = 0;
+    if (tube_holds(state)) {
+        tube_slope(tb, state->passive, slope);
+        if (in_tube(tb, x, P1, fixed, design->d, state->passive, tb->s_prev, slope, got->t, &got->radius, &s_row)) {
+            memcpy(tb->z_before, state->passive, sizeof tb->z_before);
+            tb->s_before = tb->s_prev;
+            tb->before = 1;
+            tb->s_prev = s_row;
+            return 1;
         }
-        design_lines(design, x0, P0, &fixed);
-        design_lines(design, xb, Pb, &fixed);
-        tubes->have = tube((const double (*)[3])P0, (const double (*)[3])Pb, fixed, design->d, x0, dx, state->passive,
-                           state->radius, &tubes->tb);
-        tubes->s_prev = 0.0;
-        tubes->before = 0;
-        tubes->rows = tubes->have ? minp(2.0 * tubes->rows, PPSFDA_TRACK_TUBE_ROWS) : maxp(0.5 * tubes->rows, 1.0);
-        found = tubes->have && in_tube(&tubes->tb, x, P, fixed, design->d, state->passive, tubes->s_prev,
-                                       tubes->tb.v, got.t, &got.radius, &s_row);
     }
-    if (!found) return tubes->have = 0;
-    tubes->before = 1;
-    memcpy(tubes->z_before, state->passive, sizeof tubes->z_before);
-    tubes->s_before = tubes->s_prev;
-    tubes->s_prev = s_row;
-    got.continued = 1;
-    got.substeps = 1;
-    got.singular = 0;
-    got.s = 1.0;
-    write_result(design, state, x, P, fixed, PPSFDA_TRACK_CONTINUED, &got, out);
+    double P0[3][3], Pb[3][3], dx[3], xb[3];
+    const double *x0 = state->inputs;
+    for (int a = 0; a < 3; ++a) {
+        dx[a] = (x[a] - x0[a]) * rows;
+        xb[a] = x0[a] + dx[a];
+    }
+    design_lines(design, x0, P0, &fixed);
+    design_lines(design, xb, Pb, &fixed);
+    if (!tube((const double (*)[3])P0, (const double (*)[3])Pb, fixed, design->d, x0, dx, state->passive, state->radius,
+              &fresh)) {
+        *built = -1;
+        return 0;
+    }
+    *built = 1;
+    if (!in_tube(&fresh, x, P1, fixed, design->d, state->passive, 0.0, fresh.v, got->t, &got->radius, &s_row)) return 0;
+    fresh.rows = minp(2.0 * rows, PPSFDA_TRACK_TUBE_ROWS);
+    fresh.have = 1;
+    fresh.before = 1;
+    memcpy(fresh.z_before, state->passive, sizeof fresh.z_before);
+    fresh.s_before = 0.0;
+    fresh.s_prev = s_row;
+    *tb = fresh;
     return 1;
+}
+
+int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, const double inputs[3],
+                      ppsfda_track_result *out)
+{
+    if (design == NULL || state == NULL || inputs == NULL || out == NULL) return PPSFDA_CALL_NULL;
+    if (!unit_design(design)) return PPSFDA_CALL_NOT_UNIT;
+    double P0[3][3], P1[3][3];
+    const double (*fixed)[3];
+    Segment seg;
+    Outcome got;
+    design_lines(design, inputs, P1, &fixed);
+    /* inputs not finite or beyond PPSFDA_MAX_MAGNITUDE (as api's as_inputs), or lines not
+     * finite: refused before any solve (PPSFDA_TRACK_OUT_OF_RANGE) */
+    int in_range = inputs_in_range(inputs, (const double (*)[3])P1), holds = in_range && premise(state), built = 0;
+    ppsfda_track_tube *tb = &state->tube;
+    double rows = tb->rows > 0.0 ? tb->rows : PPSFDA_TRACK_TUBE_ROWS;
+    if (holds && tube_tick(design, state, inputs, (const double (*)[3])P1, fixed, &got, &built)) {
+        got.continued = 1;  /* one sub-interval: the tube's */
+        got.substeps = 1;
+        got.singular = 0;
+        got.s = 1.0;
+    } else if (holds) {
+        design_lines(design, state->inputs, P0, &fixed);
+        make_segment(&seg, (const double (*)[3])P0, (const double (*)[3])P1, fixed, design->d);
+        step(&seg, state->passive, state->radius, &got);
+        if (got.continued) {  /* the next tick builds a tube from here */
+            tb->have = 0;
+            tb->rows = built > 0 ? minp(2.0 * rows, PPSFDA_TRACK_TUBE_ROWS) : built < 0 ? maxp(0.5 * rows, 1.0) : rows;
+        }
+    } else {
+        memcpy(got.t, state->passive, sizeof got.t);
+        got.radius = state->radius;
+        got.continued = got.substeps = got.singular = 0;
+        got.s = 0.0;
+    }
+    int status = PPSFDA_TRACK_CONTINUED;
+    if (!in_range) status = PPSFDA_TRACK_OUT_OF_RANGE;
+    else if (!got.continued) status = got.singular ? stall_event(design, state->inputs, inputs) : PPSFDA_TRACK_UNDECIDED;
+    if (status < 0) return status;
+    write_result(design, state, inputs, (const double (*)[3])P1, fixed, status, &got, out);
+    if (status == PPSFDA_TRACK_CONTINUED) {  /* the tube holds for the state it leaves */
+        memcpy(tb->held_inputs, state->inputs, sizeof tb->held_inputs);
+        memcpy(tb->held_passive, state->passive, sizeof tb->held_passive);
+        tb->held_radius = state->radius;
+    }
+    return status;
 }
 
 /* row r of the batch's outputs from one step's result */
@@ -944,20 +955,13 @@ int ppsfda_track_inputs(const ppsfda_design *design, ppsfda_track_state *state, 
         for (int c = 0; c < 3; ++c) skipped.B[i][c] = NAN;
     }
     int result = PPSFDA_CALL_DONE, running = 1;
-    Tubes tubes;
-    tubes.have = tubes.before = 0;
-    tubes.s_prev = tubes.s_before = 0.0;
-    tubes.rows = PPSFDA_TRACK_TUBE_ROWS;
     for (size_t r = 0; r < count; ++r) {
         if (running && stop != NULL && r % PPSFDA_STOP_ROWS == 0 && *stop) {
             result = PPSFDA_CALL_STOPPED;
             running = 0;
         }
         ppsfda_track_result res;
-        int status = PPSFDA_TRACK_NOT_RUN;
-        if (running)
-            status = tube_row(design, state, inputs + 3 * r, &tubes, &res) ? PPSFDA_TRACK_CONTINUED
-                                                                           : ppsfda_track_step(design, state, inputs + 3 * r, &res);
+        int status = running ? ppsfda_track_step(design, state, inputs + 3 * r, &res) : PPSFDA_TRACK_NOT_RUN;
         if (status < 0) return status;  /* the library's refusal (PPSFDA_CALL_ISA): the rows before are written */
         if (out->status) out->status[r] = status;
         write_row(out, r, running ? &res : &skipped);

@@ -22,7 +22,6 @@ import pytest
 
 from ppsfda_fast import load_mechanism
 from ppsfda_fast.api.batch import solve_batch
-from ppsfda_fast.api.track import _steps_numpy
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine import track_step as ts
 from ppsfda_fast.generated.contracts import (
@@ -81,11 +80,12 @@ def starts(mech: Mechanism, x0: np.ndarray) -> np.ndarray:
 
 
 def python_track(mech: Mechanism, path: np.ndarray, t0: np.ndarray, r0: float) -> list[ts.StepOutcome]:
-    """The Python steps row to row until the first not continued."""
+    """The Python ticks (:func:`ts.tick`, tubes and all) row to row until the first not continued."""
     P, u = mech.lines(path)
-    t, r, out = [float(x) for x in t0], float(r0), []
+    x, ticks = path.tolist(), ts.Ticks()
+    t, r, out = [float(v) for v in t0], float(r0), []
     for k in range(1, len(path)):
-        got = ts.step(ts.segment(P[k - 1], P[k], u[k], mech.d), t, r)
+        got = ts.tick(x[k - 1], x[k], P[k - 1], P[k], u[k], mech.d, t, r, ticks, lambda xb: mech.lines(np.array(xb))[0])
         out.append(got)
         if not got.continued:
             break
@@ -122,10 +122,10 @@ def c_ticks(mech: Mechanism, path: np.ndarray, t0: np.ndarray) -> list[TrackResu
 
 
 def check_agree(mech: Mechanism, path: np.ndarray) -> list[int]:
-    """Every mode at ``path[0]`` tracked in Python and in C: the same bits on every step, both
-    ways: a controller's ticks (``ppsfda_track_step`` against :func:`ts.step` row to row) and
-    a batch (``ppsfda_track_inputs``, its tubes, against the NumPy engine's steps).  Returns
-    the C batch's statuses of each mode's last step stepped."""
+    """Every mode at ``path[0]`` tracked in Python and in C: the same bits on every step, as a
+    controller's ticks (``ppsfda_track_step`` row to row against :func:`ts.tick`) and as a
+    batch (``ppsfda_track_inputs``, the same ticks).  Returns the C statuses of each mode's
+    last step stepped."""
     P, u = mech.lines(path[0])
     last = []
     for t0 in starts(mech, path[0]):
@@ -134,24 +134,17 @@ def check_agree(mech: Mechanism, path: np.ndarray) -> list[int]:
         assert bits(compiled.track_start(mech, path[0], t0)) == bits(r0)
         want = python_track(mech, path, t0, r0)
         ticks = c_ticks(mech, path, t0)
+        got = compiled.track_steps(mech, path[0], t0, r0, path[1:])
         assert len(ticks) == len(want)
         for k, (step, tick) in enumerate(zip(want, ticks)):
-            where = f"mode {t0}, tick {k + 1}"
+            where = f"mode {t0}, step {k + 1}"
             assert (tick.status == TRACK_CONTINUED) == step.continued, where
-            assert tick.substeps == step.substeps, where
-            assert bits(tick.s) == bits(step.s), where
-            assert bits(list(tick.passive)) == bits(step.t), where
-            assert bits(tick.radius) == bits(step.radius), where
-        batch = _steps_numpy(mech, path, t0, r0, None)
-        got = compiled.track_steps(mech, path[0], t0, r0, path[1:])
-        stepped = int(np.count_nonzero(batch.status != TRACK_NOT_RUN)) - 1
-        ok = batch.status[1 : stepped + 1] == TRACK_CONTINUED
-        where = f"mode {t0}"
-        assert np.array_equal(got["status"][:stepped] == TRACK_CONTINUED, ok), where
-        assert np.array_equal(got["substeps"][:stepped], batch.substeps[1 : stepped + 1]), where
-        assert bits(got["s"][:stepped]) == bits(batch.s[1 : stepped + 1]), where
-        assert bits(got["passive"][:stepped][ok]) == bits(batch.passive[1 : stepped + 1][ok]), where
-        assert bits(got["radius"][:stepped][ok]) == bits(batch.radius[1 : stepped + 1][ok]), where
+            assert tick.substeps == step.substeps == got["substeps"][k], where
+            assert got["status"][k] == tick.status, where
+            assert bits(tick.s) == bits(step.s) == bits(got["s"][k]), where
+            assert bits(list(tick.passive)) == bits(step.t) == bits(got["passive"][k]), where
+            assert bits(tick.radius) == bits(step.radius) == bits(got["radius"][k]), where
+        stepped = len(want)
         assert np.all(got["status"][stepped:] == TRACK_NOT_RUN)
         assert np.all(np.isnan(got["s"][stepped:]))
         ok = got["status"][:stepped] == TRACK_CONTINUED
@@ -212,10 +205,39 @@ def test_other_designs_agree_bit_for_bit(mech):
 # -- the C calls' refusals, through ctypes on the extension's own symbols --------------------
 
 
+class TrackTube(ctypes.Structure):
+    """ppsfda_track_tube of ppsfda.h"""
+
+    _fields_ = [
+        *((name, ctypes.c_double * 9) for name in ("q0m", "q0r", "dqm", "dqr", "uu")),
+        ("eps", ctypes.c_double),
+        ("x_a", ctypes.c_double * 3),
+        ("dx", ctypes.c_double * 3),
+        ("dx2", ctypes.c_double),
+        ("guess", ctypes.c_double * 3),
+        ("v", ctypes.c_double * 3),
+        ("rho", ctypes.c_double),
+        ("s_prev", ctypes.c_double),
+        ("z_before", ctypes.c_double * 3),
+        ("s_before", ctypes.c_double),
+        ("rows", ctypes.c_double),
+        ("held_inputs", ctypes.c_double * 3),
+        ("held_passive", ctypes.c_double * 3),
+        ("held_radius", ctypes.c_double),
+        ("have", ctypes.c_int),
+        ("before", ctypes.c_int),
+    ]
+
+
 class TrackState(ctypes.Structure):
     """ppsfda_track_state of ppsfda.h"""
 
-    _fields_ = [("inputs", ctypes.c_double * 3), ("passive", ctypes.c_double * 3), ("radius", ctypes.c_double)]
+    _fields_ = [
+        ("inputs", ctypes.c_double * 3),
+        ("passive", ctypes.c_double * 3),
+        ("radius", ctypes.c_double),
+        ("tube", TrackTube),
+    ]
 
 
 class TrackResult(ctypes.Structure):

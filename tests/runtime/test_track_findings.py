@@ -189,13 +189,13 @@ def test_a_stop_with_no_loss_of_real_modes_is_undecided_and_says_what_was_counte
     throughout: undecided, with the counts, never "no singular Jacobian in reach" (the
     step's own flag is no evidence either way)."""
     mech = load_mechanism("example1")
-    real_step = ts.step
+    real_tick = ts.tick
 
-    def stalled(seg, t0, r0):
-        got = real_step(seg, t0, r0)
+    def stalled(*args):
+        got = real_tick(*args)
         return ts.StepOutcome(False, got.t, got.radius, 0.5, 1, True)
 
-    monkeypatch.setattr(track_api, "step", stalled)
+    monkeypatch.setattr(track_api, "tick", stalled)
     path = np.array([[5.0, 5.0, 5.0], [5.2, 5.0, 5.0]])
     event = track(mech, path, start_index=0, engine="numpy").events[1]
     assert event.startswith("undecided: the certified continuation of the tracked mode stops at s = 0.5 ")

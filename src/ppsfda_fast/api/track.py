@@ -46,7 +46,7 @@ import numpy as np
 from ppsfda_fast.api.batch import solve_batch
 from ppsfda_fast.engine import compiled
 from ppsfda_fast.engine.choice import engine_in_use
-from ppsfda_fast.engine.track_step import Tube, enclose, in_tube, segment, step, tube, tube_slope
+from ppsfda_fast.engine.track_step import Ticks, enclose, tick
 from ppsfda_fast.errors import InputError, shown
 from ppsfda_fast.generated.contracts import (
     COND_TOL,
@@ -57,7 +57,6 @@ from ppsfda_fast.generated.contracts import (
     TRACK_MAX_SUBSTEPS,
     TRACK_MIN_LEVEL,
     TRACK_NOT_RUN,
-    TRACK_TUBE_ROWS,
     TRACK_UNDECIDED,
 )
 from ppsfda_fast.model.kinematics import conditioning
@@ -160,42 +159,18 @@ class _Steps:
 def _steps_numpy(
     mech: Mechanism, inputs: np.ndarray, passive: np.ndarray, radius: float, progress: Callable[[float], None] | None
 ) -> _Steps:
-    """The NumPy engine's steps, as ``ppsfda_track_inputs`` of the C library: each row in the
-    tube proved last (:func:`~ppsfda_fast.engine.track_step.in_tube`), or in a tube proved
-    from the row before it along its step, ``rows`` steps long
-    (:func:`~ppsfda_fast.engine.track_step.tube`); else by
-    :func:`~ppsfda_fast.engine.track_step.step` from the row before it.  ``rows`` starts at
-    ``TRACK_TUBE_ROWS``, halves when a tube fails (down to 1) and doubles when one is proved
-    (up to ``TRACK_TUBE_ROWS``).  A row continued in a tube counts 1 sub-step: the tube's."""
+    """The NumPy engine's steps, as ``ppsfda_track_inputs`` of the C library: a
+    :func:`~ppsfda_fast.engine.track_step.tick` from each row to the next (in a tube, else a
+    step of its segment)."""
     n = len(inputs)
     status, substeps, along = np.full(n, TRACK_NOT_RUN), np.zeros(n, dtype=int), np.full(n, np.nan)
     out, radii = np.full((n, 3), np.nan), np.full(n, np.nan)
     status[0], along[0], out[0], radii[0] = TRACK_CONTINUED, 1.0, passive, radius
     P, u = mech.lines(inputs)
     z, r = [float(x) for x in passive], radius
-    x = inputs.tolist()
-    tb: Tube | None = None
-    s_prev, rows = 0.0, float(TRACK_TUBE_ROWS)
-    before: tuple[list[float], float] | None = None  # the zero and s of the row before the last in the tube
+    x, ticks = inputs.tolist(), Ticks()
     for k in range(1, n):
-        got = None
-        if tb is not None:
-            got = in_tube(tb, x[k], P[k], u[k], mech.d, z, s_prev, tube_slope(tb, z, s_prev, before))
-        if got is None:
-            dx = [(x[k][a] - x[k - 1][a]) * rows for a in range(3)]
-            P_b = mech.lines(np.array([x[k - 1][a] + dx[a] for a in range(3)]))[0]
-            tb, s_prev, before = tube(P[k - 1], P_b, u[k], mech.d, x[k - 1], dx, z, r), 0.0, None
-            rows = max(0.5 * rows, 1.0) if tb is None else min(2.0 * rows, float(TRACK_TUBE_ROWS))
-            got = None if tb is None else in_tube(tb, x[k], P[k], u[k], mech.d, z, s_prev, tb.v)
-        if got is not None:
-            before = z, s_prev
-            z, r, s_prev = got
-            status[k], substeps[k], along[k], out[k], radii[k] = TRACK_CONTINUED, 1, 1.0, z, r
-            if progress is not None and k % _REPORT_EVERY == 0:
-                progress(k / n)
-            continue
-        tb = None
-        found = step(segment(P[k - 1], P[k], u[k], mech.d), z, r)
+        found = tick(x[k - 1], x[k], P[k - 1], P[k], u[k], mech.d, z, r, ticks, lambda xb: mech.lines(np.array(xb))[0])
         substeps[k], along[k] = found.substeps, found.s
         if not found.continued:
             status[k] = TRACK_UNDECIDED

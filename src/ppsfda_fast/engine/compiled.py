@@ -167,7 +167,7 @@ def track_steps(
     mech: Mechanism, start: np.ndarray, passive: np.ndarray, radius: float, inputs: np.ndarray
 ) -> dict[str, np.ndarray]:
     """The certified steps along a trajectory, in C with the GIL released
-    (``ppsfda_track_inputs``; each step is :func:`ppsfda_fast.engine.track_step.step`, the
+    (``ppsfda_track_inputs``; each step is a :func:`ppsfda_fast.engine.track_step.tick`, the
     same bits).  The mode starts within ``radius`` of the passive travels ``passive`` (3,) at
     the inputs ``start`` (3,); row ``r`` of the result is the step from row ``r - 1`` of
     ``inputs`` (N, 3) (from ``start`` for ``r = 0``) to row ``r``.  Returns the arrays of

@@ -82,9 +82,9 @@ at 1e-120; the start and the result cross the units by :func:`_rescale` (exact, 
 radius is widened to cover the rounding).  Within the band nothing is scaled: the same bits
 as unscaled.
 
-Tubes (a batch of steps: :func:`tube`, :func:`in_tube`).  A smooth trajectory's rows move
-far less than one sub-interval can prove, so a batch proves a tube ahead of a row once and
-continues every later row inside it with that proof and the row's own point test.  The
+Tubes (:func:`tick`: :func:`tube`, :func:`in_tube`).  A smooth trajectory's rows move far
+less than one sub-interval can prove, so a tick proves a tube ahead of the mode once and
+the later ticks inside it continue with that proof and their own point tests.  The
 tube is the segment of lines ``P(x_a)`` to ``P(x_b)`` (``x_b = x_a + dx``) with each
 ``Q_k(0)`` widened by ``eps`` (``q0r + eps``), proved over all of ``[0, 1]`` at once by
 the test above: for every ``s`` and every perturbation ``E_k`` of the sides with
@@ -111,6 +111,7 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -125,6 +126,7 @@ from ppsfda_fast.generated.contracts import (
     TRACK_MIN_LEVEL,
     TRACK_NEWTON_STEPS,
     TRACK_SCALE_FREE,
+    TRACK_TUBE_ROWS,
     TRACK_TUBE_WIDTH,
 )
 
@@ -769,3 +771,55 @@ def tube_slope(tb: Tube, z: Vec, s_prev: float, before: tuple[Vec, float] | None
     if before is None or before[1] == s_prev:
         return tb.v
     return [(z[a] - before[0][a]) / (s_prev - before[1]) for a in range(3)]
+
+
+@dataclass
+class Ticks:
+    """What a track keeps from tick to tick (``ppsfda_track_state``'s tube): the tube proved
+    last (None: none holds), the ``s`` of its last row, the row before that in it (its zero
+    and ``s``), and the next tube's length ``rows`` in steps of the tick that builds it."""
+
+    tube: Tube | None = None
+    s_prev: float = 0.0
+    before: tuple[Vec, float] | None = None
+    rows: float = float(TRACK_TUBE_ROWS)
+
+
+def tick(
+    x0: Vec,
+    x1: Vec,
+    P0: np.ndarray,
+    P1: np.ndarray,
+    u: np.ndarray,
+    d: np.ndarray,
+    z: Vec,
+    r: float,
+    ticks: Ticks,
+    lines: Callable[[Vec], np.ndarray],
+) -> StepOutcome:
+    """One tick, as ``ppsfda_track_step``: the mode within ``r`` of ``z`` at the inputs ``x0``
+    (lines ``P0``) continued to ``x1`` (lines ``P1``).  In the tube of ``ticks`` (1 sub-step);
+    else in a tube proved from ``x0`` along the tick's step, ``ticks.rows`` of them long
+    (``lines``: the lines of inputs), which then becomes the tube; else by :func:`step` on
+    the tick's segment, after which no tube holds.  ``rows`` doubles where a tube is proved
+    (up to ``TRACK_TUBE_ROWS``) and halves where one fails (down to 1).  ``ticks`` changes
+    only when the mode is continued."""
+    tb, rows = ticks.tube, ticks.rows
+    if tb is not None:
+        got = in_tube(tb, x1, P1, u, d, z, ticks.s_prev, tube_slope(tb, z, ticks.s_prev, ticks.before))
+        if got is not None:
+            ticks.before, ticks.s_prev = (z, ticks.s_prev), got[2]
+            return StepOutcome(True, got[0], got[1], 1.0, 1, False)
+    dx = [(x1[a] - x0[a]) * rows for a in range(3)]
+    fresh = tube(P0, lines([x0[a] + dx[a] for a in range(3)]), u, d, x0, dx, z, r)
+    if fresh is not None:
+        got = in_tube(fresh, x1, P1, u, d, z, 0.0, fresh.v)
+        if got is not None:
+            ticks.tube, ticks.before, ticks.s_prev = fresh, (z, 0.0), got[2]
+            ticks.rows = min(2.0 * rows, float(TRACK_TUBE_ROWS))
+            return StepOutcome(True, got[0], got[1], 1.0, 1, False)
+    found = step(segment(P0, P1, u, d), z, r)
+    if found.continued:
+        ticks.tube = None
+        ticks.rows = min(2.0 * rows, float(TRACK_TUBE_ROWS)) if fresh is not None else max(0.5 * rows, 1.0)
+    return found
