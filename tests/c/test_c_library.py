@@ -282,7 +282,7 @@ def test_controller_tracks_the_mode_of_the_python_track(controller_output):
 
 
 def python_track(t: list[float], ticks: int) -> list[float] | None:
-    """The travels after ``ticks`` certified Python steps along the controller's
+    """The travels after ``ticks`` certified Python ticks (tubes and all) along the controller's
     trajectory (its inputs_at, TICKS = 1000) from its start ``t``; None when the package
     cannot be used."""
     try:
@@ -298,8 +298,9 @@ def python_track(t: list[float], ticks: int) -> list[float] | None:
     )
     P = A + path[:, :, None] * W  # the controller's lines (Mechanism.lines' operations)
     r = ts.enclose(P[0], Z, D, t)
+    x, state = path.tolist(), ts.Ticks()
     for k in range(1, ticks + 1):
-        got = ts.step(ts.segment(P[k - 1], P[k], Z, D), t, r)
+        got = ts.tick(x[k - 1], x[k], P[k - 1], P[k], Z, D, t, r, state, lambda xb: A + np.array(xb)[:, None] * W)
         assert got.continued, k
         t, r = got.t, got.radius
     return t
