@@ -36,7 +36,7 @@ from ppsfda_fast.generated.contracts import (
 )
 from ppsfda_fast.model.mechanism import Mechanism, mechanism_from_dict
 from tests.helpers.c_harness import Design
-from tests.helpers.mechanisms import T_ACTUATED
+from tests.helpers.mechanisms import T_ACTUATED, smooth_loop
 
 pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="the C extension is not built")
 
@@ -81,16 +81,31 @@ def starts(mech: Mechanism, x0: np.ndarray) -> np.ndarray:
 
 def python_track(mech: Mechanism, path: np.ndarray, t0: np.ndarray, r0: float) -> list[ts.StepOutcome]:
     """The Python ticks (:func:`ts.tick`, tubes and all) row to row until the first not continued."""
+    return [step for step, _ in python_ticks(mech, path, t0, r0)]
+
+
+def python_ticks(mech: Mechanism, path: np.ndarray, t0: np.ndarray, r0: float) -> list[tuple[ts.StepOutcome, tuple]]:
+    """:func:`python_track`'s steps, each with the tube it leaves (:func:`tube_fields`)."""
     P, u = mech.lines(path)
     x, ticks = path.tolist(), ts.Ticks()
     t, r, out = [float(v) for v in t0], float(r0), []
     for k in range(1, len(path)):
         got = ts.tick(x[k - 1], x[k], P[k - 1], P[k], u[k], mech.d, t, r, ticks, lambda xb: mech.lines(np.array(xb))[0])
-        out.append(got)
+        tb = ticks.tube
+        fields = () if tb is None else (tb.eps, tb.rho, *tb.guess, *tb.v, ticks.s_prev, ticks.rows)
+        out.append((got, fields))
         if not got.continued:
             break
         t, r = got.t, got.radius
     return out
+
+
+def tube_fields(state: TrackState) -> tuple:
+    """The proof's values of a C state's tube, as :func:`python_ticks` gives them (empty: none)."""
+    tb = state.tube
+    if not tb.have:
+        return ()
+    return (tb.eps, tb.rho, *tb.guess, *tb.v, tb.s_prev, tb.rows)
 
 
 def bits(x) -> bytes:
@@ -104,8 +119,9 @@ def design_of(mech: Mechanism) -> Design:
     return Design(flat(mech.A), flat(w), flat(z), flat(mech.d), int(mech.actuated == "t"), 0)
 
 
-def c_ticks(mech: Mechanism, path: np.ndarray, t0: np.ndarray) -> list[TrackResult]:
-    """``ppsfda_track_step`` once a row (a controller's ticks) until the first not continued."""
+def c_ticks(mech: Mechanism, path: np.ndarray, t0: np.ndarray) -> list[tuple[TrackResult, tuple]]:
+    """``ppsfda_track_step`` once a row (a controller's ticks) until the first not continued,
+    each with the tube it leaves in the state (:func:`tube_fields`)."""
     library, design_, state = ctypes.CDLL(_fastmodes().__file__), design_of(mech), TrackState()
     x = (ctypes.c_double * 3)(*path[0])
     assert library.ppsfda_track_start(ctypes.byref(design_), x, (ctypes.c_double * 3)(*t0), ctypes.byref(state)) == 0
@@ -115,29 +131,31 @@ def c_ticks(mech: Mechanism, path: np.ndarray, t0: np.ndarray) -> list[TrackResu
         status = library.ppsfda_track_step(
             ctypes.byref(design_), ctypes.byref(state), (ctypes.c_double * 3)(*row), ctypes.byref(res)
         )
-        out.append(res)
+        out.append((res, tube_fields(state)))
         if status != TRACK_CONTINUED:
             break
     return out
 
 
-def check_agree(mech: Mechanism, path: np.ndarray) -> list[int]:
+def check_agree(mech: Mechanism, path: np.ndarray, tubes_at_least: int = 0) -> list[int]:
     """Every mode at ``path[0]`` tracked in Python and in C: the same bits on every step, as a
     controller's ticks (``ppsfda_track_step`` row to row against :func:`ts.tick`) and as a
     batch (``ppsfda_track_inputs``, the same ticks).  Returns the C statuses of each mode's
     last step stepped."""
     P, u = mech.lines(path[0])
-    last = []
+    last, tubes = [], 0
     for t0 in starts(mech, path[0]):
         r0 = ts.enclose(P, u, mech.d, t0)
         assert r0 is not None
         assert bits(compiled.track_start(mech, path[0], t0)) == bits(r0)
-        want = python_track(mech, path, t0, r0)
+        want = python_ticks(mech, path, t0, r0)
         ticks = c_ticks(mech, path, t0)
         got = compiled.track_steps(mech, path[0], t0, r0, path[1:])
         assert len(ticks) == len(want)
-        for k, (step, tick) in enumerate(zip(want, ticks)):
+        for k, ((step, tube), (tick, c_tube)) in enumerate(zip(want, ticks)):
             where = f"mode {t0}, step {k + 1}"
+            assert bits(c_tube) == bits(tube), where  # the same tube proved and kept, where continued
+            tubes += bool(tube)
             assert (tick.status == TRACK_CONTINUED) == step.continued, where
             assert tick.substeps == step.substeps == got["substeps"][k], where
             assert got["status"][k] == tick.status, where
@@ -153,7 +171,14 @@ def check_agree(mech: Mechanism, path: np.ndarray) -> list[int]:
         assert np.all(got["residual"][:stepped][ok] < 1e-9)
         assert np.all(np.isnan(got["B"][:stepped][~ok]))
         last.append(int(got["status"][stepped - 1]))
+    assert tubes >= tubes_at_least  # the steps that left a tube
     return last
+
+
+def test_a_fine_trajectory_agrees_bit_for_bit_in_its_tubes():
+    """1500 rows of the bench's trajectory (steps of 6e-5): nearly every tick in a tube."""
+    mech = load_mechanism("example1")
+    assert check_agree(mech, smooth_loop(mech, 100000)[:1500], tubes_at_least=4 * 1400) == [TRACK_CONTINUED] * 4
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])

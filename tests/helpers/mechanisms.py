@@ -128,3 +128,11 @@ def assert_reference_modes(mech: Mechanism, engine: str) -> int:
         left.pop(k)
     assert np.all(modes.residual[0, modes.real[0]] <= RESIDUAL_GOAL * scale)
     return len(got)
+
+
+def smooth_loop(mech: Mechanism, rows: int, amplitude: float = 0.8) -> np.ndarray:
+    """A smooth closed loop of ``rows`` inputs around the mechanism's, phases 120 degrees apart
+    (the shape of the bench's trajectory, ``ppsfda_tools.bench.trajectory_inputs``, which the
+    runtime-only environment does not have)."""
+    phase = 2 * np.pi * np.arange(rows)[:, None] / rows + np.array([0.0, 2.0, 4.0]) * np.pi / 3
+    return mech.inputs + amplitude * np.sin(phase)

@@ -26,9 +26,20 @@ from ppsfda_fast.api.batch import solve_batch
 from ppsfda_fast.engine import track_step as ts
 from ppsfda_fast.engine.balls import exact, sub
 from ppsfda_fast.generated.contracts import SIDES, TRACK_TUBE_ROWS
-from ppsfda_tools.bench import trajectory_inputs
+from tests.helpers.mechanisms import smooth_loop
 
 MECH = load_mechanism("example1")
+
+
+class PythonTubes:
+    """The tubes of the Python twin (``tests/c/test_track_tubes_c.py`` runs the same checks on
+    ``track.c``'s, through a harness)."""
+
+    tube = staticmethod(ts.tube)
+    in_tube = staticmethod(ts.in_tube)
+
+
+PYTHON = PythonTubes()
 
 
 def _modes(x: np.ndarray) -> np.ndarray:
@@ -42,10 +53,10 @@ def _lines(x) -> np.ndarray:
     return MECH.lines(np.asarray(x, dtype=float))[0]
 
 
-def _built(rows: int = 100000, k: int = 300, slot: int = 0):
+def _built(impl=PYTHON, rows: int = 100000, k: int = 300, slot: int = 0):
     """A tube proved at row ``k`` of the bench's trajectory (``rows`` rows) along its step, from
     the mode ``slot`` there: (tube, P_a, P_b, u, the start's travels, the path)."""
-    path = trajectory_inputs(MECH, rows)
+    path = smooth_loop(MECH, rows)
     x0, x1 = path[k].tolist(), path[k + 1].tolist()
     z = _modes(path[k])[slot].tolist()
     P, u = MECH.lines(path[k])
@@ -53,7 +64,7 @@ def _built(rows: int = 100000, k: int = 300, slot: int = 0):
     assert r is not None
     dx = [(x1[a] - x0[a]) * TRACK_TUBE_ROWS for a in range(3)]
     P_b = _lines([x0[a] + dx[a] for a in range(3)])
-    tb = ts.tube(P, P_b, u, MECH.d, x0, dx, z, r)
+    tb = impl.tube(P, P_b, u, MECH.d, x0, dx, z, r)
     assert tb is not None
     return tb, P, P_b, u, z, path
 
@@ -85,16 +96,19 @@ def _zero_near(Q: list[list[Fraction]], u: np.ndarray, d: np.ndarray, start: lis
 
 
 @pytest.mark.parametrize("slot", [0, 1, 2, 3])
-def test_the_zeros_of_the_widened_family_lie_in_the_tube(slot):
+def test_the_zeros_of_the_widened_family_lie_in_the_tube(slot, impl=PYTHON):
     """With ``|E_k| = eps`` the zeros move by about ``|dz/dQ| eps``, far more than the tube's
     path strays: a tube proved without the widening has boxes too small to hold them."""
-    tb, P_a, P_b, u, _, _ = _built(slot=slot)
+    tb, P_a, P_b, u, _, _ = _built(impl, slot=slot)
     q0, q1 = _sides_exact(P_a), _sides_exact(P_b)
     eps = Fraction(tb.eps)
     rng = np.random.default_rng(slot)
     for s in (0.0, 0.25, 0.5, 0.875, 1.0):
         for signs in rng.choice([-1, 1], (4, 3, 3)):
-            Q = [[q0[k][c] + Fraction(s) * (q1[k][c] - q0[k][c]) + int(signs[k][c]) * eps for c in range(3)] for k in range(3)]
+            Q = [
+                [q0[k][c] + Fraction(s) * (q1[k][c] - q0[k][c]) + int(signs[k][c]) * eps for c in range(3)]
+                for k in range(3)
+            ]
             centre = [tb.guess[a] + (s - 0.5) * tb.v[a] for a in range(3)]
             zero = _zero_near(Q, u, MECH.d, centre)
             far = max(abs(zero[a] - mpmath.mpf(centre[a])) for a in range(3))
@@ -125,36 +139,36 @@ def test_the_side_offset_bounds_the_exact_offset_at_the_edge():
     assert accepted > 100 and refused > 100  # the edge is met from both sides
 
 
-def test_a_row_whose_newton_lands_on_another_mode_is_not_continued_in_the_tube():
-    tb, _, _, u, z, path = _built(slot=0)
+def test_a_row_whose_newton_lands_on_another_mode_is_not_continued_in_the_tube(impl=PYTHON):
+    tb, _, _, u, z, path = _built(impl, slot=0)
     x = path[301]
     others = [m for m in _modes(x) if np.abs(m - np.array(z)).max() > 1e-3]
     assert others
     P = _lines(x)
     for other in others:
-        got = ts.in_tube(tb, x.tolist(), P, u, MECH.d, other.tolist(), 0.0, [0.0, 0.0, 0.0])
+        got = impl.in_tube(tb, x.tolist(), P, u, MECH.d, other.tolist(), 0.0, [0.0, 0.0, 0.0])
         assert got is None
-    got = ts.in_tube(tb, x.tolist(), P, u, MECH.d, z, 0.0, tb.v)
+    got = impl.in_tube(tb, x.tolist(), P, u, MECH.d, z, 0.0, list(tb.v))
     assert got is not None and np.abs(np.array(got[0]) - np.array(z)).max() < 1e-2
 
 
-def test_a_start_enclosure_wider_than_the_tube_gives_no_tube_or_a_box_that_holds_it():
-    tb, P_a, P_b, u, z, path = _built()
+def test_a_start_enclosure_wider_than_the_tube_gives_no_tube_or_a_box_that_holds_it(impl=PYTHON):
+    tb, P_a, P_b, u, z, path = _built(impl)
     x0, x1 = path[300].tolist(), path[301].tolist()
     dx = [(x1[a] - x0[a]) * TRACK_TUBE_ROWS for a in range(3)]
     for r in (1e-6, 1e-3, 1e-1, 1.0):
-        wide = ts.tube(P_a, P_b, u, MECH.d, x0, dx, z, r)
+        wide = impl.tube(P_a, P_b, u, MECH.d, x0, dx, z, r)
         if wide is not None:
-            back = ts._offset(wide.guess, -0.5, wide.v, z)
+            back = ts._offset(list(wide.guess), -0.5, list(wide.v), z)
             assert all(back[a] + r <= wide.rho for a in range(3)), r
-    assert ts.tube(P_a, P_b, u, MECH.d, x0, dx, z, 1.0) is None
+    assert impl.tube(P_a, P_b, u, MECH.d, x0, dx, z, 1.0) is None
 
 
 def test_tube_rows_report_the_zeros_of_their_own_segments_steps():
     """Along 3000 rows of the bench's trajectory (all in tubes but the rows that build them),
     each row's travels lie within its radius plus the segment step's radius of what the step
     of its own segment from the same start reports."""
-    path = trajectory_inputs(MECH, 100000)[:3000]
+    path = smooth_loop(MECH, 100000)[:3000]
     P, u = MECH.lines(path)
     x, ticks = path.tolist(), ts.Ticks()
     z = _modes(path[0])[1].tolist()
@@ -171,16 +185,18 @@ def test_tube_rows_report_the_zeros_of_their_own_segments_steps():
 
 
 @pytest.mark.parametrize("beyond", [1.01, 1.2, 1.5])
-def test_a_row_just_outside_the_widening_is_not_continued_in_the_tube(beyond):
+def test_a_row_just_outside_the_widening_is_not_continued_in_the_tube(beyond, impl=PYTHON):
     """A row on the tube's segment moved sideways so that one side's offset is ``beyond`` times
     ``eps`` (its zero still close to the path: only the membership test refuses it)."""
-    tb, P_a, P_b, u, z, path = _built()
+    tb, P_a, P_b, u, z, path = _built(impl)
     s = 0.25
     P = np.array(P_a) + s * (np.array(P_b) - np.array(P_a))
     i, j = SIDES[0]
-    P[i][0] = P[j][0] + (P_a[i][0] - P_a[j][0]) + s * ((P_b[i][0] - P_b[j][0]) - (P_a[i][0] - P_a[j][0])) + beyond * tb.eps
+    P[i][0] = (
+        P[j][0] + (P_a[i][0] - P_a[j][0]) + s * ((P_b[i][0] - P_b[j][0]) - (P_a[i][0] - P_a[j][0])) + beyond * tb.eps
+    )
     x = [tb.x_a[a] + s * tb.dx[a] for a in range(3)]
     start = [tb.guess[a] + (s - 0.5) * tb.v[a] for a in range(3)]
-    assert ts.in_tube(tb, x, P, u, MECH.d, start, s, [0.0, 0.0, 0.0]) is None
+    assert impl.in_tube(tb, x, P, u, MECH.d, start, s, [0.0, 0.0, 0.0]) is None
     P[i][0] = P[j][0] + (P_a[i][0] - P_a[j][0]) + s * ((P_b[i][0] - P_b[j][0]) - (P_a[i][0] - P_a[j][0])) + 0.5 * tb.eps
-    assert ts.in_tube(tb, x, P, u, MECH.d, start, s, [0.0, 0.0, 0.0]) is not None  # inside: continued
+    assert impl.in_tube(tb, x, P, u, MECH.d, start, s, [0.0, 0.0, 0.0]) is not None  # inside: continued
