@@ -3,8 +3,8 @@
 
 - The widening is in the proof: for every member of a tube's family at the edge of its
   widening (the sides ``Q_k(0) + s dQ_k + E_k`` with ``|E_k| = eps`` in every coordinate, signs
-  mixed), the zero near the tube's path, found by Newton in 60 digits from the exact sides
-  (mpmath), lies in the tube's box ``X(s)``.
+  mixed), the zero near the tube's path, found by Newton in 200-bit balls from the exact sides
+  (python-flint), lies in the tube's box ``X(s)``.
 - The side offset (``_side_offset``) bounds the exact offset of a row's sides from
   ``Q_k(0) + s dQ_k`` (exact rationals) on rows built to sit at the edge of ``eps``.
 - A row whose point test lands on another mode is not continued in the tube (the enclosure
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-import mpmath
+import flint
 import numpy as np
 import pytest
 
@@ -74,24 +74,23 @@ def _sides_exact(P: np.ndarray) -> list[list[Fraction]]:
 
 
 def _zero_near(Q: list[list[Fraction]], u: np.ndarray, d: np.ndarray, start: list[float]) -> list:
-    """The zero of ``|Q_k + t_i u_i - t_j u_j|^2 = d_k^2`` near ``start``: Newton in 60 digits."""
-    with mpmath.workdps(60):
-        q = [[mpmath.mpf(x.numerator) / x.denominator for x in row] for row in Q]
-        uu = [[mpmath.mpf(float(x)) for x in row] for row in u]
-        dd = [mpmath.mpf(float(x)) for x in d]
-        t = [mpmath.mpf(x) for x in start]
-        for _ in range(60):
+    """The zero of ``|Q_k + t_i u_i - t_j u_j|^2 = d_k^2`` near ``start``: Newton in 200-bit
+    balls (python-flint's arb) on the exact sides, then balls of 1e-40 around it."""
+    with flint.ctx.workprec(200):
+        q = [[flint.arb(flint.fmpq(x.numerator, x.denominator)) for x in row] for row in Q]
+        uu = [[flint.arb(float(x)) for x in row] for row in u]
+        dd = [flint.arb(float(x)) for x in d]
+        t = [flint.arb(x) for x in start]
+        for _ in range(40):
             v = [[q[k][c] + t[i] * uu[i][c] - t[j] * uu[j][c] for c in range(3)] for k, (i, j) in enumerate(SIDES)]
-            f = mpmath.matrix([sum(x * x for x in v[k]) - dd[k] ** 2 for k in range(3)])
-            jac = mpmath.zeros(3, 3)
+            f = [sum(x * x for x in v[k]) - dd[k] ** 2 for k in range(3)]
+            jac = [[flint.arb(0)] * 3 for _ in range(3)]
             for k, (i, j) in enumerate(SIDES):
-                jac[k, i] = 2 * sum(v[k][c] * uu[i][c] for c in range(3))
-                jac[k, j] = -2 * sum(v[k][c] * uu[j][c] for c in range(3))
-            step = mpmath.lu_solve(jac, f)
-            t = [t[a] - step[a] for a in range(3)]
-            if max(abs(x) for x in step) < mpmath.mpf(10) ** -50:
-                break
-        assert max(abs(x) for x in f) < mpmath.mpf(10) ** -40
+                jac[k][i] = 2 * sum(v[k][c] * uu[i][c] for c in range(3))
+                jac[k][j] = -2 * sum(v[k][c] * uu[j][c] for c in range(3))
+            step = flint.arb_mat(jac).solve(flint.arb_mat([[x] for x in f]))
+            t = [(t[a] - step[a, 0]).mid() for a in range(3)]
+        assert all(abs(x) < flint.arb(10) ** -40 for x in f)
         return t
 
 
@@ -111,8 +110,7 @@ def test_the_zeros_of_the_widened_family_lie_in_the_tube(slot, impl=PYTHON):
             ]
             centre = [tb.guess[a] + (s - 0.5) * tb.v[a] for a in range(3)]
             zero = _zero_near(Q, u, MECH.d, centre)
-            far = max(abs(zero[a] - mpmath.mpf(centre[a])) for a in range(3))
-            assert far <= tb.rho, (s, float(far), tb.rho)
+            assert all(abs(zero[a] - centre[a]) < tb.rho for a in range(3)), (s, zero, centre, tb.rho)
 
 
 def test_the_side_offset_bounds_the_exact_offset_at_the_edge():
