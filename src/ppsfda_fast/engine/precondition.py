@@ -23,7 +23,11 @@ mantissa (``frexp``), never from a rounded ``log2``, so no ``libm`` decides them
 core, which reads them from the same double's bits, gets the same ones.
 
 The answer maps back to the user's parametrisation as ``t_i = factor tau_i + s_i``.
-The same arithmetic runs in ``src/libppsfda/ppsfda.c`` (``precondition``).
+The same steps run in ``src/libppsfda/ppsfda.c`` (``precondition``), with the same powers of
+two, but ``v`` solved there by the adjugate (``numpy.linalg.solve`` here), so its last bits,
+and at times the origins on the grid, differ (nearly parallel axes: there ``v`` is
+ill-conditioned): any origin serves, and each engine proves its zeros of the problem as
+given (the preconditioning's rounding is in their bounds).
 """
 
 from __future__ import annotations
