@@ -16,9 +16,10 @@ both engines, neither undecided) the reported roots differ by:
 
 Both are within what doubles resolve there (about ``EPS`` over the zeros' separation) and
 within the 5e-11 of ``test_newton_point.test_complex_roots_near_folds_are_accurate`` and the
-sweep's ``MATCH_TOL``; the 1e-12 agreement the review asked of the twins does not hold.  In
-the 250 fold rows, 37 differ beyond 1e-12 (at most 1.5e-11); 3 of 250 coplanar rows do (at
-most 2.3e-11).  The control: general rows agree to 1e-12.
+sweep's ``MATCH_TOL``; the 1e-12 agreement the review asked of the twins does not hold.  Fold
+rows beyond 1e-12: 37 of 250 (seed 7), 90 of 600 (seed 11), 250 of 1500 (seed 13), at most
+2.8e-11; elsewhere 3 of 250 and 4 of 600 coplanar rows, and 4 of 600 random rows (far complex
+zeros, ``|t2|`` 1e5 beside sides of 1e2: 7e-12).  The control: general rows agree to 1e-12.
 """
 
 from __future__ import annotations
