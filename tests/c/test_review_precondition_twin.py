@@ -1,8 +1,8 @@
 """Review (rev4): the two engines' preconditionings are not the same bits.
 
-``engine/precondition.py`` says "the same arithmetic runs in ``src/libppsfda/ppsfda.c``
-(``precondition``)", and the powers of two are (``tests/c/test_precondition_powers.py``).  The
-origin ``v`` is not: NumPy solves ``(3 I - sum u_i u_i^T + lam I) v = rhs`` by
+``engine/precondition.py`` said "the same arithmetic runs in ``src/libppsfda/ppsfda.c``
+(``precondition``)"; the powers of two are the same bits (``tests/c/test_precondition_powers.py``),
+and its docstring now says where the rest differs.  The origin ``v`` is not the same bits: NumPy solves ``(3 I - sum u_i u_i^T + lam I) v = rhs`` by
 ``np.linalg.solve`` (LU, pivoting) with ``rhs = sum (I - u_i u_i^T) P_i + lam mean(P)``; C by
 the adjugate over the determinant with ``rhs = sum (P_i - u_i (u_i . P_i) + lam P_i / 3)``.
 Both are then rounded to the grid ``2^(floor(log2 size) - GRID_BITS)`` (``on_grid``), which
@@ -18,7 +18,7 @@ hides the difference except where ``v`` lies near a grid tie or is ill-condition
 Then ``Q``, the shifts and ``q_error`` differ in their bits (the factor did not in those
 rows).  Both origins are valid (any origin serves, the proof is about the user's problem),
 and no status or root disagreement came of it in the rows tried; the twins are not bitwise
-twins, which the module's docstring claims.  The control (a general row) agrees.
+twins there.  The control (a general row) agrees.
 """
 
 from __future__ import annotations
