@@ -663,12 +663,11 @@ static int stall_event(const ppsfda_design *design, const double x0[3], const do
 /* inputs finite and at most PPSFDA_MAX_MAGNITUDE (as api's as_inputs), and their lines P1 finite */
 static int inputs_in_range(const double inputs[3], const double P1[3][3])
 {
-    int in_range = 1;
-    for (int i = 0; i < 3; ++i) {
-        in_range &= fabs(inputs[i]) <= PPSFDA_MAX_MAGNITUDE;
-        for (int c = 0; c < 3; ++c) in_range &= isfinite(P1[i][c]) != 0;
-    }
-    return in_range;
+    /* 0 P is 0 for a finite P and NaN otherwise, so the sum is 0 exactly when every P is finite */
+    double zero[3];
+    for (int c = 0; c < 3; ++c) zero[c] = (0.0 * P1[0][c] + 0.0 * P1[1][c]) + 0.0 * P1[2][c];
+    return (fabs(inputs[0]) <= PPSFDA_MAX_MAGNITUDE) & (fabs(inputs[1]) <= PPSFDA_MAX_MAGNITUDE)
+           & (fabs(inputs[2]) <= PPSFDA_MAX_MAGNITUDE) & ((zero[0] + zero[1]) + zero[2] == 0.0);
 }
 
 /* the proof's premise: a zero within state->radius of state->passive.  A NaN or negative
@@ -766,7 +765,14 @@ static int tube(const double P_a[3][3], const double P_b[3][3], const double u[3
 static int point_segment(Segment *seg, const double P[3][3], const double u[3][3], const double d[3],
                          const double uu[3][3])
 {
-    if (scale_exponent(P, P, d) != 0) return 0;
+    /* scale_exponent(P, P, d) == 0: its largest magnitude (maxp(maxp(m, x), x) is maxp(m, x))
+     * in the band 2^+-PPSFDA_TRACK_SCALE_FREE, its common case, or the whole test */
+    double lane[3] = {0.0, 0.0, 0.0};
+    for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c) lane[c] = maxp(lane[c], fabs(P[i][c]));
+    double top = maxp(maxp(lane[0], fabs(d[0])), maxp(maxp(lane[1], fabs(d[1])), maxp(lane[2], fabs(d[2]))));
+    int in_band = top >= ldexp(1.0, -PPSFDA_TRACK_SCALE_FREE - 1) && top < ldexp(1.0, PPSFDA_TRACK_SCALE_FREE);
+    if (!in_band && scale_exponent(P, P, d) != 0) return 0;
     seg->scale = 0;
     for (int k = 0; k < 3; ++k) {
         int i = SIDE_I[k], j = SIDE_J[k];
@@ -880,11 +886,10 @@ static int tube_tick(const ppsfda_design *design, ppsfda_track_state *state, con
     return 1;
 }
 
-int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, const double inputs[3],
-                      ppsfda_track_result *out)
+/* ppsfda_track_step on arguments checked (not NULL, unit axes) */
+static int tick(const ppsfda_design *design, ppsfda_track_state *state, const double inputs[3],
+                ppsfda_track_result *out)
 {
-    if (design == NULL || state == NULL || inputs == NULL || out == NULL) return PPSFDA_CALL_NULL;
-    if (!unit_design(design)) return PPSFDA_CALL_NOT_UNIT;
     double P0[3][3], P1[3][3];
     const double (*fixed)[3];
     Segment seg;
@@ -927,6 +932,14 @@ int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, co
     return status;
 }
 
+int ppsfda_track_step(const ppsfda_design *design, ppsfda_track_state *state, const double inputs[3],
+                      ppsfda_track_result *out)
+{
+    if (design == NULL || state == NULL || inputs == NULL || out == NULL) return PPSFDA_CALL_NULL;
+    if (!unit_design(design)) return PPSFDA_CALL_NOT_UNIT;
+    return tick(design, state, inputs, out);
+}
+
 /* row r of the batch's outputs from one step's result */
 static void write_row(const ppsfda_track_batch *out, size_t r, const ppsfda_track_result *res)
 {
@@ -961,7 +974,7 @@ int ppsfda_track_inputs(const ppsfda_design *design, ppsfda_track_state *state, 
             running = 0;
         }
         ppsfda_track_result res;
-        int status = running ? ppsfda_track_step(design, state, inputs + 3 * r, &res) : PPSFDA_TRACK_NOT_RUN;
+        int status = running ? tick(design, state, inputs + 3 * r, &res) : PPSFDA_TRACK_NOT_RUN;  /* checked above */
         if (status < 0) return status;  /* the library's refusal (PPSFDA_CALL_ISA): the rows before are written */
         if (out->status) out->status[r] = status;
         write_row(out, r, running ? &res : &skipped);
