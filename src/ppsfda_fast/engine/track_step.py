@@ -671,7 +671,7 @@ def _sub_interval(
     return end, r_b
 
 
-# -- tubes: a batch's rows continued by one proof ahead (the module's "Tubes") ---------------
+# -- tubes: ticks continued by one proof ahead (the module's "Tubes") ----------------------
 
 
 @dataclass(frozen=True)
