@@ -57,16 +57,6 @@ long lanes_counters(long *out)
     return 0;
 }
 
-static Problem user_problem(const double *P, const double *u, const double *d)
-{
-    Problem pr;
-    memset(&pr, 0, sizeof pr);
-    memcpy(pr.P, P, sizeof pr.P);
-    memcpy(pr.u, u, sizeof pr.u);
-    memcpy(pr.d, d, sizeof pr.d);
-    return pr;
-}
-
 /* aberth on the monic octic m[0..7] (m[8] = 1) from z (cold: from starting_points) */
 int lanes_aberth(const double *m, double complex *z, int cold)
 {

@@ -37,16 +37,7 @@ HARNESS = (
 void powers_on_grid(double *x, double floor) { on_grid(x, floor); }
 
 /* precondition of the lines P, u (3 x 3, rows) and sides d: its factor */
-double powers_factor(const double *P, const double *u, const double *d)
-{
-    Problem pr;
-    memset(&pr, 0, sizeof pr);
-    memcpy(pr.P, P, sizeof pr.P);
-    memcpy(pr.u, u, sizeof pr.u);
-    memcpy(pr.d, d, sizeof pr.d);
-    precondition(&pr);
-    return pr.factor;
-}
+double powers_factor(const double *P, const double *u, const double *d) { return preconditioned(P, u, d).factor; }
 """
 )
 

@@ -42,12 +42,7 @@ HARNESS = (
 /* precondition of the lines P, u and sides d: Q (9), dq (3), shift (3), factor, qerr into out */
 void twin_precondition(const double *P, const double *u, const double *d, double *out)
 {
-    Problem pr;
-    memset(&pr, 0, sizeof pr);
-    memcpy(pr.P, P, sizeof pr.P);
-    memcpy(pr.u, u, sizeof pr.u);
-    memcpy(pr.d, d, sizeof pr.d);
-    precondition(&pr);
+    Problem pr = preconditioned(P, u, d);
     memcpy(out, pr.Q, sizeof pr.Q);
     memcpy(out + 9, pr.dq, sizeof pr.dq);
     memcpy(out + 12, pr.shift, sizeof pr.shift);

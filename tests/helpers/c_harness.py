@@ -40,6 +40,25 @@ static Problem problem_of(const double *Q, const double *u, const double *d, dou
     pr.qerr = qerr;
     return pr;
 }
+
+/* the Problem of the user's lines P, u (3 x 3, rows) and sides d, as given */
+static Problem user_problem(const double *P, const double *u, const double *d)
+{
+    Problem pr;
+    memset(&pr, 0, sizeof pr);
+    memcpy(pr.P, P, sizeof pr.P);
+    memcpy(pr.u, u, sizeof pr.u);
+    memcpy(pr.d, d, sizeof pr.d);
+    return pr;
+}
+
+/* user_problem, preconditioned */
+static Problem preconditioned(const double *P, const double *u, const double *d)
+{
+    Problem pr = user_problem(P, u, d);
+    precondition(&pr);
+    return pr;
+}
 """
 
 
