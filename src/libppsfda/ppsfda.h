@@ -167,11 +167,12 @@ int ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_
 /* The tube a state keeps from tick to tick (track.c's "tubes"; read and written by the track
  * calls alone): a proof ahead of the mode, along the straight segment of the inputs from
  * x_a to x_a + dx with the sides of its lines widened by eps, valid for the state it was
- * left with (held_*: a state changed by hand drops it).  ppsfda_track_start clears it; a
+ * left with and a design of the same fixed axes and sides (held_*, u, d: a state changed by
+ * hand, or ticked with another design, drops it).  ppsfda_track_start clears it; a
  * state filled by hand must be zeroed first (memset). */
 typedef struct {
     double q0m[3][3], q0r[3][3], dqm[3][3], dqr[3][3];  /* the sides' balls of its lines */
-    double uu[3][3];                                     /* |u_a . u_b|, upper bounds */
+    double u[3][3], d[3], uu[3][3];                      /* its fixed axes and sides; |u_a . u_b| bounds */
     double eps, x_a[3], dx[3], dx2, guess[3], v[3], rho; /* the proof: boxes guess + (s - 1/2) v +- rho */
     double s_prev, z_before[3], s_before;                /* the last row's s; the row before it */
     double rows;                                         /* the next tube's length, in steps */

@@ -450,10 +450,10 @@ PPSFDA_ALWAYS_INLINE void k_bound(const Segment *seg, const Terms *terms, const 
 /* Krawczyk's image in the box's interior: the strict test (0 on NaN) */
 static int inside(const double k[3], const double rho[3]) { return k[0] < rho[0] && k[1] < rho[1] && k[2] < rho[2]; }
 
-/* upper bounds of |c + h v - z|, componentwise (_offset) */
-PPSFDA_ALWAYS_INLINE void offset(const double c[3], double h, const double v[3], const double z[3], double out[3])
+/* upper bounds of |c + h v - z| for every h of the ball h (exact(h) for a double), componentwise (_offset) */
+PPSFDA_ALWAYS_INLINE void offset(const double c[3], Ball h, const double v[3], const double z[3], double out[3])
 {
-    for (int a = 0; a < 3; ++a) out[a] = mag(sub(add(exact(c[a]), mul(exact(h), exact(v[a]))), exact(z[a])));
+    for (int a = 0; a < 3; ++a) out[a] = mag(sub(add(exact(c[a]), mul(h, exact(v[a]))), exact(z[a])));
 }
 
 /* half-widths k of a box z +- k holding the only zero at s within 2 max |C F(z)| of z (a
@@ -521,7 +521,7 @@ static int sub_interval(const Segment *seg, double s_m, double s_b, double h, co
     /* X(s) = guess + (s - s_m) v +- rho holds E_a at s_a: rho >= |guess - h v - z| + r_a; a
      * cube (one tight component would fail by the others' coupling) */
     double back[3], need[3], k[3];
-    offset(guess, -h, v, z, back);
+    offset(guess, exact(-h), v, z, back);
     for (int a = 0; a < 3; ++a) need[a] = up(back[a] + r_a[a]);
     double cube = 2.0 * maxp(max3(terms.a), max3(need)), rho[3] = {cube, cube, cube};
     /* Krawczyk's image of X(s) lies in x~(s) +- k for every s of [s_a, s_b] at once: k < rho
@@ -539,7 +539,7 @@ static int sub_interval(const Segment *seg, double s_m, double s_b, double h, co
         || !point_enclosure(seg, s_b, z_b, (const double (*)[3])cm_b, r_b))
         return 0;
     double ahead[3];
-    offset(guess, h, v, z_b, ahead);
+    offset(guess, exact(h), v, z_b, ahead);
     for (int a = 0; a < 3; ++a)
         if (!(up(ahead[a] + r_b[a]) <= rho[a])) return 0;  /* E_b inside X(s_b): the same zero */
     return 1;
@@ -738,7 +738,7 @@ static int tube(const double P_a[3][3], const double P_b[3][3], const double u[3
     for (int a = 0; a < 3; ++a) guess[a] = z[a] + 0.5 * slope[a];
     Terms terms;
     (void)interval_terms(&wide, 0.5, 0.5, guess, slope, (const double (*)[3])cm, &terms);  /* cm given: never 0 */
-    offset(guess, -0.5, slope, z, back);
+    offset(guess, exact(-0.5), slope, z, back);
     double need = maxp(maxp(up(back[0] + r), up(back[1] + r)), up(back[2] + r));
     double rho = 2.0 * maxp(max3(terms.a), need), rhos[3] = {rho, rho, rho};
     k_bound(&wide, &terms, rhos, k);
@@ -747,6 +747,8 @@ static int tube(const double P_a[3][3], const double P_b[3][3], const double u[3
     memcpy(tb->q0r, seg.q0r, sizeof tb->q0r);
     memcpy(tb->dqm, seg.dqm, sizeof tb->dqm);
     memcpy(tb->dqr, seg.dqr, sizeof tb->dqr);
+    memcpy(tb->u, seg.u, sizeof tb->u);
+    memcpy(tb->d, seg.d, sizeof tb->d);
     memcpy(tb->uu, seg.uu, sizeof tb->uu);
     tb->eps = eps;
     tb->dx2 = dx2;
@@ -814,7 +816,7 @@ static int in_tube(const ppsfda_track_tube *tb, const double x[3], const double 
     for (int a = 0; a < 3; ++a) t[a] = z[a] + (s - s_prev) * slope[a];
     if (!newton(&row, t, 0.0, PPSFDA_TRACK_NEWTON_STEPS, inv) || !point_enclosure(&row, 0.0, t, (const double (*)[3])inv, k))
         return 0;
-    offset(tb->guess, s - 0.5, tb->v, t, ahead);
+    offset(tb->guess, sub(exact(s), exact(0.5)), tb->v, t, ahead);  /* s - 1/2 is exact only for s >= 1/4 */
     for (int a = 0; a < 3; ++a)
         if (!(up(ahead[a] + k[a]) <= tb->rho)) return 0;
     *radius = max3(k);
@@ -831,12 +833,16 @@ static void tube_slope(const ppsfda_track_tube *tb, const double z[3], double sl
     for (int a = 0; a < 3; ++a) slope[a] = secant ? (z[a] - tb->z_before[a]) / (tb->s_prev - tb->s_before) : tb->v[a];
 }
 
-/* whether *tb holds for *state: proved, and left with the state as it is */
-static int tube_holds(const ppsfda_track_state *state)
+/* whether the state's tube holds: proved, left with the state as it is, for the fixed axes u
+ * and sides d given (track_step.tick's holds) */
+static int tube_holds(const ppsfda_track_state *state, const double (*u)[3], const double d[3])
 {
     const ppsfda_track_tube *tb = &state->tube;
     int holds = tb->have && tb->held_radius == state->radius;
-    for (int a = 0; a < 3; ++a) holds &= tb->held_inputs[a] == state->inputs[a] && tb->held_passive[a] == state->passive[a];
+    for (int a = 0; a < 3; ++a) {
+        holds &= tb->held_inputs[a] == state->inputs[a] && tb->held_passive[a] == state->passive[a] && tb->d[a] == d[a];
+        for (int c = 0; c < 3; ++c) holds &= tb->u[a][c] == u[a][c];
+    }
     return holds;
 }
 
@@ -851,7 +857,7 @@ static int tube_tick(const ppsfda_design *design, ppsfda_track_state *state, con
     ppsfda_track_tube *tb = &state->tube, fresh;
     double slope[3], s_row = 0.0, rows = tb->rows > 0.0 ? tb->rows : PPSFDA_TRACK_TUBE_ROWS;
     *built = 0;
-    if (tube_holds(state)) {
+    if (tube_holds(state, fixed, design->d)) {
         tube_slope(tb, state->passive, slope);
         if (in_tube(tb, x, P1, fixed, design->d, state->passive, tb->s_prev, slope, got->t, &got->radius, &s_row)) {
             memcpy(tb->z_before, state->passive, sizeof tb->z_before);

@@ -234,7 +234,9 @@ class TrackTube(ctypes.Structure):
     """ppsfda_track_tube of ppsfda.h"""
 
     _fields_ = [
-        *((name, ctypes.c_double * 9) for name in ("q0m", "q0r", "dqm", "dqr", "uu")),
+        *((name, ctypes.c_double * 9) for name in ("q0m", "q0r", "dqm", "dqr", "u")),
+        ("d", ctypes.c_double * 3),
+        ("uu", ctypes.c_double * 9),
         ("eps", ctypes.c_double),
         ("x_a", ctypes.c_double * 3),
         ("dx", ctypes.c_double * 3),

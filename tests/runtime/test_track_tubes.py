@@ -157,7 +157,7 @@ def test_a_start_enclosure_wider_than_the_tube_gives_no_tube_or_a_box_that_holds
     for r in (1e-6, 1e-3, 1e-1, 1.0):
         wide = impl.tube(P_a, P_b, u, MECH.d, x0, dx, z, r)
         if wide is not None:
-            back = ts._offset(list(wide.guess), -0.5, list(wide.v), z)
+            back = ts._offset(list(wide.guess), exact(-0.5), list(wide.v), z)
             assert all(back[a] + r <= wide.rho for a in range(3)), r
     assert impl.tube(P_a, P_b, u, MECH.d, x0, dx, z, 1.0) is None
 

@@ -533,9 +533,10 @@ def _inside(k: Vec, rho: Vec) -> bool:
     return all(k[a] < rho[a] for a in range(3))
 
 
-def _offset(c: Vec, h: float, v: Vec, z: Vec) -> Vec:
-    """Upper bounds of ``|c + h v - z|``, componentwise (``h`` may be negative)."""
-    return [mag(sub(add(exact(c[a]), mul(exact(h), exact(v[a]))), exact(z[a]))) for a in range(3)]
+def _offset(c: Vec, h: Ball, v: Vec, z: Vec) -> Vec:
+    """Upper bounds of ``|c + h v - z|`` for every ``h`` of the ball ``h`` (``exact(h)`` for a
+    double; it may be negative), componentwise."""
+    return [mag(sub(add(exact(c[a]), mul(h, exact(v[a]))), exact(z[a]))) for a in range(3)]
 
 
 def _point_enclosure(seg: Segment, s: float, z: Vec, cm: Mat | None = None) -> Vec | None:
@@ -651,7 +652,7 @@ def _sub_interval(
         guess, (v, cm) = corrected[0], found
     terms = _interval_terms(seg, s_m, h, guess, v, cm)
     assert terms is not None  # None only where it would invert mid J0 itself
-    back = _offset(guess, -h, v, z)
+    back = _offset(guess, exact(-h), v, z)
     need = [up(back[a] + r_a[a]) for a in range(3)]  # E_a inside X(s_a)
     rho = [2.0 * max(max(terms.a), max(need))] * 3  # a cube: one tight component would fail by the others' coupling
     k = _k_bound(seg, terms, rho)
@@ -665,7 +666,7 @@ def _sub_interval(
     r_b = _point_enclosure(seg, s_b, *found_end)
     if r_b is None:
         return False
-    ahead = _offset(guess, h, v, end)
+    ahead = _offset(guess, exact(h), v, end)
     if not all(up(ahead[a] + r_b[a]) <= rho[a] for a in range(3)):  # E_b inside X(s_b)
         return False
     return end, r_b
@@ -712,7 +713,7 @@ def tube(
     guess = [z[a] + 0.5 * slope[a] for a in range(3)]
     terms = _interval_terms(wide, 0.5, 0.5, guess, slope, cm)
     assert terms is not None  # cm given
-    back = _offset(guess, -0.5, slope, z)
+    back = _offset(guess, exact(-0.5), slope, z)
     rho = 2.0 * max(max(terms.a), max(up(back[a] + r) for a in range(3)))
     if not _inside(_k_bound(wide, terms, [rho] * 3), [rho] * 3):
         return None
@@ -758,7 +759,7 @@ def in_tube(
     if r is None:
         return None
     t = found[0]
-    ahead = _offset(tb.guess, s - 0.5, tb.v, t)
+    ahead = _offset(tb.guess, sub(exact(s), exact(0.5)), tb.v, t)  # s - 1/2 is exact only for s >= 1/4
     if not all(up(ahead[a] + r[a]) <= tb.rho for a in range(3)):
         return None
     return t, max(r), s
@@ -776,13 +777,15 @@ def tube_slope(tb: Tube, z: Vec, s_prev: float, before: tuple[Vec, float] | None
 @dataclass
 class Ticks:
     """What a track keeps from tick to tick (``ppsfda_track_state``'s tube): the tube proved
-    last (None: none holds), the ``s`` of its last row, the row before that in it (its zero
-    and ``s``), and the next tube's length ``rows`` in steps of the tick that builds it."""
+    last (None: none), the ``s`` of its last row, the row before that in it (its zero and
+    ``s``), the next tube's length ``rows`` in steps of the tick that builds it, and the
+    inputs, zero and radius the last tick left (``held``: the tube holds only from there)."""
 
     tube: Tube | None = None
     s_prev: float = 0.0
     before: tuple[Vec, float] | None = None
     rows: float = float(TRACK_TUBE_ROWS)
+    held: tuple[Vec, Vec, float] | None = None
 
 
 def tick(
@@ -798,17 +801,20 @@ def tick(
     lines: Callable[[Vec], np.ndarray],
 ) -> StepOutcome:
     """One tick, as ``ppsfda_track_step``: the mode within ``r`` of ``z`` at the inputs ``x0``
-    (lines ``P0``) continued to ``x1`` (lines ``P1``).  In the tube of ``ticks`` (1 sub-step);
+    (lines ``P0``) continued to ``x1`` (lines ``P1``).  In the tube of ``ticks`` where it holds
+    (the last tick left ``x0``, ``z``, ``r``; the same axes ``u`` and sides ``d``: 1 sub-step);
     else in a tube proved from ``x0`` along the tick's step, ``ticks.rows`` of them long
     (``lines``: the lines of inputs), which then becomes the tube; else by :func:`step` on
     the tick's segment, after which no tube holds.  ``rows`` doubles where a tube is proved
     (up to ``TRACK_TUBE_ROWS``) and halves where one fails (down to 1).  ``ticks`` changes
     only when the mode is continued."""
     tb, rows = ticks.tube, ticks.rows
-    if tb is not None:
+    uf, df = np.asarray(u, float).tolist(), np.asarray(d, float).tolist()
+    holds = tb is not None and ticks.held == (list(x0), list(z), r) and tb.seg.u == uf and tb.seg.d == df
+    if tb is not None and holds:
         got = in_tube(tb, x1, P1, u, d, z, ticks.s_prev, tube_slope(tb, z, ticks.s_prev, ticks.before))
         if got is not None:
-            ticks.before, ticks.s_prev = (z, ticks.s_prev), got[2]
+            ticks.before, ticks.s_prev, ticks.held = (z, ticks.s_prev), got[2], (list(x1), got[0], got[1])
             return StepOutcome(True, got[0], got[1], 1.0, 1, False)
     dx = [(x1[a] - x0[a]) * rows for a in range(3)]
     fresh = tube(P0, lines([x0[a] + dx[a] for a in range(3)]), u, d, x0, dx, z, r)
@@ -816,10 +822,10 @@ def tick(
         got = in_tube(fresh, x1, P1, u, d, z, 0.0, fresh.v)
         if got is not None:
             ticks.tube, ticks.before, ticks.s_prev = fresh, (z, 0.0), got[2]
-            ticks.rows = min(2.0 * rows, float(TRACK_TUBE_ROWS))
+            ticks.rows, ticks.held = min(2.0 * rows, float(TRACK_TUBE_ROWS)), (list(x1), got[0], got[1])
             return StepOutcome(True, got[0], got[1], 1.0, 1, False)
     found = step(segment(P0, P1, u, d), z, r)
     if found.continued:
-        ticks.tube = None
+        ticks.tube, ticks.held = None, (list(x1), found.t, found.radius)
         ticks.rows = min(2.0 * rows, float(TRACK_TUBE_ROWS)) if fresh is not None else max(0.5 * rows, 1.0)
     return found
