@@ -1,5 +1,7 @@
-"""Review (rev5): a state's tube is not bound to the design it was proved for, and the twins
-part there.
+"""Review (rev5): a state's tube was not bound to the design it was proved for, and the twins
+parted there; since fixed (the tube keeps its fixed axes ``u`` and sides ``d`` and holds only
+for a design with the same, in both twins), and the test below, an xfail then, passes and
+checks that every tick leaves a tube of the axes it ticked with.  What the review found:
 
 ``ppsfda_track_tube`` keeps the proof's sides, ``uu`` (the bounds of ``|u_a . u_b|`` of the
 design that proved it) and ``held_*`` (the state it holds for), but neither the axes ``u`` nor
@@ -24,7 +26,6 @@ from __future__ import annotations
 import ctypes
 
 import numpy as np
-import pytest
 
 from ppsfda_fast import load_mechanism
 from ppsfda_fast.engine import track_step as ts
@@ -63,6 +64,8 @@ def _both(angle: float) -> tuple[list, list]:
         design = first if k < SWAP else other
         status = library.ppsfda_track_step(ctypes.byref(design), ctypes.byref(state), x(path[k]), ctypes.byref(res))
         c_out.append((status == 0, list(res.passive), res.radius))
+        if status == 0:  # the tube the tick leaves is one of the design it ticked with
+            assert list(state.tube.u) == list(np.ravel(z if k < SWAP else zb)), k
     P, u = MECH.lines(path)
     assert np.array_equal(u[0], z)
     ticks, t, r = ts.Ticks(), [float(v) for v in t0], ts.enclose(P[0], u[0], MECH.d, t0)
@@ -70,6 +73,7 @@ def _both(angle: float) -> tuple[list, list]:
         axes = u[k] if k < SWAP else zb
         got = ts.tick(path[k - 1].tolist(), path[k].tolist(), P[k - 1], P[k], axes, MECH.d, t, r, ticks, _lines)
         py_out.append((got.continued, got.t, got.radius))
+        assert ticks.tube is None or ticks.tube.seg.u == np.asarray(axes, float).tolist(), k
         t, r = got.t, got.radius
     return c_out, py_out
 
@@ -83,11 +87,6 @@ def _agree(c_out: list, py_out: list) -> None:
         assert c[0] == p[0] and bits(c[1]) == bits(p[1]) and bits(c[2]) == bits(p[2]), (k, c, p)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the tube keeps no axes or sides: a state ticked with another design keeps it, and "
-    "track.c's point test in it takes the tube's uu (the old axes'), Python's the row's own",
-)
 def test_a_state_ticked_with_other_axes_gives_the_same_bits_in_both_twins():
     _agree(*_both(1e-3))
 

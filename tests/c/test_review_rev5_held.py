@@ -1,6 +1,8 @@
-"""Review (rev5): the Python twin has no ``held`` check: ``ts.tick`` continues in the tube of
-``ticks`` whatever start it is given, where ``ppsfda_track_step`` drops a tube whose state was
-changed by hand (``tube_holds``: ``held_inputs``, ``held_passive``, ``held_radius``).
+"""Review (rev5): the Python twin had no ``held`` check; since fixed (``Ticks.held``, as
+``tube_holds``), and the test below, an xfail then, passes.  What the review found:
+``ts.tick`` continued in the tube of ``ticks`` whatever start it was given, where
+``ppsfda_track_step`` drops a tube whose state was changed by hand (``tube_holds``:
+``held_inputs``, ``held_passive``, ``held_radius``).
 
 ``in_tube`` links the new row to the tube's last row (its ``s_prev``), not to the start
 ``(x0, z, r)`` the tick is asked to continue: ``x0`` is not read, ``r`` is not read, ``z`` only
@@ -22,7 +24,6 @@ from __future__ import annotations
 import ctypes
 
 import numpy as np
-import pytest
 
 from ppsfda_fast import load_mechanism
 from ppsfda_fast.engine import track_step as ts
@@ -68,11 +69,6 @@ def _agree(c_out: list, py_out: list) -> None:
         assert c[0] == p[0] and bits(c[1]) == bits(p[1]) and bits(c[2]) == bits(p[2]), (k, c, p)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ts.tick has no held check: after a start edited by hand it continues in the old "
-    "tube (linked to the tube's last row), where ppsfda_track_step drops the tube",
-)
 def test_a_start_edited_by_hand_gives_the_same_bits_in_both_twins():
     _agree(*_both(2.0))
 

@@ -1,16 +1,13 @@
 """Review (rev5): ``tests/runtime/test_review_rev5_tubes.py``'s row at the edge of a tube's
 box on the C twin (``track.c``'s ``in_tube``, through ``tests/c/test_track_tubes_c.py``'s
-harness): the same ``fl(s - 1/2)``, the same box outside ``X(s)``."""
+harness): the same ``fl(s - 1/2)`` it had, the same fix (``s - 1/2`` a ball)."""
 
 from __future__ import annotations
-
-import pytest
 
 from tests.c.test_track_tubes_c import c_tubes  # noqa: F401  (the fixture)
 from tests.runtime import test_review_rev5_tubes as review
 
 
-@pytest.mark.xfail(strict=True, reason="track.c's in_tube checks the row's box at fl(s - 1/2), as the Python twin")
 def test_a_c_tube_rows_box_lies_in_the_box_of_its_own_s(c_tubes):  # noqa: F811
     review.test_a_tube_rows_box_lies_in_the_box_of_its_own_s(impl=c_tubes)
 
