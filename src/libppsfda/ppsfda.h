@@ -168,7 +168,8 @@ int ppsfda_solve_inputs(const ppsfda_design *design, const double *inputs, size_
  * calls alone): a proof ahead of the mode, along the straight segment of the inputs from
  * x_a to x_a + dx with the sides of its lines widened by eps, valid for the state it was
  * left with and a design of the same fixed axes and sides (held_*, u, d: a state changed by
- * hand, or ticked with another design, drops it).  ppsfda_track_start clears it; a
+ * hand, or ticked with a design of other fixed axes or sides, drops it; the lines are checked
+ * row by row).  ppsfda_track_start clears it; a
  * state filled by hand must be zeroed first (memset). */
 typedef struct {
     double q0m[3][3], q0r[3][3], dqm[3][3], dqr[3][3];  /* the sides' balls of its lines */
