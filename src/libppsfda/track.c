@@ -92,14 +92,20 @@ PPSFDA_ALWAYS_INLINE double dot_bound(const double a[3], const double b[3])
  * magnitude 2^e (frexp) has |e| <= PPSFDA_TRACK_SCALE_FREE, or is not finite and positive,
  * or when a value scaled by 2^-e would not be exact; else e (_scale_exponent; the order of
  * the values changes neither the max, NaN skipped, nor the test) */
+/* a largest magnitude 2^(e-1) <= top < 2^e with |e| <= PPSFDA_TRACK_SCALE_FREE: scale_exponent's
+ * common case, without frexp */
+static int in_free_band(double top)
+{
+    return top >= ldexp(1.0, -PPSFDA_TRACK_SCALE_FREE - 1) && top < ldexp(1.0, PPSFDA_TRACK_SCALE_FREE);
+}
+
 static int scale_exponent(const double P0[3][3], const double P1[3][3], const double d[3])
 {
     double lane[3] = {0.0, 0.0, 0.0};  /* three independent maxima (the latency of one chain) */
     for (int i = 0; i < 3; ++i)
         for (int c = 0; c < 3; ++c) lane[c] = maxp(maxp(lane[c], fabs(P0[i][c])), fabs(P1[i][c]));
     double top = maxp(maxp(lane[0], fabs(d[0])), maxp(maxp(lane[1], fabs(d[1])), maxp(lane[2], fabs(d[2]))));
-    /* |e| <= FREE, with 2^(e-1) <= top < 2^e: the common case, without frexp */
-    if (top >= ldexp(1.0, -PPSFDA_TRACK_SCALE_FREE - 1) && top < ldexp(1.0, PPSFDA_TRACK_SCALE_FREE)) return 0;
+    if (in_free_band(top)) return 0;
     if (!(0.0 < top && top <= DBL_MAX)) return 0;
     int e;
     frexp(top, &e);
@@ -773,8 +779,7 @@ static int point_segment(Segment *seg, const double P[3][3], const double u[3][3
     for (int i = 0; i < 3; ++i)
         for (int c = 0; c < 3; ++c) lane[c] = maxp(lane[c], fabs(P[i][c]));
     double top = maxp(maxp(lane[0], fabs(d[0])), maxp(maxp(lane[1], fabs(d[1])), maxp(lane[2], fabs(d[2]))));
-    int in_band = top >= ldexp(1.0, -PPSFDA_TRACK_SCALE_FREE - 1) && top < ldexp(1.0, PPSFDA_TRACK_SCALE_FREE);
-    if (!in_band && scale_exponent(P, P, d) != 0) return 0;
+    if (!in_free_band(top) && scale_exponent(P, P, d) != 0) return 0;
     seg->scale = 0;
     for (int k = 0; k < 3; ++k) {
         int i = SIDE_I[k], j = SIDE_J[k];
@@ -846,17 +851,27 @@ static int tube_holds(const ppsfda_track_state *state, const double (*u)[3], con
     return holds;
 }
 
+/* the length of the tube a tick builds, in its steps: tb->rows, TRACK_TUBE_ROWS for a zeroed
+ * tube (track_step.Ticks.rows) */
+static double tube_rows(const ppsfda_track_tube *tb) { return tb->rows > 0.0 ? tb->rows : PPSFDA_TRACK_TUBE_ROWS; }
+
+/* the next tube's length after one of rows steps was proved or failed: doubled up to
+ * TRACK_TUBE_ROWS, halved down to 1 (track_step._next_rows) */
+static double next_rows(double rows, int proved)
+{
+    return proved ? minp(2.0 * rows, PPSFDA_TRACK_TUBE_ROWS) : maxp(0.5 * rows, 1.0);
+}
+
 /* The tick to x (lines P1 along fixed, in range; the state's premise holds) in a tube (track_step.tick):
- * the state's, or one proved from the state along the tick's step, tube->rows of its steps long
- * (TRACK_TUBE_ROWS when 0).  1: the mode continued into *got and the tube moved to it (not
- * yet the state: write_result); 0: nothing written, and *built says whether a tube was
- * proved (1), failed (-1) or not tried (0). */
+ * the state's, or one proved from the state along the tick's step, tube_rows of its steps long.
+ * 1: the mode continued into *got and the tube moved to it (not yet the state: write_result);
+ * 0: nothing written, and *proved says whether a tube was proved (the row was not in it). */
 static int tube_tick(const ppsfda_design *design, ppsfda_track_state *state, const double x[3], const double P1[3][3],
-                     const double (*fixed)[3], Outcome *got, int *built)
+                     const double (*fixed)[3], Outcome *got, int *proved)
 {
     ppsfda_track_tube *tb = &state->tube, fresh;
-    double slope[3], s_row = 0.0, rows = tb->rows > 0.0 ? tb->rows : PPSFDA_TRACK_TUBE_ROWS;
-    *built = 0;
+    double slope[3], s_row = 0.0, rows = tube_rows(tb);
+    *proved = 0;
     if (tube_holds(state, fixed, design->d)) {
         tube_slope(tb, state->passive, slope);
         if (in_tube(tb, x, P1, fixed, design->d, state->passive, tb->s_prev, slope, got->t, &got->radius, &s_row)) {
@@ -875,14 +890,11 @@ static int tube_tick(const ppsfda_design *design, ppsfda_track_state *state, con
     }
     design_lines(design, x0, P0, &fixed);
     design_lines(design, xb, Pb, &fixed);
-    if (!tube((const double (*)[3])P0, (const double (*)[3])Pb, fixed, design->d, x0, dx, state->passive, state->radius,
-              &fresh)) {
-        *built = -1;
+    *proved = tube((const double (*)[3])P0, (const double (*)[3])Pb, fixed, design->d, x0, dx, state->passive,
+                   state->radius, &fresh);
+    if (!*proved || !in_tube(&fresh, x, P1, fixed, design->d, state->passive, 0.0, fresh.v, got->t, &got->radius, &s_row))
         return 0;
-    }
-    *built = 1;
-    if (!in_tube(&fresh, x, P1, fixed, design->d, state->passive, 0.0, fresh.v, got->t, &got->radius, &s_row)) return 0;
-    fresh.rows = minp(2.0 * rows, PPSFDA_TRACK_TUBE_ROWS);
+    fresh.rows = next_rows(rows, 1);
     fresh.have = 1;
     fresh.before = 1;
     memcpy(fresh.z_before, state->passive, sizeof fresh.z_before);
@@ -903,10 +915,9 @@ static int tick(const ppsfda_design *design, ppsfda_track_state *state, const do
     design_lines(design, inputs, P1, &fixed);
     /* inputs not finite or beyond PPSFDA_MAX_MAGNITUDE (as api's as_inputs), or lines not
      * finite: refused before any solve (PPSFDA_TRACK_OUT_OF_RANGE) */
-    int in_range = inputs_in_range(inputs, (const double (*)[3])P1), holds = in_range && premise(state), built = 0;
+    int in_range = inputs_in_range(inputs, (const double (*)[3])P1), holds = in_range && premise(state), proved = 0;
     ppsfda_track_tube *tb = &state->tube;
-    double rows = tb->rows > 0.0 ? tb->rows : PPSFDA_TRACK_TUBE_ROWS;
-    if (holds && tube_tick(design, state, inputs, (const double (*)[3])P1, fixed, &got, &built)) {
+    if (holds && tube_tick(design, state, inputs, (const double (*)[3])P1, fixed, &got, &proved)) {
         got.continued = 1;  /* one sub-interval: the tube's */
         got.substeps = 1;
         got.singular = 0;
@@ -916,8 +927,8 @@ static int tick(const ppsfda_design *design, ppsfda_track_state *state, const do
         make_segment(&seg, (const double (*)[3])P0, (const double (*)[3])P1, fixed, design->d);
         step(&seg, state->passive, state->radius, &got);
         if (got.continued) {  /* the next tick builds a tube from here */
+            tb->rows = next_rows(tube_rows(tb), proved);
             tb->have = 0;
-            tb->rows = built > 0 ? minp(2.0 * rows, PPSFDA_TRACK_TUBE_ROWS) : built < 0 ? maxp(0.5 * rows, 1.0) : rows;
         }
     } else {
         memcpy(got.t, state->passive, sizeof got.t);

@@ -743,15 +743,13 @@ def in_tube(
     when the row is not in the tube, or its enclosure is not inside ``X(s)``."""
     w = [x[a] - tb.x_a[a] for a in range(3)]
     s = min(max(_dot(w, tb.dx) / tb.dx2, 0.0), 1.0)
-    seg, p = tb.seg, np.asarray(P, float).tolist()
-    for k, (i, j) in enumerate(SIDES):
-        for c in range(3):
-            q = sub(exact(p[i][c]), exact(p[j][c]))
-            if not _side_offset(q, seg, k, c, s) <= tb.eps:
-                return None
-    row = segment(P, P, u, d)
+    row = segment(P, P, u, d)  # its Q_k(0): the row's sides' balls
     if row.scale != 0:
         return None
+    for k in range(3):
+        for c in range(3):
+            if not _side_offset((row.q0m[k][c], row.q0r[k][c]), tb.seg, k, c, s) <= tb.eps:
+                return None
     found = _newton(row, [z[a] + (s - s_prev) * slope[a] for a in range(3)], 0.0, TRACK_NEWTON_STEPS)
     if found is None:
         return None
@@ -822,10 +820,16 @@ def tick(
         got = in_tube(fresh, x1, P1, u, d, z, 0.0, fresh.v)
         if got is not None:
             ticks.tube, ticks.before, ticks.s_prev = fresh, (z, 0.0), got[2]
-            ticks.rows, ticks.held = min(2.0 * rows, float(TRACK_TUBE_ROWS)), (list(x1), got[0], got[1])
+            ticks.rows, ticks.held = _next_rows(rows, True), (list(x1), got[0], got[1])
             return StepOutcome(True, got[0], got[1], 1.0, 1, False)
     found = step(segment(P0, P1, u, d), z, r)
     if found.continued:
         ticks.tube, ticks.held = None, (list(x1), found.t, found.radius)
-        ticks.rows = min(2.0 * rows, float(TRACK_TUBE_ROWS)) if fresh is not None else max(0.5 * rows, 1.0)
+        ticks.rows = _next_rows(rows, fresh is not None)
     return found
+
+
+def _next_rows(rows: float, proved: bool) -> float:
+    """The next tube's length after one of ``rows`` steps was proved or failed: doubled up to
+    ``TRACK_TUBE_ROWS``, halved down to 1."""
+    return min(2.0 * rows, float(TRACK_TUBE_ROWS)) if proved else max(0.5 * rows, 1.0)
